@@ -1,0 +1,97 @@
+//! The planning core's error type: every way a plan request can be refused, as a value with a
+//! stable machine-readable code. It knows nothing of HTTP; the service maps codes to statuses.
+
+use thiserror::Error;
+
+/// Which search bound a planner ran into.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Budget {
+    /// `limits.max_expansions` nodes were expanded.
+    Expansions,
+    /// `limits.timeout_ms` elapsed.
+    Time,
+}
+
+impl std::fmt::Display for Budget {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Budget::Expansions => "max_expansions",
+            Budget::Time => "timeout_ms",
+        })
+    }
+}
+
+/// Why a plan could not be produced.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum PlanError {
+    /// A field is missing, malformed, non-finite or out of its domain.
+    #[error("invalid {field}: {reason}")]
+    InvalidInput {
+        /// The field's path in the request, e.g. `vehicle.step_m` or `threats[2].r_min_m`.
+        field: String,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// The start or the goal lies outside the bounds.
+    #[error("{field} ({x}, {y}) is outside the bounds")]
+    OutOfBounds {
+        /// `start` or `goal`.
+        field: &'static str,
+        /// East coordinate, metres.
+        x: f64,
+        /// North coordinate, metres.
+        y: f64,
+    },
+    /// The start lies inside a threat's lethal circle.
+    #[error("start is inside the lethal circle of threat {threat_id}")]
+    StartInThreat {
+        /// The threat's id.
+        threat_id: String,
+    },
+    /// The goal lies inside a threat's lethal circle.
+    #[error("goal is inside the lethal circle of threat {threat_id}")]
+    GoalInThreat {
+        /// The threat's id.
+        threat_id: String,
+    },
+    /// No flyable lethal-free route exists (or none was found in the whole search space).
+    #[error("no route: {reason}")]
+    NoRoute {
+        /// Why the planner concluded that.
+        reason: String,
+    },
+    /// The search hit a bound before it found a route.
+    #[error(
+        "search budget exceeded: {limit} reached after {expanded_nodes} expansions in {elapsed_ms:.1} ms"
+    )]
+    SearchBudgetExceeded {
+        /// The bound that stopped the search.
+        limit: Budget,
+        /// Nodes expanded before stopping.
+        expanded_nodes: usize,
+        /// Wall time spent, milliseconds.
+        elapsed_ms: f64,
+    },
+}
+
+impl PlanError {
+    /// The stable machine-readable code of this error (see `API.md`).
+    #[must_use]
+    pub fn code(&self) -> &'static str {
+        match self {
+            PlanError::InvalidInput { .. } => "invalid_input",
+            PlanError::OutOfBounds { .. } => "out_of_bounds",
+            PlanError::StartInThreat { .. } => "start_in_threat",
+            PlanError::GoalInThreat { .. } => "goal_in_threat",
+            PlanError::NoRoute { .. } => "no_route",
+            PlanError::SearchBudgetExceeded { .. } => "search_budget_exceeded",
+        }
+    }
+
+    pub(crate) fn invalid(field: impl Into<String>, reason: impl Into<String>) -> Self {
+        PlanError::InvalidInput {
+            field: field.into(),
+            reason: reason.into(),
+        }
+    }
+}

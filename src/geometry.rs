@@ -1,0 +1,135 @@
+//! Plane geometry in the local east-north frame: points, headings, and the segment-circle
+//! queries (distance, overlap interval) that collision checks and exposure costs are built on.
+//! Angles are radians measured counter-clockwise from east unless a name says `heading_deg`.
+
+use nalgebra::{Point2, Vector2};
+use std::f64::consts::{PI, TAU};
+
+/// A position in metres, x east, y north.
+pub type Point = Point2<f64>;
+
+/// Converts an aviation heading (degrees clockwise from north) to a math angle in radians.
+#[must_use]
+pub fn heading_deg_to_angle(heading_deg: f64) -> f64 {
+    wrap_angle((90.0 - heading_deg).to_radians())
+}
+
+/// Converts a math angle in radians to an aviation heading in degrees, in `[0, 360)`.
+#[must_use]
+pub fn angle_to_heading_deg(angle: f64) -> f64 {
+    let heading = (90.0 - angle.to_degrees()).rem_euclid(360.0);
+    // rem_euclid can round up to exactly 360.0 for tiny negative inputs.
+    if heading >= 360.0 { 0.0 } else { heading }
+}
+
+/// Wraps an angle to `(-π, π]`.
+#[must_use]
+pub fn wrap_angle(angle: f64) -> f64 {
+    // Planner angles are sums and differences of a few wrapped angles: avoid fmod for them.
+    if angle > -PI && angle <= PI {
+        return angle;
+    }
+    if angle > -3.0 * PI && angle <= 3.0 * PI {
+        return if angle > PI { angle - TAU } else { angle + TAU };
+    }
+    let wrapped = (angle + PI).rem_euclid(TAU) - PI;
+    if wrapped <= -PI {
+        wrapped + TAU
+    } else {
+        wrapped
+    }
+}
+
+/// Direction angle of the vector from `a` to `b`.
+#[must_use]
+pub fn direction(a: &Point, b: &Point) -> f64 {
+    let d = b - a;
+    d.y.atan2(d.x)
+}
+
+/// Unit vector at math angle `angle`.
+#[must_use]
+pub fn unit(angle: f64) -> Vector2<f64> {
+    Vector2::new(angle.cos(), angle.sin())
+}
+
+/// Absolute heading change, in `[0, π]`, between two direction angles.
+#[must_use]
+pub fn turn_between(from: f64, to: f64) -> f64 {
+    wrap_angle(to - from).abs()
+}
+
+/// Distance from `c` to the closest point of segment `a`–`b`.
+#[must_use]
+pub fn segment_point_distance(a: &Point, b: &Point, c: &Point) -> f64 {
+    let ab = b - a;
+    let len2 = ab.norm_squared();
+    if len2 == 0.0 {
+        return (c - a).norm();
+    }
+    let t = ((c - a).dot(&ab) / len2).clamp(0.0, 1.0);
+    (c - (a + ab * t)).norm()
+}
+
+/// The parameter interval `[t0, t1] ⊆ [0, 1]` of segment `a`–`b` that lies inside the open
+/// disk of radius `r` around `c`, or `None` when the segment misses it.
+#[must_use]
+pub fn segment_disk_interval(a: &Point, b: &Point, c: &Point, r: f64) -> Option<(f64, f64)> {
+    let d = b - a;
+    let f = a - c;
+    let qa = d.norm_squared();
+    let qb = 2.0 * f.dot(&d);
+    let qc = f.norm_squared() - r * r;
+    if qa == 0.0 {
+        return (qc < 0.0).then_some((0.0, 0.0));
+    }
+    let disc = qb * qb - 4.0 * qa * qc;
+    if disc <= 0.0 {
+        return None;
+    }
+    let sq = disc.sqrt();
+    let t0 = ((-qb - sq) / (2.0 * qa)).max(0.0);
+    let t1 = ((-qb + sq) / (2.0 * qa)).min(1.0);
+    (t0 < t1).then_some((t0, t1))
+}
+
+/// Total length of a polyline.
+#[must_use]
+pub fn polyline_length(points: &[Point]) -> f64 {
+    points.windows(2).map(|w| (w[1] - w[0]).norm()).sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn headings_round_trip_through_math_angles() {
+        for heading in [0.0, 45.0, 90.0, 180.0, 270.0, 359.5] {
+            let back = angle_to_heading_deg(heading_deg_to_angle(heading));
+            assert!((back - heading).abs() < 1e-9, "{heading} -> {back}");
+        }
+        // North is +y, east is +x.
+        let north = unit(heading_deg_to_angle(0.0));
+        assert!((north.y - 1.0).abs() < 1e-12);
+        let east = unit(heading_deg_to_angle(90.0));
+        assert!((east.x - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn disk_interval_matches_chord() {
+        let a = Point::new(-10.0, 0.0);
+        let b = Point::new(10.0, 0.0);
+        let (t0, t1) = segment_disk_interval(&a, &b, &Point::new(0.0, 0.0), 5.0).unwrap();
+        assert!(((t1 - t0) * 20.0 - 10.0).abs() < 1e-9);
+        assert!(segment_disk_interval(&a, &b, &Point::new(0.0, 6.0), 5.0).is_none());
+    }
+
+    #[test]
+    fn segment_distance_uses_the_closest_point() {
+        let a = Point::new(0.0, 0.0);
+        let b = Point::new(10.0, 0.0);
+        assert!((segment_point_distance(&a, &b, &Point::new(5.0, 3.0)) - 3.0).abs() < 1e-12);
+        assert!((segment_point_distance(&a, &b, &Point::new(13.0, 4.0)) - 5.0).abs() < 1e-12);
+    }
+}

@@ -1,0 +1,198 @@
+//! Uniform-bucket spatial index over threat zones, so that a collision or cost query along a
+//! segment only looks at the threats whose exposure circle can touch the buckets the segment
+//! crosses: a world of 1000 threats costs about as much per query as one of 10.
+
+use crate::geometry::Point;
+use crate::world::{Bounds, Zone};
+
+/// Buckets per side are capped so the index stays small on huge maps with few threats.
+const MAX_BUCKETS_PER_SIDE: usize = 256;
+
+/// Threat ids bucketed on a uniform grid over the bounds (compressed-row storage).
+#[derive(Debug, Clone)]
+pub struct ThreatIndex {
+    origin: Point,
+    cell: f64,
+    nx: usize,
+    ny: usize,
+    offsets: Vec<u32>,
+    ids: Vec<u32>,
+}
+
+impl ThreatIndex {
+    /// Buckets every zone whose exposure circle overlaps `bounds` into each cell its
+    /// bounding square touches.
+    ///
+    /// # Panics
+    /// With 2³² threats or more.
+    #[must_use]
+    pub fn new(bounds: &Bounds, zones: &[Zone]) -> Self {
+        let (width, height) = bounds.size();
+        let span = width.max(height);
+        // About one exposure diameter per bucket: a query then meets few buckets and each
+        // bucket few threats.
+        #[allow(clippy::cast_precision_loss)]
+        let mean_diameter = if zones.is_empty() {
+            span
+        } else {
+            2.0 * zones.iter().map(|z| z.exposure_radius).sum::<f64>() / zones.len() as f64
+        };
+        #[allow(clippy::cast_precision_loss)]
+        let min_cell = span / MAX_BUCKETS_PER_SIDE as f64;
+        let cell = mean_diameter.clamp(min_cell, span);
+        let nx = cells_for(width, cell);
+        let ny = cells_for(height, cell);
+        let mut buckets: Vec<Vec<u32>> = vec![Vec::new(); nx * ny];
+        let origin = bounds.min;
+        for (id, z) in zones.iter().enumerate() {
+            let r = z.exposure_radius;
+            if z.center.x + r < bounds.min.x
+                || z.center.x - r > bounds.max.x
+                || z.center.y + r < bounds.min.y
+                || z.center.y - r > bounds.max.y
+            {
+                continue;
+            }
+            let (x0, y0) = clamp_cell(origin, cell, nx, ny, z.center.x - r, z.center.y - r);
+            let (x1, y1) = clamp_cell(origin, cell, nx, ny, z.center.x + r, z.center.y + r);
+            for cy in y0..=y1 {
+                for cx in x0..=x1 {
+                    buckets[cy * nx + cx].push(u32::try_from(id).expect("fewer than 2^32 threats"));
+                }
+            }
+        }
+        let mut offsets = Vec::with_capacity(buckets.len() + 1);
+        let mut ids = Vec::new();
+        offsets.push(0);
+        for b in buckets {
+            ids.extend(b);
+            offsets.push(u32::try_from(ids.len()).expect("index fits in u32"));
+        }
+        ThreatIndex {
+            origin,
+            cell,
+            nx,
+            ny,
+            offsets,
+            ids,
+        }
+    }
+
+    /// Calls `visit` with the id of every zone that may touch segment `a`–`b` (a zone may be
+    /// offered more than once); stops early and returns `false` as soon as `visit` does.
+    pub fn for_each_near(
+        &self,
+        a: &Point,
+        b: &Point,
+        mut visit: impl FnMut(usize) -> bool,
+    ) -> bool {
+        let mut visit_bucket = |cx: usize, cy: usize| {
+            let k = cy * self.nx + cx;
+            let (s, e) = (self.offsets[k] as usize, self.offsets[k + 1] as usize);
+            self.ids[s..e].iter().all(|&id| visit(id as usize))
+        };
+        let (mut cx, mut cy) = clamp_cell(self.origin, self.cell, self.nx, self.ny, a.x, a.y);
+        let (ex, ey) = clamp_cell(self.origin, self.cell, self.nx, self.ny, b.x, b.y);
+        // Most queries are planning steps inside one bucket.
+        if (cx, cy) == (ex, ey) {
+            return visit_bucket(cx, cy);
+        }
+        // Amanatides–Woo traversal of the buckets the segment crosses.
+        let d = b - a;
+        let axis = |delta: f64, start: f64, origin: f64, c: usize| -> (isize, f64, f64) {
+            if delta > 0.0 {
+                #[allow(clippy::cast_precision_loss)]
+                let boundary = origin + (c + 1) as f64 * self.cell;
+                (1, (boundary - start) / delta, self.cell / delta)
+            } else if delta < 0.0 {
+                #[allow(clippy::cast_precision_loss)]
+                let boundary = origin + c as f64 * self.cell;
+                (-1, (boundary - start) / delta, -self.cell / delta)
+            } else {
+                (0, f64::INFINITY, f64::INFINITY)
+            }
+        };
+        let (sx, mut tx, dtx) = axis(d.x, a.x, self.origin.x, cx);
+        let (sy, mut ty, dty) = axis(d.y, a.y, self.origin.y, cy);
+        loop {
+            if !visit_bucket(cx, cy) {
+                return false;
+            }
+            if cx == ex && cy == ey {
+                return true;
+            }
+            if tx < ty {
+                if tx > 1.0 {
+                    return true;
+                }
+                tx += dtx;
+                cx = cx.saturating_add_signed(sx).min(self.nx - 1);
+            } else {
+                if ty > 1.0 {
+                    return true;
+                }
+                ty += dty;
+                cy = cy.saturating_add_signed(sy).min(self.ny - 1);
+            }
+        }
+    }
+}
+
+fn cells_for(length: f64, cell: f64) -> usize {
+    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+    let n = (length / cell).ceil() as usize;
+    n.clamp(1, MAX_BUCKETS_PER_SIDE)
+}
+
+fn clamp_cell(origin: Point, cell: f64, nx: usize, ny: usize, x: f64, y: f64) -> (usize, usize) {
+    let to_index = |v: f64, o: f64, n: usize| {
+        let i = (v - o) / cell;
+        // Truncation is floor for the non-negative values that reach the cast.
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+        let i = if i <= 0.0 { 0 } else { i as usize };
+        i.min(n - 1)
+    };
+    (to_index(x, origin.x, nx), to_index(y, origin.y, ny))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::segment_point_distance;
+
+    #[test]
+    fn a_segment_meets_every_zone_it_crosses() {
+        let bounds = Bounds {
+            min: Point::new(0.0, 0.0),
+            max: Point::new(1000.0, 1000.0),
+        };
+        let zones: Vec<Zone> = (0..100)
+            .map(|i| Zone {
+                center: Point::new(
+                    f64::from(i % 10) * 100.0 + 37.0,
+                    f64::from(i / 10) * 100.0 + 11.0,
+                ),
+                lethal_radius: 5.0,
+                exposure_radius: 8.0,
+            })
+            .collect();
+        let index = ThreatIndex::new(&bounds, &zones);
+        for (a, b) in [
+            (Point::new(1.0, 2.0), Point::new(998.0, 971.0)),
+            (Point::new(900.0, 10.0), Point::new(20.0, 990.0)),
+            (Point::new(500.0, 0.0), Point::new(500.0, 1000.0)),
+            (Point::new(3.0, 3.0), Point::new(3.0, 3.0)),
+        ] {
+            let mut seen = vec![false; zones.len()];
+            index.for_each_near(&a, &b, |i| {
+                seen[i] = true;
+                true
+            });
+            for (i, z) in zones.iter().enumerate() {
+                if segment_point_distance(&a, &b, &z.center) < z.exposure_radius {
+                    assert!(seen[i], "zone {i} missed for {a} -> {b}");
+                }
+            }
+        }
+    }
+}

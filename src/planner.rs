@@ -1,0 +1,237 @@
+//! The static planning entry point: validates a plan request, refuses hopeless ones early,
+//! runs the chosen algorithm, and checks and measures the route before returning it.
+
+use crate::astar::plan_improved;
+use crate::connectivity::may_reach;
+use crate::error::{Budget, PlanError};
+use crate::geometry::{Point, heading_deg_to_angle};
+use crate::grid_astar::plan_grid;
+use crate::route::{Route, RouteMetrics, check_flyable, measure};
+use crate::search::{SearchFailure, SearchLimits};
+use crate::world::{Bounds, Threat, Vehicle, World};
+use serde::{Deserialize, Serialize};
+use std::time::Instant;
+
+/// Which static planner to run.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Algorithm {
+    /// The paper's heading-constrained (improved) A*.
+    #[default]
+    Astar,
+    /// Classic 8-neighbour grid A*, for comparison.
+    GridAstar,
+}
+
+impl Algorithm {
+    /// The algorithm's name as it appears in requests.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Algorithm::Astar => "astar",
+            Algorithm::GridAstar => "grid_astar",
+        }
+    }
+}
+
+/// Expansions of the first, short search attempt (see [`plan_in`]).
+const QUICK_EXPANSIONS: usize = 4096;
+
+fn default_exposure_weight() -> f64 {
+    1.0
+}
+
+/// A request for a static route. Extra fields (as in the scenario files) are ignored.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlanRequest {
+    /// Map rectangle.
+    pub bounds: Bounds,
+    /// Start position.
+    pub start: Point,
+    /// Heading at the start, degrees clockwise from north; free when absent.
+    #[serde(default)]
+    pub start_heading_deg: Option<f64>,
+    /// Goal position.
+    pub goal: Point,
+    /// Vehicle limits.
+    pub vehicle: Vehicle,
+    /// Known threats.
+    #[serde(default)]
+    pub threats: Vec<Threat>,
+    /// Planner to run.
+    #[serde(default)]
+    pub algorithm: Algorithm,
+    /// Extra cost per metre flown inside exposure bands (0: shortest lethal-free route).
+    #[serde(default = "default_exposure_weight")]
+    pub exposure_weight: f64,
+    /// Search bounds.
+    #[serde(default)]
+    pub limits: SearchLimits,
+}
+
+/// A validated planning problem in internal units (math angles in radians).
+#[derive(Debug, Clone, Copy)]
+pub struct Problem {
+    /// Start position.
+    pub start: Point,
+    /// Start heading as a math angle, when given.
+    pub start_angle: Option<f64>,
+    /// Goal position.
+    pub goal: Point,
+    /// Extra cost per metre of exposure.
+    pub exposure_weight: f64,
+    /// Search bounds.
+    pub limits: SearchLimits,
+}
+
+/// A planned route with its metrics.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Plan {
+    /// The planner that produced it.
+    pub algorithm: Algorithm,
+    /// The route.
+    pub route: Route,
+    /// Its metrics.
+    pub metrics: RouteMetrics,
+}
+
+impl PlanRequest {
+    /// Validates the request into a world and a problem.
+    ///
+    /// # Errors
+    /// The first validation failure, naming the field.
+    pub fn validate(&self) -> Result<(World, Problem), PlanError> {
+        let world = World::new(self.bounds, self.vehicle, self.threats.clone())?;
+        world.check_endpoint("start", &self.start)?;
+        world.check_endpoint("goal", &self.goal)?;
+        let start_angle = match self.start_heading_deg {
+            Some(h) if !h.is_finite() => {
+                return Err(PlanError::invalid(
+                    "start_heading_deg",
+                    "must be a finite number",
+                ));
+            }
+            Some(h) => Some(heading_deg_to_angle(h)),
+            None => None,
+        };
+        if !self.exposure_weight.is_finite() || self.exposure_weight < 0.0 {
+            return Err(PlanError::invalid(
+                "exposure_weight",
+                "must be a finite number >= 0",
+            ));
+        }
+        if self.limits.max_expansions == 0 {
+            return Err(PlanError::invalid(
+                "limits.max_expansions",
+                "must be at least 1",
+            ));
+        }
+        if self.limits.timeout_ms == 0 {
+            return Err(PlanError::invalid(
+                "limits.timeout_ms",
+                "must be at least 1",
+            ));
+        }
+        Ok((
+            world,
+            Problem {
+                start: self.start,
+                start_angle,
+                goal: self.goal,
+                exposure_weight: self.exposure_weight,
+                limits: self.limits,
+            },
+        ))
+    }
+}
+
+/// Plans a static route.
+///
+/// # Errors
+/// Validation errors, `no_route` (proved unreachable, or the search space exhausted),
+/// `search_budget_exceeded`.
+pub fn plan(request: &PlanRequest) -> Result<Plan, PlanError> {
+    let began = Instant::now();
+    let (world, problem) = request.validate()?;
+    plan_in(&world, &problem, request.algorithm, began)
+}
+
+/// Plans in an already validated world; `began` is when the caller's clock started.
+///
+/// # Errors
+/// As [`plan`], less validation.
+pub fn plan_in(
+    world: &World,
+    problem: &Problem,
+    algorithm: Algorithm,
+    began: Instant,
+) -> Result<Plan, PlanError> {
+    let search = |limits: SearchLimits| {
+        let problem = Problem { limits, ..*problem };
+        match algorithm {
+            Algorithm::Astar => plan_improved(world, &problem),
+            Algorithm::GridAstar => plan_grid(world, &problem),
+        }
+    };
+    // Easy problems finish within a short first search; only a search that runs long pays
+    // for the reachability check, which then refuses a walled-off goal before the budget burns.
+    let first = SearchLimits {
+        max_expansions: problem.limits.max_expansions.min(QUICK_EXPANSIONS),
+        ..problem.limits
+    };
+    let searched = match search(first) {
+        Err(SearchFailure::OverBudget {
+            limit: Budget::Expansions,
+            ..
+        }) if first.max_expansions < problem.limits.max_expansions => {
+            if !may_reach(world, &problem.start, &problem.goal) {
+                return Err(PlanError::NoRoute {
+                    reason: "lethal circles wall the goal off from the start".into(),
+                });
+            }
+            #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+            let spent_ms = began.elapsed().as_millis() as u64;
+            search(SearchLimits {
+                timeout_ms: problem.limits.timeout_ms.saturating_sub(spent_ms).max(1),
+                ..problem.limits
+            })
+        }
+        other => other,
+    };
+    let (waypoints, expanded) = searched.map_err(|failure| match failure {
+        SearchFailure::Exhausted { expanded } => PlanError::NoRoute {
+            reason: format!(
+                "no flyable lethal-free route at this step length ({expanded} nodes expanded)"
+            ),
+        },
+        SearchFailure::OverBudget {
+            limit,
+            expanded,
+            elapsed_ms,
+        } => PlanError::SearchBudgetExceeded {
+            limit,
+            expanded_nodes: expanded,
+            elapsed_ms,
+        },
+    })?;
+    if let Err(violation) = check_flyable(
+        &waypoints,
+        problem.start_angle,
+        world.vehicle.min_turn_radius_m,
+    ) {
+        return Err(PlanError::NoRoute {
+            reason: format!(
+                "the {} route is not flyable by this vehicle: {violation:?}",
+                algorithm.name()
+            ),
+        });
+    }
+    let route = Route { waypoints };
+    let planning_ms = began.elapsed().as_secs_f64() * 1000.0;
+    let metrics = measure(world, &route, problem.start_angle, expanded, planning_ms);
+    Ok(Plan {
+        algorithm,
+        route,
+        metrics,
+    })
+}

@@ -1,0 +1,202 @@
+//! Routes as waypoint polylines, their metrics, and the flyability check every returned route
+//! passes: at each corner the fillet of radius `R_min` must fit on the legs either side of it.
+
+use crate::geometry::{Point, direction, polyline_length, turn_between};
+use crate::world::World;
+use serde::{Deserialize, Serialize};
+
+/// A route from start to goal.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Route {
+    /// Waypoints `[x, y]` in metres, start first, goal last.
+    pub waypoints: Vec<Point>,
+}
+
+/// Quality and cost figures of a route.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RouteMetrics {
+    /// Flown length, metres.
+    pub length_m: f64,
+    /// Smallest distance from the route to any lethal circle, metres; `null` without threats.
+    pub min_clearance_m: Option<f64>,
+    /// Route length inside exposure bands, metres.
+    pub exposure_m: f64,
+    /// Largest heading change at a waypoint (including the start, when a start heading is
+    /// given), degrees.
+    pub max_turn_deg: f64,
+    /// Search nodes expanded to find the route.
+    pub expanded_nodes: usize,
+    /// Wall time spent planning, milliseconds.
+    pub planning_ms: f64,
+}
+
+/// Why a polyline cannot be flown.
+#[derive(Debug, Clone, PartialEq)]
+pub enum FlyabilityViolation {
+    /// Fewer than two waypoints, or two consecutive identical ones.
+    Degenerate {
+        /// Index of the offending leg.
+        leg: usize,
+    },
+    /// A corner reverses direction (a heading change of 180°).
+    Reversal {
+        /// Index of the waypoint.
+        waypoint: usize,
+    },
+    /// The fillets at both ends of a leg need more room than the leg has.
+    FilletsDoNotFit {
+        /// Index of the leg (from waypoint `leg` to `leg + 1`).
+        leg: usize,
+        /// Tangent lengths needed, metres.
+        needed_m: f64,
+        /// Leg length, metres.
+        available_m: f64,
+    },
+}
+
+/// Heading change (radians, `[0, π]`) at each waypoint: index 0 is the turn from the start
+/// heading onto the first leg (0 when the heading is free), the last is 0 (the goal).
+#[must_use]
+pub fn corner_turns(waypoints: &[Point], start_angle: Option<f64>) -> Vec<f64> {
+    (0..waypoints.len())
+        .map(|k| turn_at(waypoints, start_angle, k))
+        .collect()
+}
+
+/// Heading change (radians) at waypoint `k`, computed from its neighbours only.
+fn turn_at(waypoints: &[Point], start_angle: Option<f64>, k: usize) -> f64 {
+    if k + 1 >= waypoints.len() {
+        return 0.0;
+    }
+    let outgoing = direction(&waypoints[k], &waypoints[k + 1]);
+    if k == 0 {
+        start_angle.map_or(0.0, |h| turn_between(h, outgoing))
+    } else {
+        turn_between(direction(&waypoints[k - 1], &waypoints[k]), outgoing)
+    }
+}
+
+/// Checks one leg (from waypoint `leg` to `leg + 1`) of the fillet model; see
+/// [`check_flyable`].
+///
+/// # Errors
+/// The violation on this leg.
+pub fn check_leg(
+    waypoints: &[Point],
+    start_angle: Option<f64>,
+    min_turn_radius: f64,
+    leg: usize,
+) -> Result<(), FlyabilityViolation> {
+    let available = (waypoints[leg + 1] - waypoints[leg]).norm();
+    if available == 0.0 {
+        return Err(FlyabilityViolation::Degenerate { leg });
+    }
+    let mut needed = 0.0;
+    for k in [leg, leg + 1] {
+        let turn = turn_at(waypoints, start_angle, k);
+        if turn > std::f64::consts::PI - 1e-9 {
+            return Err(FlyabilityViolation::Reversal { waypoint: k });
+        }
+        needed += min_turn_radius * (turn / 2.0).tan();
+    }
+    // A micrometre of slack absorbs rounding on legs that exactly fit.
+    if needed > available + 1e-6 {
+        return Err(FlyabilityViolation::FilletsDoNotFit {
+            leg,
+            needed_m: needed,
+            available_m: available,
+        });
+    }
+    Ok(())
+}
+
+/// Checks the fillet model of flyability.
+///
+/// Each corner turning by θ is flown as an arc of radius `min_turn_radius`, which starts and
+/// ends `R·tan(θ/2)` from the corner; every leg must hold the tangents of both its ends. The
+/// start heading (math angle, radians), when given, makes the start a corner too, whose
+/// tangent must fit on the first leg.
+///
+/// # Errors
+/// The first violation found, leg by leg from the start.
+pub fn check_flyable(
+    waypoints: &[Point],
+    start_angle: Option<f64>,
+    min_turn_radius: f64,
+) -> Result<(), FlyabilityViolation> {
+    if waypoints.len() < 2 {
+        return Err(FlyabilityViolation::Degenerate { leg: 0 });
+    }
+    (0..waypoints.len() - 1)
+        .try_for_each(|leg| check_leg(waypoints, start_angle, min_turn_radius, leg))
+}
+
+/// Computes the metrics of `route` in `world`; the search figures are passed through.
+#[must_use]
+pub fn measure(
+    world: &World,
+    route: &Route,
+    start_angle: Option<f64>,
+    expanded_nodes: usize,
+    planning_ms: f64,
+) -> RouteMetrics {
+    let wps = &route.waypoints;
+    let legs = wps.windows(2);
+    let min_clearance = legs
+        .clone()
+        .map(|w| world.segment_clearance(&w[0], &w[1]))
+        .fold(f64::INFINITY, f64::min);
+    let exposure = legs.map(|w| world.exposure_length(&w[0], &w[1])).sum();
+    let max_turn = corner_turns(wps, start_angle)
+        .into_iter()
+        .fold(0.0, f64::max);
+    RouteMetrics {
+        length_m: polyline_length(wps),
+        min_clearance_m: min_clearance.is_finite().then_some(min_clearance),
+        exposure_m: exposure,
+        max_turn_deg: max_turn.to_degrees(),
+        expanded_nodes,
+        planning_ms,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pts(v: &[(f64, f64)]) -> Vec<Point> {
+        v.iter().map(|&(x, y)| Point::new(x, y)).collect()
+    }
+
+    #[test]
+    fn a_gentle_corner_is_flyable_and_a_sharp_one_is_not() {
+        // 90° corner needs R·tan(45°) = R on each adjacent leg.
+        let route = pts(&[(0.0, 0.0), (1000.0, 0.0), (1000.0, 1000.0)]);
+        assert!(check_flyable(&route, None, 1000.0).is_ok());
+        assert!(matches!(
+            check_flyable(&route, None, 1001.0),
+            Err(FlyabilityViolation::FilletsDoNotFit { leg: 0, .. })
+        ));
+    }
+
+    #[test]
+    fn the_start_heading_is_a_corner() {
+        let route = pts(&[(0.0, 0.0), (1000.0, 0.0)]);
+        // Heading north (math angle π/2), first leg east: a 90° turn needing R on the leg.
+        let north = std::f64::consts::FRAC_PI_2;
+        assert!(check_flyable(&route, Some(north), 1000.0).is_ok());
+        assert!(check_flyable(&route, Some(north), 1200.0).is_err());
+        assert!(check_flyable(&route, Some(0.0), 1e9).is_ok());
+    }
+
+    #[test]
+    fn reversals_and_repeated_points_are_rejected() {
+        let back = pts(&[(0.0, 0.0), (1000.0, 0.0), (0.0, 0.0)]);
+        assert_eq!(
+            check_flyable(&back, None, 1.0),
+            Err(FlyabilityViolation::Reversal { waypoint: 1 })
+        );
+        let repeated = pts(&[(0.0, 0.0), (0.0, 0.0), (5.0, 0.0)]);
+        assert!(check_flyable(&repeated, None, 1.0).is_err());
+    }
+}

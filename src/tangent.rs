@@ -1,0 +1,387 @@
+//! The tangent graph of the lethal circles: tangent segments between circles and endpoints,
+//! joined by arcs along the circles. Its shortest path is the exact shortest lethal-free path
+//! (the test oracle for route quality), and its distances to the goal give the improved A*
+//! an obstacle-aware admissible heuristic.
+
+use crate::geometry::{Point, direction, segment_point_distance, unit, wrap_angle};
+use crate::world::World;
+use ordered_float::OrderedFloat;
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+use std::f64::consts::{PI, TAU};
+
+/// Tolerance, metres, for a tangent that grazes the circles it is tangent to.
+const GRAZE_EPS: f64 = 1e-6;
+
+#[derive(Clone, Copy)]
+struct Circle {
+    center: Point,
+    radius: f64,
+}
+
+/// A node: a point, on a circle (with its angle there) or free (an endpoint).
+struct Node {
+    point: Point,
+    on: Option<(usize, f64)>,
+}
+
+struct Graph {
+    nodes: Vec<Node>,
+    adjacency: Vec<Vec<(usize, f64)>>,
+}
+
+impl Graph {
+    fn add_node(&mut self, point: Point, on: Option<(usize, f64)>) -> usize {
+        self.nodes.push(Node { point, on });
+        self.adjacency.push(Vec::new());
+        self.nodes.len() - 1
+    }
+
+    fn add_edge(&mut self, a: usize, b: usize, length: f64) {
+        self.adjacency[a].push((b, length));
+        self.adjacency[b].push((a, length));
+    }
+
+    /// Shortest distances from `source` to every node.
+    fn dijkstra(&self, source: usize) -> Vec<f64> {
+        let mut dist = vec![f64::INFINITY; self.nodes.len()];
+        let mut heap = BinaryHeap::new();
+        dist[source] = 0.0;
+        heap.push(Reverse((OrderedFloat(0.0), source)));
+        while let Some(Reverse((OrderedFloat(d), u))) = heap.pop() {
+            if d > dist[u] {
+                continue;
+            }
+            for &(v, w) in &self.adjacency[u] {
+                let nd = d + w;
+                if nd < dist[v] {
+                    dist[v] = nd;
+                    heap.push(Reverse((OrderedFloat(nd), v)));
+                }
+            }
+        }
+        dist
+    }
+}
+
+fn inside_any(circles: &[Circle], p: &Point, skip: &[usize]) -> bool {
+    circles
+        .iter()
+        .enumerate()
+        .any(|(i, c)| !skip.contains(&i) && (p - c.center).norm() < c.radius - GRAZE_EPS)
+}
+
+fn segment_free(circles: &[Circle], a: &Point, b: &Point, skip: &[usize]) -> bool {
+    circles.iter().enumerate().all(|(i, c)| {
+        skip.contains(&i) || segment_point_distance(a, b, &c.center) >= c.radius - GRAZE_EPS
+    })
+}
+
+/// Angles on circle `i` of its tangent points seen from `p` (none when `p` is inside it).
+fn tangent_angles_from_point(c: &Circle, p: &Point) -> Option<[f64; 2]> {
+    let d = (p - c.center).norm();
+    if d <= c.radius {
+        return None;
+    }
+    let base = direction(&c.center, p);
+    let alpha = (c.radius / d).acos();
+    Some([base + alpha, base - alpha])
+}
+
+/// Pairs of angles (on `a`, on `b`) of the outer and inner common tangents.
+fn bitangent_angles(a: &Circle, b: &Circle) -> Vec<(f64, f64)> {
+    let d = (b.center - a.center).norm();
+    let theta = direction(&a.center, &b.center);
+    let mut out = Vec::with_capacity(4);
+    if d > (a.radius - b.radius).abs() {
+        let beta = ((a.radius - b.radius) / d).acos();
+        out.push((theta + beta, theta + beta));
+        out.push((theta - beta, theta - beta));
+    }
+    if d > a.radius + b.radius {
+        let beta = ((a.radius + b.radius) / d).acos();
+        out.push((theta + beta, theta + beta + PI));
+        out.push((theta - beta, theta - beta + PI));
+    }
+    out
+}
+
+/// Angular intervals `(middle, half_width)` of circle `i` covered by the other circles.
+fn blocked_arcs(circles: &[Circle], i: usize) -> Vec<(f64, f64)> {
+    let c = circles[i];
+    circles
+        .iter()
+        .enumerate()
+        .filter(|&(j, _)| j != i)
+        .filter_map(|(_, o)| {
+            let d = (o.center - c.center).norm();
+            if d >= c.radius + o.radius || d + o.radius <= c.radius {
+                return None;
+            }
+            if d + c.radius <= o.radius {
+                return Some((0.0, PI));
+            }
+            let cos = (c.radius * c.radius + d * d - o.radius * o.radius) / (2.0 * c.radius * d);
+            Some((direction(&c.center, &o.center), cos.clamp(-1.0, 1.0).acos()))
+        })
+        .collect()
+}
+
+/// Builds the tangent graph over `circles` with `endpoints` as free nodes (indices 0..).
+fn build(circles: &[Circle], endpoints: &[Point]) -> Graph {
+    let mut g = Graph {
+        nodes: Vec::new(),
+        adjacency: Vec::new(),
+    };
+    for p in endpoints {
+        g.add_node(*p, None);
+    }
+    for (i, a) in endpoints.iter().enumerate() {
+        for (j, b) in endpoints.iter().enumerate().skip(i + 1) {
+            if segment_free(circles, a, b, &[]) {
+                g.add_edge(i, j, (b - a).norm());
+            }
+        }
+    }
+    for (ci, c) in circles.iter().enumerate() {
+        for (ei, p) in endpoints.iter().enumerate() {
+            for angle in tangent_angles_from_point(c, p).into_iter().flatten() {
+                let t = c.center + unit(angle) * c.radius;
+                if !inside_any(circles, &t, &[ci]) && segment_free(circles, p, &t, &[ci]) {
+                    let n = g.add_node(t, Some((ci, angle)));
+                    g.add_edge(ei, n, (t - p).norm());
+                }
+            }
+        }
+        for (cj, d) in circles.iter().enumerate().skip(ci + 1) {
+            for (ai, aj) in bitangent_angles(c, d) {
+                let ti = c.center + unit(ai) * c.radius;
+                let tj = d.center + unit(aj) * d.radius;
+                let skip = [ci, cj];
+                if !inside_any(circles, &ti, &skip)
+                    && !inside_any(circles, &tj, &skip)
+                    && segment_free(circles, &ti, &tj, &skip)
+                {
+                    let ni = g.add_node(ti, Some((ci, ai)));
+                    let nj = g.add_node(tj, Some((cj, aj)));
+                    g.add_edge(ni, nj, (tj - ti).norm());
+                }
+            }
+        }
+    }
+    add_arcs(&mut g, circles);
+    g
+}
+
+/// Joins consecutive nodes on each circle by the arc between them, unless another circle
+/// covers part of that arc.
+fn add_arcs(g: &mut Graph, circles: &[Circle]) {
+    let mut on_circle: Vec<Vec<(f64, usize)>> = vec![Vec::new(); circles.len()];
+    for (n, node) in g.nodes.iter().enumerate() {
+        if let Some((c, angle)) = node.on {
+            on_circle[c].push((angle.rem_euclid(TAU), n));
+        }
+    }
+    for (ci, list) in on_circle.iter_mut().enumerate() {
+        if list.len() < 2 {
+            continue;
+        }
+        list.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let blocked = blocked_arcs(circles, ci);
+        for k in 0..list.len() {
+            let (a0, n0) = list[k];
+            let (a1, n1) = list[(k + 1) % list.len()];
+            let sweep = (a1 - a0).rem_euclid(TAU);
+            let covered = blocked.iter().any(|&(mid, half)| {
+                let u = (mid - a0).rem_euclid(TAU);
+                half >= PI || u < sweep + half || u > TAU - half
+            });
+            if !covered && n0 != n1 {
+                g.add_edge(n0, n1, sweep * circles[ci].radius);
+            }
+        }
+    }
+}
+
+fn lethal_circles(world: &World) -> Vec<Circle> {
+    world
+        .zones
+        .iter()
+        .map(|z| Circle {
+            center: z.center,
+            radius: z.lethal_radius,
+        })
+        .collect()
+}
+
+/// Length of the exact shortest path from `a` to `b` that never enters a lethal circle
+/// (bounds and turn limits ignored), or `None` when the circles separate them.
+///
+/// ```
+/// use uav_planner::{Bounds, Point, Threat, Vehicle, World, shortest_lethal_free_length};
+/// let vehicle = Vehicle { speed_mps: 50.0, min_turn_radius_m: 500.0, max_turn_angle_deg: 30.0,
+///                         step_m: 1.0, radar_range_m: 0.0 };
+/// let bounds = Bounds { min: Point::new(-10.0, -10.0), max: Point::new(10.0, 10.0) };
+/// let threat = Threat { id: "t".into(), center: Point::origin(), r_min_m: 1.0, r_max_m: 1.0 };
+/// let world = World::new(bounds, vehicle, vec![threat]).unwrap();
+/// // Straight through the centre is blocked: half the circle plus nothing else.
+/// let len = shortest_lethal_free_length(&world, &Point::new(-1.0, 0.0), &Point::new(1.0, 0.0));
+/// assert!((len.unwrap() - std::f64::consts::PI).abs() < 1e-9);
+/// ```
+#[must_use]
+pub fn shortest_lethal_free_length(world: &World, a: &Point, b: &Point) -> Option<f64> {
+    let g = build(&lethal_circles(world), &[*a, *b]);
+    let d = g.dijkstra(0)[1];
+    d.is_finite().then_some(d)
+}
+
+/// Worlds with more threats than this use the Euclidean heuristic: the graph has O(n²)
+/// nodes, and each heuristic evaluation scans them.
+pub const MAX_HEURISTIC_THREATS: usize = 12;
+
+/// A tangent-graph node with its distance to the goal.
+struct HeuristicNode {
+    point: Point,
+    circle: usize,
+    /// Angle of `point` on its circle, in `(-π, π]`.
+    angle: f64,
+    /// Graph distance to the goal.
+    to_goal: f64,
+}
+
+/// An admissible obstacle-aware estimate of the remaining lethal-free distance to the goal.
+///
+/// If the straight line to the goal is clear the estimate is that line. Otherwise the true
+/// path first reaches some circle C and leaves it at a tangent-graph node `v` on C, so it is
+/// at least the shortest way from `p` to `v` around C alone (straight, or tangent plus arc)
+/// plus the graph distance `D(v)`; the minimum over all nodes never overestimates.
+pub struct TangentHeuristic {
+    goal: Point,
+    circles: Vec<Circle>,
+    nodes: Vec<HeuristicNode>,
+}
+
+impl TangentHeuristic {
+    /// Builds the heuristic towards `goal`, or `None` when the world has too many threats.
+    #[must_use]
+    pub fn new(world: &World, goal: &Point) -> Option<Self> {
+        if world.zones.len() > MAX_HEURISTIC_THREATS || world.zones.is_empty() {
+            return None;
+        }
+        let circles = lethal_circles(world);
+        let g = build(&circles, &[*goal]);
+        let dist = g.dijkstra(0);
+        let nodes = g
+            .nodes
+            .iter()
+            .zip(dist)
+            .filter(|(_, d)| d.is_finite())
+            .filter_map(|(n, d)| {
+                n.on.map(|(circle, angle)| HeuristicNode {
+                    point: n.point,
+                    circle,
+                    angle: wrap_angle(angle),
+                    to_goal: d,
+                })
+            })
+            .collect();
+        Some(TangentHeuristic {
+            goal: *goal,
+            circles,
+            nodes,
+        })
+    }
+
+    /// The estimate from `p`.
+    #[must_use]
+    pub fn estimate(&self, world: &World, p: &Point) -> f64 {
+        let direct = (self.goal - p).norm();
+        if world.segment_is_clear(p, &self.goal, 0.0) {
+            return direct;
+        }
+        // Per circle, once: the direction of `p`, the half-angle it sees, the tangent length.
+        let mut views = [(0.0, 0.0, 0.0); MAX_HEURISTIC_THREATS];
+        for (view, c) in views.iter_mut().zip(&self.circles) {
+            let d = (p - c.center).norm().max(c.radius);
+            *view = (
+                direction(&c.center, p),
+                (c.radius / d).acos(),
+                (d * d - c.radius * c.radius).sqrt(),
+            );
+        }
+        let around = self
+            .nodes
+            .iter()
+            .map(|node| {
+                let (toward, visible, tangent) = views[node.circle];
+                let gap = wrap_angle(node.angle - toward).abs();
+                let reach = if gap <= visible {
+                    (node.point - p).norm()
+                } else {
+                    tangent + self.circles[node.circle].radius * (gap - visible)
+                };
+                reach + node.to_goal
+            })
+            .fold(f64::INFINITY, f64::min);
+        if around.is_finite() {
+            direct.max(around)
+        } else {
+            direct
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn circles(v: &[(f64, f64, f64)]) -> Vec<Circle> {
+        v.iter()
+            .map(|&(x, y, r)| Circle {
+                center: Point::new(x, y),
+                radius: r,
+            })
+            .collect()
+    }
+
+    fn shortest(cs: &[Circle], a: Point, b: Point) -> Option<f64> {
+        let d = build(cs, &[a, b]).dijkstra(0)[1];
+        d.is_finite().then_some(d)
+    }
+
+    #[test]
+    fn a_single_circle_is_rounded_by_tangents_and_an_arc() {
+        // From (-2,0) to (2,0) around the unit circle: two tangents of length √3, each
+        // touching 60° from the axis, joined by a 60° arc.
+        let cs = circles(&[(0.0, 0.0, 1.0)]);
+        let len = shortest(&cs, Point::new(-2.0, 0.0), Point::new(2.0, 0.0)).unwrap();
+        let expected = 2.0 * 3f64.sqrt() + PI / 3.0;
+        assert!((len - expected).abs() < 1e-9, "{len} vs {expected}");
+    }
+
+    #[test]
+    fn a_clear_line_is_straight_and_a_closed_ring_separates() {
+        let cs = circles(&[(0.0, 5.0, 1.0)]);
+        let len = shortest(&cs, Point::new(-2.0, 0.0), Point::new(2.0, 0.0)).unwrap();
+        assert!((len - 4.0).abs() < 1e-12);
+        // Eight overlapping circles ring the origin.
+        let ring: Vec<(f64, f64, f64)> = (0..8)
+            .map(|k| {
+                let a = f64::from(k) * TAU / 8.0;
+                (10.0 * a.cos(), 10.0 * a.sin(), 5.0)
+            })
+            .collect();
+        let cs = circles(&ring);
+        assert!(shortest(&cs, Point::origin(), Point::new(30.0, 0.0)).is_none());
+    }
+
+    #[test]
+    fn overlapping_circles_are_rounded_as_one_obstacle() {
+        // Two unit circles overlapping at x = 0; the path from below to above must go around
+        // the pair, so it is longer than around either circle alone.
+        let cs = circles(&[(-0.5, 0.0, 1.0), (0.5, 0.0, 1.0)]);
+        let len = shortest(&cs, Point::new(0.0, -3.0), Point::new(0.0, 3.0)).unwrap();
+        let single = shortest(&cs[..1], Point::new(-0.5, -3.0), Point::new(-0.5, 3.0)).unwrap();
+        assert!(len > single, "{len} <= {single}");
+    }
+}

@@ -1,0 +1,409 @@
+//! The world model: bounds, threats with graded zones, and the vehicle, plus their validation.
+//! A validated [`World`] holds each threat's lethal and exposure radii with the radar range
+//! already added, and a spatial index over them for the planners' collision and cost queries.
+
+use crate::error::PlanError;
+use crate::geometry::{Point, segment_disk_interval, segment_point_distance};
+use crate::index::ThreatIndex;
+use serde::{Deserialize, Serialize};
+
+/// Axis-aligned map rectangle, metres.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Bounds {
+    /// South-west corner `[x, y]`.
+    pub min: Point,
+    /// North-east corner `[x, y]`.
+    pub max: Point,
+}
+
+impl Bounds {
+    /// Whether `p` lies inside the rectangle (edges included).
+    #[must_use]
+    pub fn contains(&self, p: &Point) -> bool {
+        p.x >= self.min.x && p.x <= self.max.x && p.y >= self.min.y && p.y <= self.max.y
+    }
+
+    /// Width and height, metres.
+    #[must_use]
+    pub fn size(&self) -> (f64, f64) {
+        (self.max.x - self.min.x, self.max.y - self.min.y)
+    }
+}
+
+/// A threat as given: a centre with a lethal and a detection radius, before the radar range
+/// is added.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Threat {
+    /// Caller's identifier, unique per mission.
+    pub id: String,
+    /// Centre `[x, y]`, metres.
+    pub center: Point,
+    /// Lethal radius, metres (`0 < r_min_m <= r_max_m`).
+    pub r_min_m: f64,
+    /// Detection radius, metres.
+    pub r_max_m: f64,
+}
+
+/// The aircraft's performance and sensing limits.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Vehicle {
+    /// Cruise speed, metres per second.
+    pub speed_mps: f64,
+    /// Minimum turn radius `R_min`, metres.
+    pub min_turn_radius_m: f64,
+    /// Largest heading change per planning step φmax, degrees.
+    pub max_turn_angle_deg: f64,
+    /// Planning step length L, metres.
+    pub step_m: f64,
+    /// Radar range Ru, metres; added to both threat radii.
+    pub radar_range_m: f64,
+}
+
+impl Vehicle {
+    /// Largest heading change per step, radians: `min(φmax, 2·atan(L / 2R_min))`.
+    ///
+    /// The paper's bound is `L / R_min`; a polyline whose corners turn that much cannot hold
+    /// both corners' fillets (`R_min·tan(θ/2)` each) on one step, so the slightly smaller
+    /// `2·atan(L / 2R_min)` is used: then every step of the search is flyable by construction.
+    #[must_use]
+    pub fn max_turn_per_step(&self) -> f64 {
+        let fillet_bound = 2.0 * (self.step_m / (2.0 * self.min_turn_radius_m)).atan();
+        self.max_turn_angle_deg.to_radians().min(fillet_bound)
+    }
+}
+
+/// A threat's zones with the radar range added.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Zone {
+    /// Centre, metres.
+    pub center: Point,
+    /// `Ru + r_min_m`: never entered.
+    pub lethal_radius: f64,
+    /// `Ru + r_max_m`: inside it (and outside the lethal circle) is exposure.
+    pub exposure_radius: f64,
+}
+
+/// A validated world: bounds, vehicle and indexed threat zones.
+#[derive(Debug, Clone)]
+pub struct World {
+    /// Map rectangle.
+    pub bounds: Bounds,
+    /// Vehicle limits.
+    pub vehicle: Vehicle,
+    /// The threats as given.
+    pub threats: Vec<Threat>,
+    /// Zones, same order as `threats`.
+    pub zones: Vec<Zone>,
+    index: ThreatIndex,
+}
+
+fn finite(field: &str, value: f64) -> Result<f64, PlanError> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(PlanError::invalid(field, "must be a finite number"))
+    }
+}
+
+fn positive(field: &str, value: f64) -> Result<f64, PlanError> {
+    if finite(field, value)? > 0.0 {
+        Ok(value)
+    } else {
+        Err(PlanError::invalid(field, "must be greater than 0"))
+    }
+}
+
+fn finite_point(field: &str, p: &Point) -> Result<(), PlanError> {
+    finite(&format!("{field}[0]"), p.x)?;
+    finite(&format!("{field}[1]"), p.y)?;
+    Ok(())
+}
+
+impl World {
+    /// Validates the inputs and builds the indexed world.
+    ///
+    /// # Errors
+    /// [`PlanError::InvalidInput`] naming the first offending field.
+    pub fn new(bounds: Bounds, vehicle: Vehicle, threats: Vec<Threat>) -> Result<Self, PlanError> {
+        finite_point("bounds.min", &bounds.min)?;
+        finite_point("bounds.max", &bounds.max)?;
+        if bounds.max.x <= bounds.min.x || bounds.max.y <= bounds.min.y {
+            return Err(PlanError::invalid(
+                "bounds.max",
+                "must be strictly north-east of bounds.min",
+            ));
+        }
+        positive("vehicle.speed_mps", vehicle.speed_mps)?;
+        positive("vehicle.min_turn_radius_m", vehicle.min_turn_radius_m)?;
+        positive("vehicle.step_m", vehicle.step_m)?;
+        let turn = positive("vehicle.max_turn_angle_deg", vehicle.max_turn_angle_deg)?;
+        if turn > 90.0 {
+            return Err(PlanError::invalid(
+                "vehicle.max_turn_angle_deg",
+                "must be at most 90",
+            ));
+        }
+        if finite("vehicle.radar_range_m", vehicle.radar_range_m)? < 0.0 {
+            return Err(PlanError::invalid(
+                "vehicle.radar_range_m",
+                "must not be negative",
+            ));
+        }
+        let (width, height) = bounds.size();
+        if vehicle.step_m > width.max(height) {
+            return Err(PlanError::invalid(
+                "vehicle.step_m",
+                "must not exceed the larger side of the bounds",
+            ));
+        }
+        let mut zones = Vec::with_capacity(threats.len());
+        for (i, t) in threats.iter().enumerate() {
+            finite_point(&format!("threats[{i}].center"), &t.center)?;
+            let r_min = positive(&format!("threats[{i}].r_min_m"), t.r_min_m)?;
+            let r_max = finite(&format!("threats[{i}].r_max_m"), t.r_max_m)?;
+            if r_min > r_max {
+                return Err(PlanError::invalid(
+                    format!("threats[{i}].r_min_m"),
+                    "must not exceed r_max_m",
+                ));
+            }
+            zones.push(Zone {
+                center: t.center,
+                lethal_radius: vehicle.radar_range_m + r_min,
+                exposure_radius: vehicle.radar_range_m + r_max,
+            });
+        }
+        let index = ThreatIndex::new(&bounds, &zones);
+        Ok(World {
+            bounds,
+            vehicle,
+            threats,
+            zones,
+            index,
+        })
+    }
+
+    /// Checks that `p` (the request's `field`, `start` or `goal`) is in bounds and outside
+    /// every lethal circle.
+    ///
+    /// # Errors
+    /// `OutOfBounds`, `StartInThreat` or `GoalInThreat`.
+    pub fn check_endpoint(&self, field: &'static str, p: &Point) -> Result<(), PlanError> {
+        finite_point(field, p)?;
+        if !self.bounds.contains(p) {
+            return Err(PlanError::OutOfBounds {
+                field,
+                x: p.x,
+                y: p.y,
+            });
+        }
+        if let Some(i) = self.lethal_zone_at(p) {
+            let threat_id = self.threats[i].id.clone();
+            return Err(if field == "start" {
+                PlanError::StartInThreat { threat_id }
+            } else {
+                PlanError::GoalInThreat { threat_id }
+            });
+        }
+        Ok(())
+    }
+
+    /// Index of a zone whose lethal circle contains `p`, if any.
+    #[must_use]
+    pub fn lethal_zone_at(&self, p: &Point) -> Option<usize> {
+        let mut hit = None;
+        self.index.for_each_near(p, p, |i| {
+            let z = &self.zones[i];
+            if (p - z.center).norm() < z.lethal_radius {
+                hit = Some(i);
+                false
+            } else {
+                true
+            }
+        });
+        hit
+    }
+
+    /// Whether segment `a`–`b` keeps at least `margin` metres from every lethal circle.
+    #[must_use]
+    pub fn segment_is_clear(&self, a: &Point, b: &Point, margin: f64) -> bool {
+        self.index.for_each_near(a, b, |i| {
+            let z = &self.zones[i];
+            segment_point_distance(a, b, &z.center) >= z.lethal_radius + margin
+        })
+    }
+
+    /// Length of segment `a`–`b` inside the union of the exposure circles, metres.
+    #[must_use]
+    #[expect(
+        clippy::missing_panics_doc,
+        reason = "an infinitely negative margin never fails the lethal check"
+    )]
+    pub fn exposure_length(&self, a: &Point, b: &Point) -> f64 {
+        self.lethal_free_exposure(a, b, f64::NEG_INFINITY)
+            .expect("no lethal check at an infinitely negative margin")
+    }
+
+    /// One pass over the nearby threats for a planning leg: `None` when the segment comes
+    /// closer than `margin` to a lethal circle, else its exposure length in metres.
+    #[must_use]
+    pub fn lethal_free_exposure(&self, a: &Point, b: &Point, margin: f64) -> Option<f64> {
+        // The first interval stays on the stack; most legs touch at most one band.
+        let mut first: Option<(f64, f64)> = None;
+        let mut more: Vec<(f64, f64)> = Vec::new();
+        let clear = self.index.for_each_near(a, b, |i| {
+            let z = &self.zones[i];
+            if segment_point_distance(a, b, &z.center) < z.lethal_radius + margin {
+                return false;
+            }
+            if let Some(iv) = segment_disk_interval(a, b, &z.center, z.exposure_radius) {
+                match first {
+                    None => first = Some(iv),
+                    Some(f) if f == iv => {}
+                    Some(_) => more.push(iv),
+                }
+            }
+            true
+        });
+        if !clear {
+            return None;
+        }
+        let covered = match first {
+            None => 0.0,
+            Some((s, e)) if more.is_empty() => e - s,
+            Some(f) => {
+                more.push(f);
+                union_length(&mut more)
+            }
+        };
+        Some(covered * (b - a).norm())
+    }
+
+    /// Signed clearance of segment `a`–`b` from the nearest lethal circle, metres (negative
+    /// when it enters one); `f64::INFINITY` in a world without threats.
+    #[must_use]
+    pub fn segment_clearance(&self, a: &Point, b: &Point) -> f64 {
+        self.zones
+            .iter()
+            .map(|z| segment_point_distance(a, b, &z.center) - z.lethal_radius)
+            .fold(f64::INFINITY, f64::min)
+    }
+}
+
+/// Measure of the union of parameter intervals (sorted in place).
+fn union_length(intervals: &mut [(f64, f64)]) -> f64 {
+    intervals.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut total = 0.0;
+    let mut current: Option<(f64, f64)> = None;
+    for &(s, e) in intervals.iter() {
+        current = match current {
+            Some((cs, ce)) if s <= ce => Some((cs, ce.max(e))),
+            Some((cs, ce)) => {
+                total += ce - cs;
+                Some((s, e))
+            }
+            None => Some((s, e)),
+        };
+    }
+    if let Some((cs, ce)) = current {
+        total += ce - cs;
+    }
+    total
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+
+    pub(crate) fn paper_vehicle() -> Vehicle {
+        Vehicle {
+            speed_mps: 50.0,
+            min_turn_radius_m: 2000.0,
+            max_turn_angle_deg: 30.0,
+            step_m: 1000.0,
+            radar_range_m: 2000.0,
+        }
+    }
+
+    fn threat(id: &str, x: f64, y: f64) -> Threat {
+        Threat {
+            id: id.into(),
+            center: Point::new(x, y),
+            r_min_m: 4000.0,
+            r_max_m: 7000.0,
+        }
+    }
+
+    fn bounds() -> Bounds {
+        Bounds {
+            min: Point::new(0.0, 0.0),
+            max: Point::new(100_000.0, 100_000.0),
+        }
+    }
+
+    #[test]
+    fn radar_range_is_added_to_both_radii() {
+        let w = World::new(bounds(), paper_vehicle(), vec![threat("a", 50e3, 50e3)]).unwrap();
+        assert!((w.zones[0].lethal_radius - 6000.0).abs() < 1e-9);
+        assert!((w.zones[0].exposure_radius - 9000.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn validation_names_the_field() {
+        let mut t = threat("a", 50e3, 50e3);
+        t.r_min_m = 8000.0;
+        let err = World::new(bounds(), paper_vehicle(), vec![threat("ok", 1.0, 1.0), t]);
+        assert_eq!(
+            err.unwrap_err(),
+            PlanError::invalid("threats[1].r_min_m", "must not exceed r_max_m")
+        );
+        let mut v = paper_vehicle();
+        v.step_m = f64::NAN;
+        let err = World::new(bounds(), v, vec![]).unwrap_err();
+        assert!(
+            matches!(err, PlanError::InvalidInput { ref field, .. } if field == "vehicle.step_m")
+        );
+    }
+
+    #[test]
+    fn endpoints_are_checked_against_bounds_and_lethal_circles() {
+        let w = World::new(bounds(), paper_vehicle(), vec![threat("a", 50e3, 50e3)]).unwrap();
+        assert_eq!(
+            w.check_endpoint("start", &Point::new(-1.0, 5.0))
+                .unwrap_err()
+                .code(),
+            "out_of_bounds"
+        );
+        assert_eq!(
+            w.check_endpoint("goal", &Point::new(52e3, 50e3))
+                .unwrap_err()
+                .code(),
+            "goal_in_threat"
+        );
+        assert_eq!(
+            w.check_endpoint("start", &Point::new(55e3, 50e3))
+                .unwrap_err()
+                .code(),
+            "start_in_threat"
+        );
+        assert!(w.check_endpoint("start", &Point::new(57e3, 50e3)).is_ok());
+    }
+
+    #[test]
+    fn exposure_counts_overlapping_bands_once() {
+        let w = World::new(
+            bounds(),
+            paper_vehicle(),
+            vec![threat("a", 50e3, 50e3), threat("b", 52e3, 50e3)],
+        )
+        .unwrap();
+        // Along y = 50e3 + 8000 both exposure disks (radius 9000) overlap; the union spans
+        // from 50e3 - sqrt(9000²-8000²) to 52e3 + sqrt(9000²-8000²).
+        let half = (9000.0f64.powi(2) - 8000.0f64.powi(2)).sqrt();
+        let a = Point::new(0.0, 58e3);
+        let b = Point::new(100e3, 58e3);
+        assert!((w.exposure_length(&a, &b) - (2000.0 + 2.0 * half)).abs() < 1e-6);
+        assert!(w.segment_is_clear(&a, &b, 0.0));
+        assert!(!w.segment_is_clear(&Point::new(0.0, 50e3), &Point::new(100e3, 50e3), 0.0));
+    }
+}
