@@ -6,7 +6,7 @@
 use crate::geometry::{Point, direction, turn_between, unit, wrap_angle};
 use crate::planner::Problem;
 use crate::search::{Found, SearchFailure, astar};
-use crate::smoothing::{shortcut_flyable, tighten};
+use crate::smoothing::Smoother;
 use crate::tangent::TangentHeuristic;
 use crate::world::World;
 use std::f64::consts::TAU;
@@ -16,9 +16,9 @@ pub const SECTOR_DIVISIONS: i32 = 3;
 
 /// Heuristic inflation for shortest-route searches (`exposure_weight` 0). The lattice path
 /// zig-zags around the straight line the heuristic measures, so an exact heuristic would
-/// expand a wide band of ties; 2% makes the search follow the heuristic, and the raw path
-/// costs at most 2% over the lattice optimum before smoothing shortens it.
-pub const LENGTH_INFLATION: f64 = 1.02;
+/// expand a wide band of ties; 0.5% makes the search follow the heuristic while keeping it
+/// from preferring a way around the threats that is more than 0.5% longer than the best.
+pub const LENGTH_INFLATION: f64 = 1.005;
 
 /// Heuristic inflation when exposure is costed. The heuristic measures distance only, so it
 /// cannot see the exposure a route must still pay; without inflation the search would expand
@@ -170,8 +170,12 @@ pub fn plan_improved(
         |pose: &Pose| pose.at_goal,
         &problem.limits,
     )?;
-    let r_min = world.vehicle.min_turn_radius_m;
+    let smoother = Smoother {
+        world,
+        exposure_weight: problem.exposure_weight,
+        start_angle: problem.start_angle,
+        min_turn_radius: world.vehicle.min_turn_radius_m,
+    };
     let raw: Vec<Point> = path.iter().map(|pose| pose.position).collect();
-    let short = shortcut_flyable(world, &raw, problem.start_angle, r_min);
-    Ok((tighten(world, short, problem.start_angle, r_min), expanded))
+    Ok((smoother.tighten(smoother.shortcut_flyable(&raw)), expanded))
 }

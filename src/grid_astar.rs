@@ -5,7 +5,7 @@
 use crate::geometry::Point;
 use crate::planner::Problem;
 use crate::search::{Found, SearchFailure, astar};
-use crate::smoothing::shortcut_mask;
+use crate::smoothing::Smoother;
 use crate::world::World;
 
 /// A lattice node, or one of the two off-lattice endpoints.
@@ -104,7 +104,13 @@ pub fn plan_grid(world: &World, problem: &Problem) -> Result<(Vec<Point>, usize)
         &problem.limits,
     )?;
     let raw: Vec<Point> = path.into_iter().map(point_of).collect();
-    let keep = shortcut_mask(world, &raw);
+    let smoother = Smoother {
+        world,
+        exposure_weight: weight,
+        start_angle: problem.start_angle,
+        min_turn_radius: world.vehicle.min_turn_radius_m,
+    };
+    let keep = smoother.shortcut_mask(&raw);
     let route = raw
         .into_iter()
         .zip(keep)

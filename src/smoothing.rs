@@ -1,39 +1,250 @@
 //! Route post-processing: line-of-sight shortcuts over a searched path, a repair that restores
-//! flyability where a shortcut broke it, and a tightening pass that pulls each corner towards
-//! the line between its neighbours while the route stays lethal-free and flyable.
+//! flyability where a shortcut broke it, and a tightening pass that pulls and cuts corners
+//! while the route stays lethal-free and flyable and its cost (length plus exposure) falls.
 
-use crate::geometry::{Point, polyline_length};
+use crate::geometry::Point;
 use crate::route::{FlyabilityViolation, check_flyable, check_leg};
 use crate::world::World;
 
-/// Stops tightening once a full pass shortens the route by less than this, metres.
+/// Stops tightening once a full pass lowers the cost by less than this, metres.
 const TIGHTEN_TOLERANCE_M: f64 = 0.01;
 /// At most this many tightening passes.
 const TIGHTEN_PASSES: usize = 60;
+/// Corners turning less than this are not cut, radians (one degree).
+const MIN_CUT_TURN: f64 = 0.0175;
+/// Depths tried for a corner cut, as fractions of the shorter adjacent leg.
+const CUT_FRACTIONS: [f64; 4] = [0.25, 0.1, 0.04, 0.016];
+/// Corner cutting stops at this many waypoints.
+const MAX_WAYPOINTS: usize = 512;
 /// Bisection steps when looking for how far a corner can move.
 const BISECTION_STEPS: usize = 10;
 
-/// Greedy line-of-sight shortcut: from each kept waypoint, jump to the farthest later one
-/// still in clear sight. Returns the mask of kept waypoints.
-#[must_use]
-pub fn shortcut_mask(world: &World, path: &[Point]) -> Vec<bool> {
-    let n = path.len();
-    let mut keep = vec![false; n];
-    if n == 0 {
-        return keep;
+/// Post-processing of one route: the world, the cost of exposure and the flyability limits.
+pub struct Smoother<'w> {
+    /// The world the route must stay lethal-free in.
+    pub world: &'w World,
+    /// Extra cost per metre of exposure: no change may raise `length + weight · exposure`.
+    pub exposure_weight: f64,
+    /// Start heading (math angle), when given.
+    pub start_angle: Option<f64>,
+    /// Minimum turn radius, metres.
+    pub min_turn_radius: f64,
+}
+
+impl Smoother<'_> {
+    /// Cost of a lethal-free leg, `None` for a lethal one.
+    fn leg_cost(&self, a: &Point, b: &Point) -> Option<f64> {
+        self.world
+            .lethal_free_exposure(a, b, 0.0)
+            .map(|exposure| (b - a).norm() + self.exposure_weight * exposure)
     }
-    keep[0] = true;
-    keep[n - 1] = true;
-    let mut i = 0;
-    while i + 1 < n {
-        let mut j = i + 1;
-        while j + 1 < n && world.segment_is_clear(&path[i], &path[j + 1], 0.0) {
-            j += 1;
+
+    /// Cost of the legs from waypoint `first` to waypoint `last`, `None` if one is lethal.
+    fn span_cost(&self, points: &[Point], first: usize, last: usize) -> Option<f64> {
+        (first..last).try_fold(0.0, |total, k| {
+            self.leg_cost(&points[k], &points[k + 1]).map(|c| total + c)
+        })
+    }
+
+    /// Whether the legs around waypoint `i` (those whose corner turns depend on it) are
+    /// flyable.
+    fn flyable_around(&self, points: &[Point], i: usize) -> bool {
+        let first = i.saturating_sub(2);
+        let last = (i + 2).min(points.len() - 1);
+        (first..last)
+            .all(|leg| check_leg(points, self.start_angle, self.min_turn_radius, leg).is_ok())
+    }
+
+    /// Greedy line-of-sight shortcut: from each kept waypoint, jump to the farthest later one
+    /// in clear sight whose direct leg costs no more than the path it replaces. Returns the
+    /// mask of kept waypoints.
+    #[must_use]
+    pub fn shortcut_mask(&self, path: &[Point]) -> Vec<bool> {
+        let n = path.len();
+        let mut keep = vec![false; n];
+        if n == 0 {
+            return keep;
         }
-        keep[j] = true;
-        i = j;
+        // Cost of the path up to each waypoint; a leg that is lethal cannot be in a searched
+        // path, so treat it as free rather than fail.
+        let mut along = Vec::with_capacity(n);
+        along.push(0.0);
+        for w in path.windows(2) {
+            let before = along.last().copied().unwrap_or(0.0);
+            along.push(before + self.leg_cost(&w[0], &w[1]).unwrap_or(0.0));
+        }
+        keep[0] = true;
+        keep[n - 1] = true;
+        let mut i = 0;
+        while i + 1 < n {
+            let mut j = i + 1;
+            while j + 1 < n
+                && self
+                    .leg_cost(&path[i], &path[j + 1])
+                    .is_some_and(|c| c <= along[j + 1] - along[i] + 1e-9)
+            {
+                j += 1;
+            }
+            keep[j] = true;
+            i = j;
+        }
+        keep
     }
-    keep
+
+    /// Shortcuts a flyable `path` while keeping it flyable: where a shortcut leaves a leg
+    /// whose fillets do not fit, the original waypoints around that leg are restored.
+    /// Converges, at worst, back to `path` itself.
+    #[must_use]
+    pub fn shortcut_flyable(&self, path: &[Point]) -> Vec<Point> {
+        let mut keep = self.shortcut_mask(path);
+        loop {
+            let (points, origin) = kept(path, &keep);
+            let violation = match check_flyable(&points, self.start_angle, self.min_turn_radius) {
+                Ok(()) => return points,
+                Err(v) => v,
+            };
+            let at = match violation {
+                FlyabilityViolation::FilletsDoNotFit { leg, .. }
+                | FlyabilityViolation::Degenerate { leg } => leg,
+                FlyabilityViolation::Reversal { waypoint } => waypoint.saturating_sub(1),
+            };
+            // Restore the original waypoints between the kept neighbours of the bad leg,
+            // widening the window until something new is restored.
+            let mut reach = 1;
+            loop {
+                let lo = origin[at.saturating_sub(reach)];
+                let hi = origin[(at + 1 + reach).min(origin.len() - 1)];
+                if keep[lo..=hi].iter().any(|k| !k) {
+                    keep[lo..=hi].iter_mut().for_each(|k| *k = true);
+                    break;
+                }
+                if lo == 0 && hi == path.len() - 1 {
+                    return path.to_vec();
+                }
+                reach += 1;
+            }
+        }
+    }
+
+    /// Pulls corners towards the chord between their neighbours, drops those that end up on
+    /// it, and cuts corners to follow arcs closely, while every leg stays lethal-free and
+    /// flyable and the cost never rises. The input must be lethal-free and flyable; so is the
+    /// output.
+    #[must_use]
+    pub fn tighten(&self, mut points: Vec<Point>) -> Vec<Point> {
+        for _ in 0..TIGHTEN_PASSES {
+            let before = self.span_cost(&points, 0, points.len() - 1).unwrap_or(0.0);
+            let mut i = 1;
+            while i + 1 < points.len() {
+                if self.try_drop(&mut points, i) {
+                    continue;
+                }
+                self.pull(&mut points, i);
+                i += 1;
+            }
+            self.cut_corners(&mut points);
+            let after = self.span_cost(&points, 0, points.len() - 1).unwrap_or(0.0);
+            if before - after < TIGHTEN_TOLERANCE_M {
+                break;
+            }
+        }
+        points
+    }
+
+    /// Removes corner `i` when the chord of its neighbours is clear, flyable and no dearer.
+    fn try_drop(&self, points: &mut Vec<Point>, i: usize) -> bool {
+        let Some(chord) = self.leg_cost(&points[i - 1], &points[i + 1]) else {
+            return false;
+        };
+        let Some(legs) = self.span_cost(points, i - 1, i + 1) else {
+            return false;
+        };
+        if chord > legs {
+            return false;
+        }
+        let v = points.remove(i);
+        if self.flyable_around(points, i.min(points.len() - 1)) {
+            return true;
+        }
+        points.insert(i, v);
+        false
+    }
+
+    /// Moves corner `i` as far towards its neighbours' chord as stays clear and flyable,
+    /// backing off while that would raise the cost.
+    fn pull(&self, points: &mut [Point], i: usize) {
+        let (a, v, b) = (points[i - 1], points[i], points[i + 1]);
+        let Some(old_cost) = self.span_cost(points, i - 1, i + 1) else {
+            return;
+        };
+        let target = closest_on_segment(&a, &b, &v);
+        let (mut lo, mut hi) = (0.0, 1.0);
+        for _ in 0..BISECTION_STEPS {
+            let mid = 0.5 * (lo + hi);
+            points[i] = v + (target - v) * mid;
+            let ok = self.world.segment_is_clear(&a, &points[i], 0.0)
+                && self.world.segment_is_clear(&points[i], &b, 0.0)
+                && self.flyable_around(points, i);
+            if ok {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        let mut reach = lo;
+        for _ in 0..BISECTION_STEPS {
+            points[i] = v + (target - v) * reach;
+            if self
+                .span_cost(points, i - 1, i + 1)
+                .is_some_and(|c| c <= old_cost)
+            {
+                return;
+            }
+            reach *= 0.5;
+        }
+        points[i] = v;
+    }
+
+    /// Replaces each corner `v` by two points back along each leg, as deep as the cut is
+    /// clear, flyable and no dearer. Pulled tight afterwards, the corners of a detour then
+    /// multiply and close in on the circle's arc, as the exact shortest path does.
+    fn cut_corners(&self, points: &mut Vec<Point>) {
+        let mut i = 1;
+        while i + 1 < points.len() && points.len() < MAX_WAYPOINTS {
+            let (a, v, b) = (points[i - 1], points[i], points[i + 1]);
+            let (to_a, to_b) = (a - v, b - v);
+            let turn = std::f64::consts::PI - to_a.angle(&to_b);
+            let Some(old_cost) = self.span_cost(points, i - 1, i + 1) else {
+                i += 1;
+                continue;
+            };
+            if turn < MIN_CUT_TURN {
+                i += 1;
+                continue;
+            }
+            // The deepest cut that stays clear: a corner next to a grazed circle allows only
+            // a shallow one.
+            let shorter = to_a.norm().min(to_b.norm());
+            let mut cut = false;
+            for fraction in CUT_FRACTIONS {
+                let depth = fraction * shorter;
+                points[i] = v + to_a.normalize() * depth;
+                points.insert(i + 1, v + to_b.normalize() * depth);
+                if self
+                    .span_cost(points, i - 1, i + 2)
+                    .is_some_and(|c| c < old_cost)
+                    && self.flyable_around(points, i)
+                    && self.flyable_around(points, i + 1)
+                {
+                    cut = true;
+                    break;
+                }
+                points.remove(i + 1);
+                points[i] = v;
+            }
+            i += if cut { 2 } else { 1 };
+        }
+    }
 }
 
 fn kept(path: &[Point], keep: &[bool]) -> (Vec<Point>, Vec<usize>) {
@@ -43,100 +254,6 @@ fn kept(path: &[Point], keep: &[bool]) -> (Vec<Point>, Vec<usize>) {
         .filter(|(_, (_, k))| **k)
         .map(|(i, (p, _))| (*p, i))
         .unzip()
-}
-
-/// Shortcuts a flyable `path` while keeping it flyable: where a shortcut leaves a leg whose
-/// fillets do not fit, the original waypoints around that leg are restored. Converges, at
-/// worst, back to `path` itself.
-#[must_use]
-pub fn shortcut_flyable(
-    world: &World,
-    path: &[Point],
-    start_angle: Option<f64>,
-    min_turn_radius: f64,
-) -> Vec<Point> {
-    let mut keep = shortcut_mask(world, path);
-    loop {
-        let (points, origin) = kept(path, &keep);
-        let violation = match check_flyable(&points, start_angle, min_turn_radius) {
-            Ok(()) => return points,
-            Err(v) => v,
-        };
-        let at = match violation {
-            FlyabilityViolation::FilletsDoNotFit { leg, .. }
-            | FlyabilityViolation::Degenerate { leg } => leg,
-            FlyabilityViolation::Reversal { waypoint } => waypoint.saturating_sub(1),
-        };
-        // Restore the original waypoints between the kept neighbours of the bad leg, widening
-        // the window until something new is restored.
-        let mut reach = 1;
-        loop {
-            let lo = origin[at.saturating_sub(reach)];
-            let hi = origin[(at + 1 + reach).min(origin.len() - 1)];
-            if keep[lo..=hi].iter().any(|k| !k) {
-                keep[lo..=hi].iter_mut().for_each(|k| *k = true);
-                break;
-            }
-            if lo == 0 && hi == path.len() - 1 {
-                return path.to_vec();
-            }
-            reach += 1;
-        }
-    }
-}
-
-/// Whether the legs around waypoint `i` (those whose corner turns depend on it) are flyable.
-fn flyable_around(points: &[Point], start_angle: Option<f64>, r: f64, i: usize) -> bool {
-    let first = i.saturating_sub(2);
-    let last = (i + 2).min(points.len() - 1);
-    (first..last).all(|leg| check_leg(points, start_angle, r, leg).is_ok())
-}
-
-/// Pulls corners towards the chord between their neighbours, and drops those that end up on
-/// it, while every leg stays lethal-free and flyable. The input must be lethal-free and
-/// flyable; so is the output, and it is never longer.
-#[must_use]
-pub fn tighten(
-    world: &World,
-    mut points: Vec<Point>,
-    start_angle: Option<f64>,
-    min_turn_radius: f64,
-) -> Vec<Point> {
-    let r = min_turn_radius;
-    for _ in 0..TIGHTEN_PASSES {
-        let before = polyline_length(&points);
-        let mut i = 1;
-        while i + 1 < points.len() {
-            let (a, b) = (points[i - 1], points[i + 1]);
-            // The corner can be dropped outright when the chord is clear and stays flyable.
-            if world.segment_is_clear(&a, &b, 0.0) {
-                let mut without = points.clone();
-                without.remove(i);
-                if flyable_around(&without, start_angle, r, i.min(without.len() - 1)) {
-                    points = without;
-                    continue;
-                }
-            }
-            let v = points[i];
-            let target = closest_on_segment(&a, &b, &v);
-            let (mut lo, mut hi) = (0.0, 1.0);
-            for _ in 0..BISECTION_STEPS {
-                let mid = 0.5 * (lo + hi);
-                let candidate = v + (target - v) * mid;
-                points[i] = candidate;
-                let ok = world.segment_is_clear(&a, &candidate, 0.0)
-                    && world.segment_is_clear(&candidate, &b, 0.0)
-                    && flyable_around(&points, start_angle, r, i);
-                if ok { lo = mid } else { hi = mid }
-            }
-            points[i] = v + (target - v) * lo;
-            i += 1;
-        }
-        if before - polyline_length(&points) < TIGHTEN_TOLERANCE_M {
-            break;
-        }
-    }
-    points
 }
 
 fn closest_on_segment(a: &Point, b: &Point, p: &Point) -> Point {
@@ -152,6 +269,7 @@ fn closest_on_segment(a: &Point, b: &Point, p: &Point) -> Point {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::polyline_length;
     use crate::route::{Route, measure};
     use crate::world::tests::paper_vehicle;
     use crate::world::{Bounds, Threat};
@@ -184,7 +302,13 @@ mod tests {
         .map(|&(x, y)| Point::new(x, y))
         .collect();
         assert!(check_flyable(&route, None, 2000.0).is_ok());
-        let tight = tighten(&world, route.clone(), None, 2000.0);
+        let smoother = Smoother {
+            world: &world,
+            exposure_weight: 0.0,
+            start_angle: None,
+            min_turn_radius: 2000.0,
+        };
+        let tight = smoother.tighten(route.clone());
         assert!(polyline_length(&tight) < polyline_length(&route) - 1000.0);
         let metrics = measure(
             &world,

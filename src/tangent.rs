@@ -224,9 +224,10 @@ fn lethal_circles(world: &World) -> Vec<Circle> {
 /// let bounds = Bounds { min: Point::new(-10.0, -10.0), max: Point::new(10.0, 10.0) };
 /// let threat = Threat { id: "t".into(), center: Point::origin(), r_min_m: 1.0, r_max_m: 1.0 };
 /// let world = World::new(bounds, vehicle, vec![threat]).unwrap();
-/// // Straight through the centre is blocked: half the circle plus nothing else.
-/// let len = shortest_lethal_free_length(&world, &Point::new(-1.0, 0.0), &Point::new(1.0, 0.0));
-/// assert!((len.unwrap() - std::f64::consts::PI).abs() < 1e-9);
+/// // Straight through the centre is blocked: two tangents of length √3 and a 60° arc.
+/// let len = shortest_lethal_free_length(&world, &Point::new(-2.0, 0.0), &Point::new(2.0, 0.0));
+/// let expected = 2.0 * 3f64.sqrt() + std::f64::consts::PI / 3.0;
+/// assert!((len.unwrap() - expected).abs() < 1e-9);
 /// ```
 #[must_use]
 pub fn shortest_lethal_free_length(world: &World, a: &Point, b: &Point) -> Option<f64> {
