@@ -25,6 +25,10 @@ pub const LENGTH_INFLATION: f64 = 1.005;
 /// every pose cheaper than the exposure bill. Routes are then within 30% of the least cost.
 pub const EXPOSURE_INFLATION: f64 = 1.3;
 
+/// Narrowest closed-set heading bin, radians (5°). At fine steps the sector spacing φ/n is
+/// a fraction of a degree; binning that finely would keep hundreds of poses per cell.
+pub const MIN_HEADING_BIN: f64 = 0.0873;
+
 /// A search node: a pose on the heading lattice, or the goal reached by the analytic shot.
 #[derive(Debug, Clone)]
 struct Pose {
@@ -47,6 +51,9 @@ struct Lattice<'w> {
     /// Heading spacing φ/n of the sector's successors.
     dpsi: f64,
     heading_bins: i64,
+    /// Width of a closed-set heading bin, radians: at least [`MIN_HEADING_BIN`].
+    bin_width: f64,
+    bins_per_turn: i64,
     exposure_weight: f64,
 }
 
@@ -66,7 +73,7 @@ impl Lattice<'_> {
         }
         #[allow(clippy::cast_possible_truncation)]
         let bin = pose.angle.map_or(-1, |a| {
-            ((wrap_angle(a) / self.dpsi).round() as i64).rem_euclid(self.heading_bins)
+            ((wrap_angle(a) / self.bin_width).round() as i64).rem_euclid(self.bins_per_turn)
         });
         #[allow(clippy::cast_possible_truncation)]
         let cell = |v: f64| (v / self.step).floor() as i64;
@@ -140,6 +147,8 @@ pub fn plan_improved(
         phi,
         dpsi,
         heading_bins: (TAU / dpsi).round() as i64,
+        bin_width: dpsi.max(MIN_HEADING_BIN),
+        bins_per_turn: (TAU / dpsi.max(MIN_HEADING_BIN)).round() as i64,
         exposure_weight: problem.exposure_weight,
     };
     let inflation = if problem.exposure_weight > 0.0 {

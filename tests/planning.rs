@@ -259,9 +259,8 @@ proptest! {
             exposure_weight: 0.0,
             limits: SearchLimits::default(),
         };
-        let (world, _) = match request.validate() {
-            Ok(v) => v,
-            Err(_) => return Ok(()),
+        let Ok((world, _)) = request.validate() else {
+            return Ok(());
         };
         // Keep the endpoints a step clear of every lethal circle.
         let near = |p: &Point| world.zones.iter().any(|z| (p - z.center).norm() < z.lethal_radius + 1000.0);
