@@ -6,6 +6,7 @@ use criterion::{BenchmarkId, Criterion};
 use pathfinding::prelude::astar;
 use std::hint::black_box;
 use std::path::Path;
+use uav_planner::grid_astar::NEIGHBOURS;
 use uav_planner::{PlanRequest, Point, Threat, World, plan};
 
 fn scenario(n: u32, step: f64) -> PlanRequest {
@@ -79,16 +80,7 @@ fn peer(world: &World, request: &PlanRequest) -> Option<u64> {
         &cell(&request.start),
         |&(i, j)| {
             let mut out = Vec::with_capacity(8);
-            for (di, dj) in [
-                (1, 0),
-                (1, 1),
-                (0, 1),
-                (-1, 1),
-                (-1, 0),
-                (-1, -1),
-                (0, -1),
-                (1, -1),
-            ] {
+            for (di, dj) in NEIGHBOURS {
                 let n = (i + di, j + dj);
                 if (0..=nx).contains(&n.0) && (0..=ny).contains(&n.1) && free(n) {
                     out.push((

@@ -3,7 +3,9 @@
 //! closes on the goal, the tangent-graph heuristic steers around known threats, and the raw
 //! path is shortcut and tightened into a short flyable route.
 
-use crate::geometry::{Point, direction, turn_between, unit, wrap_angle};
+use crate::geometry::{
+    Point, direction, polyline_length, turn_then_straight_length, unit, wrap_angle,
+};
 use crate::planner::Problem;
 use crate::search::{Found, SearchFailure, astar};
 use crate::smoothing::Smoother;
@@ -14,11 +16,17 @@ use std::f64::consts::TAU;
 /// Successors on each side of the current heading (`n` in the paper): `2n + 1` per node.
 pub const SECTOR_DIVISIONS: i32 = 3;
 
-/// Heuristic inflation for shortest-route searches (`exposure_weight` 0). The lattice path
-/// zig-zags around the straight line the heuristic measures, so an exact heuristic would
-/// expand a wide band of ties; 0.5% makes the search follow the heuristic while keeping it
-/// from preferring a way around the threats that is more than 0.5% longer than the best.
+/// Heuristic inflation of the first, fast shortest-route search (`exposure_weight` 0).
+pub const FAST_LENGTH_INFLATION: f64 = 1.2;
+
+/// Heuristic inflation of the careful shortest-route search. The lattice path zig-zags around
+/// the straight line the heuristic measures, so an exact heuristic would expand a wide band
+/// of ties; 0.5% makes the search follow the heuristic while keeping it from preferring a way
+/// around the threats that is more than 0.5% longer than the best.
 pub const LENGTH_INFLATION: f64 = 1.005;
+
+/// A fast route longer than the exact shortest by more than this fraction is searched again.
+pub const RETRY_ABOVE_EXACT: f64 = 0.001;
 
 /// Heuristic inflation when exposure is costed. The heuristic measures distance only, so it
 /// cannot see the exposure a route must still pay; without inflation the search would expand
@@ -36,6 +44,22 @@ struct Pose {
     /// Math angle of the last step; `None` at a start with a free heading.
     angle: Option<f64>,
     at_goal: bool,
+    /// For the goal: the turning steps the analytic shot took before its straight leg.
+    via: Vec<Point>,
+    /// Whether the straight line to the goal is lethal-free from here.
+    sees_goal: bool,
+}
+
+impl Pose {
+    fn on_lattice(world: &World, goal: &Point, position: Point, angle: Option<f64>) -> Self {
+        Pose {
+            position,
+            angle,
+            at_goal: false,
+            via: Vec::new(),
+            sees_goal: world.segment_is_clear(&position, goal, 0.0),
+        }
+    }
 }
 
 /// Closed-set key: position cell and heading bin.
@@ -80,24 +104,53 @@ impl Lattice<'_> {
         (cell(pose.position.x), cell(pose.position.y), bin)
     }
 
+    /// The analytic shot: turn towards the goal at the full rate, one lattice step at a time,
+    /// until the goal is within one step's turn, then fly straight to it; `None` if a leg is
+    /// lethal or leaves the bounds, or the goal lies inside the turning circle.
+    fn analytic_shot(&self, pose: &Pose) -> Option<(Pose, f64)> {
+        let r_min = self.world.vehicle.min_turn_radius_m;
+        let (mut p, mut angle) = (pose.position, pose.angle);
+        let mut via = Vec::new();
+        let mut cost = 0.0;
+        // Half a turn at the full rate aligns with any target outside the turning circle.
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+        let max_turning_steps = (std::f64::consts::PI / self.phi).ceil() as usize + 1;
+        for _ in 0..=max_turning_steps {
+            let to_goal = direction(&p, &self.goal);
+            let turn = angle.map_or(0.0, |a| wrap_angle(to_goal - a));
+            if turn.abs() <= self.phi + 1e-12 {
+                if r_min * (turn.abs() / 2.0).tan() > (self.goal - p).norm() {
+                    return None;
+                }
+                cost += self.leg_cost(&p, &self.goal)?;
+                let goal = Pose {
+                    position: self.goal,
+                    angle: Some(to_goal),
+                    at_goal: true,
+                    via,
+                    sees_goal: true,
+                };
+                return Some((goal, cost));
+            }
+            let next_angle = angle.map_or(to_goal, |a| a + self.phi * turn.signum());
+            let next = p + unit(next_angle) * self.step;
+            if !self.world.bounds.contains(&next) {
+                return None;
+            }
+            cost += self.leg_cost(&p, &next)?;
+            via.push(next);
+            p = next;
+            angle = Some(next_angle);
+        }
+        None
+    }
+
     fn successors(&self, pose: &Pose) -> Vec<(Pose, f64)> {
         let mut out = Vec::with_capacity(2 * SECTOR_DIVISIONS as usize + 2);
         let p = pose.position;
-        // Analytic shot: straight to the goal when that turn fits in one step.
-        let to_goal = direction(&p, &self.goal);
-        let turn = pose.angle.map_or(0.0, |a| turn_between(a, to_goal));
-        let distance = (self.goal - p).norm();
-        let r_min = self.world.vehicle.min_turn_radius_m;
-        if turn <= self.phi + 1e-12
-            && r_min * (turn / 2.0).tan() <= distance
-            && let Some(cost) = self.leg_cost(&p, &self.goal)
-        {
-            let shot = Pose {
-                position: self.goal,
-                angle: Some(to_goal),
-                at_goal: true,
-            };
-            out.push((shot, cost));
+        // The shot mostly fails while a threat hides the goal; only try it once one does not.
+        if pose.sees_goal {
+            out.extend(self.analytic_shot(pose));
         }
         // The forward sector, or every lattice heading at a start with a free heading.
         let (first, count) = match pose.angle {
@@ -116,11 +169,7 @@ impl Lattice<'_> {
                 continue;
             }
             if let Some(cost) = self.leg_cost(&p, &next) {
-                let pose = Pose {
-                    position: next,
-                    angle: Some(angle),
-                    at_goal: false,
-                };
+                let pose = Pose::on_lattice(self.world, &self.goal, next, Some(angle));
                 out.push((pose, cost));
             }
         }
@@ -131,14 +180,52 @@ impl Lattice<'_> {
 /// Runs the improved A* and post-processes its path. Returns the route's waypoints and the
 /// number of nodes expanded.
 ///
+/// A shortest-route request is first searched with a strongly inflated heuristic, which is
+/// fast; if its smoothed route is more than [`RETRY_ABOVE_EXACT`] longer than the exact
+/// shortest length (known from the tangent graph in small worlds), the search runs again with
+/// the mild [`LENGTH_INFLATION`] and the shorter route is kept.
+///
 /// # Errors
 /// The search's failure (exhausted or over budget).
 pub fn plan_improved(
     world: &World,
     problem: &Problem,
 ) -> Result<(Vec<Point>, usize), SearchFailure> {
+    let tangent = TangentHeuristic::new(world, &problem.start, &problem.goal);
+    if problem.exposure_weight > 0.0 {
+        return search_and_smooth(world, problem, tangent.as_ref(), EXPOSURE_INFLATION);
+    }
+    let (fast, fast_expanded) =
+        search_and_smooth(world, problem, tangent.as_ref(), FAST_LENGTH_INFLATION)?;
+    let exact = tangent
+        .as_ref()
+        .and_then(TangentHeuristic::shortest_from_start);
+    let fast_length = polyline_length(&fast);
+    if exact.is_none_or(|e| fast_length <= e * (1.0 + RETRY_ABOVE_EXACT)) {
+        return Ok((fast, fast_expanded));
+    }
+    let (careful, careful_expanded) =
+        search_and_smooth(world, problem, tangent.as_ref(), LENGTH_INFLATION)?;
+    let expanded = fast_expanded + careful_expanded;
+    Ok(if polyline_length(&careful) < fast_length {
+        (careful, expanded)
+    } else {
+        (fast, expanded)
+    })
+}
+
+/// One search with the heuristic inflated by `inflation`, then smoothing.
+fn search_and_smooth(
+    world: &World,
+    problem: &Problem,
+    tangent: Option<&TangentHeuristic>,
+    inflation: f64,
+) -> Result<(Vec<Point>, usize), SearchFailure> {
     let phi = world.vehicle.max_turn_per_step();
     let dpsi = phi / f64::from(SECTOR_DIVISIONS);
+    // Closed-set heading bins never wider than one step's turn, or turning poses would merge
+    // with straight ones and the search could not hold a gentle turn.
+    let bin_width = dpsi.max(MIN_HEADING_BIN.min(phi));
     #[allow(clippy::cast_possible_truncation)]
     let lattice = Lattice {
         world,
@@ -147,30 +234,29 @@ pub fn plan_improved(
         phi,
         dpsi,
         heading_bins: (TAU / dpsi).round() as i64,
-        bin_width: dpsi.max(MIN_HEADING_BIN),
-        bins_per_turn: (TAU / dpsi.max(MIN_HEADING_BIN)).round() as i64,
+        bin_width,
+        bins_per_turn: (TAU / bin_width).round() as i64,
         exposure_weight: problem.exposure_weight,
     };
-    let inflation = if problem.exposure_weight > 0.0 {
-        EXPOSURE_INFLATION
-    } else {
-        LENGTH_INFLATION
-    };
-    let tangent = TangentHeuristic::new(world, &problem.goal);
+    let r_min = world.vehicle.min_turn_radius_m;
     let heuristic = |pose: &Pose| {
         if pose.at_goal {
-            0.0
-        } else if let Some(t) = &tangent {
-            inflation * t.estimate(world, &pose.position)
-        } else {
-            inflation * (problem.goal - pose.position).norm()
+            return 0.0;
         }
+        let p = &pose.position;
+        let around = match tangent {
+            Some(t) if !pose.sees_goal => t.estimate_hidden(p),
+            _ => (problem.goal - p).norm(),
+        };
+        // Heading-aware bound: the next corner may already turn by φ, then the turn rate holds.
+        let turning = pose.angle.map_or(0.0, |a| {
+            let off = wrap_angle(direction(p, &problem.goal) - a);
+            let relaxed = a + off.signum() * off.abs().min(phi);
+            turn_then_straight_length(p, relaxed, &problem.goal, r_min)
+        });
+        inflation * around.max(turning)
     };
-    let start = Pose {
-        position: problem.start,
-        angle: problem.start_angle,
-        at_goal: false,
-    };
+    let start = Pose::on_lattice(world, &problem.goal, problem.start, problem.start_angle);
     let Found { path, expanded, .. } = astar(
         start,
         |pose| lattice.key(pose),
@@ -183,8 +269,12 @@ pub fn plan_improved(
         world,
         exposure_weight: problem.exposure_weight,
         start_angle: problem.start_angle,
-        min_turn_radius: world.vehicle.min_turn_radius_m,
+        min_turn_radius: r_min,
     };
-    let raw: Vec<Point> = path.iter().map(|pose| pose.position).collect();
+    let raw: Vec<Point> = path
+        .iter()
+        .flat_map(|pose| pose.via.iter().chain(std::iter::once(&pose.position)))
+        .copied()
+        .collect();
     Ok((smoother.tighten(smoother.shortcut_flyable(&raw)), expanded))
 }

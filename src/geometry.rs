@@ -93,6 +93,31 @@ pub fn segment_disk_interval(a: &Point, b: &Point, c: &Point, r: f64) -> Option<
     (t0 < t1).then_some((t0, t1))
 }
 
+/// Length of the shortest path from the pose (`p`, heading `angle`) to the point `target`
+/// (any final heading) whose curvature never exceeds `1 / radius`: an arc turning towards
+/// the target, then the tangent line. Targets inside the turning circle get the straight
+/// distance, which is shorter than any such path, so the result never overestimates.
+#[must_use]
+pub fn turn_then_straight_length(p: &Point, angle: f64, target: &Point, radius: f64) -> f64 {
+    let d = target - p;
+    let (cos, sin) = (angle.cos(), angle.sin());
+    // The target in the pose's frame, mirrored so that it lies to the left.
+    let x = cos * d.x + sin * d.y;
+    let y = (cos * d.y - sin * d.x).abs();
+    // Measured from the centre of the left turning circle, (0, radius).
+    let (dx, dy) = (x, y - radius);
+    let centre_distance = dx.hypot(dy);
+    if centre_distance <= radius {
+        return x.hypot(y);
+    }
+    let tangent = (centre_distance * centre_distance - radius * radius).sqrt();
+    let leave_at = dy.atan2(dx) - (radius / centre_distance).acos();
+    let arc = (leave_at + std::f64::consts::FRAC_PI_2).rem_euclid(TAU);
+    // Straight ahead rounds to just below a full turn.
+    let arc = if arc > TAU - 1e-9 { 0.0 } else { arc };
+    radius * arc + tangent
+}
+
 /// Total length of a polyline.
 #[must_use]
 pub fn polyline_length(points: &[Point]) -> f64 {
@@ -114,6 +139,24 @@ mod tests {
         assert!((north.y - 1.0).abs() < 1e-12);
         let east = unit(heading_deg_to_angle(90.0));
         assert!((east.x - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn turning_towards_a_point_costs_an_arc_and_a_tangent() {
+        let origin = Point::origin();
+        // Straight ahead: the distance itself.
+        let ahead = turn_then_straight_length(&origin, 0.0, &Point::new(10.0, 0.0), 1.0);
+        assert!((ahead - 10.0).abs() < 1e-9);
+        // Behind, on the axis, far away: half a turn then back past the start.
+        let behind = turn_then_straight_length(&origin, 0.0, &Point::new(-100.0, 0.0), 1.0);
+        assert!(behind > 100.0 && behind < 100.0 + std::f64::consts::PI + 1.0);
+        // A quarter turn onto a target level with the circle's top.
+        let side = turn_then_straight_length(&origin, 0.0, &Point::new(1.0, 5.0), 1.0);
+        let expected = std::f64::consts::FRAC_PI_2 + 4.0;
+        assert!((side - expected).abs() < 1e-9, "{side} vs {expected}");
+        // Mirror symmetry.
+        let right = turn_then_straight_length(&origin, 0.0, &Point::new(1.0, -5.0), 1.0);
+        assert!((side - right).abs() < 1e-9);
     }
 
     #[test]

@@ -16,7 +16,8 @@ enum GridNode {
     Goal,
 }
 
-const NEIGHBOURS: [(i64, i64); 8] = [
+/// The eight lattice moves.
+pub const NEIGHBOURS: [(i64, i64); 8] = [
     (1, 0),
     (1, 1),
     (0, 1),

@@ -7,7 +7,7 @@ use crate::route::{FlyabilityViolation, check_flyable, check_leg};
 use crate::world::World;
 
 /// Stops tightening once a full pass lowers the cost by less than this, metres.
-const TIGHTEN_TOLERANCE_M: f64 = 0.01;
+const TIGHTEN_TOLERANCE_M: f64 = 0.1;
 /// At most this many tightening passes.
 const TIGHTEN_PASSES: usize = 60;
 /// Corners turning less than this are not cut, radians (one degree).
@@ -17,7 +17,7 @@ const CUT_FRACTIONS: [f64; 4] = [0.25, 0.1, 0.04, 0.016];
 /// Corner cutting stops at this many waypoints.
 const MAX_WAYPOINTS: usize = 512;
 /// Bisection steps when looking for how far a corner can move.
-const BISECTION_STEPS: usize = 10;
+const BISECTION_STEPS: usize = 8;
 
 /// Post-processing of one route: the world, the cost of exposure and the flyability limits.
 pub struct Smoother<'w> {
@@ -178,17 +178,23 @@ impl Smoother<'_> {
             return;
         };
         let target = closest_on_segment(&a, &b, &v);
-        let (mut lo, mut hi) = (0.0, 1.0);
-        for _ in 0..BISECTION_STEPS {
-            let mid = 0.5 * (lo + hi);
-            points[i] = v + (target - v) * mid;
-            let ok = self.world.segment_is_clear(&a, &points[i], 0.0)
+        let feasible = |points: &mut [Point], fraction: f64| {
+            points[i] = v + (target - v) * fraction;
+            self.world.segment_is_clear(&a, &points[i], 0.0)
                 && self.world.segment_is_clear(&points[i], &b, 0.0)
-                && self.flyable_around(points, i);
-            if ok {
-                lo = mid;
-            } else {
-                hi = mid;
+                && self.flyable_around(points, i)
+        };
+        let (mut lo, mut hi) = (0.0, 1.0);
+        if feasible(points, 1.0) {
+            lo = 1.0;
+        } else {
+            for _ in 0..BISECTION_STEPS {
+                let mid = 0.5 * (lo + hi);
+                if feasible(points, mid) {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
             }
         }
         let mut reach = lo;

@@ -260,18 +260,28 @@ pub struct TangentHeuristic {
     goal: Point,
     circles: Vec<Circle>,
     nodes: Vec<HeuristicNode>,
+    shortest_from_start: Option<f64>,
 }
 
 impl TangentHeuristic {
-    /// Builds the heuristic towards `goal`, or `None` when the world has too many threats.
+    /// The exact shortest lethal-free length from the start (turn limits ignored), when the
+    /// circles do not separate start and goal.
     #[must_use]
-    pub fn new(world: &World, goal: &Point) -> Option<Self> {
+    pub fn shortest_from_start(&self) -> Option<f64> {
+        self.shortest_from_start
+    }
+
+    /// Builds the heuristic towards `goal` (also solving exactly from `start`), or `None`
+    /// when the world has too many threats.
+    #[must_use]
+    pub fn new(world: &World, start: &Point, goal: &Point) -> Option<Self> {
         if world.zones.len() > MAX_HEURISTIC_THREATS || world.zones.is_empty() {
             return None;
         }
         let circles = lethal_circles(world);
-        let g = build(&circles, &[*goal]);
+        let g = build(&circles, &[*goal, *start]);
         let dist = g.dijkstra(0);
+        let shortest_from_start = Some(dist[1]).filter(|d| d.is_finite());
         let nodes = g
             .nodes
             .iter()
@@ -290,16 +300,14 @@ impl TangentHeuristic {
             goal: *goal,
             circles,
             nodes,
+            shortest_from_start,
         })
     }
 
-    /// The estimate from `p`.
+    /// The estimate from `p`, known not to see the goal.
     #[must_use]
-    pub fn estimate(&self, world: &World, p: &Point) -> f64 {
+    pub fn estimate_hidden(&self, p: &Point) -> f64 {
         let direct = (self.goal - p).norm();
-        if world.segment_is_clear(p, &self.goal, 0.0) {
-            return direct;
-        }
         // Per circle, once: the direction of `p`, the half-angle it sees, the tangent length.
         let mut views = [(0.0, 0.0, 0.0); MAX_HEURISTIC_THREATS];
         for (view, c) in views.iter_mut().zip(&self.circles) {
