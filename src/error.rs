@@ -21,6 +21,32 @@ impl std::fmt::Display for Budget {
     }
 }
 
+/// How a potential-field flight failed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ApfFailure {
+    /// It stalled or oscillated far from the goal.
+    LocalMinimum,
+    /// It hovered near a goal it could not settle on (GNRON).
+    GoalUnreachable,
+    /// Its next step would have entered a lethal circle.
+    LethalEntry,
+    /// Its next step would have left the bounds.
+    LeftBounds,
+}
+
+impl ApfFailure {
+    /// The stable machine-readable code.
+    #[must_use]
+    pub fn code(self) -> &'static str {
+        match self {
+            ApfFailure::LocalMinimum => "local_minimum",
+            ApfFailure::GoalUnreachable => "goal_unreachable",
+            ApfFailure::LethalEntry => "lethal_entry",
+            ApfFailure::LeftBounds => "left_bounds",
+        }
+    }
+}
+
 /// Why a plan could not be produced.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum PlanError {
@@ -72,6 +98,14 @@ pub enum PlanError {
         /// Wall time spent, milliseconds.
         elapsed_ms: f64,
     },
+    /// A pure potential-field run failed; what it flew is returned, never as a route.
+    #[error("potential field failed: {} after {} points", failure.code(), partial_route.len())]
+    Apf {
+        /// How it failed.
+        failure: ApfFailure,
+        /// The trajectory flown up to the failure.
+        partial_route: Vec<crate::geometry::Point>,
+    },
 }
 
 impl PlanError {
@@ -85,6 +119,7 @@ impl PlanError {
             PlanError::GoalInThreat { .. } => "goal_in_threat",
             PlanError::NoRoute { .. } => "no_route",
             PlanError::SearchBudgetExceeded { .. } => "search_budget_exceeded",
+            PlanError::Apf { failure, .. } => failure.code(),
         }
     }
 

@@ -5,16 +5,20 @@
 //! and the exact tangent-graph oracle ([`tangent`]). Nothing here knows about HTTP.
 #![deny(missing_docs)]
 
+pub mod apf;
 pub mod astar;
 pub mod connectivity;
 pub mod error;
 pub mod geometry;
 pub mod grid_astar;
+pub mod hybrid;
 pub mod index;
+pub mod mission;
 pub mod planner;
 pub mod route;
 pub mod search;
 pub mod smoothing;
+pub mod svg;
 pub mod tangent;
 pub mod world;
 

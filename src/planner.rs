@@ -1,6 +1,7 @@
 //! The static planning entry point: validates a plan request, refuses hopeless ones early,
 //! runs the chosen algorithm, and checks and measures the route before returning it.
 
+use crate::apf::{ApfParams, Field, Flight, FlightEnd};
 use crate::astar::plan_improved;
 use crate::connectivity::may_reach;
 use crate::error::{Budget, PlanError};
@@ -21,6 +22,8 @@ pub enum Algorithm {
     Astar,
     /// Classic 8-neighbour grid A*, for comparison.
     GridAstar,
+    /// Pure artificial potential field from start to goal, for comparison.
+    Apf,
 }
 
 impl Algorithm {
@@ -30,6 +33,7 @@ impl Algorithm {
         match self {
             Algorithm::Astar => "astar",
             Algorithm::GridAstar => "grid_astar",
+            Algorithm::Apf => "apf",
         }
     }
 }
@@ -67,6 +71,9 @@ pub struct PlanRequest {
     /// Search bounds.
     #[serde(default)]
     pub limits: SearchLimits,
+    /// Potential-field gains (pure APF runs and replanning detours).
+    #[serde(default)]
+    pub apf: ApfParams,
 }
 
 /// A validated planning problem in internal units (math angles in radians).
@@ -153,24 +160,107 @@ impl PlanRequest {
 pub fn plan(request: &PlanRequest) -> Result<Plan, PlanError> {
     let began = Instant::now();
     let (world, problem) = request.validate()?;
-    plan_in(&world, &problem, request.algorithm, began)
+    if request.algorithm == Algorithm::Apf {
+        return plan_apf(&world, &problem, &request.apf, began);
+    }
+    plan_in(
+        &world,
+        &problem,
+        SearchAlgorithm::from(request.algorithm),
+        began,
+    )
 }
 
-/// Plans in an already validated world; `began` is when the caller's clock started.
+/// The search-based planners.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SearchAlgorithm {
+    /// The improved A*.
+    Astar,
+    /// The grid baseline.
+    GridAstar,
+}
+
+impl From<Algorithm> for SearchAlgorithm {
+    /// `apf` is not a search; it maps to the improved A* that replaces it in the hybrid.
+    fn from(algorithm: Algorithm) -> Self {
+        match algorithm {
+            Algorithm::GridAstar => SearchAlgorithm::GridAstar,
+            Algorithm::Astar | Algorithm::Apf => SearchAlgorithm::Astar,
+        }
+    }
+}
+
+impl From<SearchAlgorithm> for Algorithm {
+    fn from(algorithm: SearchAlgorithm) -> Self {
+        match algorithm {
+            SearchAlgorithm::Astar => Algorithm::Astar,
+            SearchAlgorithm::GridAstar => Algorithm::GridAstar,
+        }
+    }
+}
+
+/// Flies the pure potential field from start to goal over the known threats.
+///
+/// # Errors
+/// [`PlanError::Apf`] with the trajectory flown when the field fails.
+pub fn plan_apf(
+    world: &World,
+    problem: &Problem,
+    params: &ApfParams,
+    began: Instant,
+) -> Result<Plan, PlanError> {
+    let field = Field {
+        zones: world.zones.clone(),
+        goal: problem.goal,
+        params: *params,
+        goal_relief: false,
+    };
+    let mut flight = Flight::new(
+        problem.start,
+        problem.start_angle,
+        world.vehicle.step_m,
+        world.vehicle.max_turn_per_step(),
+        world.vehicle.min_turn_radius_m,
+        world.bounds,
+        &problem.goal,
+    );
+    match flight.run(&field) {
+        FlightEnd::Arrived => {
+            let steps = flight.trajectory.len() - 1;
+            let route = Route {
+                waypoints: flight.trajectory,
+            };
+            let planning_ms = began.elapsed().as_secs_f64() * 1000.0;
+            let metrics = measure(world, &route, problem.start_angle, steps, planning_ms);
+            Ok(Plan {
+                algorithm: Algorithm::Apf,
+                route,
+                metrics,
+            })
+        }
+        FlightEnd::Failed(failure) => Err(PlanError::Apf {
+            failure,
+            partial_route: flight.trajectory,
+        }),
+    }
+}
+
+/// Plans with a search algorithm in an already validated world; `began` is when the caller's
+/// clock started.
 ///
 /// # Errors
 /// As [`plan`], less validation.
 pub fn plan_in(
     world: &World,
     problem: &Problem,
-    algorithm: Algorithm,
+    algorithm: SearchAlgorithm,
     began: Instant,
 ) -> Result<Plan, PlanError> {
     let search = |limits: SearchLimits| {
         let problem = Problem { limits, ..*problem };
         match algorithm {
-            Algorithm::Astar => plan_improved(world, &problem),
-            Algorithm::GridAstar => plan_grid(world, &problem),
+            SearchAlgorithm::Astar => plan_improved(world, &problem),
+            SearchAlgorithm::GridAstar => plan_grid(world, &problem),
         }
     };
     // Easy problems finish within a short first search; only a search that runs long pays
@@ -222,7 +312,7 @@ pub fn plan_in(
         return Err(PlanError::NoRoute {
             reason: format!(
                 "the {} route is not flyable by this vehicle: {violation:?}",
-                algorithm.name()
+                Algorithm::from(algorithm).name()
             ),
         });
     }
@@ -230,7 +320,7 @@ pub fn plan_in(
     let planning_ms = began.elapsed().as_secs_f64() * 1000.0;
     let metrics = measure(world, &route, problem.start_angle, expanded, planning_ms);
     Ok(Plan {
-        algorithm,
+        algorithm: algorithm.into(),
         route,
         metrics,
     })

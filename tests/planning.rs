@@ -2,6 +2,7 @@
 //! exact tangent-graph oracle, and properties over random worlds.
 
 use proptest::prelude::*;
+use uav_planner::apf::ApfParams;
 use uav_planner::geometry::heading_deg_to_angle;
 use uav_planner::{
     Algorithm, Bounds, Plan, PlanError, PlanRequest, Point, SearchLimits, Threat, Vehicle,
@@ -210,6 +211,7 @@ proptest! {
             algorithm: if grid { Algorithm::GridAstar } else { Algorithm::Astar },
             exposure_weight: weight,
             limits: SearchLimits { max_expansions: 200_000, timeout_ms: 2_000 },
+            apf: ApfParams::default(),
         };
         match plan(&request) {
             Ok(result) => assert_valid_route(&request, &result),
@@ -258,6 +260,7 @@ proptest! {
             algorithm: Algorithm::Astar,
             exposure_weight: 0.0,
             limits: SearchLimits::default(),
+            apf: ApfParams::default(),
         };
         let Ok((world, _)) = request.validate() else {
             return Ok(());

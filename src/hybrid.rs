@@ -1,0 +1,289 @@
+//! The paper's hybrid: keep the static route, and when the radar senses a new threat that
+//! touches the rest of it, steer from the aircraft's pose A to a rejoin point B past the
+//! threat with a goal-relieved potential field, splice that detour in, and fall back to the
+//! improved A* where the field fails or its detour cannot be flown.
+
+use crate::apf::{ApfParams, Field, Flight, FlightEnd};
+use crate::error::PlanError;
+use crate::geometry::{Point, direction, segment_point_distance};
+use crate::planner::{Problem, SearchAlgorithm, plan_in};
+use crate::route::check_flyable;
+use crate::search::SearchLimits;
+use crate::world::{Threat, World};
+use serde::{Deserialize, Serialize};
+use std::time::Instant;
+
+/// The aircraft's state when it asks for a replan.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pose {
+    /// Position, metres.
+    pub position: Point,
+    /// Heading as a math angle (radians), when known.
+    pub heading: Option<f64>,
+}
+
+/// How a detour was made.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DetourMethod {
+    /// The potential field from A to B.
+    Apf,
+    /// The improved A* from A to B, after the field failed or was not flyable.
+    Astar,
+    /// The improved A* from A to the goal, when no detour to B could be spliced flyably.
+    AstarToGoal,
+}
+
+/// A detour spliced into a route.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Detour {
+    /// Point A: where the detour leaves the old route (the pose).
+    pub entry: Point,
+    /// Point B: where it rejoins the old route (the goal for `astar_to_goal`).
+    pub exit: Point,
+    /// The detour's waypoints from A to B.
+    pub waypoints: Vec<Point>,
+    /// How it was made.
+    pub method: DetourMethod,
+    /// The new threats that caused it.
+    pub threat_ids: Vec<String>,
+}
+
+/// The outcome of a replan.
+#[derive(Debug, Clone)]
+pub struct Replan {
+    /// The world with the new threats added.
+    pub world: World,
+    /// The whole remaining route, from the pose to the goal.
+    pub route: Vec<Point>,
+    /// The detour, when the route changed.
+    pub detour: Option<Detour>,
+    /// Ids of the detected threats that were new (not known with the same geometry).
+    pub new_threat_ids: Vec<String>,
+    /// Search nodes expanded by a fallback, if any.
+    pub expanded_nodes: usize,
+}
+
+/// Everything a replan needs besides the route and the detections.
+#[derive(Debug, Clone, Copy)]
+pub struct ReplanSettings {
+    /// Field gains for the detour.
+    pub apf: ApfParams,
+    /// Exposure weight for a fallback search.
+    pub exposure_weight: f64,
+    /// Bounds of a fallback search.
+    pub limits: SearchLimits,
+}
+
+/// The remaining route from `position`: the position, then every waypoint after the leg
+/// closest to it.
+#[must_use]
+pub fn remaining_route(route: &[Point], position: &Point) -> Vec<Point> {
+    let leg = route
+        .windows(2)
+        .enumerate()
+        .min_by(|(_, a), (_, b)| {
+            segment_point_distance(&a[0], &a[1], position)
+                .total_cmp(&segment_point_distance(&b[0], &b[1], position))
+        })
+        .map_or(0, |(i, _)| i);
+    let mut rest = vec![*position];
+    rest.extend(route.iter().skip(leg + 1).filter(|p| *p != position));
+    rest
+}
+
+/// Replans `route` (from the pose onward) for `detected` threats.
+///
+/// # Errors
+/// Validation of the new threats, or the fallback search's failure when neither the field
+/// nor the search can get around them.
+pub fn replan(
+    known: &World,
+    route: &[Point],
+    pose: &Pose,
+    detected: &[Threat],
+    settings: &ReplanSettings,
+) -> Result<Replan, PlanError> {
+    let began = Instant::now();
+    let (world, new) = merge_detections(known, detected)?;
+    let remaining = remaining_route(route, &pose.position);
+    let new_threat_ids: Vec<String> = new.iter().map(|t| t.id.clone()).collect();
+    // A new threat matters when the rest of the route comes within its exposure circle.
+    let radar = known.vehicle.radar_range_m;
+    let affecting: Vec<&Threat> = new
+        .iter()
+        .copied()
+        .filter(|t| {
+            remaining
+                .windows(2)
+                .any(|w| segment_point_distance(&w[0], &w[1], &t.center) < radar + t.r_max_m)
+        })
+        .collect();
+    if affecting.is_empty() {
+        return Ok(Replan {
+            world,
+            route: remaining,
+            detour: None,
+            new_threat_ids,
+            expanded_nodes: 0,
+        });
+    }
+    let threat_ids: Vec<String> = affecting.iter().map(|t| t.id.clone()).collect();
+    let (exit, exit_leg) = rejoin_point(&remaining, &world, &affecting, &settings.apf);
+    let rest: Vec<Point> = remaining.iter().skip(exit_leg + 1).copied().collect();
+    let splice = |detour: &[Point]| -> Option<Vec<Point>> {
+        let mut whole = detour.to_vec();
+        whole.extend(rest.iter().copied().filter(|p| *p != exit));
+        let clear = whole
+            .windows(2)
+            .all(|w| world.segment_is_clear(&w[0], &w[1], 0.0));
+        let flyable = check_flyable(&whole, pose.heading, world.vehicle.min_turn_radius_m).is_ok();
+        (clear && flyable).then_some(whole)
+    };
+    let made = |waypoints: Vec<Point>, exit: Point, method| Detour {
+        entry: pose.position,
+        exit,
+        waypoints,
+        method,
+        threat_ids: threat_ids.clone(),
+    };
+    if let Some(detour) = fly_field(&world, pose, &exit, &settings.apf)
+        && let Some(whole) = splice(&detour)
+    {
+        return Ok(Replan {
+            world,
+            route: whole,
+            detour: Some(made(detour, exit, DetourMethod::Apf)),
+            new_threat_ids,
+            expanded_nodes: 0,
+        });
+    }
+    let search = |goal: Point| {
+        let problem = Problem {
+            start: pose.position,
+            start_angle: pose.heading,
+            goal,
+            exposure_weight: settings.exposure_weight,
+            limits: settings.limits,
+        };
+        plan_in(&world, &problem, SearchAlgorithm::Astar, began)
+    };
+    if exit != *remaining.last().unwrap_or(&exit)
+        && let Ok(plan) = search(exit)
+        && let Some(whole) = splice(&plan.route.waypoints)
+    {
+        return Ok(Replan {
+            world,
+            route: whole,
+            detour: Some(made(plan.route.waypoints, exit, DetourMethod::Astar)),
+            new_threat_ids,
+            expanded_nodes: plan.metrics.expanded_nodes,
+        });
+    }
+    let goal = *remaining.last().unwrap_or(&pose.position);
+    let plan = search(goal)?;
+    let route = plan.route.waypoints.clone();
+    let method = if exit == goal {
+        DetourMethod::Astar
+    } else {
+        DetourMethod::AstarToGoal
+    };
+    Ok(Replan {
+        world,
+        route,
+        detour: Some(made(plan.route.waypoints, goal, method)),
+        new_threat_ids,
+        expanded_nodes: plan.metrics.expanded_nodes,
+    })
+}
+
+/// The world with the detections merged in, and the detections that were new: a threat
+/// known with the same id and geometry is not new; one with a known id and new geometry
+/// replaces the old one.
+fn merge_detections<'d>(
+    known: &World,
+    detected: &'d [Threat],
+) -> Result<(World, Vec<&'d Threat>), PlanError> {
+    let new: Vec<&Threat> = detected
+        .iter()
+        .filter(|t| !known.threats.contains(t))
+        .collect();
+    let mut threats: Vec<Threat> = known
+        .threats
+        .iter()
+        .filter(|k| !new.iter().any(|n| n.id == k.id))
+        .cloned()
+        .collect();
+    threats.extend(new.iter().map(|t| (*t).clone()));
+    Ok((World::new(known.bounds, known.vehicle, threats)?, new))
+}
+
+/// Point B and the index of the remaining route's leg it lies on: walking the route in
+/// steps, the first point past the last one inside an affecting threat's influence that is
+/// outside every threat's influence; the goal when there is none.
+fn rejoin_point(
+    remaining: &[Point],
+    world: &World,
+    affecting: &[&Threat],
+    apf: &ApfParams,
+) -> (Point, usize) {
+    let step = world.vehicle.step_m;
+    let influence = |t: &Threat| world.vehicle.radar_range_m + t.r_max_m + apf.influence_margin_m;
+    let mut samples: Vec<(Point, usize)> = Vec::new();
+    for (leg, w) in remaining.windows(2).enumerate() {
+        let length = (w[1] - w[0]).norm();
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+        let n = (length / step).ceil().max(1.0) as usize;
+        for k in 0..n {
+            #[allow(clippy::cast_precision_loss)]
+            let t = k as f64 / n as f64;
+            samples.push((w[0] + (w[1] - w[0]) * t, leg));
+        }
+    }
+    let goal = *remaining.last().expect("a remaining route has the pose");
+    samples.push((goal, remaining.len().saturating_sub(2)));
+    let Some(last_inside) = samples.iter().rposition(|(p, _)| {
+        affecting
+            .iter()
+            .any(|t| (p - t.center).norm() < influence(t))
+    }) else {
+        return (goal, remaining.len().saturating_sub(2));
+    };
+    let outside_all = |p: &Point| {
+        world
+            .threats
+            .iter()
+            .all(|t| (p - t.center).norm() >= influence(t))
+    };
+    samples[last_inside..]
+        .iter()
+        .find(|(p, _)| outside_all(p))
+        .copied()
+        .unwrap_or((goal, remaining.len().saturating_sub(2)))
+}
+
+/// The goal-relieved field flown from the pose to `exit`, or `None` when it fails.
+fn fly_field(world: &World, pose: &Pose, exit: &Point, apf: &ApfParams) -> Option<Vec<Point>> {
+    let field = Field {
+        zones: world.zones.clone(),
+        goal: *exit,
+        params: *apf,
+        goal_relief: true,
+    };
+    let heading = pose
+        .heading
+        .or_else(|| Some(direction(&pose.position, exit)));
+    let mut flight = Flight::new(
+        pose.position,
+        heading,
+        world.vehicle.step_m,
+        world.vehicle.max_turn_per_step(),
+        world.vehicle.min_turn_radius_m,
+        world.bounds,
+        exit,
+    );
+    match flight.run(&field) {
+        FlightEnd::Arrived => Some(flight.trajectory),
+        FlightEnd::Failed(_) => None,
+    }
+}

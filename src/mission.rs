@@ -1,0 +1,281 @@
+//! Mission simulation: plan the static route, fly it step by step, sense unknown threats
+//! within `Ru + r_max_m`, replan with the hybrid, and report what was flown. With algorithm
+//! `apf` the pure potential field is flown instead, sensing the same way, for comparison.
+
+use crate::apf::{Field, Flight, FlightEnd};
+use crate::error::PlanError;
+use crate::geometry::{Point, direction, heading_deg_to_angle};
+use crate::hybrid::{DetourMethod, Pose, ReplanSettings, replan};
+use crate::planner::{Algorithm, PlanRequest, plan};
+use crate::route::{Route, RouteMetrics, measure};
+use crate::world::{Threat, World};
+use serde::{Deserialize, Serialize};
+use std::time::Instant;
+
+/// A mission: a plan request plus the threats the aircraft does not know about yet. The
+/// scenario files' descriptive fields are ignored.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Mission {
+    /// The plan fields: bounds, start, goal, vehicle, known threats, algorithm, …
+    #[serde(flatten)]
+    pub plan: PlanRequest,
+    /// Threats revealed only when the aircraft comes within `Ru + r_max_m` of them.
+    #[serde(default)]
+    pub unknown_threats: Vec<Threat>,
+}
+
+/// Something that happened in flight.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum MissionEvent {
+    /// An unknown threat came within sensing range.
+    ThreatSensed {
+        /// The threat.
+        threat_id: String,
+        /// Where the aircraft was.
+        at: Point,
+    },
+    /// A detour was spliced in.
+    Detour {
+        /// Point A.
+        entry: Point,
+        /// Point B.
+        exit: Point,
+        /// How it was made.
+        method: DetourMethod,
+        /// The threats it avoids.
+        threat_ids: Vec<String>,
+    },
+    /// Sensed threats did not touch the rest of the route, which was kept.
+    RouteKept {
+        /// The threats.
+        threat_ids: Vec<String>,
+    },
+}
+
+/// What a simulated mission did.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MissionReport {
+    /// `reaches_goal`, or the code of the failure that ended the flight.
+    pub outcome: String,
+    /// The planner flown.
+    pub algorithm: Algorithm,
+    /// The static route planned before take-off (none for `apf`).
+    pub static_route: Option<Route>,
+    /// What was flown, start to end.
+    pub flown_route: Route,
+    /// Sensing and replanning events, in order.
+    pub events: Vec<MissionEvent>,
+    /// Detours made.
+    pub detours: usize,
+    /// Metrics of the flown route against every threat, known and unknown.
+    pub metrics: RouteMetrics,
+}
+
+/// The outcome string of a mission that reached its goal.
+pub const REACHES_GOAL: &str = "reaches_goal";
+
+/// Simulates a mission.
+///
+/// # Errors
+/// Validation errors of the request or of the unknown threats, and a static route that cannot
+/// be planned. Failures in flight are reported in [`MissionReport::outcome`] instead.
+pub fn simulate(mission: &Mission) -> Result<MissionReport, PlanError> {
+    let began = Instant::now();
+    let request = &mission.plan;
+    let (known, problem) = request.validate()?;
+    // Unknown threats are validated on their own so that errors name their own index.
+    World::new(
+        request.bounds,
+        request.vehicle,
+        mission.unknown_threats.clone(),
+    )
+    .map_err(|e| match e {
+        PlanError::InvalidInput { field, reason } => PlanError::InvalidInput {
+            field: format!("unknown_{field}"),
+            reason,
+        },
+        other => other,
+    })?;
+    let mut all = request.threats.clone();
+    all.extend(mission.unknown_threats.iter().cloned());
+    let truth = World::new(request.bounds, request.vehicle, all)?;
+    let mut flyer = Flyer {
+        unknown: mission.unknown_threats.clone(),
+        events: Vec::new(),
+        sensing: request.vehicle.radar_range_m,
+    };
+    let (outcome, static_route, flown, expanded, detours) = if request.algorithm == Algorithm::Apf {
+        let (outcome, flown) = flyer.fly_field(&known, request);
+        (outcome, None, flown, 0, 0)
+    } else {
+        let first = plan(request)?;
+        let (outcome, flown, expanded, detours) = flyer.fly_route(known, request, &first.route);
+        (
+            outcome,
+            Some(first.route),
+            flown,
+            expanded + first.metrics.expanded_nodes,
+            detours,
+        )
+    };
+    let flown_route = Route { waypoints: flown };
+    let planning_ms = began.elapsed().as_secs_f64() * 1000.0;
+    let metrics = measure(
+        &truth,
+        &flown_route,
+        problem.start_angle,
+        expanded,
+        planning_ms,
+    );
+    Ok(MissionReport {
+        outcome,
+        algorithm: request.algorithm,
+        static_route,
+        flown_route,
+        events: flyer.events,
+        detours,
+        metrics,
+    })
+}
+
+/// The flying side of a simulation: the threats still unknown and the event log.
+struct Flyer {
+    unknown: Vec<Threat>,
+    events: Vec<MissionEvent>,
+    sensing: f64,
+}
+
+impl Flyer {
+    /// Unknown threats sensed at `at` (removed from the unknown set, logged).
+    fn sense(&mut self, at: &Point) -> Vec<Threat> {
+        let sensing = self.sensing;
+        let (sensed, still): (Vec<Threat>, Vec<Threat>) = self
+            .unknown
+            .drain(..)
+            .partition(|t| (at - t.center).norm() <= sensing + t.r_max_m);
+        self.unknown = still;
+        for t in &sensed {
+            self.events.push(MissionEvent::ThreatSensed {
+                threat_id: t.id.clone(),
+                at: *at,
+            });
+        }
+        sensed
+    }
+
+    /// Flies the pure field, adding threats to it as they are sensed.
+    fn fly_field(&mut self, known: &World, request: &PlanRequest) -> (String, Vec<Point>) {
+        let mut field = Field {
+            zones: known.zones.clone(),
+            goal: request.goal,
+            params: request.apf,
+            goal_relief: false,
+        };
+        let vehicle = &known.vehicle;
+        let mut flight = Flight::new(
+            request.start,
+            request.start_heading_deg.map(heading_deg_to_angle),
+            vehicle.step_m,
+            vehicle.max_turn_per_step(),
+            vehicle.min_turn_radius_m,
+            known.bounds,
+            &request.goal,
+        );
+        loop {
+            for t in self.sense(&flight.position()) {
+                if let Ok(w) = World::new(known.bounds, *vehicle, vec![t]) {
+                    field.zones.extend(w.zones);
+                }
+            }
+            match flight.step(&field) {
+                None => {}
+                Some(FlightEnd::Arrived) => return (REACHES_GOAL.to_owned(), flight.trajectory),
+                Some(FlightEnd::Failed(f)) => return (f.code().to_owned(), flight.trajectory),
+            }
+        }
+    }
+
+    /// Flies `route` one step at a time, replanning on each sensing. Returns the outcome, the
+    /// flown polyline, the nodes expanded by replans and the number of detours.
+    fn fly_route(
+        &mut self,
+        mut world: World,
+        request: &PlanRequest,
+        route: &Route,
+    ) -> (String, Vec<Point>, usize, usize) {
+        let settings = ReplanSettings {
+            apf: request.apf,
+            exposure_weight: request.exposure_weight,
+            limits: request.limits,
+        };
+        let step = world.vehicle.step_m;
+        let mut ahead: Vec<Point> = route.waypoints.clone();
+        let mut flown = vec![request.start];
+        let (mut expanded, mut detours) = (0, 0);
+        let mut heading = request.start_heading_deg.map(heading_deg_to_angle);
+        loop {
+            let here = ahead[0];
+            let sensed = self.sense(&here);
+            if !sensed.is_empty() {
+                let pose = Pose {
+                    position: here,
+                    heading,
+                };
+                match replan(&world, &ahead, &pose, &sensed, &settings) {
+                    Ok(r) => {
+                        expanded += r.expanded_nodes;
+                        world = r.world;
+                        ahead = r.route;
+                        if let Some(d) = r.detour {
+                            // The detour starts mid-leg: the flown polyline bends there.
+                            push_distinct(&mut flown, here);
+                            detours += 1;
+                            self.events.push(MissionEvent::Detour {
+                                entry: d.entry,
+                                exit: d.exit,
+                                method: d.method,
+                                threat_ids: d.threat_ids,
+                            });
+                        } else {
+                            self.events.push(MissionEvent::RouteKept {
+                                threat_ids: r.new_threat_ids,
+                            });
+                        }
+                    }
+                    Err(e) => {
+                        push_distinct(&mut flown, here);
+                        return (e.code().to_owned(), flown, expanded, detours);
+                    }
+                }
+            }
+            if ahead.len() < 2 {
+                push_distinct(&mut flown, here);
+                return (REACHES_GOAL.to_owned(), flown, expanded, detours);
+            }
+            heading = Some(direction(&ahead[0], &ahead[1]));
+            // Advance one step along the route; waypoints passed become flown vertices.
+            let mut left = step;
+            while ahead.len() >= 2 {
+                let leg = (ahead[1] - ahead[0]).norm();
+                if leg > left {
+                    let advance = (ahead[1] - ahead[0]) * (left / leg);
+                    ahead[0] += advance;
+                    break;
+                }
+                left -= leg;
+                ahead.remove(0);
+                push_distinct(&mut flown, ahead[0]);
+                if ahead.len() >= 2 {
+                    heading = Some(direction(&ahead[0], &ahead[1]));
+                }
+            }
+        }
+    }
+}
+
+fn push_distinct(points: &mut Vec<Point>, p: Point) {
+    if points.last() != Some(&p) {
+        points.push(p);
+    }
+}

@@ -1,0 +1,201 @@
+//! SVG figures of a simulated mission in the style of the paper's Fig. 7-10: bounds, lethal
+//! and exposure circles (unknown threats dashed), static and flown routes, numbered detour
+//! entry and exit points, start and goal, and the pure APF run with where it failed.
+
+use crate::geometry::Point;
+use crate::mission::{Mission, MissionEvent, MissionReport, REACHES_GOAL};
+use crate::world::Threat;
+use std::fmt::Write;
+
+/// Drawing width of the map, pixels.
+const MAP_PX: f64 = 760.0;
+/// Margin around the map, pixels.
+const MARGIN_PX: f64 = 20.0;
+/// Height of the legend strip under the map, pixels.
+const LEGEND_PX: f64 = 70.0;
+
+struct Canvas {
+    min: Point,
+    max_y: f64,
+    scale: f64,
+    out: String,
+}
+
+impl Canvas {
+    fn x(&self, p: &Point) -> f64 {
+        MARGIN_PX + (p.x - self.min.x) * self.scale
+    }
+
+    fn y(&self, p: &Point) -> f64 {
+        MARGIN_PX + (self.max_y - p.y) * self.scale
+    }
+
+    fn circle(&mut self, c: &Point, r: f64, style: &str) {
+        let (x, y, r) = (self.x(c), self.y(c), r * self.scale);
+        let _ = writeln!(
+            self.out,
+            r#"<circle cx="{x:.1}" cy="{y:.1}" r="{r:.1}" {style}/>"#
+        );
+    }
+
+    fn polyline(&mut self, points: &[Point], style: &str) {
+        let coords: Vec<String> = points
+            .iter()
+            .map(|p| format!("{:.1},{:.1}", self.x(p), self.y(p)))
+            .collect();
+        let _ = writeln!(
+            self.out,
+            r#"<polyline points="{}" fill="none" {style}/>"#,
+            coords.join(" ")
+        );
+    }
+
+    fn label(&mut self, p: &Point, text: &str, style: &str) {
+        let (x, y) = (self.x(p) + 6.0, self.y(p) - 6.0);
+        let _ = writeln!(
+            self.out,
+            r#"<text x="{x:.1}" y="{y:.1}" font-family="sans-serif" font-size="12" {style}>{text}</text>"#
+        );
+    }
+
+    fn threat(&mut self, t: &Threat, radar: f64, known: bool) {
+        let dash = if known {
+            ""
+        } else {
+            r#" stroke-dasharray="6 4""#
+        };
+        let opacity = if known { "0.35" } else { "0.18" };
+        self.circle(
+            &t.center,
+            radar + t.r_max_m,
+            &format!(r##"fill="#ffb74d" fill-opacity="{opacity}" stroke="#ef6c00"{dash}"##),
+        );
+        self.circle(
+            &t.center,
+            radar + t.r_min_m,
+            &format!(r##"fill="#e53935" fill-opacity="{opacity}" stroke="#b71c1c"{dash}"##),
+        );
+        self.label(&t.center, &escape(&t.id), r##"fill="#4e342e""##);
+    }
+}
+
+impl Canvas {
+    fn legend(&mut self, top: f64, outcome: &str) {
+        let flown = format!("flown (hybrid): {outcome}");
+        let items = [
+            ("#1565c0", "static route (improved A*)"),
+            ("#2e7d32", flown.as_str()),
+            ("#8e24aa", "pure APF"),
+            ("#b71c1c", "lethal / exposure; dashed: unknown"),
+        ];
+        for (i, (colour, text)) in items.iter().enumerate() {
+            #[allow(clippy::cast_precision_loss)]
+            let x = MARGIN_PX + (i % 2) as f64 * 380.0;
+            #[allow(clippy::cast_precision_loss)]
+            let y = top + (i / 2) as f64 * 22.0;
+            let _ = writeln!(
+                self.out,
+                r#"<line x1="{x:.0}" y1="{y:.0}" x2="{:.0}" y2="{y:.0}" stroke="{colour}" stroke-width="3"/><text x="{:.0}" y="{:.0}" font-family="sans-serif" font-size="13">{}</text>"#,
+                x + 28.0,
+                x + 34.0,
+                y + 4.0,
+                escape(text)
+            );
+        }
+    }
+}
+
+fn escape(text: &str) -> String {
+    text.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
+/// Draws the hybrid's `report` for `mission`, with the pure APF run `apf` for comparison.
+#[must_use]
+pub fn render(mission: &Mission, report: &MissionReport, apf: Option<&MissionReport>) -> String {
+    let bounds = mission.plan.bounds;
+    let (width, height) = bounds.size();
+    let scale = MAP_PX / width.max(height);
+    let mut c = Canvas {
+        min: bounds.min,
+        max_y: bounds.max.y,
+        scale,
+        out: String::new(),
+    };
+    let (w_px, h_px) = (width * scale, height * scale);
+    let total_w = w_px + 2.0 * MARGIN_PX;
+    let total_h = h_px + 2.0 * MARGIN_PX + LEGEND_PX;
+    let _ = writeln!(
+        c.out,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{total_w:.0}" height="{total_h:.0}" viewBox="0 0 {total_w:.0} {total_h:.0}">"#
+    );
+    let _ = writeln!(
+        c.out,
+        r##"<rect x="{MARGIN_PX}" y="{MARGIN_PX}" width="{w_px:.1}" height="{h_px:.1}" fill="#fafafa" stroke="#333"/>"##
+    );
+    let radar = mission.plan.vehicle.radar_range_m;
+    for t in &mission.plan.threats {
+        c.threat(t, radar, true);
+    }
+    for t in &mission.unknown_threats {
+        c.threat(t, radar, false);
+    }
+    if let Some(route) = &report.static_route {
+        c.polyline(
+            &route.waypoints,
+            r##"stroke="#1565c0" stroke-width="2" stroke-dasharray="8 5""##,
+        );
+    }
+    if let Some(apf) = apf {
+        let trajectory = &apf.flown_route.waypoints;
+        c.polyline(trajectory, r##"stroke="#8e24aa" stroke-width="1.5""##);
+        if apf.outcome != REACHES_GOAL
+            && let Some(end) = trajectory.last()
+        {
+            c.circle(
+                end,
+                4.0 / scale,
+                r##"fill="none" stroke="#8e24aa" stroke-width="2""##,
+            );
+            c.label(end, &format!("APF: {}", apf.outcome), r##"fill="#8e24aa""##);
+        }
+    }
+    c.polyline(
+        &report.flown_route.waypoints,
+        r##"stroke="#2e7d32" stroke-width="2.5""##,
+    );
+    let mut n = 0;
+    for event in &report.events {
+        if let MissionEvent::Detour { entry, exit, .. } = event {
+            n += 1;
+            c.circle(entry, 4.0 / scale, r##"fill="#2e7d32""##);
+            c.label(
+                entry,
+                &format!("A{n}"),
+                r##"fill="#1b5e20" font-weight="bold""##,
+            );
+            c.circle(
+                exit,
+                4.0 / scale,
+                r##"fill="#fff" stroke="#2e7d32" stroke-width="2""##,
+            );
+            c.label(
+                exit,
+                &format!("B{n}"),
+                r##"fill="#1b5e20" font-weight="bold""##,
+            );
+        }
+    }
+    c.circle(&mission.plan.start, 6.0 / scale, r##"fill="#000""##);
+    c.label(&mission.plan.start, "start", r##"fill="#000""##);
+    c.circle(
+        &mission.plan.goal,
+        6.0 / scale,
+        r##"fill="#fdd835" stroke="#000""##,
+    );
+    c.label(&mission.plan.goal, "goal", r##"fill="#000""##);
+    c.legend(h_px + 2.0 * MARGIN_PX + 16.0, &report.outcome);
+    c.out.push_str("</svg>\n");
+    c.out
+}
