@@ -11,6 +11,7 @@
 
 use crate::error::ApfFailure;
 use crate::geometry::{Point, direction, unit, wrap_angle};
+use crate::route::Departure;
 use crate::world::{Bounds, Zone};
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
@@ -124,6 +125,8 @@ pub struct Flight {
     /// Positions flown, the start first.
     pub trajectory: Vec<Point>,
     heading: Option<f64>,
+    /// Largest turn of the next step: the departure's limit first, then `max_turn`.
+    turn_limit: f64,
     step: f64,
     max_turn: f64,
     min_turn_radius: f64,
@@ -132,11 +135,11 @@ pub struct Flight {
 }
 
 impl Flight {
-    /// A flight from `start` with `heading` (math angle; free when `None`).
+    /// A flight from `start` leaving as `departure` allows.
     #[must_use]
     pub fn new(
         start: Point,
-        heading: Option<f64>,
+        departure: Departure,
         step: f64,
         max_turn: f64,
         min_turn_radius: f64,
@@ -148,7 +151,8 @@ impl Flight {
         let max_steps = (20.0 * (goal - start).norm() / step) as usize + 200;
         Flight {
             trajectory: vec![start],
-            heading,
+            heading: departure.angle,
+            turn_limit: departure.max_turn.min(max_turn),
             step,
             max_turn,
             min_turn_radius,
@@ -183,7 +187,7 @@ impl Flight {
         let goal_turn = self.heading.map_or(0.0, |h| wrap_angle(to_goal - h).abs());
         let goal_distance = (goal - here).norm();
         if goal_distance <= self.step
-            && goal_turn <= self.max_turn + 1e-12
+            && goal_turn <= self.turn_limit + 1e-12
             && self.min_turn_radius * (goal_turn / 2.0).tan() <= goal_distance
         {
             if lethal_free(&field.zones, &here, &goal) {
@@ -200,9 +204,10 @@ impl Flight {
             self.heading.unwrap_or(to_goal)
         };
         let heading = match self.heading {
-            Some(h) => h + wrap_angle(desired - h).clamp(-self.max_turn, self.max_turn),
+            Some(h) => h + wrap_angle(desired - h).clamp(-self.turn_limit, self.turn_limit),
             None => desired,
         };
+        self.turn_limit = self.max_turn;
         let next = here + unit(heading) * self.step;
         if !self.bounds.contains(&next) {
             return Some(FlightEnd::Failed(ApfFailure::LeftBounds));

@@ -48,6 +48,8 @@ struct Pose {
     via: Vec<Point>,
     /// Whether the straight line to the goal is lethal-free from here.
     sees_goal: bool,
+    /// Largest turn onto the next leg: φ, or less at a start with a tight departure.
+    turn_limit: f64,
 }
 
 impl Pose {
@@ -58,6 +60,7 @@ impl Pose {
             at_goal: false,
             via: Vec::new(),
             sees_goal: world.segment_is_clear(&position, goal, 0.0),
+            turn_limit: world.vehicle.max_turn_per_step(),
         }
     }
 }
@@ -115,10 +118,11 @@ impl Lattice<'_> {
         // Half a turn at the full rate aligns with any target outside the turning circle.
         #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
         let max_turning_steps = (std::f64::consts::PI / self.phi).ceil() as usize + 1;
+        let mut limit = pose.turn_limit;
         for _ in 0..=max_turning_steps {
             let to_goal = direction(&p, &self.goal);
             let turn = angle.map_or(0.0, |a| wrap_angle(to_goal - a));
-            if turn.abs() <= self.phi + 1e-12 {
+            if turn.abs() <= limit + 1e-12 {
                 if r_min * (turn.abs() / 2.0).tan() > (self.goal - p).norm() {
                     return None;
                 }
@@ -129,10 +133,12 @@ impl Lattice<'_> {
                     at_goal: true,
                     via,
                     sees_goal: true,
+                    turn_limit: self.phi,
                 };
                 return Some((goal, cost));
             }
-            let next_angle = angle.map_or(to_goal, |a| a + self.phi * turn.signum());
+            let next_angle = angle.map_or(to_goal, |a| a + limit * turn.signum());
+            limit = self.phi;
             let next = p + unit(next_angle) * self.step;
             if !self.world.bounds.contains(&next) {
                 return None;
@@ -154,10 +160,14 @@ impl Lattice<'_> {
         }
         // The forward sector, or every lattice heading at a start with a free heading.
         let (first, count) = match pose.angle {
-            Some(a) => (
-                a - f64::from(SECTOR_DIVISIONS) * self.dpsi,
-                2 * SECTOR_DIVISIONS as usize + 1,
-            ),
+            Some(a) => {
+                #[allow(clippy::cast_possible_truncation)]
+                let reach = ((pose.turn_limit / self.dpsi + 1e-9).floor() as i32)
+                    .clamp(0, SECTOR_DIVISIONS);
+                #[allow(clippy::cast_sign_loss)]
+                let count = 2 * reach as usize + 1;
+                (a - f64::from(reach) * self.dpsi, count)
+            }
             #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
             None => (0.0, self.heading_bins as usize),
         };
@@ -256,7 +266,8 @@ fn search_and_smooth(
         });
         inflation * around.max(turning)
     };
-    let start = Pose::on_lattice(world, &problem.goal, problem.start, problem.start_angle);
+    let mut start = Pose::on_lattice(world, &problem.goal, problem.start, problem.departure.angle);
+    start.turn_limit = problem.departure.max_turn.min(phi);
     let Found { path, expanded, .. } = astar(
         start,
         |pose| lattice.key(pose),
@@ -268,7 +279,7 @@ fn search_and_smooth(
     let smoother = Smoother {
         world,
         exposure_weight: problem.exposure_weight,
-        start_angle: problem.start_angle,
+        departure: problem.departure,
         min_turn_radius: r_min,
     };
     let raw: Vec<Point> = path

@@ -108,7 +108,7 @@ pub fn plan_grid(world: &World, problem: &Problem) -> Result<(Vec<Point>, usize)
     let smoother = Smoother {
         world,
         exposure_weight: weight,
-        start_angle: problem.start_angle,
+        departure: problem.departure,
         min_turn_radius: world.vehicle.min_turn_radius_m,
     };
     let keep = smoother.shortcut_mask(&raw);

@@ -7,7 +7,7 @@ use crate::apf::{ApfParams, Field, Flight, FlightEnd};
 use crate::error::PlanError;
 use crate::geometry::{Point, direction, segment_point_distance};
 use crate::planner::{Problem, SearchAlgorithm, plan_in};
-use crate::route::check_flyable;
+use crate::route::{Departure, check_flyable};
 use crate::search::SearchLimits;
 use crate::world::{Threat, World};
 use serde::{Deserialize, Serialize};
@@ -20,6 +20,22 @@ pub struct Pose {
     pub position: Point,
     /// Heading as a math angle (radians), when known.
     pub heading: Option<f64>,
+    /// Straight flight behind the aircraft since its last turn, metres, which a turn at the
+    /// pose may use for its fillet; `None` when that is at least a full step's turn.
+    pub straight_behind_m: Option<f64>,
+}
+
+impl Pose {
+    /// How a new route may leave this pose: at most one step's turn, and no more than the
+    /// straight flight behind the aircraft can hold the fillet of.
+    #[must_use]
+    pub fn departure(&self, world: &World) -> Departure {
+        let step_turn = world.vehicle.max_turn_per_step();
+        let max_turn = self.straight_behind_m.map_or(step_turn, |behind| {
+            (2.0 * (behind.max(0.0) / world.vehicle.min_turn_radius_m).atan()).min(step_turn)
+        });
+        Departure::new(self.heading, max_turn)
+    }
 }
 
 /// How a detour was made.
@@ -131,13 +147,14 @@ pub fn replan(
     let threat_ids: Vec<String> = affecting.iter().map(|t| t.id.clone()).collect();
     let (exit, exit_leg) = rejoin_point(&remaining, &world, &affecting, &settings.apf);
     let rest: Vec<Point> = remaining.iter().skip(exit_leg + 1).copied().collect();
+    let departure = pose.departure(&world);
     let splice = |detour: &[Point]| -> Option<Vec<Point>> {
         let mut whole = detour.to_vec();
         whole.extend(rest.iter().copied().filter(|p| *p != exit));
         let clear = whole
             .windows(2)
             .all(|w| world.segment_is_clear(&w[0], &w[1], 0.0));
-        let flyable = check_flyable(&whole, pose.heading, world.vehicle.min_turn_radius_m).is_ok();
+        let flyable = check_flyable(&whole, &departure, world.vehicle.min_turn_radius_m).is_ok();
         (clear && flyable).then_some(whole)
     };
     let made = |waypoints: Vec<Point>, exit: Point, method| Detour {
@@ -147,7 +164,7 @@ pub fn replan(
         method,
         threat_ids: threat_ids.clone(),
     };
-    if let Some(detour) = fly_field(&world, pose, &exit, &settings.apf)
+    if let Some(detour) = fly_field(&world, pose.position, departure, &exit, &settings.apf)
         && let Some(whole) = splice(&detour)
     {
         return Ok(Replan {
@@ -161,7 +178,7 @@ pub fn replan(
     let search = |goal: Point| {
         let problem = Problem {
             start: pose.position,
-            start_angle: pose.heading,
+            departure,
             goal,
             exposure_weight: settings.exposure_weight,
             limits: settings.limits,
@@ -263,19 +280,26 @@ fn rejoin_point(
 }
 
 /// The goal-relieved field flown from the pose to `exit`, or `None` when it fails.
-fn fly_field(world: &World, pose: &Pose, exit: &Point, apf: &ApfParams) -> Option<Vec<Point>> {
+fn fly_field(
+    world: &World,
+    from: Point,
+    departure: Departure,
+    exit: &Point,
+    apf: &ApfParams,
+) -> Option<Vec<Point>> {
     let field = Field {
         zones: world.zones.clone(),
         goal: *exit,
         params: *apf,
         goal_relief: true,
     };
-    let heading = pose
-        .heading
-        .or_else(|| Some(direction(&pose.position, exit)));
+    let departure = Departure {
+        angle: departure.angle.or_else(|| Some(direction(&from, exit))),
+        ..departure
+    };
     let mut flight = Flight::new(
-        pose.position,
-        heading,
+        from,
+        departure,
         world.vehicle.step_m,
         world.vehicle.max_turn_per_step(),
         world.vehicle.min_turn_radius_m,

@@ -25,7 +25,7 @@ pub mod world;
 pub use error::PlanError;
 pub use geometry::Point;
 pub use planner::{Algorithm, Plan, PlanRequest, plan};
-pub use route::{Route, RouteMetrics, check_flyable};
+pub use route::{Departure, Route, RouteMetrics, check_flyable};
 pub use search::SearchLimits;
 pub use tangent::shortest_lethal_free_length;
 pub use world::{Bounds, Threat, Vehicle, World};

@@ -4,10 +4,10 @@
 
 use crate::apf::{Field, Flight, FlightEnd};
 use crate::error::PlanError;
-use crate::geometry::{Point, direction, heading_deg_to_angle};
+use crate::geometry::{Point, direction, turn_between};
 use crate::hybrid::{DetourMethod, Pose, ReplanSettings, replan};
 use crate::planner::{Algorithm, PlanRequest, plan};
-use crate::route::{Route, RouteMetrics, measure};
+use crate::route::{Departure, Route, RouteMetrics, measure};
 use crate::world::{Threat, World};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
@@ -106,11 +106,12 @@ pub fn simulate(mission: &Mission) -> Result<MissionReport, PlanError> {
         sensing: request.vehicle.radar_range_m,
     };
     let (outcome, static_route, flown, expanded, detours) = if request.algorithm == Algorithm::Apf {
-        let (outcome, flown) = flyer.fly_field(&known, request);
+        let (outcome, flown) = flyer.fly_field(&known, request, problem.departure);
         (outcome, None, flown, 0, 0)
     } else {
         let first = plan(request)?;
-        let (outcome, flown, expanded, detours) = flyer.fly_route(known, request, &first.route);
+        let (outcome, flown, expanded, detours) =
+            flyer.fly_route(known, request, problem.departure, &first.route);
         (
             outcome,
             Some(first.route),
@@ -124,7 +125,7 @@ pub fn simulate(mission: &Mission) -> Result<MissionReport, PlanError> {
     let metrics = measure(
         &truth,
         &flown_route,
-        problem.start_angle,
+        problem.departure.angle,
         expanded,
         planning_ms,
     );
@@ -165,7 +166,12 @@ impl Flyer {
     }
 
     /// Flies the pure field, adding threats to it as they are sensed.
-    fn fly_field(&mut self, known: &World, request: &PlanRequest) -> (String, Vec<Point>) {
+    fn fly_field(
+        &mut self,
+        known: &World,
+        request: &PlanRequest,
+        departure: Departure,
+    ) -> (String, Vec<Point>) {
         let mut field = Field {
             zones: known.zones.clone(),
             goal: request.goal,
@@ -175,7 +181,7 @@ impl Flyer {
         let vehicle = &known.vehicle;
         let mut flight = Flight::new(
             request.start,
-            request.start_heading_deg.map(heading_deg_to_angle),
+            departure,
             vehicle.step_m,
             vehicle.max_turn_per_step(),
             vehicle.min_turn_radius_m,
@@ -202,6 +208,7 @@ impl Flyer {
         &mut self,
         mut world: World,
         request: &PlanRequest,
+        departure: Departure,
         route: &Route,
     ) -> (String, Vec<Point>, usize, usize) {
         let settings = ReplanSettings {
@@ -210,10 +217,14 @@ impl Flyer {
             limits: request.limits,
         };
         let step = world.vehicle.step_m;
+        let r = world.vehicle.min_turn_radius_m;
         let mut ahead: Vec<Point> = route.waypoints.clone();
         let mut flown = vec![request.start];
         let (mut expanded, mut detours) = (0, 0);
-        let mut heading = request.start_heading_deg.map(heading_deg_to_angle);
+        let mut heading = departure.angle;
+        // Straight flight since the last corner, less that corner's fillet tangent: what a
+        // turn here may use. Unknown (a full step's turn allowed) before the first step.
+        let mut straight: Option<f64> = None;
         loop {
             let here = ahead[0];
             let sensed = self.sense(&here);
@@ -221,6 +232,7 @@ impl Flyer {
                 let pose = Pose {
                     position: here,
                     heading,
+                    straight_behind_m: straight,
                 };
                 match replan(&world, &ahead, &pose, &sensed, &settings) {
                     Ok(r) => {
@@ -253,7 +265,18 @@ impl Flyer {
                 push_distinct(&mut flown, here);
                 return (REACHES_GOAL.to_owned(), flown, expanded, detours);
             }
-            heading = Some(direction(&ahead[0], &ahead[1]));
+            let mut run = straight.unwrap_or(0.0);
+            // A corner's fillet starts the next straight run in debt by its tangent.
+            let corner = |heading: Option<f64>, next: f64| {
+                heading
+                    .map(|h| turn_between(h, next))
+                    .filter(|turn| *turn > 1e-9)
+                    .map(|turn| -r * (turn / 2.0).tan())
+            };
+            // A corner right here: the start, or where a detour was spliced in.
+            let next = direction(&ahead[0], &ahead[1]);
+            run = corner(heading, next).unwrap_or(run);
+            heading = Some(next);
             // Advance one step along the route; waypoints passed become flown vertices.
             let mut left = step;
             while ahead.len() >= 2 {
@@ -261,15 +284,20 @@ impl Flyer {
                 if leg > left {
                     let advance = (ahead[1] - ahead[0]) * (left / leg);
                     ahead[0] += advance;
+                    run += left;
                     break;
                 }
                 left -= leg;
+                run += leg;
                 ahead.remove(0);
                 push_distinct(&mut flown, ahead[0]);
                 if ahead.len() >= 2 {
-                    heading = Some(direction(&ahead[0], &ahead[1]));
+                    let next = direction(&ahead[0], &ahead[1]);
+                    run = corner(heading, next).unwrap_or(0.0);
+                    heading = Some(next);
                 }
             }
+            straight = Some(run);
         }
     }
 }

@@ -7,7 +7,7 @@ use crate::connectivity::may_reach;
 use crate::error::{Budget, PlanError};
 use crate::geometry::{Point, heading_deg_to_angle};
 use crate::grid_astar::plan_grid;
-use crate::route::{Route, RouteMetrics, check_flyable, measure};
+use crate::route::{Departure, Route, RouteMetrics, check_flyable, measure};
 use crate::search::{SearchFailure, SearchLimits};
 use crate::world::{Bounds, Threat, Vehicle, World};
 use serde::{Deserialize, Serialize};
@@ -81,8 +81,8 @@ pub struct PlanRequest {
 pub struct Problem {
     /// Start position.
     pub start: Point,
-    /// Start heading as a math angle, when given.
-    pub start_angle: Option<f64>,
+    /// Start heading and the turn allowed onto the first leg.
+    pub departure: Departure,
     /// Goal position.
     pub goal: Point,
     /// Extra cost per metre of exposure.
@@ -109,6 +109,7 @@ impl PlanRequest {
     /// The first validation failure, naming the field.
     pub fn validate(&self) -> Result<(World, Problem), PlanError> {
         let world = World::new(self.bounds, self.vehicle, self.threats.clone())?;
+        let max_start_turn = world.vehicle.max_turn_per_step();
         world.check_endpoint("start", &self.start)?;
         world.check_endpoint("goal", &self.goal)?;
         let start_angle = match self.start_heading_deg {
@@ -143,7 +144,8 @@ impl PlanRequest {
             world,
             Problem {
                 start: self.start,
-                start_angle,
+                // The start may turn one step's worth onto the first leg.
+                departure: Departure::new(start_angle, max_start_turn),
                 goal: self.goal,
                 exposure_weight: self.exposure_weight,
                 limits: self.limits,
@@ -217,7 +219,7 @@ pub fn plan_apf(
     };
     let mut flight = Flight::new(
         problem.start,
-        problem.start_angle,
+        problem.departure,
         world.vehicle.step_m,
         world.vehicle.max_turn_per_step(),
         world.vehicle.min_turn_radius_m,
@@ -231,7 +233,7 @@ pub fn plan_apf(
                 waypoints: flight.trajectory,
             };
             let planning_ms = began.elapsed().as_secs_f64() * 1000.0;
-            let metrics = measure(world, &route, problem.start_angle, steps, planning_ms);
+            let metrics = measure(world, &route, problem.departure.angle, steps, planning_ms);
             Ok(Plan {
                 algorithm: Algorithm::Apf,
                 route,
@@ -306,7 +308,7 @@ pub fn plan_in(
     })?;
     if let Err(violation) = check_flyable(
         &waypoints,
-        problem.start_angle,
+        &problem.departure,
         world.vehicle.min_turn_radius_m,
     ) {
         return Err(PlanError::NoRoute {
@@ -318,7 +320,13 @@ pub fn plan_in(
     }
     let route = Route { waypoints };
     let planning_ms = began.elapsed().as_secs_f64() * 1000.0;
-    let metrics = measure(world, &route, problem.start_angle, expanded, planning_ms);
+    let metrics = measure(
+        world,
+        &route,
+        problem.departure.angle,
+        expanded,
+        planning_ms,
+    );
     Ok(Plan {
         algorithm: algorithm.into(),
         route,

@@ -30,6 +30,32 @@ pub struct RouteMetrics {
     pub planning_ms: f64,
 }
 
+/// How a route may leave its start.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Departure {
+    /// Heading at the start (math angle), when given; free when `None`.
+    pub angle: Option<f64>,
+    /// Largest heading change at the start when a heading is given, radians.
+    pub max_turn: f64,
+}
+
+impl Departure {
+    /// A start with a free heading.
+    #[must_use]
+    pub fn free() -> Self {
+        Departure {
+            angle: None,
+            max_turn: std::f64::consts::PI,
+        }
+    }
+
+    /// A start with `angle` (when given), turning at most `max_turn` onto the first leg.
+    #[must_use]
+    pub fn new(angle: Option<f64>, max_turn: f64) -> Self {
+        Departure { angle, max_turn }
+    }
+}
+
 /// Why a polyline cannot be flown.
 #[derive(Debug, Clone, PartialEq)]
 pub enum FlyabilityViolation {
@@ -42,6 +68,13 @@ pub enum FlyabilityViolation {
     Reversal {
         /// Index of the waypoint.
         waypoint: usize,
+    },
+    /// The turn at the start exceeds what the departure allows.
+    StartTurnTooSharp {
+        /// The turn, radians.
+        turn: f64,
+        /// The limit, radians.
+        limit: f64,
     },
     /// The fillets at both ends of a leg need more room than the leg has.
     FilletsDoNotFit {
@@ -83,7 +116,7 @@ fn turn_at(waypoints: &[Point], start_angle: Option<f64>, k: usize) -> f64 {
 /// The violation on this leg.
 pub fn check_leg(
     waypoints: &[Point],
-    start_angle: Option<f64>,
+    departure: &Departure,
     min_turn_radius: f64,
     leg: usize,
 ) -> Result<(), FlyabilityViolation> {
@@ -93,7 +126,13 @@ pub fn check_leg(
     }
     let mut needed = 0.0;
     for k in [leg, leg + 1] {
-        let turn = turn_at(waypoints, start_angle, k);
+        let turn = turn_at(waypoints, departure.angle, k);
+        if k == 0 && departure.angle.is_some() && turn > departure.max_turn + 1e-9 {
+            return Err(FlyabilityViolation::StartTurnTooSharp {
+                turn,
+                limit: departure.max_turn,
+            });
+        }
         if turn > std::f64::consts::PI - 1e-9 {
             return Err(FlyabilityViolation::Reversal { waypoint: k });
         }
@@ -114,21 +153,22 @@ pub fn check_leg(
 ///
 /// Each corner turning by θ is flown as an arc of radius `min_turn_radius`, which starts and
 /// ends `R·tan(θ/2)` from the corner; every leg must hold the tangents of both its ends. The
-/// start heading (math angle, radians), when given, makes the start a corner too, whose
-/// tangent must fit on the first leg.
+/// departure's heading, when given, makes the start a corner too: it may turn at most the
+/// departure's `max_turn` (the tangent of that fillet is taken from the straight flight
+/// before the start), and its tangent must fit on the first leg.
 ///
 /// # Errors
 /// The first violation found, leg by leg from the start.
 pub fn check_flyable(
     waypoints: &[Point],
-    start_angle: Option<f64>,
+    departure: &Departure,
     min_turn_radius: f64,
 ) -> Result<(), FlyabilityViolation> {
     if waypoints.len() < 2 {
         return Err(FlyabilityViolation::Degenerate { leg: 0 });
     }
     (0..waypoints.len() - 1)
-        .try_for_each(|leg| check_leg(waypoints, start_angle, min_turn_radius, leg))
+        .try_for_each(|leg| check_leg(waypoints, departure, min_turn_radius, leg))
 }
 
 /// Computes the metrics of `route` in `world`; the search figures are passed through.
@@ -163,6 +203,7 @@ pub fn measure(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::f64::consts::PI;
 
     fn pts(v: &[(f64, f64)]) -> Vec<Point> {
         v.iter().map(|&(x, y)| Point::new(x, y)).collect()
@@ -172,9 +213,9 @@ mod tests {
     fn a_gentle_corner_is_flyable_and_a_sharp_one_is_not() {
         // 90° corner needs R·tan(45°) = R on each adjacent leg.
         let route = pts(&[(0.0, 0.0), (1000.0, 0.0), (1000.0, 1000.0)]);
-        assert!(check_flyable(&route, None, 1000.0).is_ok());
+        assert!(check_flyable(&route, &Departure::free(), 1000.0).is_ok());
         assert!(matches!(
-            check_flyable(&route, None, 1001.0),
+            check_flyable(&route, &Departure::free(), 1001.0),
             Err(FlyabilityViolation::FilletsDoNotFit { leg: 0, .. })
         ));
     }
@@ -184,19 +225,30 @@ mod tests {
         let route = pts(&[(0.0, 0.0), (1000.0, 0.0)]);
         // Heading north (math angle π/2), first leg east: a 90° turn needing R on the leg.
         let north = std::f64::consts::FRAC_PI_2;
-        assert!(check_flyable(&route, Some(north), 1000.0).is_ok());
-        assert!(check_flyable(&route, Some(north), 1200.0).is_err());
-        assert!(check_flyable(&route, Some(0.0), 1e9).is_ok());
+        assert!(check_flyable(&route, &Departure::new(Some(north), PI), 1000.0).is_ok());
+        assert!(check_flyable(&route, &Departure::new(Some(north), PI), 1200.0).is_err());
+        assert!(check_flyable(&route, &Departure::new(Some(0.0), PI), 1e9).is_ok());
+    }
+
+    #[test]
+    fn a_departure_limits_the_turn_at_the_start() {
+        let route = pts(&[(0.0, 0.0), (1000.0, 1000.0)]);
+        // Heading east, first leg north-east: 45°.
+        assert!(check_flyable(&route, &Departure::new(Some(0.0), 0.8), 10.0).is_ok());
+        assert!(matches!(
+            check_flyable(&route, &Departure::new(Some(0.0), 0.7), 10.0),
+            Err(FlyabilityViolation::StartTurnTooSharp { .. })
+        ));
     }
 
     #[test]
     fn reversals_and_repeated_points_are_rejected() {
         let back = pts(&[(0.0, 0.0), (1000.0, 0.0), (0.0, 0.0)]);
         assert_eq!(
-            check_flyable(&back, None, 1.0),
+            check_flyable(&back, &Departure::free(), 1.0),
             Err(FlyabilityViolation::Reversal { waypoint: 1 })
         );
         let repeated = pts(&[(0.0, 0.0), (0.0, 0.0), (5.0, 0.0)]);
-        assert!(check_flyable(&repeated, None, 1.0).is_err());
+        assert!(check_flyable(&repeated, &Departure::free(), 1.0).is_err());
     }
 }

@@ -3,7 +3,7 @@
 //! while the route stays lethal-free and flyable and its cost (length plus exposure) falls.
 
 use crate::geometry::Point;
-use crate::route::{FlyabilityViolation, check_flyable, check_leg};
+use crate::route::{Departure, FlyabilityViolation, check_flyable, check_leg};
 use crate::world::World;
 
 /// Stops tightening once a full pass lowers the cost by less than this, metres.
@@ -25,8 +25,8 @@ pub struct Smoother<'w> {
     pub world: &'w World,
     /// Extra cost per metre of exposure: no change may raise `length + weight · exposure`.
     pub exposure_weight: f64,
-    /// Start heading (math angle), when given.
-    pub start_angle: Option<f64>,
+    /// How the route leaves its start.
+    pub departure: Departure,
     /// Minimum turn radius, metres.
     pub min_turn_radius: f64,
 }
@@ -52,7 +52,7 @@ impl Smoother<'_> {
         let first = i.saturating_sub(2);
         let last = (i + 2).min(points.len() - 1);
         (first..last)
-            .all(|leg| check_leg(points, self.start_angle, self.min_turn_radius, leg).is_ok())
+            .all(|leg| check_leg(points, &self.departure, self.min_turn_radius, leg).is_ok())
     }
 
     /// Greedy line-of-sight shortcut: from each kept waypoint, jump to the farthest later one
@@ -99,7 +99,7 @@ impl Smoother<'_> {
         let mut keep = self.shortcut_mask(path);
         loop {
             let (points, origin) = kept(path, &keep);
-            let violation = match check_flyable(&points, self.start_angle, self.min_turn_radius) {
+            let violation = match check_flyable(&points, &self.departure, self.min_turn_radius) {
                 Ok(()) => return points,
                 Err(v) => v,
             };
@@ -107,6 +107,7 @@ impl Smoother<'_> {
                 FlyabilityViolation::FilletsDoNotFit { leg, .. }
                 | FlyabilityViolation::Degenerate { leg } => leg,
                 FlyabilityViolation::Reversal { waypoint } => waypoint.saturating_sub(1),
+                FlyabilityViolation::StartTurnTooSharp { .. } => 0,
             };
             // Restore the original waypoints between the kept neighbours of the bad leg,
             // widening the window until something new is restored.
@@ -307,11 +308,11 @@ mod tests {
         .iter()
         .map(|&(x, y)| Point::new(x, y))
         .collect();
-        assert!(check_flyable(&route, None, 2000.0).is_ok());
+        assert!(check_flyable(&route, &Departure::free(), 2000.0).is_ok());
         let smoother = Smoother {
             world: &world,
             exposure_weight: 0.0,
-            start_angle: None,
+            departure: Departure::free(),
             min_turn_radius: 2000.0,
         };
         let tight = smoother.tighten(route.clone());
@@ -326,7 +327,7 @@ mod tests {
             0.0,
         );
         assert!(metrics.min_clearance_m.unwrap() >= 0.0);
-        assert!(check_flyable(&tight, None, 2000.0).is_ok());
+        assert!(check_flyable(&tight, &Departure::free(), 2000.0).is_ok());
         assert_eq!(tight.first(), route.first());
         assert_eq!(tight.last(), route.last());
     }

@@ -5,8 +5,8 @@ use proptest::prelude::*;
 use uav_planner::apf::ApfParams;
 use uav_planner::geometry::heading_deg_to_angle;
 use uav_planner::{
-    Algorithm, Bounds, Plan, PlanError, PlanRequest, Point, SearchLimits, Threat, Vehicle,
-    check_flyable, plan, shortest_lethal_free_length,
+    Algorithm, Bounds, Departure, Plan, PlanError, PlanRequest, Point, SearchLimits, Threat,
+    Vehicle, check_flyable, plan, shortest_lethal_free_length,
 };
 
 fn scenario(n: u32) -> PlanRequest {
@@ -38,8 +38,11 @@ fn assert_valid_route(request: &PlanRequest, result: &Plan) {
     if let Some(clearance) = result.metrics.min_clearance_m {
         assert!(clearance >= 0.0, "enters a lethal circle by {clearance} m");
     }
-    let start_angle = request.start_heading_deg.map(heading_deg_to_angle);
-    check_flyable(wps, start_angle, request.vehicle.min_turn_radius_m)
+    let departure = Departure::new(
+        request.start_heading_deg.map(heading_deg_to_angle),
+        request.vehicle.max_turn_per_step(),
+    );
+    check_flyable(wps, &departure, request.vehicle.min_turn_radius_m)
         .unwrap_or_else(|v| panic!("not flyable: {v:?} in {wps:?}"));
 }
 

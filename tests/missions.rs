@@ -1,0 +1,222 @@
+//! The dynamic stage's acceptance tests: the paper's four missions reproduce their
+//! `paper_outcome`, each APF failure mode appears on a small hand-made world where the hybrid
+//! succeeds, and random missions either reach the goal safely or fail with a code.
+
+use proptest::prelude::*;
+use uav_planner::geometry::heading_deg_to_angle;
+use uav_planner::mission::{Mission, MissionEvent, MissionReport, REACHES_GOAL, simulate};
+use uav_planner::{Algorithm, Departure, Point, Threat, check_flyable, plan};
+
+fn scenario(n: u32) -> Mission {
+    let path = format!(
+        "{}/examples/scenarios/paper-{n}.json",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+fn with_algorithm(mission: &Mission, algorithm: Algorithm) -> Mission {
+    let mut m = mission.clone();
+    m.plan.algorithm = algorithm;
+    m
+}
+
+/// A mission that reached its goal flew a lethal-free, flyable route from start to goal.
+fn assert_safe_arrival(mission: &Mission, report: &MissionReport) {
+    assert_eq!(report.outcome, REACHES_GOAL);
+    let flown = &report.flown_route.waypoints;
+    assert_eq!(flown.first(), Some(&mission.plan.start));
+    assert_eq!(flown.last(), Some(&mission.plan.goal));
+    if let Some(clearance) = report.metrics.min_clearance_m {
+        assert!(clearance >= 0.0, "entered a lethal circle by {clearance} m");
+    }
+    let departure = Departure::new(
+        mission.plan.start_heading_deg.map(heading_deg_to_angle),
+        mission.plan.vehicle.max_turn_per_step(),
+    );
+    check_flyable(flown, &departure, mission.plan.vehicle.min_turn_radius_m)
+        .unwrap_or_else(|v| panic!("flown route not flyable: {v:?}"));
+}
+
+fn threat(id: &str, x: f64, y: f64) -> Threat {
+    Threat {
+        id: id.into(),
+        center: Point::new(x, y),
+        r_min_m: 4000.0,
+        r_max_m: 7000.0,
+    }
+}
+
+#[test]
+fn the_hybrid_reaches_the_goal_safely_on_every_paper_mission() {
+    for n in 1..=4 {
+        let mission = scenario(n);
+        let report = simulate(&mission).unwrap();
+        assert_safe_arrival(&mission, &report);
+    }
+}
+
+#[test]
+fn mission_1_detours_around_the_unknown_threats_and_rejoins() {
+    let report = simulate(&scenario(1)).unwrap();
+    assert!(report.detours >= 1, "{:?}", report.events);
+    let sensed = report
+        .events
+        .iter()
+        .filter(|e| matches!(e, MissionEvent::ThreatSensed { .. }))
+        .count();
+    assert_eq!(sensed, 2);
+    // The detours are spliced in: the flown route leaves the static one and is longer.
+    let static_route = report.static_route.unwrap().waypoints;
+    assert_ne!(report.flown_route.waypoints, static_route);
+    let static_length: f64 = static_route.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
+    assert!(report.metrics.length_m > static_length);
+}
+
+#[test]
+fn mission_2_flies_the_static_route_unchanged() {
+    let report = simulate(&scenario(2)).unwrap();
+    assert_eq!(report.detours, 0);
+    assert!(report.events.is_empty(), "{:?}", report.events);
+    assert_eq!(
+        report.flown_route.waypoints,
+        report.static_route.unwrap().waypoints
+    );
+}
+
+#[test]
+fn pure_apf_fails_on_missions_3_and_4_as_in_the_paper_and_reaches_1_and_2() {
+    let outcome = |n| {
+        simulate(&with_algorithm(&scenario(n), Algorithm::Apf))
+            .unwrap()
+            .outcome
+    };
+    assert_eq!(outcome(1), REACHES_GOAL);
+    assert_eq!(outcome(2), REACHES_GOAL);
+    assert_eq!(outcome(3), "local_minimum");
+    assert_eq!(outcome(4), "goal_unreachable");
+}
+
+fn small_world(start: Point, goal: Point, threats: Vec<Threat>) -> Mission {
+    let mut mission = scenario(2);
+    mission.plan.bounds.max = Point::new(100_000.0, 100_000.0);
+    mission.plan.start = start;
+    mission.plan.goal = goal;
+    mission.plan.threats = threats;
+    mission.unknown_threats = Vec::new();
+    mission
+}
+
+#[test]
+fn a_trap_of_two_threats_is_a_local_minimum_for_apf_but_not_for_the_hybrid() {
+    // Two touching threats straight across the way: a wall 24 km wide.
+    let trap = vec![
+        threat("left", 50_000.0, 44_000.0),
+        threat("right", 50_000.0, 56_000.0),
+    ];
+    let mission = small_world(
+        Point::new(5000.0, 50_000.0),
+        Point::new(95_000.0, 50_000.0),
+        trap,
+    );
+    let err = plan(&with_algorithm(&mission, Algorithm::Apf).plan).unwrap_err();
+    assert_eq!(err.code(), "local_minimum");
+    let report = simulate(&mission).unwrap();
+    assert_safe_arrival(&mission, &report);
+    // Met in flight instead: the hybrid senses the pair and still gets around.
+    let mut hidden = mission.clone();
+    hidden.unknown_threats = std::mem::take(&mut hidden.plan.threats);
+    let report = simulate(&hidden).unwrap();
+    assert_safe_arrival(&hidden, &report);
+    assert!(report.detours >= 1);
+}
+
+#[test]
+fn a_goal_between_two_threats_is_unreachable_for_apf_but_not_for_the_hybrid() {
+    // The goal sits 10.5 km from two threats, well inside both influence distances (13 km).
+    let pair = vec![
+        threat("north", 90_000.0, 60_500.0),
+        threat("south", 90_000.0, 39_500.0),
+    ];
+    let mission = small_world(
+        Point::new(5000.0, 50_000.0),
+        Point::new(90_000.0, 50_000.0),
+        pair,
+    );
+    let err = plan(&with_algorithm(&mission, Algorithm::Apf).plan).unwrap_err();
+    assert_eq!(err.code(), "goal_unreachable");
+    let report = simulate(&mission).unwrap();
+    assert_safe_arrival(&mission, &report);
+}
+
+#[test]
+fn a_known_threat_reported_again_is_not_new() {
+    let mut mission = scenario(1);
+    // The "unknown" threat is already known with the same geometry: nothing to replan.
+    mission.unknown_threats = vec![mission.plan.threats[0].clone()];
+    let report = simulate(&mission).unwrap();
+    assert_eq!(report.detours, 0);
+}
+
+prop_compose! {
+    fn random_threat()(x in 0.0..100_000.0f64, y in 0.0..100_000.0f64,
+                       r_min in 500.0..6000.0f64, extra in 0.0..4000.0f64) -> (f64, f64, f64, f64) {
+        (x, y, r_min, r_min + extra)
+    }
+}
+
+fn threats(prefix: &str, raw: &[(f64, f64, f64, f64)]) -> Vec<Threat> {
+    raw.iter()
+        .enumerate()
+        .map(|(i, &(x, y, r_min, r_max))| Threat {
+            id: format!("{prefix}{i}"),
+            center: Point::new(x, y),
+            r_min_m: r_min,
+            r_max_m: r_max,
+        })
+        .collect()
+}
+
+/// Failure codes a mission may end with.
+const FAILURES: [&str; 6] = [
+    "local_minimum",
+    "goal_unreachable",
+    "lethal_entry",
+    "left_bounds",
+    "no_route",
+    "search_budget_exceeded",
+];
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// Random missions with unknown threats reach the goal safely or end with a failure code.
+    #[test]
+    fn random_missions_arrive_safely_or_fail_with_a_code(
+        known in prop::collection::vec(random_threat(), 0..5),
+        unknown in prop::collection::vec(random_threat(), 0..5),
+        start in (0.0..100_000.0f64, 0.0..100_000.0f64),
+        goal in (0.0..100_000.0f64, 0.0..100_000.0f64),
+        pure_apf in any::<bool>(),
+    ) {
+        let mut mission = small_world(
+            Point::new(start.0, start.1),
+            Point::new(goal.0, goal.1),
+            threats("k", &known),
+        );
+        mission.unknown_threats = threats("u", &unknown);
+        if pure_apf {
+            mission.plan.algorithm = Algorithm::Apf;
+        }
+        // Unknown threats may sit on the start or goal; such missions are refused up front.
+        let all: Vec<Threat> = mission.plan.threats.iter().chain(&mission.unknown_threats).cloned().collect();
+        let radar = mission.plan.vehicle.radar_range_m;
+        let inside = |p: &Point| all.iter().any(|t| (p - t.center).norm() < radar + t.r_min_m + 1.0);
+        prop_assume!(!inside(&mission.plan.start) && !inside(&mission.plan.goal));
+        match simulate(&mission) {
+            Ok(report) if report.outcome == REACHES_GOAL => assert_safe_arrival(&mission, &report),
+            Ok(report) => prop_assert!(FAILURES.contains(&report.outcome.as_str()), "{}", report.outcome),
+            Err(e) => prop_assert!(FAILURES.contains(&e.code()), "{e}"),
+        }
+    }
+}
