@@ -1,12 +1,15 @@
-//! Static planning speed: the improved A* against the `pathfinding` crate's 8-neighbour A* on
-//! the same world and resolution, on the paper scenarios at 1 km and 100 m steps and on a
-//! 1000 km world with 300 threats. Prints the peer/ours time ratio per case at the end.
+//! Planning speed. Static: the improved A* against the `pathfinding` crate's 8-neighbour A*
+//! on the same world and resolution, on the paper scenarios at 1 km and 100 m steps and on a
+//! 1000 km world with 300 threats; prints the peer/ours time ratio per case at the end.
+//! Dynamic: one replan (new threat sensed 8.5 km ahead, detour, splice) on the same worlds.
 
 use criterion::{BenchmarkId, Criterion};
 use pathfinding::prelude::astar;
 use std::hint::black_box;
 use std::path::Path;
+use uav_planner::geometry::direction;
 use uav_planner::grid_astar::NEIGHBOURS;
+use uav_planner::hybrid::{Pose, ReplanSettings, replan};
 use uav_planner::{PlanRequest, Point, Threat, World, plan};
 
 fn scenario(n: u32, step: f64) -> PlanRequest {
@@ -133,6 +136,62 @@ fn bench(c: &mut Criterion) {
     group.finish();
 }
 
+/// The point `distance` metres along `route`, and the direction of its leg there.
+fn along(route: &[Point], distance: f64) -> (Point, f64) {
+    let mut left = distance;
+    for w in route.windows(2) {
+        let leg = (w[1] - w[0]).norm();
+        if leg >= left {
+            return (w[0] + (w[1] - w[0]) * (left / leg), direction(&w[0], &w[1]));
+        }
+        left -= leg;
+    }
+    let n = route.len();
+    (route[n - 1], direction(&route[n - 2], &route[n - 1]))
+}
+
+/// A replan as in flight: the aircraft a third of the way along its static route senses a
+/// new threat centred on the route 8.5 km ahead.
+fn sensing_event(request: &PlanRequest) -> (World, Vec<Point>, Pose, Vec<Threat>) {
+    let (world, _) = request.validate().unwrap();
+    let route = plan(request).unwrap().route.waypoints;
+    let total: f64 = route.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
+    let (position, heading) = along(&route, total / 3.0);
+    let (center, _) = along(&route, total / 3.0 + 8500.0);
+    let pose = Pose {
+        position,
+        heading: Some(heading),
+        straight_behind_m: None,
+    };
+    let threat = Threat {
+        id: "sensed".into(),
+        center,
+        r_min_m: 4000.0,
+        r_max_m: 7000.0,
+    };
+    (world, route, pose, vec![threat])
+}
+
+fn bench_replan(c: &mut Criterion) {
+    let mut group = c.benchmark_group("replan");
+    group.sample_size(30);
+    for (name, request) in cases().into_iter().filter(|(n, _)| n.ends_with("@1000m")) {
+        let (world, route, pose, sensed) = sensing_event(&request);
+        let settings = ReplanSettings {
+            apf: request.apf,
+            exposure_weight: request.exposure_weight,
+            limits: request.limits,
+        };
+        let once = replan(&world, &route, &pose, &sensed, &settings).unwrap();
+        let method = once.detour.map(|d| format!("{:?}", d.method));
+        println!("replan {name}: detour {method:?}");
+        group.bench_function(BenchmarkId::new("hybrid", &name), |b| {
+            b.iter(|| replan(&world, &route, black_box(&pose), &sensed, &settings).unwrap());
+        });
+    }
+    group.finish();
+}
+
 /// Mean time of a finished benchmark, nanoseconds, from criterion's saved estimates.
 fn mean_ns(dir: &Path) -> Option<f64> {
     let text = std::fs::read_to_string(dir.join("new/estimates.json")).ok()?;
@@ -164,6 +223,7 @@ fn report() {
 fn main() {
     let mut criterion = Criterion::default().configure_from_args();
     bench(&mut criterion);
+    bench_replan(&mut criterion);
     criterion.final_summary();
     report();
 }

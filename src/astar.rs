@@ -7,6 +7,7 @@ use crate::geometry::{
     Point, direction, polyline_length, turn_then_straight_length, unit, wrap_angle,
 };
 use crate::planner::Problem;
+use crate::route::Departure;
 use crate::search::{Found, SearchFailure, astar};
 use crate::smoothing::Smoother;
 use crate::tangent::TangentHeuristic;
@@ -68,6 +69,51 @@ impl Pose {
 /// Closed-set key: position cell and heading bin.
 type PoseKey = (i64, i64, i64);
 
+/// Turn towards `target` at the full rate, one step at a time, until it is within one step's
+/// turn, then fly straight to it. Returns the points after `from` (the target last) and the
+/// summed cost of their legs by `leg` (`None` for a leg that may not be flown); `None` when a
+/// leg is refused or leaves the bounds, or the target lies inside the turning circle.
+pub fn turn_and_shoot(
+    world: &World,
+    from: Point,
+    departure: Departure,
+    target: &Point,
+    mut leg: impl FnMut(&Point, &Point) -> Option<f64>,
+) -> Option<(Vec<Point>, f64)> {
+    let phi = world.vehicle.max_turn_per_step();
+    let r_min = world.vehicle.min_turn_radius_m;
+    let (mut p, mut angle) = (from, departure.angle);
+    let mut points = Vec::new();
+    let mut cost = 0.0;
+    let mut limit = departure.max_turn.min(phi);
+    // Half a turn at the full rate aligns with any target outside the turning circle.
+    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+    let max_turning_steps = (std::f64::consts::PI / phi).ceil() as usize + 1;
+    for _ in 0..=max_turning_steps {
+        let toward = direction(&p, target);
+        let turn = angle.map_or(0.0, |a| wrap_angle(toward - a));
+        if turn.abs() <= limit + 1e-12 {
+            if r_min * (turn.abs() / 2.0).tan() > (target - p).norm() {
+                return None;
+            }
+            cost += leg(&p, target)?;
+            points.push(*target);
+            return Some((points, cost));
+        }
+        let next_angle = angle.map_or(toward, |a| a + limit * turn.signum());
+        limit = phi;
+        let next = p + unit(next_angle) * world.vehicle.step_m;
+        if !world.bounds.contains(&next) {
+            return None;
+        }
+        cost += leg(&p, &next)?;
+        points.push(next);
+        p = next;
+        angle = Some(next_angle);
+    }
+    None
+}
+
 /// The search's fixed parameters and the world it runs in.
 struct Lattice<'w> {
     world: &'w World,
@@ -107,48 +153,24 @@ impl Lattice<'_> {
         (cell(pose.position.x), cell(pose.position.y), bin)
     }
 
-    /// The analytic shot: turn towards the goal at the full rate, one lattice step at a time,
-    /// until the goal is within one step's turn, then fly straight to it; `None` if a leg is
-    /// lethal or leaves the bounds, or the goal lies inside the turning circle.
+    /// The analytic shot from `pose` to the goal (see [`turn_and_shoot`]).
     fn analytic_shot(&self, pose: &Pose) -> Option<(Pose, f64)> {
-        let r_min = self.world.vehicle.min_turn_radius_m;
-        let (mut p, mut angle) = (pose.position, pose.angle);
-        let mut via = Vec::new();
-        let mut cost = 0.0;
-        // Half a turn at the full rate aligns with any target outside the turning circle.
-        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
-        let max_turning_steps = (std::f64::consts::PI / self.phi).ceil() as usize + 1;
-        let mut limit = pose.turn_limit;
-        for _ in 0..=max_turning_steps {
-            let to_goal = direction(&p, &self.goal);
-            let turn = angle.map_or(0.0, |a| wrap_angle(to_goal - a));
-            if turn.abs() <= limit + 1e-12 {
-                if r_min * (turn.abs() / 2.0).tan() > (self.goal - p).norm() {
-                    return None;
-                }
-                cost += self.leg_cost(&p, &self.goal)?;
-                let goal = Pose {
-                    position: self.goal,
-                    angle: Some(to_goal),
-                    at_goal: true,
-                    via,
-                    sees_goal: true,
-                    turn_limit: self.phi,
-                };
-                return Some((goal, cost));
-            }
-            let next_angle = angle.map_or(to_goal, |a| a + limit * turn.signum());
-            limit = self.phi;
-            let next = p + unit(next_angle) * self.step;
-            if !self.world.bounds.contains(&next) {
-                return None;
-            }
-            cost += self.leg_cost(&p, &next)?;
-            via.push(next);
-            p = next;
-            angle = Some(next_angle);
-        }
-        None
+        let start = Departure::new(pose.angle, pose.turn_limit);
+        let (mut points, cost) =
+            turn_and_shoot(self.world, pose.position, start, &self.goal, |a, b| {
+                self.leg_cost(a, b)
+            })?;
+        let arrival = points.pop()?;
+        let last = points.last().copied().unwrap_or(pose.position);
+        let goal = Pose {
+            position: arrival,
+            angle: Some(direction(&last, &arrival)),
+            at_goal: true,
+            via: points,
+            sees_goal: true,
+            turn_limit: self.phi,
+        };
+        Some((goal, cost))
     }
 
     fn successors(&self, pose: &Pose) -> Vec<(Pose, f64)> {

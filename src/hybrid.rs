@@ -4,6 +4,7 @@
 //! improved A* where the field fails or its detour cannot be flown.
 
 use crate::apf::{ApfParams, Field, Flight, FlightEnd};
+use crate::astar::turn_and_shoot;
 use crate::error::PlanError;
 use crate::geometry::{Point, direction, segment_point_distance};
 use crate::planner::{Problem, SearchAlgorithm, plan_in};
@@ -80,6 +81,9 @@ pub struct Replan {
     pub expanded_nodes: usize,
 }
 
+/// Steps along the old route past B over which a detour may rejoin it.
+const REJOIN_STEPS: usize = 12;
+
 /// Everything a replan needs besides the route and the detections.
 #[derive(Debug, Clone, Copy)]
 pub struct ReplanSettings {
@@ -144,36 +148,88 @@ pub fn replan(
             expanded_nodes: 0,
         });
     }
+    let (route, detour, expanded_nodes) =
+        detour_around(&world, &remaining, pose, &affecting, settings, began)?;
+    Ok(Replan {
+        world,
+        route,
+        detour: Some(detour),
+        new_threat_ids,
+        expanded_nodes,
+    })
+}
+
+/// The new route around the `affecting` threats, its detour and the nodes a fallback search
+/// expanded: the field's detour to B if it can be spliced in flyably, else the improved A*
+/// to B, else the improved A* to the goal.
+fn detour_around(
+    world: &World,
+    remaining: &[Point],
+    pose: &Pose,
+    affecting: &[&Threat],
+    settings: &ReplanSettings,
+    began: Instant,
+) -> Result<(Vec<Point>, Detour, usize), PlanError> {
     let threat_ids: Vec<String> = affecting.iter().map(|t| t.id.clone()).collect();
-    let (exit, exit_leg) = rejoin_point(&remaining, &world, &affecting, &settings.apf);
-    let rest: Vec<Point> = remaining.iter().skip(exit_leg + 1).copied().collect();
-    let departure = pose.departure(&world);
-    let splice = |detour: &[Point]| -> Option<Vec<Point>> {
-        let mut whole = detour.to_vec();
-        whole.extend(rest.iter().copied().filter(|p| *p != exit));
-        let clear = whole
+    let (exit, exit_leg) = rejoin_point(remaining, world, affecting, &settings.apf);
+    // The old route from B on.
+    let mut tail = vec![exit];
+    tail.extend(remaining.iter().skip(exit_leg + 1).filter(|p| **p != exit));
+    let departure = pose.departure(world);
+    let r_min = world.vehicle.min_turn_radius_m;
+    let phi = world.vehicle.max_turn_per_step();
+    let step = world.vehicle.step_m;
+    let fits = |whole: &[Point]| {
+        whole
             .windows(2)
-            .all(|w| world.segment_is_clear(&w[0], &w[1], 0.0));
-        let flyable = check_flyable(&whole, &departure, world.vehicle.min_turn_radius_m).is_ok();
-        (clear && flyable).then_some(whole)
+            .all(|w| world.segment_is_clear(&w[0], &w[1], 0.0))
+            && check_flyable(whole, &departure, r_min).is_ok()
     };
-    let made = |waypoints: Vec<Point>, exit: Point, method| Detour {
+    // Splices a detour that ends at B: right there when the turn onto the old route fits,
+    // else through a turn-and-shoot manoeuvre onto the old route a few steps further on.
+    // Returns the whole new route and the detour up to where it rejoined.
+    let splice = |detour: &[Point]| -> Option<(Vec<Point>, Vec<Point>)> {
+        for k in 0..=REJOIN_STEPS {
+            #[allow(clippy::cast_precision_loss)]
+            let (join, onward) = split_along(&tail, k as f64 * step);
+            let mut joined = detour.to_vec();
+            if k > 0 {
+                // The detour's last leg onto B may be short; manoeuvre from the point before.
+                if joined.len() > 2 {
+                    joined.pop();
+                }
+                let n = joined.len();
+                let heading = (n >= 2).then(|| direction(&joined[n - 2], &joined[n - 1]));
+                let Some((manoeuvre, _)) = turn_and_shoot(
+                    world,
+                    joined[n - 1],
+                    Departure::new(heading, phi),
+                    &join,
+                    |a, b| world.segment_is_clear(a, b, 0.0).then_some(0.0),
+                ) else {
+                    continue;
+                };
+                joined.extend(manoeuvre);
+            }
+            let mut whole = joined.clone();
+            whole.extend(onward.iter().skip(1));
+            if fits(&whole) {
+                return Some((whole, joined));
+            }
+        }
+        None
+    };
+    let made = |waypoints: Vec<Point>, method| Detour {
         entry: pose.position,
-        exit,
+        exit: *waypoints.last().unwrap_or(&exit),
         waypoints,
         method,
         threat_ids: threat_ids.clone(),
     };
-    if let Some(detour) = fly_field(&world, pose.position, departure, &exit, &settings.apf)
-        && let Some(whole) = splice(&detour)
+    if let Some(flown) = fly_field(world, pose.position, departure, &exit, &settings.apf)
+        && let Some((whole, detour)) = splice(&flown)
     {
-        return Ok(Replan {
-            world,
-            route: whole,
-            detour: Some(made(detour, exit, DetourMethod::Apf)),
-            new_threat_ids,
-            expanded_nodes: 0,
-        });
+        return Ok((whole, made(detour, DetourMethod::Apf), 0));
     }
     let search = |goal: Point| {
         let problem = Problem {
@@ -183,21 +239,16 @@ pub fn replan(
             exposure_weight: settings.exposure_weight,
             limits: settings.limits,
         };
-        plan_in(&world, &problem, SearchAlgorithm::Astar, began)
+        plan_in(world, &problem, SearchAlgorithm::Astar, began)
     };
-    if exit != *remaining.last().unwrap_or(&exit)
-        && let Ok(plan) = search(exit)
-        && let Some(whole) = splice(&plan.route.waypoints)
-    {
-        return Ok(Replan {
-            world,
-            route: whole,
-            detour: Some(made(plan.route.waypoints, exit, DetourMethod::Astar)),
-            new_threat_ids,
-            expanded_nodes: plan.metrics.expanded_nodes,
-        });
-    }
     let goal = *remaining.last().unwrap_or(&pose.position);
+    if exit != goal
+        && let Ok(plan) = search(exit)
+        && let Some((whole, detour)) = splice(&plan.route.waypoints)
+    {
+        let expanded = plan.metrics.expanded_nodes;
+        return Ok((whole, made(detour, DetourMethod::Astar), expanded));
+    }
     let plan = search(goal)?;
     let route = plan.route.waypoints.clone();
     let method = if exit == goal {
@@ -205,13 +256,26 @@ pub fn replan(
     } else {
         DetourMethod::AstarToGoal
     };
-    Ok(Replan {
-        world,
-        route,
-        detour: Some(made(plan.route.waypoints, goal, method)),
-        new_threat_ids,
-        expanded_nodes: plan.metrics.expanded_nodes,
-    })
+    let expanded = plan.metrics.expanded_nodes;
+    Ok((route, made(plan.route.waypoints, method), expanded))
+}
+
+/// The point `distance` metres along `polyline`, and the polyline from there on (starting
+/// with that point); the last point when the polyline is shorter.
+fn split_along(polyline: &[Point], distance: f64) -> (Point, Vec<Point>) {
+    let mut left = distance;
+    for (i, w) in polyline.windows(2).enumerate() {
+        let leg = (w[1] - w[0]).norm();
+        if leg > left {
+            let at = w[0] + (w[1] - w[0]) * (left / leg);
+            let mut onward = vec![at];
+            onward.extend(&polyline[i + 1..]);
+            return (at, onward);
+        }
+        left -= leg;
+    }
+    let last = *polyline.last().expect("a tail holds at least B");
+    (last, vec![last])
 }
 
 /// The world with the detections merged in, and the detections that were new: a threat
