@@ -8,7 +8,7 @@ use crate::geometry::{
 };
 use crate::planner::Problem;
 use crate::route::Departure;
-use crate::search::{Found, SearchFailure, astar};
+use crate::search::{Found, SearchFailure, SearchLimits, astar};
 use crate::smoothing::Smoother;
 use crate::tangent::TangentHeuristic;
 use crate::world::World;
@@ -29,9 +29,12 @@ pub const LENGTH_INFLATION: f64 = 1.005;
 /// A fast route longer than the exact shortest by more than this fraction is searched again.
 pub const RETRY_ABOVE_EXACT: f64 = 0.001;
 
-/// Heuristic inflation when exposure is costed. The heuristic measures distance only, so it
+/// Effort of the cost-aware search, in multiples of the candidates' expansions.
+const AWARE_EFFORT: usize = 4;
+
+/// Heuristic inflation of the cost-aware search. The heuristic measures distance only, so it
 /// cannot see the exposure a route must still pay; without inflation the search would expand
-/// every pose cheaper than the exposure bill. Routes are then within 30% of the least cost.
+/// every pose cheaper than the exposure bill.
 pub const EXPOSURE_INFLATION: f64 = 1.3;
 
 /// Narrowest closed-set heading bin, radians (5°). At fine steps the sector spacing φ/n is
@@ -212,32 +215,105 @@ impl Lattice<'_> {
 /// Runs the improved A* and post-processes its path. Returns the route's waypoints and the
 /// number of nodes expanded.
 ///
-/// A shortest-route request is first searched with a strongly inflated heuristic, which is
-/// fast; if its smoothed route is more than [`RETRY_ABOVE_EXACT`] longer than the exact
-/// shortest length (known from the tangent graph in small worlds), the search runs again with
-/// the mild [`LENGTH_INFLATION`] and the shorter route is kept.
+/// Shortest routes (`exposure_weight` 0): see [`plan_shortest`]. With exposure costed the
+/// heuristic cannot see the exposure still to pay, so one inflated search alone settles for
+/// routes through the bands; three candidates are planned and the cheapest kept: the
+/// cost-aware search, the shortest lethal-free route, and the shortest route that stays out
+/// of every exposure band (where one exists). Each is then tightened against the real cost.
 ///
 /// # Errors
-/// The search's failure (exhausted or over budget).
+/// The cost-aware search's failure (exhausted or over budget).
 pub fn plan_improved(
     world: &World,
     problem: &Problem,
 ) -> Result<(Vec<Point>, usize), SearchFailure> {
     let tangent = TangentHeuristic::new(world, &problem.start, &problem.goal);
-    if problem.exposure_weight > 0.0 {
-        return search_and_smooth(world, problem, tangent.as_ref(), EXPOSURE_INFLATION);
+    if problem.exposure_weight <= 0.0 {
+        return plan_shortest(world, problem, tangent.as_ref(), true);
     }
-    let (fast, fast_expanded) =
-        search_and_smooth(world, problem, tangent.as_ref(), FAST_LENGTH_INFLATION)?;
-    let exact = tangent
-        .as_ref()
-        .and_then(TangentHeuristic::shortest_from_start);
+    let smoother = Smoother {
+        world,
+        exposure_weight: problem.exposure_weight,
+        departure: problem.departure,
+        min_turn_radius: world.vehicle.min_turn_radius_m,
+    };
+    let cost = |route: &[Point]| smoother.route_cost(route).unwrap_or(f64::INFINITY);
+    let lengths_only = Problem {
+        exposure_weight: 0.0,
+        ..*problem
+    };
+    // The candidates only need the right way around the threats: fast searches suffice.
+    let mut candidates = Vec::new();
+    let mut expanded = 0;
+    let mut first_failure = None;
+    let mut consider = |found: Result<(Vec<Point>, usize), SearchFailure>| match found {
+        Ok((route, more)) => {
+            expanded += more;
+            candidates.push(smoother.tighten(route));
+        }
+        Err(failure) => {
+            first_failure.get_or_insert(failure);
+        }
+    };
+    consider(plan_shortest(world, &lengths_only, tangent.as_ref(), false));
+    if let Some(banded) = world.with_exposure_as_lethal()
+        && banded.lethal_zone_at(&problem.start).is_none()
+        && banded.lethal_zone_at(&problem.goal).is_none()
+    {
+        let tangent = TangentHeuristic::new(&banded, &problem.start, &problem.goal);
+        consider(plan_shortest(
+            &banded,
+            &lengths_only,
+            tangent.as_ref(),
+            false,
+        ));
+    }
+    // The cost-aware search may mix the two; it gets a few times their effort when they
+    // found something, since it can wander far before it pays off.
+    let limits = if candidates.is_empty() {
+        problem.limits
+    } else {
+        SearchLimits {
+            max_expansions: problem
+                .limits
+                .max_expansions
+                .min((AWARE_EFFORT * expanded).max(4096)),
+            ..problem.limits
+        }
+    };
+    let aware = Problem { limits, ..*problem };
+    match search_and_smooth(world, &aware, tangent.as_ref(), EXPOSURE_INFLATION) {
+        Ok((route, more)) => {
+            expanded += more;
+            candidates.push(route);
+        }
+        Err(failure) if candidates.is_empty() => return Err(first_failure.unwrap_or(failure)),
+        Err(_) => {}
+    }
+    candidates
+        .into_iter()
+        .min_by(|a, b| cost(a).total_cmp(&cost(b)))
+        .map(|best| (best, expanded))
+        .ok_or(SearchFailure::Exhausted { expanded })
+}
+
+/// Shortest routes: a first search with the heuristic inflated by 20%, which is fast; if
+/// `careful` and its smoothed route is more than [`RETRY_ABOVE_EXACT`] longer than the exact
+/// shortest length (known from the tangent graph in small worlds), the search runs again with
+/// the mild [`LENGTH_INFLATION`] and the shorter route is kept.
+fn plan_shortest(
+    world: &World,
+    problem: &Problem,
+    tangent: Option<&TangentHeuristic>,
+    careful: bool,
+) -> Result<(Vec<Point>, usize), SearchFailure> {
+    let (fast, fast_expanded) = search_and_smooth(world, problem, tangent, FAST_LENGTH_INFLATION)?;
+    let exact = tangent.and_then(TangentHeuristic::shortest_from_start);
     let fast_length = polyline_length(&fast);
-    if exact.is_none_or(|e| fast_length <= e * (1.0 + RETRY_ABOVE_EXACT)) {
+    if !careful || exact.is_none_or(|e| fast_length <= e * (1.0 + RETRY_ABOVE_EXACT)) {
         return Ok((fast, fast_expanded));
     }
-    let (careful, careful_expanded) =
-        search_and_smooth(world, problem, tangent.as_ref(), LENGTH_INFLATION)?;
+    let (careful, careful_expanded) = search_and_smooth(world, problem, tangent, LENGTH_INFLATION)?;
     let expanded = fast_expanded + careful_expanded;
     Ok(if polyline_length(&careful) < fast_length {
         (careful, expanded)

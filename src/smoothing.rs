@@ -46,6 +46,12 @@ impl Smoother<'_> {
         })
     }
 
+    /// Cost (length plus weighted exposure) of a whole route, `None` if a leg is lethal.
+    #[must_use]
+    pub fn route_cost(&self, points: &[Point]) -> Option<f64> {
+        self.span_cost(points, 0, points.len().saturating_sub(1))
+    }
+
     /// Whether the legs around waypoint `i` (those whose corner turns depend on it) are
     /// flyable.
     fn flyable_around(&self, points: &[Point], i: usize) -> bool {

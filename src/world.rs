@@ -183,6 +183,21 @@ impl World {
         })
     }
 
+    /// The same world with every exposure circle made lethal, for routes that must stay out
+    /// of the bands; `None` if that cannot be built.
+    #[must_use]
+    pub fn with_exposure_as_lethal(&self) -> Option<World> {
+        let threats = self
+            .threats
+            .iter()
+            .map(|t| Threat {
+                r_min_m: t.r_max_m,
+                ..t.clone()
+            })
+            .collect();
+        World::new(self.bounds, self.vehicle, threats).ok()
+    }
+
     /// Checks that `p` (the request's `field`, `start` or `goal`) is in bounds and outside
     /// every lethal circle.
     ///

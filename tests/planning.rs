@@ -86,6 +86,21 @@ fn paper_routes_are_near_the_exact_shortest_and_beat_the_grid() {
 }
 
 #[test]
+fn with_exposure_costed_paper_routes_are_no_dearer_than_the_grid() {
+    for n in 1..=4 {
+        let mut request = scenario(n);
+        let cost = |r: &PlanRequest| {
+            let m = plan(r).unwrap().metrics;
+            m.length_m + r.exposure_weight * m.exposure_m
+        };
+        let ours = cost(&request);
+        request.algorithm = Algorithm::GridAstar;
+        let grid = cost(&request);
+        assert!(ours <= grid + 1e-6, "paper-{n}: cost {ours} vs grid {grid}");
+    }
+}
+
+#[test]
 fn exposure_weight_trades_length_for_less_exposure() {
     let mut request = scenario(1);
     request.exposure_weight = 0.0;
