@@ -5,7 +5,7 @@
 use crate::apf::{Field, Flight, FlightEnd};
 use crate::error::PlanError;
 use crate::geometry::{Point, direction, turn_between};
-use crate::hybrid::{DetourMethod, Pose, ReplanSettings, replan};
+use crate::hybrid::{Detour, Pose, ReplanSettings, replan};
 use crate::planner::{Algorithm, PlanRequest, plan};
 use crate::route::{Departure, Route, RouteMetrics, measure};
 use crate::world::{Threat, World};
@@ -36,16 +36,7 @@ pub enum MissionEvent {
         at: Point,
     },
     /// A detour was spliced in.
-    Detour {
-        /// Point A.
-        entry: Point,
-        /// Point B.
-        exit: Point,
-        /// How it was made.
-        method: DetourMethod,
-        /// The threats it avoids.
-        threat_ids: Vec<String>,
-    },
+    Detour(Detour),
     /// Sensed threats did not touch the rest of the route, which was kept.
     RouteKept {
         /// The threats.
@@ -243,12 +234,7 @@ impl Flyer {
                             // The detour starts mid-leg: the flown polyline bends there.
                             push_distinct(&mut flown, here);
                             detours += 1;
-                            self.events.push(MissionEvent::Detour {
-                                entry: d.entry,
-                                exit: d.exit,
-                                method: d.method,
-                                threat_ids: d.threat_ids,
-                            });
+                            self.events.push(MissionEvent::Detour(d));
                         } else {
                             self.events.push(MissionEvent::RouteKept {
                                 threat_ids: r.new_threat_ids,
