@@ -15,6 +15,7 @@ use crate::route::Departure;
 use crate::world::{Bounds, Zone};
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
 
 /// Steps over which progress is measured to detect a stall (the scenario files' 40).
 pub const STALL_WINDOW: usize = 40;
@@ -23,7 +24,7 @@ pub const STALL_WINDOW: usize = 40;
 const STALL_PROGRESS: f64 = 0.25;
 
 /// The potential field's gains.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(default)]
 pub struct ApfParams {
     /// Attraction gain `K_a`.

@@ -17,6 +17,7 @@ pub mod mission;
 pub mod planner;
 pub mod route;
 pub mod search;
+pub mod service;
 pub mod smoothing;
 pub mod svg;
 pub mod tangent;

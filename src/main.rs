@@ -1,10 +1,15 @@
-//! Command-line front end: `uav-planner plan FILE.json` prints a route and its metrics;
-//! `uav-planner simulate FILE.json [--svg OUT.svg]` flies a mission and can draw it.
+//! Command-line front end: `serve` runs the HTTP service; `plan FILE.json` prints a route and
+//! its metrics; `simulate FILE.json [--svg OUT.svg]` flies a mission and can draw it;
+//! `openapi` prints the service's OpenAPI document.
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::Arc;
+use std::time::Duration;
 use uav_planner::mission::{Mission, simulate};
+use uav_planner::service::sessions::MemoryStore;
+use uav_planner::service::{self, AppState, ServiceConfig};
 use uav_planner::svg::render;
 use uav_planner::{Algorithm, PlanError, PlanRequest, plan};
 
@@ -20,6 +25,10 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Run the HTTP service.
+    Serve(ServeArgs),
+    /// Print the service's OpenAPI document (JSON), as committed in `openapi/openapi.json`.
+    Openapi,
     /// Plan a static route for a plan request or scenario file and print it as JSON.
     Plan {
         /// A plan request or a scenario file (JSON).
@@ -37,6 +46,125 @@ enum Command {
         #[arg(long)]
         svg: Option<PathBuf>,
     },
+}
+
+/// Settings of `serve`; each flag can also come from the environment.
+#[derive(clap::Args)]
+struct ServeArgs {
+    /// Address to listen on.
+    #[arg(long, env = "UAV_PLANNER_ADDR", default_value = "127.0.0.1:8080")]
+    addr: std::net::SocketAddr,
+    /// Largest request body, bytes.
+    #[arg(long, env = "UAV_PLANNER_MAX_BODY_BYTES", default_value_t = 1 << 20)]
+    max_body_bytes: usize,
+    /// Longest planning time a request may ask for, milliseconds.
+    #[arg(long, env = "UAV_PLANNER_MAX_PLANNING_MS", default_value_t = 2000)]
+    max_planning_ms: u64,
+    /// Plans computed at once (default: the number of cores).
+    #[arg(long, env = "UAV_PLANNER_PLANNING_WORKERS")]
+    planning_workers: Option<usize>,
+    /// Plans running or queued at once; beyond it requests get 503 `overloaded`.
+    #[arg(long, env = "UAV_PLANNER_MAX_QUEUED_PLANS", default_value_t = 256)]
+    max_queued_plans: usize,
+    /// Most sessions kept at once.
+    #[arg(long, env = "UAV_PLANNER_MAX_SESSIONS", default_value_t = 10_000)]
+    max_sessions: usize,
+    /// A session unchanged for this many seconds is dropped.
+    #[arg(long, env = "UAV_PLANNER_SESSION_IDLE_SECS", default_value_t = 86_400)]
+    session_idle_secs: u64,
+    /// Route-change entries kept per session.
+    #[arg(long, env = "UAV_PLANNER_HISTORY_LEN", default_value_t = 50)]
+    history_len: usize,
+    /// Log format.
+    #[arg(
+        long,
+        env = "UAV_PLANNER_LOG_FORMAT",
+        value_enum,
+        default_value = "text"
+    )]
+    log_format: LogFormat,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum LogFormat {
+    /// Human-readable lines.
+    Text,
+    /// One JSON object per line.
+    Json,
+}
+
+fn serve(args: &ServeArgs) -> ExitCode {
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info,tower_http=info"));
+    let builder = tracing_subscriber::fmt().with_env_filter(filter);
+    match args.log_format {
+        LogFormat::Text => builder.init(),
+        LogFormat::Json => builder.json().init(),
+    }
+    let defaults = ServiceConfig::default();
+    let config = ServiceConfig {
+        max_body_bytes: args.max_body_bytes,
+        max_planning_ms: args.max_planning_ms,
+        planning_workers: args.planning_workers.unwrap_or(defaults.planning_workers),
+        max_queued_plans: args.max_queued_plans,
+        history_len: args.history_len,
+    };
+    let store = Arc::new(MemoryStore::new(
+        args.max_sessions,
+        Duration::from_secs(args.session_idle_secs),
+    ));
+    let runtime = match tokio::runtime::Runtime::new() {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("error: cannot start the runtime: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    let addr = args.addr;
+    runtime.block_on(async move {
+        let listener = match tokio::net::TcpListener::bind(addr).await {
+            Ok(l) => l,
+            Err(e) => {
+                eprintln!("error: cannot listen on {addr}: {e}");
+                return ExitCode::FAILURE;
+            }
+        };
+        tracing::info!(%addr, "uav-planner listening");
+        let app = service::app(AppState::new(store, config));
+        let served = axum::serve(listener, app)
+            .with_graceful_shutdown(shutdown_signal())
+            .await;
+        match served {
+            Ok(()) => ExitCode::SUCCESS,
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::FAILURE
+            }
+        }
+    })
+}
+
+/// Resolves on Ctrl-C or SIGTERM.
+async fn shutdown_signal() {
+    let ctrl_c = async {
+        let _ = tokio::signal::ctrl_c().await;
+    };
+    #[cfg(unix)]
+    let terminate = async {
+        match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
+            Ok(mut s) => {
+                s.recv().await;
+            }
+            Err(_) => std::future::pending::<()>().await,
+        }
+    };
+    #[cfg(not(unix))]
+    let terminate = std::future::pending::<()>();
+    tokio::select! {
+        () = ctrl_c => {},
+        () = terminate => {},
+    }
+    tracing::info!("shutting down");
 }
 
 /// Accepts the algorithm names of the request format (`astar`, `grid_astar`, `apf`).
@@ -81,6 +209,14 @@ fn fail(e: &PlanError) -> ExitCode {
 
 fn main() -> ExitCode {
     match Cli::parse().command {
+        Command::Serve(args) => serve(&args),
+        Command::Openapi => {
+            let spec = service::openapi()
+                .to_pretty_json()
+                .expect("the OpenAPI document serializes");
+            println!("{spec}");
+            ExitCode::SUCCESS
+        }
         Command::Plan { file, algorithm } => {
             let mut request: PlanRequest = match read_json(&file) {
                 Ok(r) => r,

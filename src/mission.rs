@@ -11,10 +11,11 @@ use crate::route::{Departure, Route, RouteMetrics, measure};
 use crate::world::{Threat, World};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
+use utoipa::ToSchema;
 
 /// A mission: a plan request plus the threats the aircraft does not know about yet. The
 /// scenario files' descriptive fields are ignored.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct Mission {
     /// The plan fields: bounds, start, goal, vehicle, known threats, algorithm, …
     #[serde(flatten)]
@@ -25,14 +26,15 @@ pub struct Mission {
 }
 
 /// Something that happened in flight.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum MissionEvent {
     /// An unknown threat came within sensing range.
     ThreatSensed {
         /// The threat.
         threat_id: String,
-        /// Where the aircraft was.
+        /// Where the aircraft was, `[x, y]` metres.
+        #[schema(value_type = Vec<f64>, min_items = 2, max_items = 2)]
         at: Point,
     },
     /// A detour was spliced in.
@@ -45,7 +47,7 @@ pub enum MissionEvent {
 }
 
 /// What a simulated mission did.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct MissionReport {
     /// `reaches_goal`, or the code of the failure that ended the flight.
     pub outcome: String,

@@ -12,9 +12,10 @@ use crate::search::{SearchFailure, SearchLimits};
 use crate::world::{Bounds, Threat, Vehicle, World};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
+use utoipa::ToSchema;
 
 /// Which static planner to run.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Algorithm {
     /// The paper's heading-constrained (improved) A*.
@@ -46,16 +47,18 @@ fn default_exposure_weight() -> f64 {
 }
 
 /// A request for a static route. Extra fields (as in the scenario files) are ignored.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct PlanRequest {
     /// Map rectangle.
     pub bounds: Bounds,
-    /// Start position.
+    /// Start position `[x, y]`, metres.
+    #[schema(value_type = Vec<f64>, min_items = 2, max_items = 2)]
     pub start: Point,
     /// Heading at the start, degrees clockwise from north; free when absent.
     #[serde(default)]
     pub start_heading_deg: Option<f64>,
-    /// Goal position.
+    /// Goal position `[x, y]`, metres.
+    #[schema(value_type = Vec<f64>, min_items = 2, max_items = 2)]
     pub goal: Point,
     /// Vehicle limits.
     pub vehicle: Vehicle,
@@ -92,7 +95,7 @@ pub struct Problem {
 }
 
 /// A planned route with its metrics.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct Plan {
     /// The planner that produced it.
     pub algorithm: Algorithm,

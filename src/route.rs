@@ -4,16 +4,18 @@
 use crate::geometry::{Point, direction, polyline_length, turn_between};
 use crate::world::World;
 use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
 
 /// A route from start to goal.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct Route {
     /// Waypoints `[x, y]` in metres, start first, goal last.
+    #[schema(value_type = Vec<Vec<f64>>)]
     pub waypoints: Vec<Point>,
 }
 
 /// Quality and cost figures of a route.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct RouteMetrics {
     /// Flown length, metres.
     pub length_m: f64,

@@ -11,9 +11,10 @@ use std::collections::BinaryHeap;
 use std::collections::hash_map::Entry;
 use std::hash::Hash;
 use std::time::Instant;
+use utoipa::ToSchema;
 
 /// Bounds on one search.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
 #[serde(default)]
 pub struct SearchLimits {
     /// Most nodes the search may expand.

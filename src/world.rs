@@ -6,13 +6,16 @@ use crate::error::PlanError;
 use crate::geometry::{Point, segment_disk_interval, segment_point_distance};
 use crate::index::ThreatIndex;
 use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
 
 /// Axis-aligned map rectangle, metres.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct Bounds {
-    /// South-west corner `[x, y]`.
+    /// South-west corner `[x, y]`, metres.
+    #[schema(value_type = Vec<f64>, min_items = 2, max_items = 2)]
     pub min: Point,
-    /// North-east corner `[x, y]`.
+    /// North-east corner `[x, y]`, metres.
+    #[schema(value_type = Vec<f64>, min_items = 2, max_items = 2)]
     pub max: Point,
 }
 
@@ -32,11 +35,12 @@ impl Bounds {
 
 /// A threat as given: a centre with a lethal and a detection radius, before the radar range
 /// is added.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct Threat {
     /// Caller's identifier, unique per mission.
     pub id: String,
     /// Centre `[x, y]`, metres.
+    #[schema(value_type = Vec<f64>, min_items = 2, max_items = 2)]
     pub center: Point,
     /// Lethal radius, metres (`0 < r_min_m <= r_max_m`).
     pub r_min_m: f64,
@@ -45,7 +49,7 @@ pub struct Threat {
 }
 
 /// The aircraft's performance and sensing limits.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct Vehicle {
     /// Cruise speed, metres per second.
     pub speed_mps: f64,

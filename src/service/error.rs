@@ -1,0 +1,282 @@
+//! The service's error type: every refusal as an RFC 9457 `application/problem+json` body
+//! with a stable `code`, plus the JSON extractor that turns body rejections into the same.
+
+use super::sessions::StoreError;
+use crate::error::PlanError;
+use axum::Json;
+use axum::extract::rejection::JsonRejection;
+use axum::extract::{FromRequest, Request};
+use axum::http::{HeaderValue, StatusCode, header};
+use axum::response::{IntoResponse, Response};
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+use utoipa::{IntoResponses, ToSchema};
+
+/// The problem document sent with every error response (RFC 9457).
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct Problem {
+    /// A URI naming the problem type: `urn:uav-planner:problem:{code}`.
+    #[serde(rename = "type")]
+    pub problem_type: String,
+    /// Short human-readable summary of the problem type.
+    pub title: String,
+    /// The HTTP status code.
+    pub status: u16,
+    /// What went wrong with this request.
+    pub detail: String,
+    /// Stable machine-readable code, e.g. `invalid_input` or `version_conflict`.
+    pub code: String,
+    /// The offending request field, for `invalid_input`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub field: Option<String>,
+    /// For a failed pure-APF run: the trajectory flown, `[x, y]` metres.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[schema(value_type = Option<Vec<Vec<f64>>>)]
+    pub partial_route: Option<Vec<crate::geometry::Point>>,
+}
+
+/// An error on its way to the client.
+#[derive(Debug, Clone)]
+pub struct ApiError {
+    status: StatusCode,
+    code: &'static str,
+    detail: String,
+    field: Option<String>,
+    partial_route: Option<Vec<crate::geometry::Point>>,
+    retry_after_s: Option<u64>,
+}
+
+impl ApiError {
+    /// An error with a status, a code and a detail.
+    #[must_use]
+    pub fn new(status: StatusCode, code: &'static str, detail: impl Into<String>) -> Self {
+        ApiError {
+            status,
+            code,
+            detail: detail.into(),
+            field: None,
+            partial_route: None,
+            retry_after_s: None,
+        }
+    }
+
+    /// 422 `invalid_input` naming `field`.
+    #[must_use]
+    pub fn invalid(field: impl Into<String>, detail: impl Into<String>) -> Self {
+        let field = field.into();
+        ApiError {
+            field: Some(field),
+            ..ApiError::new(StatusCode::UNPROCESSABLE_ENTITY, "invalid_input", detail)
+        }
+    }
+
+    /// 503 `overloaded`, asking the client to retry after a second.
+    #[must_use]
+    pub fn overloaded() -> Self {
+        ApiError {
+            retry_after_s: Some(1),
+            ..ApiError::new(
+                StatusCode::SERVICE_UNAVAILABLE,
+                "overloaded",
+                "all planners are busy and the queue is full; retry shortly",
+            )
+        }
+    }
+
+    /// 404 `session_not_found`.
+    #[must_use]
+    pub fn session_not_found(uav_id: &str) -> Self {
+        ApiError::new(
+            StatusCode::NOT_FOUND,
+            "session_not_found",
+            format!("no session for aircraft `{uav_id}`"),
+        )
+    }
+
+    /// The stable code.
+    #[must_use]
+    pub fn code(&self) -> &'static str {
+        self.code
+    }
+}
+
+impl From<PlanError> for ApiError {
+    fn from(e: PlanError) -> Self {
+        let detail = e.to_string();
+        let code = e.code();
+        let status = StatusCode::UNPROCESSABLE_ENTITY;
+        match e {
+            PlanError::InvalidInput { field, .. } => ApiError::invalid(field, detail),
+            PlanError::Apf { partial_route, .. } => ApiError {
+                partial_route: Some(partial_route),
+                ..ApiError::new(status, code, detail)
+            },
+            _ => ApiError::new(status, code, detail),
+        }
+    }
+}
+
+impl From<StoreError> for ApiError {
+    fn from(e: StoreError) -> Self {
+        let detail = e.to_string();
+        match e {
+            StoreError::VersionConflict { .. } => {
+                ApiError::new(StatusCode::CONFLICT, "version_conflict", detail)
+            }
+            StoreError::NotFound(id) => ApiError::session_not_found(&id),
+            StoreError::Full(_) => ApiError::new(
+                StatusCode::UNPROCESSABLE_ENTITY,
+                "session_limit_reached",
+                detail,
+            ),
+        }
+    }
+}
+
+impl IntoResponse for ApiError {
+    fn into_response(self) -> Response {
+        if self.status.is_server_error() {
+            tracing::warn!(code = self.code, detail = %self.detail, "request failed");
+        }
+        let problem = Problem {
+            problem_type: format!("urn:uav-planner:problem:{}", self.code),
+            title: self.status.canonical_reason().unwrap_or("Error").to_owned(),
+            status: self.status.as_u16(),
+            detail: self.detail,
+            code: self.code.to_owned(),
+            field: self.field,
+            partial_route: self.partial_route,
+        };
+        let mut response = (self.status, Json(problem)).into_response();
+        let headers = response.headers_mut();
+        headers.insert(
+            header::CONTENT_TYPE,
+            HeaderValue::from_static("application/problem+json"),
+        );
+        if let Some(seconds) = self.retry_after_s {
+            headers.insert(header::RETRY_AFTER, HeaderValue::from(seconds));
+        }
+        response
+    }
+}
+
+/// A JSON body whose rejections are problem documents: malformed JSON is 400
+/// `malformed_json`, a wrong content type 415, an oversized body 413, and a body of the wrong
+/// shape 422 `invalid_input` naming the field.
+pub struct ApiJson<T>(pub T);
+
+impl<T: DeserializeOwned, S: Send + Sync> FromRequest<S> for ApiJson<T> {
+    type Rejection = ApiError;
+
+    async fn from_request(req: Request, state: &S) -> Result<Self, ApiError> {
+        match Json::<serde_json::Value>::from_request(req, state).await {
+            Ok(Json(value)) => parse_as(value).map(ApiJson),
+            Err(rejection) => Err(reject(&rejection)),
+        }
+    }
+}
+
+/// Reads `value` as a `T`; a mismatch is 422 `invalid_input` naming the field's path.
+///
+/// # Errors
+/// That 422.
+pub fn parse_as<T: DeserializeOwned>(value: serde_json::Value) -> Result<T, ApiError> {
+    serde_path_to_error::deserialize(value).map_err(|e| {
+        let path = e.path().to_string();
+        let field = if path == "." { "body".to_owned() } else { path };
+        ApiError::invalid(
+            field.clone(),
+            format!("invalid {field}: {}", e.into_inner()),
+        )
+    })
+}
+
+/// Splits member `key` off a JSON object and reads both parts: for bodies that add a member to
+/// a core type, which `#[serde(flatten)]` would read without field paths in its errors.
+///
+/// # Errors
+/// 422 `invalid_input` naming the field.
+pub fn split_member<K: DeserializeOwned + Default, T: DeserializeOwned>(
+    mut value: serde_json::Value,
+    key: &str,
+) -> Result<(K, T), ApiError> {
+    let member = value.as_object_mut().and_then(|o| o.remove(key));
+    let part = match member {
+        Some(v) => serde_path_to_error::deserialize(v).map_err(|e| {
+            let inner = e.path().to_string();
+            let field = match inner.as_str() {
+                "." => key.to_owned(),
+                p if p.starts_with('[') => format!("{key}{p}"),
+                p => format!("{key}.{p}"),
+            };
+            ApiError::invalid(
+                field.clone(),
+                format!("invalid {field}: {}", e.into_inner()),
+            )
+        })?,
+        None => K::default(),
+    };
+    Ok((part, parse_as(value)?))
+}
+
+fn reject(rejection: &JsonRejection) -> ApiError {
+    match rejection {
+        JsonRejection::MissingJsonContentType(_) => ApiError::new(
+            StatusCode::UNSUPPORTED_MEDIA_TYPE,
+            "unsupported_media_type",
+            "the body must be JSON, sent with `Content-Type: application/json`",
+        ),
+        JsonRejection::BytesRejection(e) if e.status() == StatusCode::PAYLOAD_TOO_LARGE => {
+            ApiError::new(
+                StatusCode::PAYLOAD_TOO_LARGE,
+                "payload_too_large",
+                "the request body is larger than the server accepts",
+            )
+        }
+        other => ApiError::new(
+            StatusCode::BAD_REQUEST,
+            "malformed_json",
+            format!("the body is not valid JSON: {}", other.body_text()),
+        ),
+    }
+}
+
+/// The rejections every JSON-body operation may answer with.
+#[derive(IntoResponses)]
+pub enum BodyRejections {
+    /// The body is not valid JSON.
+    #[response(
+        status = 400,
+        description = "Malformed JSON (`malformed_json`)",
+        content_type = "application/problem+json"
+    )]
+    Malformed(Problem),
+    /// The body is larger than the limit.
+    #[response(
+        status = 413,
+        description = "Body too large (`payload_too_large`)",
+        content_type = "application/problem+json"
+    )]
+    TooLarge(Problem),
+    /// The body is not JSON.
+    #[response(
+        status = 415,
+        description = "Not JSON (`unsupported_media_type`)",
+        content_type = "application/problem+json"
+    )]
+    NotJson(Problem),
+    /// The body is JSON of the wrong shape, or its values are refused.
+    #[response(
+        status = 422,
+        description = "Invalid input or no route (`invalid_input`, `out_of_bounds`, `start_in_threat`, `goal_in_threat`, `no_route`, `search_budget_exceeded`, `local_minimum`, `goal_unreachable`, …)",
+        content_type = "application/problem+json"
+    )]
+    Invalid(Problem),
+    /// Every planner is busy and the queue is full.
+    #[response(
+        status = 503,
+        description = "Overloaded (`overloaded`); retry after the `Retry-After` seconds",
+        content_type = "application/problem+json"
+    )]
+    Overloaded(Problem),
+}

@@ -1,0 +1,378 @@
+//! The HTTP handlers: each validates, hands the planning to the worker pool, and records the
+//! result in the session store. Thin by design: the planning itself is the core's.
+#![expect(
+    clippy::missing_errors_doc,
+    reason = "a handler's errors are its declared OpenAPI responses"
+)]
+
+use super::AppState;
+use super::error::{ApiError, ApiJson, BodyRejections, Problem, split_member};
+use super::sessions::{HistoryEntry, ReportedPose, Session, SessionSummary, StoreError, now_ms};
+use crate::geometry::{Point, heading_deg_to_angle};
+use crate::hybrid::{Detour, Pose, ReplanSettings, replan};
+use crate::mission::{Mission, MissionReport, simulate};
+use crate::planner::{Algorithm, PlanRequest, plan};
+use crate::route::{Route, RouteMetrics, measure};
+use crate::world::{Threat, World};
+use axum::Json;
+use axum::extract::{Path, State};
+use axum::http::StatusCode;
+use axum::response::IntoResponse;
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+/// A plan request, optionally stored as an aircraft's session (the request body's schema;
+/// handlers read it with [`split_member`] so that errors name their field).
+#[derive(Debug, Clone, Deserialize, ToSchema)]
+pub struct PlanBody {
+    /// The planning problem.
+    #[serde(flatten)]
+    pub plan: PlanRequest,
+    /// When given, the route becomes this aircraft's session (created, or replaced with a new
+    /// version).
+    #[serde(default)]
+    pub uav_id: Option<String>,
+}
+
+/// A planned route.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct PlanResponse {
+    /// The aircraft, when the route was stored.
+    pub uav_id: Option<String>,
+    /// The session's route version, when stored.
+    pub route_version: Option<u64>,
+    /// The planner that produced the route.
+    pub algorithm: Algorithm,
+    /// The route from start to goal.
+    pub route: Route,
+    /// Its metrics.
+    pub metrics: RouteMetrics,
+}
+
+/// The aircraft's pose when it asks for a replan.
+#[derive(Debug, Clone, Deserialize, ToSchema)]
+pub struct PoseBody {
+    /// Position `[x, y]`, metres.
+    #[schema(value_type = Vec<f64>, min_items = 2, max_items = 2)]
+    pub position: Point,
+    /// Heading, degrees clockwise from north.
+    #[serde(default)]
+    pub heading_deg: Option<f64>,
+    /// Straight flight since the aircraft's last turn, metres: a turn at the pose may use no
+    /// more for its fillet. Absent: enough for a full step's turn.
+    #[serde(default)]
+    pub straight_behind_m: Option<f64>,
+}
+
+/// Threats the aircraft's radar reports, to be avoided from its current pose.
+#[derive(Debug, Clone, Deserialize, ToSchema)]
+pub struct ReplanBody {
+    /// The aircraft.
+    pub uav_id: String,
+    /// The version the station last saw; a stale one is refused with 409.
+    #[serde(default)]
+    pub route_version: Option<u64>,
+    /// Where the aircraft is.
+    pub pose: PoseBody,
+    /// The threats detected; one already known with the same geometry is not new.
+    #[serde(default)]
+    pub detected_threats: Vec<Threat>,
+}
+
+/// The route after a replan.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct ReplanResponse {
+    /// The aircraft.
+    pub uav_id: String,
+    /// The route version, bumped only when the route changed.
+    pub route_version: u64,
+    /// The detour, or null when no new threat touches the remaining route.
+    pub detour: Option<Detour>,
+    /// The whole remaining route, from the pose to the goal.
+    pub route: Route,
+    /// Its metrics.
+    pub metrics: RouteMetrics,
+}
+
+/// A liveness or readiness answer.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct Health {
+    /// `ok`.
+    pub status: &'static str,
+}
+
+/// Plans a static route.
+#[utoipa::path(post, path = "/v1/plan", tag = "planning",
+    request_body = PlanBody,
+    responses(
+        (status = 200, description = "The route and its metrics", body = PlanResponse),
+        BodyRejections,
+    ))]
+pub async fn plan_route(
+    State(state): State<AppState>,
+    ApiJson(body): ApiJson<serde_json::Value>,
+) -> Result<Json<PlanResponse>, ApiError> {
+    let (uav_id, mut request): (Option<String>, PlanRequest) = split_member(body, "uav_id")?;
+    state.cap_limits(&mut request);
+    if let Some(id) = &uav_id {
+        check_uav_id(id)?;
+    }
+    let job = request.clone();
+    let planned = state.pool.run(move || plan(&job)).await?;
+    let algorithm = request.algorithm.name();
+    metrics::counter!("plans_total", "algorithm" => algorithm, "outcome" => outcome(&planned))
+        .increment(1);
+    let planned = planned?;
+    let route_version = match uav_id.as_deref() {
+        Some(id) => Some(state.store_plan(id, request, &planned.route, &planned.metrics)?),
+        None => None,
+    };
+    Ok(Json(PlanResponse {
+        uav_id,
+        route_version,
+        algorithm: planned.algorithm,
+        route: planned.route,
+        metrics: planned.metrics,
+    }))
+}
+
+fn outcome<T>(result: &Result<T, crate::PlanError>) -> &'static str {
+    match result {
+        Ok(_) => "ok",
+        Err(e) => e.code(),
+    }
+}
+
+fn check_uav_id(id: &str) -> Result<(), ApiError> {
+    let fine = !id.is_empty()
+        && id.len() <= 128
+        && id
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || "-_.:".contains(c));
+    if fine {
+        Ok(())
+    } else {
+        Err(ApiError::invalid(
+            "uav_id",
+            "must be 1-128 characters of letters, digits, '-', '_', '.' or ':'",
+        ))
+    }
+}
+
+/// Replans an aircraft's route around threats its radar just detected.
+#[utoipa::path(post, path = "/v1/replan", tag = "planning",
+    request_body = ReplanBody,
+    responses(
+        (status = 200, description = "The remaining route, with the detour when one was needed", body = ReplanResponse),
+        (status = 404, description = "No session for this aircraft (`session_not_found`)", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "The route version is stale (`version_conflict`)", body = Problem, content_type = "application/problem+json"),
+        BodyRejections,
+    ))]
+pub async fn replan_route(
+    State(state): State<AppState>,
+    ApiJson(body): ApiJson<ReplanBody>,
+) -> Result<Json<ReplanResponse>, ApiError> {
+    check_uav_id(&body.uav_id)?;
+    // Replans of one aircraft run one at a time; different aircraft in parallel.
+    let lock = state.session_lock(&body.uav_id);
+    let _serial = lock.lock().await;
+    let session = state
+        .store
+        .get(&body.uav_id)?
+        .ok_or_else(|| ApiError::session_not_found(&body.uav_id))?;
+    if let Some(v) = body.route_version
+        && v != session.route_version
+    {
+        return Err(ApiError::from(StoreError::VersionConflict {
+            expected: v,
+            current: session.route_version,
+        }));
+    }
+    let pose = &body.pose;
+    check_pose(pose, &session.request)?;
+    let request = session.request.clone();
+    let route = session.route.waypoints.clone();
+    let detected = body.detected_threats.clone();
+    let core_pose = Pose {
+        position: pose.position,
+        heading: pose.heading_deg.map(heading_deg_to_angle),
+        straight_behind_m: pose.straight_behind_m,
+    };
+    let settings = ReplanSettings {
+        apf: request.apf,
+        exposure_weight: request.exposure_weight,
+        limits: state.capped(request.limits),
+    };
+    let replanned = state
+        .pool
+        .run(move || {
+            let known = World::new(request.bounds, request.vehicle, request.threats.clone())?;
+            let r = replan(&known, &route, &core_pose, &detected, &settings)?;
+            let metrics = measure(
+                &r.world,
+                &Route {
+                    waypoints: r.route.clone(),
+                },
+                core_pose.heading,
+                r.expanded_nodes,
+                0.0,
+            );
+            Ok::<_, crate::PlanError>((r, metrics))
+        })
+        .await??;
+    let (r, metrics) = replanned;
+    let mut next = session.clone();
+    next.request.threats.clone_from(&r.world.threats);
+    next.route = Route {
+        waypoints: r.route.clone(),
+    };
+    next.last_pose = Some(ReportedPose {
+        position: pose.position,
+        heading_deg: pose.heading_deg,
+    });
+    next.updated_at_ms = now_ms();
+    if let Some(d) = &r.detour {
+        next.route_version += 1;
+        next.history.push(HistoryEntry::Detoured {
+            route_version: next.route_version,
+            detour: d.clone(),
+        });
+    } else if !r.new_threat_ids.is_empty() {
+        next.history.push(HistoryEntry::ThreatsNoted {
+            threat_ids: r.new_threat_ids.clone(),
+        });
+    }
+    state.trim_history(&mut next);
+    state.store.update(next.clone(), session.route_version)?;
+    Ok(Json(ReplanResponse {
+        uav_id: next.uav_id,
+        route_version: next.route_version,
+        detour: r.detour,
+        route: next.route,
+        metrics,
+    }))
+}
+
+fn check_pose(pose: &PoseBody, request: &PlanRequest) -> Result<(), ApiError> {
+    for (i, value) in [pose.position.x, pose.position.y].into_iter().enumerate() {
+        if !value.is_finite() {
+            return Err(ApiError::invalid(
+                format!("pose.position[{i}]"),
+                "must be a finite number",
+            ));
+        }
+    }
+    if !request.bounds.contains(&pose.position) {
+        return Err(ApiError::new(
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "out_of_bounds",
+            "pose.position is outside the session's bounds",
+        ));
+    }
+    if pose.heading_deg.is_some_and(|h| !h.is_finite()) {
+        return Err(ApiError::invalid(
+            "pose.heading_deg",
+            "must be a finite number",
+        ));
+    }
+    Ok(())
+}
+
+/// Simulates a whole mission: plan, fly, sense unknown threats, replan.
+#[utoipa::path(post, path = "/v1/simulate", tag = "planning",
+    request_body = Mission,
+    responses(
+        (status = 200, description = "What the mission did", body = MissionReport),
+        BodyRejections,
+    ))]
+pub async fn simulate_mission(
+    State(state): State<AppState>,
+    ApiJson(body): ApiJson<serde_json::Value>,
+) -> Result<Json<MissionReport>, ApiError> {
+    let (unknown_threats, plan) = split_member(body, "unknown_threats")?;
+    let mut mission = Mission {
+        plan,
+        unknown_threats,
+    };
+    state.cap_limits(&mut mission.plan);
+    let report = state.pool.run(move || simulate(&mission)).await??;
+    Ok(Json(report))
+}
+
+/// Lists the live sessions.
+#[utoipa::path(get, path = "/v1/sessions", tag = "sessions",
+    responses((status = 200, description = "Every live session", body = Vec<SessionSummary>)))]
+pub async fn list_sessions(
+    State(state): State<AppState>,
+) -> Result<Json<Vec<SessionSummary>>, ApiError> {
+    Ok(Json(state.store.list()?))
+}
+
+/// Reads one aircraft's session.
+#[utoipa::path(get, path = "/v1/sessions/{uav_id}", tag = "sessions",
+    params(("uav_id" = String, Path, description = "The aircraft")),
+    responses(
+        (status = 200, description = "The session", body = Session),
+        (status = 404, description = "No such session (`session_not_found`)", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn get_session(
+    State(state): State<AppState>,
+    Path(uav_id): Path<String>,
+) -> Result<Json<Session>, ApiError> {
+    state
+        .store
+        .get(&uav_id)?
+        .map(Json)
+        .ok_or_else(|| ApiError::session_not_found(&uav_id))
+}
+
+/// Deletes one aircraft's session.
+#[utoipa::path(delete, path = "/v1/sessions/{uav_id}", tag = "sessions",
+    params(("uav_id" = String, Path, description = "The aircraft")),
+    responses(
+        (status = 204, description = "Deleted"),
+        (status = 404, description = "No such session (`session_not_found`)", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn delete_session(
+    State(state): State<AppState>,
+    Path(uav_id): Path<String>,
+) -> Result<StatusCode, ApiError> {
+    if state.store.delete(&uav_id)? {
+        state.note_sessions();
+        Ok(StatusCode::NO_CONTENT)
+    } else {
+        Err(ApiError::session_not_found(&uav_id))
+    }
+}
+
+/// Liveness: the process answers.
+#[utoipa::path(get, path = "/healthz", tag = "operations",
+    responses((status = 200, description = "Alive", body = Health)))]
+pub async fn healthz() -> Json<Health> {
+    Json(Health { status: "ok" })
+}
+
+/// Readiness: the session store answers.
+#[utoipa::path(get, path = "/readyz", tag = "operations",
+    responses(
+        (status = 200, description = "Ready", body = Health),
+        (status = 503, description = "The store does not answer (`store_unavailable`)", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn readyz(State(state): State<AppState>) -> Result<Json<Health>, ApiError> {
+    state.store.list()?;
+    Ok(Json(Health { status: "ok" }))
+}
+
+/// Prometheus metrics: requests by route and status, plans by algorithm and outcome,
+/// sessions live.
+#[utoipa::path(get, path = "/metrics", tag = "operations",
+    responses((status = 200, description = "Prometheus text exposition", body = String, content_type = "text/plain")))]
+pub async fn metrics_text(State(state): State<AppState>) -> impl IntoResponse {
+    (
+        [(
+            axum::http::header::CONTENT_TYPE,
+            "text/plain; version=0.0.4",
+        )],
+        state.metrics.render(),
+    )
+}

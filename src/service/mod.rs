@@ -1,0 +1,291 @@
+//! The HTTP service: `app` builds the axum router (routes registered through utoipa so the
+//! OpenAPI document cannot drift from them), with its middleware, worker pool and session
+//! store. Handlers stay thin; the planning core does the work off the async runtime.
+
+pub mod error;
+pub mod handlers;
+pub mod sessions;
+
+use crate::planner::PlanRequest;
+use crate::route::{Route, RouteMetrics};
+use crate::search::SearchLimits;
+use axum::Router;
+use axum::extract::{DefaultBodyLimit, MatchedPath, Request};
+use axum::http::StatusCode;
+use axum::middleware::{self, Next};
+use axum::response::Response;
+use error::ApiError;
+use metrics_exporter_prometheus::{PrometheusBuilder, PrometheusHandle};
+use sessions::{HistoryEntry, Session, SessionStore, now_ms};
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex, OnceLock};
+use std::time::Instant;
+use tokio::sync::Semaphore;
+use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer};
+use tower_http::trace::TraceLayer;
+use utoipa::OpenApi;
+use utoipa_axum::router::OpenApiRouter;
+use utoipa_axum::routes;
+use utoipa_swagger_ui::SwaggerUi;
+
+/// Service limits and sizes.
+#[derive(Debug, Clone)]
+pub struct ServiceConfig {
+    /// Largest request body, bytes.
+    pub max_body_bytes: usize,
+    /// Longest planning time a request may ask for, milliseconds.
+    pub max_planning_ms: u64,
+    /// Plans computed at once (threads of the planning pool).
+    pub planning_workers: usize,
+    /// Plans running or waiting at once; beyond it requests get 503 `overloaded`.
+    pub max_queued_plans: usize,
+    /// Route-change entries kept per session.
+    pub history_len: usize,
+}
+
+impl Default for ServiceConfig {
+    fn default() -> Self {
+        ServiceConfig {
+            max_body_bytes: 1 << 20,
+            max_planning_ms: 2000,
+            planning_workers: std::thread::available_parallelism().map_or(2, usize::from),
+            max_queued_plans: 256,
+            history_len: 50,
+        }
+    }
+}
+
+/// Runs CPU-heavy planning on the blocking pool, at most `workers` at once, with a bounded
+/// queue in front: the async runtime never plans, and a full queue sheds load.
+pub struct PlanningPool {
+    queue: Arc<Semaphore>,
+    workers: Arc<Semaphore>,
+}
+
+impl PlanningPool {
+    fn new(workers: usize, queued: usize) -> Self {
+        PlanningPool {
+            queue: Arc::new(Semaphore::new(queued.max(workers))),
+            workers: Arc::new(Semaphore::new(workers.max(1))),
+        }
+    }
+
+    /// Runs `job` on a planning thread.
+    ///
+    /// # Errors
+    /// 503 `overloaded` when the queue is full.
+    pub async fn run<T: Send + 'static>(
+        &self,
+        job: impl FnOnce() -> T + Send + 'static,
+    ) -> Result<T, ApiError> {
+        let _queued = self
+            .queue
+            .clone()
+            .try_acquire_owned()
+            .map_err(|_| ApiError::overloaded())?;
+        let _worker = self
+            .workers
+            .clone()
+            .acquire_owned()
+            .await
+            .map_err(|_| ApiError::overloaded())?;
+        tokio::task::spawn_blocking(job).await.map_err(|e| {
+            ApiError::new(
+                StatusCode::INTERNAL_SERVER_ERROR,
+                "internal",
+                format!("planning failed: {e}"),
+            )
+        })
+    }
+}
+
+/// What every handler shares.
+#[derive(Clone)]
+pub struct AppState {
+    /// Where sessions live.
+    pub store: Arc<dyn SessionStore>,
+    /// The planning pool.
+    pub pool: Arc<PlanningPool>,
+    /// Limits.
+    pub config: Arc<ServiceConfig>,
+    /// Renders `/metrics`.
+    pub metrics: PrometheusHandle,
+    locks: Arc<Mutex<HashMap<String, Arc<tokio::sync::Mutex<()>>>>>,
+}
+
+impl AppState {
+    /// State over `store` with `config`.
+    #[must_use]
+    pub fn new(store: Arc<dyn SessionStore>, config: ServiceConfig) -> Self {
+        AppState {
+            store,
+            pool: Arc::new(PlanningPool::new(
+                config.planning_workers,
+                config.max_queued_plans,
+            )),
+            config: Arc::new(config),
+            metrics: metrics_handle(),
+            locks: Arc::default(),
+        }
+    }
+
+    /// The lock that serialises one aircraft's replans.
+    fn session_lock(&self, uav_id: &str) -> Arc<tokio::sync::Mutex<()>> {
+        let mut locks = self
+            .locks
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        // Forget locks nobody holds, so the map does not grow with every aircraft ever seen.
+        locks.retain(|_, l| Arc::strong_count(l) > 1);
+        locks.entry(uav_id.to_owned()).or_default().clone()
+    }
+
+    /// `limits` with the time capped by the server's planning deadline.
+    fn capped(&self, limits: SearchLimits) -> SearchLimits {
+        SearchLimits {
+            timeout_ms: limits.timeout_ms.min(self.config.max_planning_ms),
+            ..limits
+        }
+    }
+
+    fn cap_limits(&self, request: &mut PlanRequest) {
+        request.limits = self.capped(request.limits);
+    }
+
+    fn trim_history(&self, session: &mut Session) {
+        let excess = session
+            .history
+            .len()
+            .saturating_sub(self.config.history_len);
+        session.history.drain(..excess);
+    }
+
+    /// Stores a freshly planned route as `uav_id`'s session; returns its version.
+    fn store_plan(
+        &self,
+        uav_id: &str,
+        request: PlanRequest,
+        route: &Route,
+        metrics: &RouteMetrics,
+    ) -> Result<u64, ApiError> {
+        let previous = self.store.get(uav_id)?;
+        let route_version = previous.as_ref().map_or(1, |s| s.route_version + 1);
+        let mut history = previous.map(|s| s.history).unwrap_or_default();
+        history.push(HistoryEntry::Planned {
+            route_version,
+            length_m: metrics.length_m,
+        });
+        let mut session = Session {
+            uav_id: uav_id.to_owned(),
+            route_version,
+            request,
+            route: route.clone(),
+            last_pose: None,
+            history,
+            updated_at_ms: now_ms(),
+        };
+        self.trim_history(&mut session);
+        self.store.put(session)?;
+        self.note_sessions();
+        Ok(route_version)
+    }
+
+    fn note_sessions(&self) {
+        if let Ok(list) = self.store.list() {
+            #[allow(clippy::cast_precision_loss)]
+            metrics::gauge!("sessions_live").set(list.len() as f64);
+        }
+    }
+}
+
+/// The process-wide Prometheus recorder (installed once, shared by every app).
+fn metrics_handle() -> PrometheusHandle {
+    static HANDLE: OnceLock<PrometheusHandle> = OnceLock::new();
+    HANDLE
+        .get_or_init(|| {
+            let recorder = PrometheusBuilder::new().build_recorder();
+            let handle = recorder.handle();
+            // Another recorder may already be installed (a host program's); ours then
+            // renders an empty page rather than failing the service.
+            let _ = metrics::set_global_recorder(recorder);
+            handle
+        })
+        .clone()
+}
+
+#[derive(OpenApi)]
+#[openapi(
+    info(
+        title = "uav-planner",
+        description = "Route planning for unmanned aircraft around circular threats: a heading-constrained A* for the static route and potential-field detours when the radar senses new threats. Positions are [x, y] metres (x east, y north), headings degrees clockwise from north. Errors are RFC 9457 problem documents with a stable `code`.",
+        license(name = "MIT OR Apache-2.0")
+    ),
+    tags(
+        (name = "planning", description = "Static routes, replanning and mission simulation"),
+        (name = "sessions", description = "Per-aircraft sessions"),
+        (name = "operations", description = "Health, readiness and metrics"),
+    )
+)]
+struct ApiDoc;
+
+fn api_router() -> OpenApiRouter<AppState> {
+    OpenApiRouter::with_openapi(ApiDoc::openapi())
+        .routes(routes!(handlers::plan_route))
+        .routes(routes!(handlers::replan_route))
+        .routes(routes!(handlers::simulate_mission))
+        .routes(routes!(handlers::list_sessions))
+        .routes(routes!(handlers::get_session, handlers::delete_session))
+        .routes(routes!(handlers::healthz))
+        .routes(routes!(handlers::readyz))
+        .routes(routes!(handlers::metrics_text))
+}
+
+/// The OpenAPI document of the service, as generated from the routes.
+#[must_use]
+pub fn openapi() -> utoipa::openapi::OpenApi {
+    api_router().split_for_parts().1
+}
+
+/// The service's router over `state`.
+pub fn app(state: AppState) -> Router {
+    let limit = state.config.max_body_bytes;
+    let (router, api) = api_router().with_state(state).split_for_parts();
+    router
+        .merge(SwaggerUi::new("/docs").url("/openapi.json", api))
+        .fallback(not_found)
+        .method_not_allowed_fallback(method_not_allowed)
+        .layer(middleware::from_fn(record_request))
+        .layer(DefaultBodyLimit::max(limit))
+        .layer(PropagateRequestIdLayer::x_request_id())
+        .layer(TraceLayer::new_for_http())
+        .layer(SetRequestIdLayer::x_request_id(MakeRequestUuid))
+}
+
+async fn not_found() -> ApiError {
+    ApiError::new(StatusCode::NOT_FOUND, "not_found", "no such resource")
+}
+
+async fn method_not_allowed() -> ApiError {
+    ApiError::new(
+        StatusCode::METHOD_NOT_ALLOWED,
+        "method_not_allowed",
+        "this resource does not accept that method",
+    )
+}
+
+/// Counts requests and their latencies by route and status.
+async fn record_request(request: Request, next: Next) -> Response {
+    let began = Instant::now();
+    let route = request
+        .extensions()
+        .get::<MatchedPath>()
+        .map_or_else(|| "unmatched".to_owned(), |p| p.as_str().to_owned());
+    let method = request.method().to_string();
+    let response = next.run(request).await;
+    let status = response.status().as_u16().to_string();
+    let labels = [("method", method), ("route", route), ("status", status)];
+    metrics::counter!("http_requests_total", &labels).increment(1);
+    metrics::histogram!("http_request_duration_seconds", &labels)
+        .record(began.elapsed().as_secs_f64());
+    response
+}

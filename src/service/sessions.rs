@@ -1,0 +1,218 @@
+//! Per-aircraft sessions: what the planner knows of each aircraft's mission, behind the
+//! [`SessionStore`] trait so that other stores can plug in; [`MemoryStore`] keeps them in
+//! process with a bound on their number and an idle expiry.
+
+use crate::geometry::Point;
+use crate::hybrid::Detour;
+use crate::planner::PlanRequest;
+use crate::route::Route;
+use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+use std::sync::Mutex;
+use std::time::{Duration, SystemTime, UNIX_EPOCH};
+use thiserror::Error;
+use utoipa::ToSchema;
+
+/// The aircraft's last reported pose.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct ReportedPose {
+    /// Position `[x, y]`, metres.
+    #[schema(value_type = Vec<f64>, min_items = 2, max_items = 2)]
+    pub position: Point,
+    /// Heading, degrees clockwise from north.
+    pub heading_deg: Option<f64>,
+}
+
+/// Something that happened to a session's route.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum HistoryEntry {
+    /// A static route was planned.
+    Planned {
+        /// The version it got.
+        route_version: u64,
+        /// Its length, metres.
+        length_m: f64,
+    },
+    /// A detour was spliced in.
+    Detoured {
+        /// The version it got.
+        route_version: u64,
+        /// The detour.
+        detour: Detour,
+    },
+    /// New threats were reported that do not touch the route.
+    ThreatsNoted {
+        /// Their ids.
+        threat_ids: Vec<String>,
+    },
+}
+
+/// One aircraft's mission as the planner knows it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct Session {
+    /// The aircraft.
+    pub uav_id: String,
+    /// Bumped on every route change.
+    pub route_version: u64,
+    /// The plan request, its threats updated with every detection.
+    pub request: PlanRequest,
+    /// The current route from the last pose (or the start) to the goal.
+    pub route: Route,
+    /// The last pose reported with a replan.
+    pub last_pose: Option<ReportedPose>,
+    /// The latest route changes, oldest first (bounded).
+    pub history: Vec<HistoryEntry>,
+    /// Last change, milliseconds since the Unix epoch.
+    pub updated_at_ms: u64,
+}
+
+/// A session in a listing.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct SessionSummary {
+    /// The aircraft.
+    pub uav_id: String,
+    /// Current route version.
+    pub route_version: u64,
+    /// Last change, milliseconds since the Unix epoch.
+    pub updated_at_ms: u64,
+}
+
+/// Why a store refused.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+pub enum StoreError {
+    /// The session was changed since it was read.
+    #[error("route version {expected} is stale; the current version is {current}")]
+    VersionConflict {
+        /// The version the caller read.
+        expected: u64,
+        /// The version stored.
+        current: u64,
+    },
+    /// No such session.
+    #[error("no session for `{0}`")]
+    NotFound(String),
+    /// The store holds as many sessions as it may.
+    #[error("the store holds its maximum of {0} sessions")]
+    Full(usize),
+}
+
+/// Where sessions live.
+pub trait SessionStore: Send + Sync {
+    /// The session of `uav_id`, if any (and not expired).
+    ///
+    /// # Errors
+    /// Store failures.
+    fn get(&self, uav_id: &str) -> Result<Option<Session>, StoreError>;
+    /// Creates or replaces a session unconditionally.
+    ///
+    /// # Errors
+    /// [`StoreError::Full`] for a new session in a full store.
+    fn put(&self, session: Session) -> Result<(), StoreError>;
+    /// Replaces a session only if its stored version is still `expected_version`.
+    ///
+    /// # Errors
+    /// [`StoreError::VersionConflict`], [`StoreError::NotFound`].
+    fn update(&self, session: Session, expected_version: u64) -> Result<(), StoreError>;
+    /// Deletes a session; `true` if there was one.
+    ///
+    /// # Errors
+    /// Store failures.
+    fn delete(&self, uav_id: &str) -> Result<bool, StoreError>;
+    /// Every live session.
+    ///
+    /// # Errors
+    /// Store failures.
+    fn list(&self) -> Result<Vec<SessionSummary>, StoreError>;
+}
+
+/// Milliseconds since the Unix epoch, now.
+#[must_use]
+pub fn now_ms() -> u64 {
+    let since = SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .unwrap_or(Duration::ZERO);
+    u64::try_from(since.as_millis()).unwrap_or(u64::MAX)
+}
+
+/// Sessions in process memory: at most `max_sessions`, each dropped after `idle` without a
+/// change.
+pub struct MemoryStore {
+    sessions: Mutex<HashMap<String, Session>>,
+    max_sessions: usize,
+    idle: Duration,
+}
+
+impl MemoryStore {
+    /// An empty store.
+    #[must_use]
+    pub fn new(max_sessions: usize, idle: Duration) -> Self {
+        MemoryStore {
+            sessions: Mutex::new(HashMap::new()),
+            max_sessions,
+            idle,
+        }
+    }
+
+    /// The map with expired sessions dropped.
+    fn live(&self) -> std::sync::MutexGuard<'_, HashMap<String, Session>> {
+        // A panic while holding the lock leaves the map itself consistent.
+        let mut map = self
+            .sessions
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        let idle_ms = u64::try_from(self.idle.as_millis()).unwrap_or(u64::MAX);
+        let cutoff = now_ms().saturating_sub(idle_ms);
+        map.retain(|_, s| s.updated_at_ms >= cutoff);
+        map
+    }
+}
+
+impl SessionStore for MemoryStore {
+    fn get(&self, uav_id: &str) -> Result<Option<Session>, StoreError> {
+        Ok(self.live().get(uav_id).cloned())
+    }
+
+    fn put(&self, session: Session) -> Result<(), StoreError> {
+        let mut map = self.live();
+        if !map.contains_key(&session.uav_id) && map.len() >= self.max_sessions {
+            return Err(StoreError::Full(self.max_sessions));
+        }
+        map.insert(session.uav_id.clone(), session);
+        Ok(())
+    }
+
+    fn update(&self, session: Session, expected_version: u64) -> Result<(), StoreError> {
+        let mut map = self.live();
+        let current = map
+            .get(&session.uav_id)
+            .ok_or_else(|| StoreError::NotFound(session.uav_id.clone()))?
+            .route_version;
+        if current != expected_version {
+            return Err(StoreError::VersionConflict {
+                expected: expected_version,
+                current,
+            });
+        }
+        map.insert(session.uav_id.clone(), session);
+        Ok(())
+    }
+
+    fn delete(&self, uav_id: &str) -> Result<bool, StoreError> {
+        Ok(self.live().remove(uav_id).is_some())
+    }
+
+    fn list(&self) -> Result<Vec<SessionSummary>, StoreError> {
+        let mut out: Vec<SessionSummary> = self
+            .live()
+            .values()
+            .map(|s| SessionSummary {
+                uav_id: s.uav_id.clone(),
+                route_version: s.route_version,
+                updated_at_ms: s.updated_at_ms,
+            })
+            .collect();
+        out.sort_by(|a, b| a.uav_id.cmp(&b.uav_id));
+        Ok(out)
+    }
+}
