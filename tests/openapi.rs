@@ -1,0 +1,15 @@
+//! The committed OpenAPI document is the one the code generates.
+
+#[test]
+fn the_committed_openapi_document_matches_the_code() {
+    let generated = uav_planner::service::openapi()
+        .to_pretty_json()
+        .expect("the document serializes");
+    let path = format!("{}/openapi/openapi.json", env!("CARGO_MANIFEST_DIR"));
+    let committed = std::fs::read_to_string(&path).unwrap_or_default();
+    assert!(
+        committed.trim_end() == generated.trim_end(),
+        "openapi/openapi.json is out of date; regenerate it with \
+         `cargo run -- openapi > openapi/openapi.json`"
+    );
+}

@@ -1,0 +1,453 @@
+//! The HTTP service against a real server on 127.0.0.1:0, driven with reqwest: the paper's
+//! missions through `/v1/simulate` and flown by a ground station through `/v1/plan` and
+//! `/v1/replan`, the session endpoints, and every error code the service can answer with.
+
+use reqwest::{Client, StatusCode};
+use serde_json::{Value, json};
+use std::sync::Arc;
+use std::time::Duration;
+use uav_planner::service::sessions::MemoryStore;
+use uav_planner::service::{self, AppState, ServiceConfig};
+use uav_planner::{Point, Threat, Vehicle, World};
+
+async fn start_with(config: ServiceConfig) -> String {
+    let store = Arc::new(MemoryStore::new(1000, Duration::from_secs(3600)));
+    let app = service::app(AppState::new(store, config));
+    let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+    let addr = listener.local_addr().unwrap();
+    tokio::spawn(async move { axum::serve(listener, app).await.unwrap() });
+    format!("http://{addr}")
+}
+
+async fn start() -> String {
+    start_with(ServiceConfig {
+        max_body_bytes: 256 * 1024,
+        ..ServiceConfig::default()
+    })
+    .await
+}
+
+fn scenario(n: u32) -> Value {
+    let path = format!(
+        "{}/examples/scenarios/paper-{n}.json",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+async fn post(base: &str, path: &str, body: &Value) -> (StatusCode, Value) {
+    let response = Client::new()
+        .post(format!("{base}{path}"))
+        .json(body)
+        .send()
+        .await
+        .unwrap();
+    let status = response.status();
+    let text = response.text().await.unwrap();
+    (status, serde_json::from_str(&text).unwrap_or(Value::Null))
+}
+
+async fn get(base: &str, path: &str) -> (StatusCode, Value) {
+    let response = Client::new()
+        .get(format!("{base}{path}"))
+        .send()
+        .await
+        .unwrap();
+    let status = response.status();
+    let text = response.text().await.unwrap();
+    (status, serde_json::from_str(&text).unwrap_or(Value::Null))
+}
+
+fn assert_problem(status: StatusCode, body: &Value, expected: StatusCode, code: &str) {
+    assert_eq!(status, expected, "{body}");
+    assert_eq!(body["code"], code, "{body}");
+    assert_eq!(body["status"], expected.as_u16());
+}
+
+fn point(v: &Value) -> Point {
+    Point::new(v[0].as_f64().unwrap(), v[1].as_f64().unwrap())
+}
+
+fn waypoints(route: &Value) -> Vec<Point> {
+    route["waypoints"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(point)
+        .collect()
+}
+
+#[tokio::test]
+async fn the_paper_missions_reproduce_their_outcomes_through_simulate() {
+    let base = start().await;
+    for n in 1..=4 {
+        let (status, report) = post(&base, "/v1/simulate", &scenario(n)).await;
+        assert_eq!(status, StatusCode::OK, "{report}");
+        assert_eq!(report["outcome"], "reaches_goal", "mission {n}");
+        let detours = report["detours"].as_u64().unwrap();
+        match n {
+            1 => assert!(detours >= 1),
+            2 => {
+                assert_eq!(detours, 0);
+                assert_eq!(report["flown_route"], report["static_route"]);
+            }
+            _ => {}
+        }
+    }
+    for (n, failure) in [(3, "local_minimum"), (4, "goal_unreachable")] {
+        let mut mission = scenario(n);
+        mission["algorithm"] = json!("apf");
+        let (status, report) = post(&base, "/v1/simulate", &mission).await;
+        assert_eq!(status, StatusCode::OK);
+        assert_eq!(report["outcome"], failure);
+    }
+}
+
+/// A ground station: plans, flies the route in steps, reports every unknown threat that
+/// comes within sensing range through `/v1/replan`, and follows the route it gets back.
+async fn fly_as_a_station(base: &str, n: u32) -> (Vec<Point>, usize) {
+    let mission = scenario(n);
+    let uav_id = format!("station-{n}");
+    let mut plan = mission.clone();
+    plan["uav_id"] = json!(uav_id);
+    let (status, planned) = post(base, "/v1/plan", &plan).await;
+    assert_eq!(status, StatusCode::OK, "{planned}");
+    let mut version = planned["route_version"].as_u64().unwrap();
+    let mut ahead = waypoints(&planned["route"]);
+    let vehicle: Vehicle = serde_json::from_value(mission["vehicle"].clone()).unwrap();
+    let mut unknown: Vec<Threat> =
+        serde_json::from_value(mission["unknown_threats"].clone()).unwrap();
+    let mut flown = vec![ahead[0]];
+    let mut detours = 0;
+    for _ in 0..10_000 {
+        let here = ahead[0];
+        let (sensed, rest): (Vec<Threat>, Vec<Threat>) = unknown
+            .into_iter()
+            .partition(|t| (here - t.center).norm() <= vehicle.radar_range_m + t.r_max_m);
+        unknown = rest;
+        if !sensed.is_empty() {
+            let d = ahead[1] - ahead[0];
+            let heading = 90.0 - d.y.atan2(d.x).to_degrees();
+            let body = json!({
+                "uav_id": uav_id,
+                "route_version": version,
+                "pose": {"position": [here.x, here.y], "heading_deg": heading.rem_euclid(360.0)},
+                "detected_threats": sensed,
+            });
+            let (status, replanned) = post(base, "/v1/replan", &body).await;
+            assert_eq!(status, StatusCode::OK, "{replanned}");
+            if !replanned["detour"].is_null() {
+                detours += 1;
+                assert_eq!(replanned["route_version"].as_u64().unwrap(), version + 1);
+            }
+            version = replanned["route_version"].as_u64().unwrap();
+            ahead = waypoints(&replanned["route"]);
+            flown.push(here);
+        }
+        if ahead.len() < 2 {
+            return (flown, detours);
+        }
+        let mut left = vehicle.step_m;
+        while ahead.len() >= 2 {
+            let leg = (ahead[1] - ahead[0]).norm();
+            if leg > left {
+                let advance = (ahead[1] - ahead[0]) * (left / leg);
+                ahead[0] += advance;
+                break;
+            }
+            left -= leg;
+            ahead.remove(0);
+            flown.push(ahead[0]);
+        }
+    }
+    panic!("mission {n} did not end");
+}
+
+#[tokio::test]
+async fn a_ground_station_flies_the_paper_missions_with_plan_and_replan() {
+    let base = start().await;
+    for n in 1..=4 {
+        let (flown, detours) = fly_as_a_station(&base, n).await;
+        let mission = scenario(n);
+        assert_eq!(flown.last(), Some(&point(&mission["goal"])), "mission {n}");
+        let mut threats: Vec<Threat> = serde_json::from_value(mission["threats"].clone()).unwrap();
+        threats.extend(
+            serde_json::from_value::<Vec<Threat>>(mission["unknown_threats"].clone()).unwrap(),
+        );
+        let world = World::new(
+            serde_json::from_value(mission["bounds"].clone()).unwrap(),
+            serde_json::from_value(mission["vehicle"].clone()).unwrap(),
+            threats,
+        )
+        .unwrap();
+        for w in flown.windows(2) {
+            assert!(
+                world.segment_is_clear(&w[0], &w[1], 0.0),
+                "mission {n} enters a lethal circle"
+            );
+        }
+        if n == 1 {
+            assert!(detours >= 1);
+        }
+        if n == 2 {
+            assert_eq!(detours, 0);
+        }
+    }
+}
+
+#[tokio::test]
+async fn sessions_are_listed_read_and_deleted_and_stale_versions_are_refused() {
+    let base = start().await;
+    let mut plan = scenario(1);
+    plan["uav_id"] = json!("uav-7");
+    let (status, first) = post(&base, "/v1/plan", &plan).await;
+    assert_eq!(status, StatusCode::OK);
+    assert_eq!(first["route_version"], 1);
+    let (_, second) = post(&base, "/v1/plan", &plan).await;
+    assert_eq!(
+        second["route_version"], 2,
+        "replanning replaces with a new version"
+    );
+    let (status, list) = get(&base, "/v1/sessions").await;
+    assert_eq!(status, StatusCode::OK);
+    assert!(
+        list.as_array()
+            .unwrap()
+            .iter()
+            .any(|s| s["uav_id"] == "uav-7")
+    );
+    let (status, session) = get(&base, "/v1/sessions/uav-7").await;
+    assert_eq!(status, StatusCode::OK);
+    assert_eq!(session["route_version"], 2);
+    assert_eq!(session["history"].as_array().unwrap().len(), 2);
+    // A stale version changes nothing.
+    let stale = json!({
+        "uav_id": "uav-7", "route_version": 1,
+        "pose": {"position": [1000.0, 1000.0], "heading_deg": 45.0},
+        "detected_threats": [{"id": "late", "center": [20000.0, 22000.0], "r_min_m": 4000.0, "r_max_m": 7000.0}],
+    });
+    let (status, body) = post(&base, "/v1/replan", &stale).await;
+    assert_problem(status, &body, StatusCode::CONFLICT, "version_conflict");
+    let (_, unchanged) = get(&base, "/v1/sessions/uav-7").await;
+    assert_eq!(unchanged, session);
+    // A known threat reported again is not new: no new version.
+    let again = json!({
+        "uav_id": "uav-7", "route_version": 2,
+        "pose": {"position": [1000.0, 1000.0], "heading_deg": 45.0},
+        "detected_threats": [plan["threats"][0]],
+    });
+    let (status, body) = post(&base, "/v1/replan", &again).await;
+    assert_eq!(status, StatusCode::OK, "{body}");
+    assert_eq!(body["route_version"], 2);
+    assert!(body["detour"].is_null());
+    let response = Client::new()
+        .delete(format!("{base}/v1/sessions/uav-7"))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(response.status(), StatusCode::NO_CONTENT);
+    let (status, body) = get(&base, "/v1/sessions/uav-7").await;
+    assert_problem(status, &body, StatusCode::NOT_FOUND, "session_not_found");
+}
+
+#[tokio::test]
+async fn every_error_code_is_a_problem_document() {
+    let base = start().await;
+    let client = Client::new();
+    // 400 malformed JSON, 415 wrong content type, 413 oversized body.
+    let response = client
+        .post(format!("{base}/v1/plan"))
+        .header("content-type", "application/json")
+        .body("{\"bounds\": ")
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(
+        response.headers()["content-type"],
+        "application/problem+json"
+    );
+    let status = response.status();
+    let body: Value = response.json().await.unwrap();
+    assert_problem(status, &body, StatusCode::BAD_REQUEST, "malformed_json");
+    let response = client
+        .post(format!("{base}/v1/plan"))
+        .header("content-type", "text/plain")
+        .body("{}")
+        .send()
+        .await
+        .unwrap();
+    let status = response.status();
+    let body: Value = response.json().await.unwrap();
+    assert_problem(
+        status,
+        &body,
+        StatusCode::UNSUPPORTED_MEDIA_TYPE,
+        "unsupported_media_type",
+    );
+    let huge = format!("{{\"pad\": \"{}\"}}", "x".repeat(300 * 1024));
+    let response = client
+        .post(format!("{base}/v1/plan"))
+        .header("content-type", "application/json")
+        .body(huge)
+        .send()
+        .await
+        .unwrap();
+    let status = response.status();
+    let body: Value = response.json().await.unwrap();
+    assert_problem(
+        status,
+        &body,
+        StatusCode::PAYLOAD_TOO_LARGE,
+        "payload_too_large",
+    );
+    // 422 invalid input names the field, for a wrong type and for a refused value.
+    let mut bad = scenario(1);
+    bad["vehicle"]["step_m"] = json!("far");
+    let (status, body) = post(&base, "/v1/plan", &bad).await;
+    assert_problem(
+        status,
+        &body,
+        StatusCode::UNPROCESSABLE_ENTITY,
+        "invalid_input",
+    );
+    assert_eq!(body["field"], "vehicle.step_m");
+    let mut bad = scenario(1);
+    bad["threats"][1]["r_min_m"] = json!(9000.0);
+    let (status, body) = post(&base, "/v1/plan", &bad).await;
+    assert_problem(
+        status,
+        &body,
+        StatusCode::UNPROCESSABLE_ENTITY,
+        "invalid_input",
+    );
+    assert_eq!(body["field"], "threats[1].r_min_m");
+    let mut bad = scenario(1);
+    bad["unknown_threats"][0]["center"] = json!([1.0]);
+    let (status, body) = post(&base, "/v1/simulate", &bad).await;
+    assert_problem(
+        status,
+        &body,
+        StatusCode::UNPROCESSABLE_ENTITY,
+        "invalid_input",
+    );
+    assert!(
+        body["field"]
+            .as_str()
+            .unwrap()
+            .starts_with("unknown_threats[0]"),
+        "{body}"
+    );
+    // Domain refusals.
+    let cases: [(&str, Value); 3] = [
+        ("out_of_bounds", json!([140_000.0, 1.0])),
+        ("goal_in_threat", json!([96_000.0, 99_000.0])),
+        ("start_in_threat", json!(null)),
+    ];
+    for (code, goal) in cases {
+        let mut request = scenario(1);
+        if goal.is_null() {
+            request["start"] = json!([11_000.0, 14_000.0]);
+        } else {
+            request["goal"] = goal;
+        }
+        let (status, body) = post(&base, "/v1/plan", &request).await;
+        assert_problem(status, &body, StatusCode::UNPROCESSABLE_ENTITY, code);
+    }
+    let mut walled = scenario(2);
+    walled["goal"] = json!([65_000.0, 65_000.0]);
+    walled["threats"] = json!((0..12).map(|k| {
+        let a = f64::from(k) * std::f64::consts::TAU / 12.0;
+        json!({"id": format!("ring-{k}"), "center": [65_000.0 + 20_000.0 * a.cos(), 65_000.0 + 20_000.0 * a.sin()], "r_min_m": 4000.0, "r_max_m": 7000.0})
+    }).collect::<Vec<_>>());
+    let (status, body) = post(&base, "/v1/plan", &walled).await;
+    assert_problem(status, &body, StatusCode::UNPROCESSABLE_ENTITY, "no_route");
+    let mut tight = scenario(3);
+    tight["limits"] = json!({"max_expansions": 5, "timeout_ms": 1000});
+    let (status, body) = post(&base, "/v1/plan", &tight).await;
+    assert_problem(
+        status,
+        &body,
+        StatusCode::UNPROCESSABLE_ENTITY,
+        "search_budget_exceeded",
+    );
+    for (n, code) in [(3, "local_minimum"), (4, "goal_unreachable")] {
+        let mut apf = scenario(n);
+        apf["algorithm"] = json!("apf");
+        let (status, body) = post(&base, "/v1/plan", &apf).await;
+        assert_problem(status, &body, StatusCode::UNPROCESSABLE_ENTITY, code);
+        assert!(body["partial_route"].as_array().unwrap().len() > 10);
+    }
+    // Sessions.
+    let replan = json!({"uav_id": "nobody", "pose": {"position": [0.0, 0.0]}});
+    let (status, body) = post(&base, "/v1/replan", &replan).await;
+    assert_problem(status, &body, StatusCode::NOT_FOUND, "session_not_found");
+    let (status, body) = get(&base, "/v1/no-such-thing").await;
+    assert_problem(status, &body, StatusCode::NOT_FOUND, "not_found");
+}
+
+#[tokio::test]
+async fn a_full_queue_sheds_load_with_retry_after_and_health_stays_prompt() {
+    let base = start_with(ServiceConfig {
+        planning_workers: 1,
+        max_queued_plans: 1,
+        ..ServiceConfig::default()
+    })
+    .await;
+    // Plans at 100 m steps take long enough that eight at once overflow a queue of one.
+    let mut slow = scenario(1);
+    slow["vehicle"]["step_m"] = json!(100.0);
+    let client = Client::new();
+    let requests: Vec<_> = (0..8)
+        .map(|_| {
+            let client = client.clone();
+            let url = format!("{base}/v1/plan");
+            let body = slow.clone();
+            tokio::spawn(async move { client.post(url).json(&body).send().await.unwrap() })
+        })
+        .collect();
+    // While the planner is busy the runtime still answers health checks.
+    let (status, health) = get(&base, "/healthz").await;
+    assert_eq!(status, StatusCode::OK);
+    assert_eq!(health["status"], "ok");
+    let mut shed = 0;
+    for r in requests {
+        let response = r.await.unwrap();
+        if response.status() == StatusCode::SERVICE_UNAVAILABLE {
+            assert!(response.headers().contains_key("retry-after"));
+            let body: Value = response.json().await.unwrap();
+            assert_eq!(body["code"], "overloaded");
+            shed += 1;
+        } else {
+            assert_eq!(response.status(), StatusCode::OK);
+        }
+    }
+    assert!(shed >= 1, "no request was shed");
+}
+
+#[tokio::test]
+async fn operations_endpoints_answer() {
+    let base = start().await;
+    assert_eq!(get(&base, "/readyz").await.0, StatusCode::OK);
+    post(&base, "/v1/plan", &scenario(3)).await;
+    let text = Client::new()
+        .get(format!("{base}/metrics"))
+        .send()
+        .await
+        .unwrap()
+        .text()
+        .await
+        .unwrap();
+    assert!(text.contains("http_requests_total"), "{text}");
+    assert!(text.contains("plans_total"), "{text}");
+    let (status, spec) = get(&base, "/openapi.json").await;
+    assert_eq!(status, StatusCode::OK);
+    assert_eq!(spec["openapi"], "3.1.0");
+    let docs = Client::new()
+        .get(format!("{base}/docs/"))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(docs.status(), StatusCode::OK);
+    let page = docs.text().await.unwrap();
+    assert!(!page.contains("cdn"), "the docs page must work offline");
+}
