@@ -11,7 +11,7 @@ use uav_planner::service::{self, AppState, ServiceConfig};
 use uav_planner::{Point, Threat, Vehicle, World};
 
 async fn start_with(config: ServiceConfig) -> String {
-    let store = Arc::new(MemoryStore::new(1000, Duration::from_secs(3600)));
+    let store = Arc::new(MemoryStore::new(1000, Duration::from_hours(1)));
     let app = service::app(AppState::new(store, config));
     let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
     let addr = listener.local_addr().unwrap();
@@ -251,7 +251,7 @@ async fn sessions_are_listed_read_and_deleted_and_stale_versions_are_refused() {
 }
 
 #[tokio::test]
-async fn every_error_code_is_a_problem_document() {
+async fn body_rejections_are_problem_documents() {
     let base = start().await;
     let client = Client::new();
     // 400 malformed JSON, 415 wrong content type, 413 oversized body.
@@ -300,6 +300,11 @@ async fn every_error_code_is_a_problem_document() {
         StatusCode::PAYLOAD_TOO_LARGE,
         "payload_too_large",
     );
+}
+
+#[tokio::test]
+async fn invalid_input_and_domain_refusals_name_their_field_and_code() {
+    let base = start().await;
     // 422 invalid input names the field, for a wrong type and for a refused value.
     let mut bad = scenario(1);
     bad["vehicle"]["step_m"] = json!("far");
