@@ -29,6 +29,13 @@ enum Command {
     Serve(ServeArgs),
     /// Print the service's OpenAPI document (JSON), as committed in `openapi/openapi.json`.
     Openapi,
+    /// Exit 0 if the service at the address answers `/healthz` with 200 (the container's
+    /// health check; a wildcard address is checked on loopback).
+    Healthcheck {
+        /// Address of the service.
+        #[arg(long, env = "UAV_PLANNER_ADDR", default_value = "127.0.0.1:8080")]
+        addr: std::net::SocketAddr,
+    },
     /// Plan a static route for a plan request or scenario file and print it as JSON.
     Plan {
         /// A plan request or a scenario file (JSON).
@@ -144,6 +151,33 @@ fn serve(args: &ServeArgs) -> ExitCode {
     })
 }
 
+fn healthcheck(mut addr: std::net::SocketAddr) -> ExitCode {
+    use std::io::{Read, Write};
+    if addr.ip().is_unspecified() {
+        addr.set_ip(std::net::Ipv4Addr::LOCALHOST.into());
+    }
+    let answered = (|| -> std::io::Result<bool> {
+        let mut stream = std::net::TcpStream::connect_timeout(&addr, Duration::from_secs(2))?;
+        stream.set_read_timeout(Some(Duration::from_secs(2)))?;
+        stream
+            .write_all(b"GET /healthz HTTP/1.1\r\nHost: localhost\r\nConnection: close\r\n\r\n")?;
+        let mut head = [0u8; 12];
+        stream.read_exact(&mut head)?;
+        Ok(head.starts_with(b"HTTP/1.1 200"))
+    })();
+    match answered {
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => {
+            eprintln!("unhealthy: {addr} answered /healthz with an error");
+            ExitCode::FAILURE
+        }
+        Err(e) => {
+            eprintln!("unhealthy: {addr}: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
 /// Resolves on Ctrl-C or SIGTERM.
 async fn shutdown_signal() {
     let ctrl_c = async {
@@ -210,6 +244,7 @@ fn fail(e: &PlanError) -> ExitCode {
 fn main() -> ExitCode {
     match Cli::parse().command {
         Command::Serve(args) => serve(&args),
+        Command::Healthcheck { addr } => healthcheck(addr),
         Command::Openapi => {
             let spec = service::openapi()
                 .to_pretty_json()
