@@ -55,6 +55,11 @@ enum Command {
     },
 }
 
+/// Planning allocates and frees large search arenas on many threads; mimalloc keeps that off
+/// the kernel (glibc's allocator returns them with `munmap`, costing TLB shootdowns).
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 /// Settings of `serve`; each flag can also come from the environment.
 #[derive(clap::Args)]
 struct ServeArgs {
@@ -67,7 +72,7 @@ struct ServeArgs {
     /// Longest planning time a request may ask for, milliseconds.
     #[arg(long, env = "UAV_PLANNER_MAX_PLANNING_MS", default_value_t = 2000)]
     max_planning_ms: u64,
-    /// Plans computed at once (default: the number of cores).
+    /// Plans computed at once (default: twice the number of cores).
     #[arg(long, env = "UAV_PLANNER_PLANNING_WORKERS")]
     planning_workers: Option<usize>,
     /// Plans running or queued at once; beyond it requests get 503 `overloaded`.

@@ -35,7 +35,7 @@ pub struct ServiceConfig {
     pub max_body_bytes: usize,
     /// Longest planning time a request may ask for, milliseconds.
     pub max_planning_ms: u64,
-    /// Plans computed at once (threads of the planning pool).
+    /// Plans computed at once (threads of the planning pool; default twice the cores).
     pub planning_workers: usize,
     /// Plans running or waiting at once; beyond it requests get 503 `overloaded`.
     pub max_queued_plans: usize,
@@ -48,7 +48,10 @@ impl Default for ServiceConfig {
         ServiceConfig {
             max_body_bytes: 1 << 20,
             max_planning_ms: 2000,
-            planning_workers: std::thread::available_parallelism().map_or(2, usize::from),
+            // Twice the cores: with one job per core, the hand-over between a finished job
+            // and the next leaves cores idle (measured: 65% of in-process throughput at 1×,
+            // above 80% at 2× on 2 cores).
+            planning_workers: 2 * std::thread::available_parallelism().map_or(2, usize::from),
             max_queued_plans: 256,
             history_len: 50,
         }
