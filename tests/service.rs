@@ -253,53 +253,43 @@ async fn sessions_are_listed_read_and_deleted_and_stale_versions_are_refused() {
 #[tokio::test]
 async fn body_rejections_are_problem_documents() {
     let base = start().await;
-    let client = Client::new();
-    // 400 malformed JSON, 415 wrong content type, 413 oversized body.
-    let response = client
-        .post(format!("{base}/v1/plan"))
-        .header("content-type", "application/json")
-        .body("{\"bounds\": ")
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(
-        response.headers()["content-type"],
-        "application/problem+json"
-    );
-    let status = response.status();
-    let body: Value = response.json().await.unwrap();
-    assert_problem(status, &body, StatusCode::BAD_REQUEST, "malformed_json");
-    let response = client
-        .post(format!("{base}/v1/plan"))
-        .header("content-type", "text/plain")
-        .body("{}")
-        .send()
-        .await
-        .unwrap();
-    let status = response.status();
-    let body: Value = response.json().await.unwrap();
-    assert_problem(
-        status,
-        &body,
-        StatusCode::UNSUPPORTED_MEDIA_TYPE,
-        "unsupported_media_type",
-    );
     let huge = format!("{{\"pad\": \"{}\"}}", "x".repeat(300 * 1024));
-    let response = client
-        .post(format!("{base}/v1/plan"))
-        .header("content-type", "application/json")
-        .body(huge)
-        .send()
-        .await
-        .unwrap();
-    let status = response.status();
-    let body: Value = response.json().await.unwrap();
-    assert_problem(
-        status,
-        &body,
-        StatusCode::PAYLOAD_TOO_LARGE,
-        "payload_too_large",
-    );
+    let cases = [
+        (
+            "application/json",
+            "{\"bounds\": ".to_owned(),
+            StatusCode::BAD_REQUEST,
+            "malformed_json",
+        ),
+        (
+            "text/plain",
+            "{}".to_owned(),
+            StatusCode::UNSUPPORTED_MEDIA_TYPE,
+            "unsupported_media_type",
+        ),
+        (
+            "application/json",
+            huge,
+            StatusCode::PAYLOAD_TOO_LARGE,
+            "payload_too_large",
+        ),
+    ];
+    for (content_type, body, expected, code) in cases {
+        let response = Client::new()
+            .post(format!("{base}/v1/plan"))
+            .header("content-type", content_type)
+            .body(body)
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(
+            response.headers()["content-type"],
+            "application/problem+json"
+        );
+        let status = response.status();
+        let problem: Value = response.json().await.unwrap();
+        assert_problem(status, &problem, expected, code);
+    }
 }
 
 #[tokio::test]
@@ -395,12 +385,15 @@ async fn a_full_queue_sheds_load_with_retry_after_and_health_stays_prompt() {
     let base = start_with(ServiceConfig {
         planning_workers: 1,
         max_queued_plans: 1,
+        max_planning_ms: 60_000,
         ..ServiceConfig::default()
     })
     .await;
-    // Plans at 100 m steps take long enough that eight at once overflow a queue of one.
+    // Plans at 200 m steps take long enough that eight at once overflow a queue of one.
     let mut slow = scenario(1);
-    slow["vehicle"]["step_m"] = json!(100.0);
+    slow["vehicle"]["step_m"] = json!(200.0);
+    slow["exposure_weight"] = json!(0.0);
+    slow["limits"] = json!({"max_expansions": 5_000_000, "timeout_ms": 60_000});
     let client = Client::new();
     let requests: Vec<_> = (0..8)
         .map(|_| {
