@@ -10,13 +10,17 @@ use uav_planner::service::sessions::MemoryStore;
 use uav_planner::service::{self, AppState, ServiceConfig};
 use uav_planner::{Point, Threat, Vehicle, World};
 
-async fn start_with(config: ServiceConfig) -> String {
-    let store = Arc::new(MemoryStore::new(1000, Duration::from_hours(1)));
+async fn serve(max_sessions: usize, config: ServiceConfig) -> String {
+    let store = Arc::new(MemoryStore::new(max_sessions, Duration::from_hours(1)));
     let app = service::app(AppState::new(store, config));
     let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
     let addr = listener.local_addr().unwrap();
     tokio::spawn(async move { axum::serve(listener, app).await.unwrap() });
     format!("http://{addr}")
+}
+
+async fn start_with(config: ServiceConfig) -> String {
+    serve(1000, config).await
 }
 
 async fn start() -> String {
@@ -420,6 +424,25 @@ async fn a_full_queue_sheds_load_with_retry_after_and_health_stays_prompt() {
         }
     }
     assert!(shed >= 1, "no request was shed");
+}
+
+#[tokio::test]
+async fn a_full_session_store_refuses_new_aircraft() {
+    let base = serve(1, ServiceConfig::default()).await;
+    let mut plan = scenario(4);
+    plan["uav_id"] = json!("first");
+    assert_eq!(post(&base, "/v1/plan", &plan).await.0, StatusCode::OK);
+    // Replacing the one session is fine; a second aircraft is not.
+    assert_eq!(post(&base, "/v1/plan", &plan).await.0, StatusCode::OK);
+    plan["uav_id"] = json!("second");
+    let (status, body) = post(&base, "/v1/plan", &plan).await;
+    assert_problem(
+        status,
+        &body,
+        StatusCode::UNPROCESSABLE_ENTITY,
+        "session_limit_reached",
+    );
+    assert!(body["detail"].as_str().unwrap().contains('1'), "{body}");
 }
 
 #[tokio::test]

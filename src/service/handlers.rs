@@ -363,6 +363,15 @@ pub async fn readyz(State(state): State<AppState>) -> Result<Json<Health>, ApiEr
     Ok(Json(Health { status: "ok" }))
 }
 
+/// This OpenAPI document.
+#[utoipa::path(get, path = "/openapi.json", tag = "operations",
+    responses((status = 200, description = "The OpenAPI 3.1 document of this service", body = serde_json::Value)))]
+pub async fn openapi_json(
+    axum::Extension(spec): axum::Extension<std::sync::Arc<serde_json::Value>>,
+) -> Json<serde_json::Value> {
+    Json((*spec).clone())
+}
+
 /// Prometheus metrics: requests by route and status, plans by algorithm and outcome,
 /// sessions live.
 #[utoipa::path(get, path = "/metrics", tag = "operations",

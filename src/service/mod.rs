@@ -241,6 +241,7 @@ fn api_router() -> OpenApiRouter<AppState> {
         .routes(routes!(handlers::healthz))
         .routes(routes!(handlers::readyz))
         .routes(routes!(handlers::metrics_text))
+        .routes(routes!(handlers::openapi_json))
 }
 
 /// The OpenAPI document of the service, as generated from the routes.
@@ -253,8 +254,10 @@ pub fn openapi() -> utoipa::openapi::OpenApi {
 pub fn app(state: AppState) -> Router {
     let limit = state.config.max_body_bytes;
     let (router, api) = api_router().with_state(state).split_for_parts();
+    let spec = Arc::new(serde_json::to_value(&api).unwrap_or_default());
     router
-        .merge(SwaggerUi::new("/docs").url("/openapi.json", api))
+        .merge(SwaggerUi::new("/docs").config(utoipa_swagger_ui::Config::from("/openapi.json")))
+        .layer(axum::Extension(spec))
         .fallback(not_found)
         .method_not_allowed_fallback(method_not_allowed)
         .layer(middleware::from_fn(record_request))
