@@ -8,7 +8,8 @@ use std::process::ExitCode;
 use std::sync::Arc;
 use std::time::Duration;
 use uav_planner::mission::{Mission, simulate};
-use uav_planner::service::sessions::MemoryStore;
+use uav_planner::service::embedded::EmbeddedStore;
+use uav_planner::service::sessions::{MemoryStore, SessionStore};
 use uav_planner::service::{self, AppState, ServiceConfig};
 use uav_planner::svg::render;
 use uav_planner::{Algorithm, PlanError, PlanRequest, plan};
@@ -78,6 +79,13 @@ struct ServeArgs {
     /// Plans running or queued at once; beyond it requests get 503 `overloaded`.
     #[arg(long, env = "UAV_PLANNER_MAX_QUEUED_PLANS", default_value_t = 256)]
     max_queued_plans: usize,
+    /// Session store: `embedded` (a database under --data-dir, the default) or `memory`
+    /// (lost on restart).
+    #[arg(long, env = "UAV_PLANNER_STORE", default_value = "embedded")]
+    store: String,
+    /// Directory of the embedded store.
+    #[arg(long, env = "UAV_PLANNER_DATA_DIR", default_value = "./data")]
+    data_dir: PathBuf,
     /// Most sessions kept at once.
     #[arg(long, env = "UAV_PLANNER_MAX_SESSIONS", default_value_t = 10_000)]
     max_sessions: usize,
@@ -121,10 +129,21 @@ fn serve(args: &ServeArgs) -> ExitCode {
         max_queued_plans: args.max_queued_plans,
         history_len: args.history_len,
     };
-    let store = Arc::new(MemoryStore::new(
-        args.max_sessions,
-        Duration::from_secs(args.session_idle_secs),
-    ));
+    let idle = Duration::from_secs(args.session_idle_secs);
+    let store: Arc<dyn SessionStore> = match args.store.as_str() {
+        "memory" => Arc::new(MemoryStore::new(args.max_sessions, idle)),
+        "embedded" => match EmbeddedStore::open(&args.data_dir, args.max_sessions, idle) {
+            Ok(store) => Arc::new(store),
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::FAILURE;
+            }
+        },
+        other => {
+            eprintln!("error: unknown --store `{other}` (expected embedded or memory)");
+            return ExitCode::from(EXIT_BAD_INPUT);
+        }
+    };
     let runtime = match tokio::runtime::Runtime::new() {
         Ok(r) => r,
         Err(e) => {
@@ -141,6 +160,7 @@ fn serve(args: &ServeArgs) -> ExitCode {
                 return ExitCode::FAILURE;
             }
         };
+        let addr = listener.local_addr().unwrap_or(addr);
         tracing::info!(%addr, "uav-planner listening");
         let app = service::app(AppState::new(store, config));
         let served = axum::serve(listener, app)

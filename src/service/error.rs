@@ -129,6 +129,10 @@ impl From<StoreError> for ApiError {
                 "session_limit_reached",
                 detail,
             ),
+            StoreError::Unavailable(_) => ApiError {
+                retry_after_s: Some(1),
+                ..ApiError::new(StatusCode::SERVICE_UNAVAILABLE, "store_unavailable", detail)
+            },
         }
     }
 }

@@ -124,7 +124,15 @@ pub async fn plan_route(
         .increment(1);
     let planned = planned?;
     let route_version = match uav_id.as_deref() {
-        Some(id) => Some(state.store_plan(id, request, &planned.route, &planned.metrics)?),
+        Some(id) => {
+            let lock = state.session_lock(id);
+            let _serial = lock.lock().await;
+            Some(
+                state
+                    .store_plan(id, request, &planned.route, &planned.metrics)
+                    .await?,
+            )
+        }
         None => None,
     };
     Ok(Json(PlanResponse {
@@ -176,9 +184,10 @@ pub async fn replan_route(
     // Replans of one aircraft run one at a time; different aircraft in parallel.
     let lock = state.session_lock(&body.uav_id);
     let _serial = lock.lock().await;
+    let id = body.uav_id.clone();
     let session = state
-        .store
-        .get(&body.uav_id)?
+        .stored(move |s| s.get(&id))
+        .await?
         .ok_or_else(|| ApiError::session_not_found(&body.uav_id))?;
     if let Some(v) = body.route_version
         && v != session.route_version
@@ -243,7 +252,8 @@ pub async fn replan_route(
         });
     }
     state.trim_history(&mut next);
-    state.store.update(next.clone(), session.route_version)?;
+    let (stored, expected) = (next.clone(), session.route_version);
+    state.stored(move |s| s.update(stored, expected)).await?;
     Ok(Json(ReplanResponse {
         uav_id: next.uav_id,
         route_version: next.route_version,
@@ -305,7 +315,7 @@ pub async fn simulate_mission(
 pub async fn list_sessions(
     State(state): State<AppState>,
 ) -> Result<Json<Vec<SessionSummary>>, ApiError> {
-    Ok(Json(state.store.list()?))
+    Ok(Json(state.stored(|s| s.list()).await?))
 }
 
 /// Reads one aircraft's session.
@@ -319,9 +329,10 @@ pub async fn get_session(
     State(state): State<AppState>,
     Path(uav_id): Path<String>,
 ) -> Result<Json<Session>, ApiError> {
+    let id = uav_id.clone();
     state
-        .store
-        .get(&uav_id)?
+        .stored(move |s| s.get(&id))
+        .await?
         .map(Json)
         .ok_or_else(|| ApiError::session_not_found(&uav_id))
 }
@@ -337,8 +348,9 @@ pub async fn delete_session(
     State(state): State<AppState>,
     Path(uav_id): Path<String>,
 ) -> Result<StatusCode, ApiError> {
-    if state.store.delete(&uav_id)? {
-        state.note_sessions();
+    let id = uav_id.clone();
+    if state.stored(move |s| s.delete(&id)).await? {
+        state.note_sessions().await;
         Ok(StatusCode::NO_CONTENT)
     } else {
         Err(ApiError::session_not_found(&uav_id))
@@ -359,7 +371,7 @@ pub async fn healthz() -> Json<Health> {
         (status = 503, description = "The store does not answer (`store_unavailable`)", body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn readyz(State(state): State<AppState>) -> Result<Json<Health>, ApiError> {
-    state.store.list()?;
+    state.stored(|s| s.ping()).await?;
     Ok(Json(Health { status: "ok" }))
 }
 

@@ -2,6 +2,7 @@
 //! OpenAPI document cannot drift from them), with its middleware, worker pool and session
 //! store. Handlers stay thin; the planning core does the work off the async runtime.
 
+pub mod embedded;
 pub mod error;
 pub mod handlers;
 pub mod sessions;
@@ -16,7 +17,7 @@ use axum::middleware::{self, Next};
 use axum::response::Response;
 use error::ApiError;
 use metrics_exporter_prometheus::{PrometheusBuilder, PrometheusHandle};
-use sessions::{HistoryEntry, Session, SessionStore, now_ms};
+use sessions::{HistoryEntry, Session, SessionStore, StoreError, now_ms};
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, OnceLock};
 use std::time::Instant;
@@ -156,49 +157,78 @@ impl AppState {
     }
 
     fn trim_history(&self, session: &mut Session) {
-        let excess = session
-            .history
-            .len()
-            .saturating_sub(self.config.history_len);
-        session.history.drain(..excess);
+        keep_last(&mut session.history, self.config.history_len);
+    }
+
+    /// Runs a store call on the blocking pool: stores may wait on disks or networks, which
+    /// the async runtime must not.
+    async fn stored<T: Send + 'static>(
+        &self,
+        call: impl FnOnce(&dyn SessionStore) -> Result<T, StoreError> + Send + 'static,
+    ) -> Result<T, ApiError> {
+        let store = self.store.clone();
+        let began = Instant::now();
+        let result = tokio::task::spawn_blocking(move || call(store.as_ref()))
+            .await
+            .map_err(|e| StoreError::Unavailable(format!("store call failed: {e}")))
+            .and_then(|r| r);
+        let outcome = match &result {
+            Ok(_) | Err(StoreError::VersionConflict { .. } | StoreError::NotFound(_)) => "ok",
+            Err(_) => "error",
+        };
+        metrics::histogram!("store_operation_seconds", "outcome" => outcome)
+            .record(began.elapsed().as_secs_f64());
+        Ok(result?)
     }
 
     /// Stores a freshly planned route as `uav_id`'s session; returns its version.
-    fn store_plan(
+    async fn store_plan(
         &self,
         uav_id: &str,
         request: PlanRequest,
         route: &Route,
         metrics: &RouteMetrics,
     ) -> Result<u64, ApiError> {
-        let previous = self.store.get(uav_id)?;
-        let route_version = previous.as_ref().map_or(1, |s| s.route_version + 1);
-        let mut history = previous.map(|s| s.history).unwrap_or_default();
-        history.push(HistoryEntry::Planned {
-            route_version,
-            length_m: metrics.length_m,
-        });
-        let mut session = Session {
-            uav_id: uav_id.to_owned(),
-            route_version,
-            request,
-            route: route.clone(),
-            last_pose: None,
-            history,
-            updated_at_ms: now_ms(),
-        };
-        self.trim_history(&mut session);
-        self.store.put(session)?;
-        self.note_sessions();
-        Ok(route_version)
+        let (id, route, length_m) = (uav_id.to_owned(), route.clone(), metrics.length_m);
+        let history_len = self.config.history_len;
+        let version = self
+            .stored(move |store| {
+                let previous = store.get(&id)?;
+                let route_version = previous.as_ref().map_or(1, |s| s.route_version + 1);
+                let mut history = previous.map(|s| s.history).unwrap_or_default();
+                history.push(HistoryEntry::Planned {
+                    route_version,
+                    length_m,
+                });
+                keep_last(&mut history, history_len);
+                store.put(Session {
+                    uav_id: id,
+                    route_version,
+                    request,
+                    route,
+                    last_pose: None,
+                    history,
+                    updated_at_ms: now_ms(),
+                })?;
+                Ok(route_version)
+            })
+            .await?;
+        self.note_sessions().await;
+        Ok(version)
     }
 
-    fn note_sessions(&self) {
-        if let Ok(list) = self.store.list() {
+    async fn note_sessions(&self) {
+        if let Ok(list) = self.stored(|s| s.list()).await {
             #[allow(clippy::cast_precision_loss)]
             metrics::gauge!("sessions_live").set(list.len() as f64);
         }
     }
+}
+
+/// Drops the oldest entries beyond the `len` newest.
+fn keep_last(history: &mut Vec<HistoryEntry>, len: usize) {
+    let excess = history.len().saturating_sub(len);
+    history.drain(..excess);
 }
 
 /// The process-wide Prometheus recorder (installed once, shared by every app).

@@ -95,6 +95,9 @@ pub enum StoreError {
     /// The store holds as many sessions as it may.
     #[error("the store holds its maximum of {0} sessions")]
     Full(usize),
+    /// The store cannot be reached or read.
+    #[error("session store unavailable: {0}")]
+    Unavailable(String),
 }
 
 /// Where sessions live.
@@ -124,6 +127,13 @@ pub trait SessionStore: Send + Sync {
     /// # Errors
     /// Store failures.
     fn list(&self) -> Result<Vec<SessionSummary>, StoreError>;
+    /// Whether the store answers (for readiness).
+    ///
+    /// # Errors
+    /// [`StoreError::Unavailable`].
+    fn ping(&self) -> Result<(), StoreError> {
+        self.list().map(drop)
+    }
 }
 
 /// Milliseconds since the Unix epoch, now.

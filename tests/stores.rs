@@ -1,0 +1,139 @@
+//! One contract, every store: create, read, list, replace, conditional update, delete,
+//! expiry and concurrent conditional updates, run against the memory and embedded stores.
+
+use std::sync::Arc;
+use std::time::Duration;
+use uav_planner::service::embedded::EmbeddedStore;
+use uav_planner::service::sessions::{MemoryStore, Session, SessionStore, StoreError, now_ms};
+use uav_planner::{PlanRequest, Route};
+
+fn session(uav_id: &str, route_version: u64) -> Session {
+    let path = format!(
+        "{}/examples/scenarios/paper-1.json",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let request: PlanRequest =
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    Session {
+        uav_id: uav_id.to_owned(),
+        route_version,
+        route: Route {
+            waypoints: vec![request.start, request.goal],
+        },
+        request,
+        last_pose: None,
+        history: Vec::new(),
+        updated_at_ms: now_ms(),
+    }
+}
+
+fn contract(store: &dyn SessionStore) {
+    assert_eq!(store.get("a").unwrap(), None);
+    store.put(session("a", 1)).unwrap();
+    store.put(session("b", 1)).unwrap();
+    assert_eq!(store.get("a").unwrap().unwrap().route_version, 1);
+    let ids: Vec<String> = {
+        let mut l = store.list().unwrap();
+        l.sort_by(|x, y| x.uav_id.cmp(&y.uav_id));
+        l.into_iter().map(|s| s.uav_id).collect()
+    };
+    assert_eq!(ids, ["a", "b"]);
+    // Replace unconditionally, then update conditionally.
+    store.put(session("a", 2)).unwrap();
+    store.update(session("a", 3), 2).unwrap();
+    assert_eq!(
+        store.update(session("a", 4), 2),
+        Err(StoreError::VersionConflict {
+            expected: 2,
+            current: 3
+        })
+    );
+    assert_eq!(store.get("a").unwrap().unwrap().route_version, 3);
+    assert!(matches!(
+        store.update(session("zzz", 2), 1),
+        Err(StoreError::NotFound(_))
+    ));
+    assert!(store.delete("b").unwrap());
+    assert!(!store.delete("b").unwrap());
+    assert_eq!(store.get("b").unwrap(), None);
+}
+
+/// Sixteen writers race to move one session from version 1 to 2: exactly one wins.
+fn concurrent_updates(store: &Arc<dyn SessionStore>) {
+    store.put(session("race", 1)).unwrap();
+    let handles: Vec<_> = (0..16)
+        .map(|_| {
+            let store = store.clone();
+            std::thread::spawn(move || store.update(session("race", 2), 1))
+        })
+        .collect();
+    let results: Vec<_> = handles.into_iter().map(|h| h.join().unwrap()).collect();
+    assert_eq!(results.iter().filter(|r| r.is_ok()).count(), 1);
+    assert!(
+        results
+            .iter()
+            .filter(|r| r.is_err())
+            .all(|r| matches!(r, Err(StoreError::VersionConflict { .. })))
+    );
+    assert_eq!(store.get("race").unwrap().unwrap().route_version, 2);
+}
+
+fn expiry_and_limit(store: &dyn SessionStore) {
+    store.put(session("old", 1)).unwrap();
+    std::thread::sleep(Duration::from_millis(120));
+    assert_eq!(store.get("old").unwrap(), None, "idle sessions expire");
+    assert!(store.list().unwrap().is_empty());
+    store.put(session("one", 1)).unwrap();
+    store.put(session("two", 1)).unwrap();
+    assert_eq!(store.put(session("three", 1)), Err(StoreError::Full(2)));
+}
+
+fn temp_dir(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("uav-planner-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+#[test]
+fn the_memory_store_keeps_the_contract() {
+    contract(&MemoryStore::new(100, Duration::from_hours(1)));
+    concurrent_updates(
+        &(Arc::new(MemoryStore::new(100, Duration::from_hours(1))) as Arc<dyn SessionStore>),
+    );
+    expiry_and_limit(&MemoryStore::new(2, Duration::from_millis(60)));
+}
+
+#[test]
+fn the_embedded_store_keeps_the_contract() {
+    let open = |name: &str, max, idle| EmbeddedStore::open(&temp_dir(name), max, idle).unwrap();
+    contract(&open("contract", 100, Duration::from_hours(1)));
+    concurrent_updates(
+        &(Arc::new(open("race", 100, Duration::from_hours(1))) as Arc<dyn SessionStore>),
+    );
+    expiry_and_limit(&open("expiry", 2, Duration::from_millis(60)));
+}
+
+#[test]
+fn the_embedded_store_survives_reopening() {
+    let dir = temp_dir("reopen");
+    {
+        let store = EmbeddedStore::open(&dir, 100, Duration::from_hours(1)).unwrap();
+        store.put(session("kept", 7)).unwrap();
+    }
+    let store = EmbeddedStore::open(&dir, 100, Duration::from_hours(1)).unwrap();
+    assert_eq!(store.get("kept").unwrap().unwrap().route_version, 7);
+}
+
+#[test]
+fn an_unusable_data_directory_fails_with_a_one_line_cause() {
+    let dir = temp_dir("corrupt");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("sessions.redb"), "not a database").unwrap();
+    let Err(err) = EmbeddedStore::open(&dir, 10, Duration::from_hours(1)) else {
+        panic!("a corrupt file opened");
+    };
+    let message = err.to_string();
+    assert!(matches!(err, StoreError::Unavailable(_)));
+    assert_eq!(message.lines().count(), 1, "{message}");
+    assert!(message.contains("sessions.redb"), "{message}");
+}
