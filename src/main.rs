@@ -9,6 +9,7 @@ use std::sync::Arc;
 use std::time::Duration;
 use uav_planner::mission::{Mission, simulate};
 use uav_planner::service::embedded::EmbeddedStore;
+use uav_planner::service::redis_store::RedisStore;
 use uav_planner::service::sessions::{MemoryStore, SessionStore};
 use uav_planner::service::{self, AppState, ServiceConfig};
 use uav_planner::svg::render;
@@ -79,8 +80,8 @@ struct ServeArgs {
     /// Plans running or queued at once; beyond it requests get 503 `overloaded`.
     #[arg(long, env = "UAV_PLANNER_MAX_QUEUED_PLANS", default_value_t = 256)]
     max_queued_plans: usize,
-    /// Session store: `embedded` (a database under --data-dir, the default) or `memory`
-    /// (lost on restart).
+    /// Session store: `embedded` (a database under --data-dir, the default), `memory` (lost
+    /// on restart) or `redis://HOST:PORT/DB` (shared by several replicas).
     #[arg(long, env = "UAV_PLANNER_STORE", default_value = "embedded")]
     store: String,
     /// Directory of the embedded store.
@@ -139,8 +140,19 @@ fn serve(args: &ServeArgs) -> ExitCode {
                 return ExitCode::FAILURE;
             }
         },
+        url if url.starts_with("redis://") => {
+            match RedisStore::open(url, args.max_sessions, idle) {
+                Ok(store) => Arc::new(store),
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    return ExitCode::FAILURE;
+                }
+            }
+        }
         other => {
-            eprintln!("error: unknown --store `{other}` (expected embedded or memory)");
+            eprintln!(
+                "error: unknown --store `{other}` (expected embedded, memory or redis://HOST:PORT/DB)"
+            );
             return ExitCode::from(EXIT_BAD_INPUT);
         }
     };

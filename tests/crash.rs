@@ -1,72 +1,23 @@
 //! Crash safety of the embedded store: a server killed with SIGKILL mid-mission comes back
 //! with every session at its latest version, and the mission goes on with `/v1/replan`.
 
-use reqwest::{Client, StatusCode};
-use serde_json::{Value, json};
-use std::io::{BufRead, BufReader};
+mod common;
+
+use common::{get, post, scenario, start_server};
+use reqwest::StatusCode;
+use serde_json::json;
 use std::path::Path;
-use std::process::{Child, Command, Stdio};
+use std::process::Child;
 
-/// Starts the real binary on a free port with its embedded store in `data_dir`.
 fn start(data_dir: &Path) -> (Child, String) {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_uav-planner"))
-        .args(["serve", "--addr", "127.0.0.1:0", "--log-format", "json"])
-        .arg("--data-dir")
-        .arg(data_dir)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::inherit())
-        .spawn()
-        .unwrap();
-    let stdout = child.stdout.take().unwrap();
-    let mut lines = BufReader::new(stdout).lines();
-    let addr = loop {
-        let line = lines.next().expect("the server logs its address").unwrap();
-        let Ok(event) = serde_json::from_str::<Value>(&line) else {
-            continue;
-        };
-        if event["fields"]["message"] == "uav-planner listening" {
-            break event["fields"]["addr"].as_str().unwrap().to_owned();
-        }
-    };
-    // Keep draining the log so the server never blocks on a full pipe.
-    std::thread::spawn(move || lines.for_each(drop));
-    (child, format!("http://{addr}"))
-}
-
-async fn post(base: &str, path: &str, body: &Value) -> (StatusCode, Value) {
-    let response = Client::new()
-        .post(format!("{base}{path}"))
-        .json(body)
-        .send()
-        .await
-        .unwrap();
-    (
-        response.status(),
-        response.json().await.unwrap_or(Value::Null),
-    )
-}
-
-async fn get(base: &str, path: &str) -> (StatusCode, Value) {
-    let response = Client::new()
-        .get(format!("{base}{path}"))
-        .send()
-        .await
-        .unwrap();
-    (
-        response.status(),
-        response.json().await.unwrap_or(Value::Null),
-    )
+    start_server(&["--data-dir".as_ref(), data_dir.as_os_str()])
 }
 
 #[tokio::test]
 async fn sessions_survive_a_kill_9_and_the_mission_continues() {
     let dir = std::env::temp_dir().join(format!("uav-planner-crash-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    let path = format!(
-        "{}/examples/scenarios/paper-1.json",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    let mission: Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let mission = scenario(1);
 
     let (mut server, base) = start(&dir);
     let mut plan = mission.clone();

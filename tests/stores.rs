@@ -1,9 +1,13 @@
 //! One contract, every store: create, read, list, replace, conditional update, delete,
 //! expiry and concurrent conditional updates, run against the memory and embedded stores.
 
+mod common;
+
+use common::test_redis;
 use std::sync::Arc;
 use std::time::Duration;
 use uav_planner::service::embedded::EmbeddedStore;
+use uav_planner::service::redis_store::RedisStore;
 use uav_planner::service::sessions::{MemoryStore, Session, SessionStore, StoreError, now_ms};
 use uav_planner::{PlanRequest, Route};
 
@@ -136,4 +140,29 @@ fn an_unusable_data_directory_fails_with_a_one_line_cause() {
     assert!(matches!(err, StoreError::Unavailable(_)));
     assert_eq!(message.lines().count(), 1, "{message}");
     assert!(message.contains("sessions.redb"), "{message}");
+}
+
+fn flushed(url: &str, max: usize, idle: Duration) -> RedisStore {
+    let client = redis::Client::open(url).unwrap();
+    let mut c = client.get_connection().unwrap();
+    redis::cmd("FLUSHDB").query::<()>(&mut c).unwrap();
+    RedisStore::open(url, max, idle).unwrap()
+}
+
+#[test]
+fn the_redis_store_keeps_the_contract() {
+    let Some(url) = test_redis(0) else { return };
+    contract(&flushed(&url, 100, Duration::from_hours(1)));
+    let store: Arc<dyn SessionStore> = Arc::new(flushed(&url, 100, Duration::from_hours(1)));
+    concurrent_updates(&store);
+    expiry_and_limit(&flushed(&url, 2, Duration::from_millis(60)));
+}
+
+#[test]
+fn an_unreachable_redis_fails_with_a_one_line_cause() {
+    let Err(err) = RedisStore::open("redis://127.0.0.1:1/0", 10, Duration::from_hours(1)) else {
+        panic!("nothing listens on port 1");
+    };
+    assert!(matches!(err, StoreError::Unavailable(_)));
+    assert_eq!(err.to_string().lines().count(), 1, "{err}");
 }

@@ -5,6 +5,7 @@
 pub mod embedded;
 pub mod error;
 pub mod handlers;
+pub mod redis_store;
 pub mod sessions;
 
 use crate::planner::PlanRequest;

@@ -1,0 +1,92 @@
+//! Helpers for the tests that run the real `uav-planner` binary as a separate process or
+//! need a Redis server.
+#![allow(
+    dead_code,
+    reason = "each test binary uses a different part of the helpers"
+)]
+
+use reqwest::{Client, StatusCode};
+use serde_json::Value;
+use std::io::{BufRead, BufReader};
+use std::process::{Child, Command, Stdio};
+
+/// Starts `uav-planner serve` on a free loopback port with `args` (the store settings);
+/// returns the process and its base URL, read from its JSON log.
+pub fn start_server(args: &[&std::ffi::OsStr]) -> (Child, String) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_uav-planner"))
+        .args(["serve", "--addr", "127.0.0.1:0", "--log-format", "json"])
+        .args(args)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::inherit())
+        .spawn()
+        .unwrap();
+    let stdout = child.stdout.take().unwrap();
+    let mut lines = BufReader::new(stdout).lines();
+    let addr = loop {
+        let line = lines.next().expect("the server logs its address").unwrap();
+        let Ok(event) = serde_json::from_str::<Value>(&line) else {
+            continue;
+        };
+        if event["fields"]["message"] == "uav-planner listening" {
+            break event["fields"]["addr"].as_str().unwrap().to_owned();
+        }
+    };
+    // Keep draining the log so the server never blocks on a full pipe.
+    std::thread::spawn(move || lines.for_each(drop));
+    (child, format!("http://{addr}"))
+}
+
+/// POSTs JSON; returns the status and the JSON answer (null when there is none).
+pub async fn post(base: &str, path: &str, body: &Value) -> (StatusCode, Value) {
+    let response = Client::new()
+        .post(format!("{base}{path}"))
+        .json(body)
+        .send()
+        .await
+        .unwrap();
+    (
+        response.status(),
+        response.json().await.unwrap_or(Value::Null),
+    )
+}
+
+/// GETs JSON; returns the status and the JSON answer (null when there is none).
+pub async fn get(base: &str, path: &str) -> (StatusCode, Value) {
+    let response = Client::new()
+        .get(format!("{base}{path}"))
+        .send()
+        .await
+        .unwrap();
+    (
+        response.status(),
+        response.json().await.unwrap_or(Value::Null),
+    )
+}
+
+/// The paper scenario `n` as JSON.
+pub fn scenario(n: u32) -> Value {
+    let path = format!(
+        "{}/examples/scenarios/paper-{n}.json",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+/// The Redis server for tests, database `db`: `UAV_PLANNER_TEST_REDIS` (`.ci/run` starts
+/// one). Without it Redis tests are skipped, except in CI.
+///
+/// # Panics
+/// In CI (`CI` set) without `UAV_PLANNER_TEST_REDIS`: Redis tests must not be skipped there.
+#[must_use]
+pub fn test_redis(db: u8) -> Option<String> {
+    if let Some(base) = std::env::var_os("UAV_PLANNER_TEST_REDIS") {
+        let base = base.to_string_lossy();
+        return Some(format!("{}/{db}", base.trim_end_matches('/')));
+    }
+    assert!(
+        std::env::var_os("CI").is_none(),
+        "UAV_PLANNER_TEST_REDIS must name a Redis server in CI"
+    );
+    eprintln!("skipping: set UAV_PLANNER_TEST_REDIS=redis://127.0.0.1:PORT to run");
+    None
+}
