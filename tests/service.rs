@@ -2,6 +2,9 @@
 //! missions through `/v1/simulate` and flown by a ground station through `/v1/plan` and
 //! `/v1/replan`, the session endpoints, and every error code the service can answer with.
 
+mod common;
+
+use common::{get, post, scenario};
 use reqwest::{Client, StatusCode};
 use serde_json::{Value, json};
 use std::sync::Arc;
@@ -29,37 +32,6 @@ async fn start() -> String {
         ..ServiceConfig::default()
     })
     .await
-}
-
-fn scenario(n: u32) -> Value {
-    let path = format!(
-        "{}/examples/scenarios/paper-{n}.json",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
-}
-
-async fn post(base: &str, path: &str, body: &Value) -> (StatusCode, Value) {
-    let response = Client::new()
-        .post(format!("{base}{path}"))
-        .json(body)
-        .send()
-        .await
-        .unwrap();
-    let status = response.status();
-    let text = response.text().await.unwrap();
-    (status, serde_json::from_str(&text).unwrap_or(Value::Null))
-}
-
-async fn get(base: &str, path: &str) -> (StatusCode, Value) {
-    let response = Client::new()
-        .get(format!("{base}{path}"))
-        .send()
-        .await
-        .unwrap();
-    let status = response.status();
-    let text = response.text().await.unwrap();
-    (status, serde_json::from_str(&text).unwrap_or(Value::Null))
 }
 
 fn assert_problem(status: StatusCode, body: &Value, expected: StatusCode, code: &str) {
