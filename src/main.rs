@@ -96,6 +96,12 @@ struct ServeArgs {
     /// Route-change entries kept per session.
     #[arg(long, env = "UAV_PLANNER_HISTORY_LEN", default_value_t = 50)]
     history_len: usize,
+    /// Most threats in one request (known plus unknown or detected).
+    #[arg(long, env = "UAV_PLANNER_MAX_THREATS", default_value_t = 2000)]
+    max_threats: usize,
+    /// Most search cells (bounds area / step²) in one request.
+    #[arg(long, env = "UAV_PLANNER_MAX_SEARCH_CELLS", default_value_t = 4.0e6)]
+    max_search_cells: f64,
     /// Log format.
     #[arg(
         long,
@@ -129,6 +135,8 @@ fn serve(args: &ServeArgs) -> ExitCode {
         planning_workers: args.planning_workers.unwrap_or(defaults.planning_workers),
         max_queued_plans: args.max_queued_plans,
         history_len: args.history_len,
+        max_threats: args.max_threats,
+        max_search_cells: args.max_search_cells,
     };
     let idle = Duration::from_secs(args.session_idle_secs);
     let store: Arc<dyn SessionStore> = match args.store.as_str() {

@@ -399,6 +399,42 @@ async fn a_full_queue_sheds_load_with_retry_after_and_health_stays_prompt() {
 }
 
 #[tokio::test]
+async fn requests_beyond_the_service_limits_are_refused_with_the_limit() {
+    let base = start_with(ServiceConfig {
+        max_threats: 3,
+        max_search_cells: 50_000.0,
+        ..ServiceConfig::default()
+    })
+    .await;
+    // Paper mission 1 has 2 known and 2 unknown threats: fine to plan, too many to simulate.
+    assert_eq!(
+        post(&base, "/v1/plan", &scenario(1)).await.0,
+        StatusCode::OK
+    );
+    let (status, body) = post(&base, "/v1/simulate", &scenario(1)).await;
+    assert_problem(
+        status,
+        &body,
+        StatusCode::UNPROCESSABLE_ENTITY,
+        "too_many_threats",
+    );
+    assert!(
+        body["detail"].as_str().unwrap().contains("at most 3"),
+        "{body}"
+    );
+    let mut fine = scenario(1);
+    fine["vehicle"]["step_m"] = json!(100.0);
+    let (status, body) = post(&base, "/v1/plan", &fine).await;
+    assert_problem(
+        status,
+        &body,
+        StatusCode::UNPROCESSABLE_ENTITY,
+        "search_space_too_large",
+    );
+    assert!(body["detail"].as_str().unwrap().contains("50000"), "{body}");
+}
+
+#[tokio::test]
 async fn a_full_session_store_refuses_new_aircraft() {
     let base = serve(1, ServiceConfig::default()).await;
     let mut plan = scenario(4);

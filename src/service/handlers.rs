@@ -113,7 +113,7 @@ pub async fn plan_route(
     ApiJson(body): ApiJson<serde_json::Value>,
 ) -> Result<Json<PlanResponse>, ApiError> {
     let (uav_id, mut request): (Option<String>, PlanRequest) = split_member(body, "uav_id")?;
-    state.cap_limits(&mut request);
+    state.admit(&mut request, 0)?;
     if let Some(id) = &uav_id {
         check_uav_id(id)?;
     }
@@ -199,7 +199,8 @@ pub async fn replan_route(
     }
     let pose = &body.pose;
     check_pose(pose, &session.request)?;
-    let request = session.request.clone();
+    let mut request = session.request.clone();
+    state.admit(&mut request, body.detected_threats.len())?;
     let route = session.route.waypoints.clone();
     let detected = body.detected_threats.clone();
     let core_pose = Pose {
@@ -210,7 +211,7 @@ pub async fn replan_route(
     let settings = ReplanSettings {
         apf: request.apf,
         exposure_weight: request.exposure_weight,
-        limits: state.capped(request.limits),
+        limits: request.limits,
     };
     let replanned = state
         .pool
@@ -304,7 +305,7 @@ pub async fn simulate_mission(
         plan,
         unknown_threats,
     };
-    state.cap_limits(&mut mission.plan);
+    state.admit(&mut mission.plan, mission.unknown_threats.len())?;
     let report = state.pool.run(move || simulate(&mission)).await??;
     Ok(Json(report))
 }

@@ -43,6 +43,10 @@ pub struct ServiceConfig {
     pub max_queued_plans: usize,
     /// Route-change entries kept per session.
     pub history_len: usize,
+    /// Most threats in one request (known plus unknown or detected).
+    pub max_threats: usize,
+    /// Most search cells, bounds area / step², in one request.
+    pub max_search_cells: f64,
 }
 
 impl Default for ServiceConfig {
@@ -56,6 +60,9 @@ impl Default for ServiceConfig {
             planning_workers: 2 * std::thread::available_parallelism().map_or(2, usize::from),
             max_queued_plans: 256,
             history_len: 50,
+            max_threats: 2000,
+            // A 1300 km square at 1 km steps, or the paper's 130 km map at 100 m.
+            max_search_cells: 4.0e6,
         }
     }
 }
@@ -153,8 +160,35 @@ impl AppState {
         }
     }
 
-    fn cap_limits(&self, request: &mut PlanRequest) {
+    /// Caps the request's planning time and refuses requests larger than the service takes:
+    /// 422 `too_many_threats` or `search_space_too_large`, naming the limit.
+    fn admit(&self, request: &mut PlanRequest, more_threats: usize) -> Result<(), ApiError> {
         request.limits = self.capped(request.limits);
+        let threats = request.threats.len() + more_threats;
+        if threats > self.config.max_threats {
+            return Err(ApiError::new(
+                StatusCode::UNPROCESSABLE_ENTITY,
+                "too_many_threats",
+                format!(
+                    "{threats} threats; this service takes at most {}",
+                    self.config.max_threats
+                ),
+            ));
+        }
+        let (width, height) = request.bounds.size();
+        let cells = (width / request.vehicle.step_m) * (height / request.vehicle.step_m);
+        // NaN and infinities are refused by validation; only finite excess is judged here.
+        if cells.is_finite() && cells > self.config.max_search_cells {
+            return Err(ApiError::new(
+                StatusCode::UNPROCESSABLE_ENTITY,
+                "search_space_too_large",
+                format!(
+                    "bounds area / step² is {cells:.0} cells; this service takes at most {:.0}",
+                    self.config.max_search_cells
+                ),
+            ));
+        }
+        Ok(())
     }
 
     fn trim_history(&self, session: &mut Session) {
