@@ -8,6 +8,7 @@ use std::process::ExitCode;
 use std::sync::Arc;
 use std::time::Duration;
 use uav_planner::mission::{Mission, simulate};
+use uav_planner::service::auth::Tokens;
 use uav_planner::service::embedded::EmbeddedStore;
 use uav_planner::service::redis_store::RedisStore;
 use uav_planner::service::sessions::{MemoryStore, SessionStore};
@@ -102,6 +103,13 @@ struct ServeArgs {
     /// Most search cells (bounds area / step²) in one request.
     #[arg(long, env = "UAV_PLANNER_MAX_SEARCH_CELLS", default_value_t = 4.0e6)]
     max_search_cells: f64,
+    /// Tokens file (one `NAME TOKEN` or `TOKEN` per line): when set, every /v1 route needs
+    /// `Authorization: Bearer TOKEN`, and sessions belong to the token that created them.
+    #[arg(long, env = "UAV_PLANNER_TOKENS_FILE")]
+    tokens_file: Option<PathBuf>,
+    /// With a tokens file, protect /metrics too.
+    #[arg(long, env = "UAV_PLANNER_PROTECT_METRICS")]
+    protect_metrics: bool,
     /// Log format.
     #[arg(
         long,
@@ -164,6 +172,16 @@ fn serve(args: &ServeArgs) -> ExitCode {
             return ExitCode::from(EXIT_BAD_INPUT);
         }
     };
+    let mut state = AppState::new(store, config);
+    if let Some(path) = &args.tokens_file {
+        match Tokens::load(path, args.protect_metrics) {
+            Ok(tokens) => state = state.with_tokens(tokens),
+            Err(e) => {
+                eprintln!("error: {e}");
+                return ExitCode::FAILURE;
+            }
+        }
+    }
     let runtime = match tokio::runtime::Runtime::new() {
         Ok(r) => r,
         Err(e) => {
@@ -182,7 +200,7 @@ fn serve(args: &ServeArgs) -> ExitCode {
         };
         let addr = listener.local_addr().unwrap_or(addr);
         tracing::info!(%addr, "uav-planner listening");
-        let app = service::app(AppState::new(store, config));
+        let app = service::app(state);
         let served = axum::serve(listener, app)
             .with_graceful_shutdown(shutdown_signal())
             .await;

@@ -28,6 +28,7 @@ fn session(uav_id: &str, route_version: u64) -> Session {
         last_pose: None,
         history: Vec::new(),
         updated_at_ms: now_ms(),
+        owner: None,
     }
 }
 

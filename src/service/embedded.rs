@@ -160,11 +160,7 @@ impl SessionStore for EmbeddedStore {
         for entry in table.iter().map_err(unavailable)? {
             let (_, json) = entry.map_err(unavailable)?;
             if let Some(s) = self.decode(json.value())? {
-                out.push(SessionSummary {
-                    uav_id: s.uav_id,
-                    route_version: s.route_version,
-                    updated_at_ms: s.updated_at_ms,
-                });
+                out.push(s.summary());
             }
         }
         Ok(out)

@@ -255,6 +255,13 @@ pub enum BodyRejections {
         content_type = "application/problem+json"
     )]
     Malformed(Problem),
+    /// A tokens file is configured and the request has no valid bearer token.
+    #[response(
+        status = 401,
+        description = "No valid bearer token (`unauthorized`), when a tokens file is configured",
+        content_type = "application/problem+json"
+    )]
+    Unauthorized(Problem),
     /// The body is larger than the limit.
     #[response(
         status = 413,

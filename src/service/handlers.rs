@@ -6,6 +6,7 @@
 )]
 
 use super::AppState;
+use super::auth::Caller;
 use super::error::{ApiError, ApiJson, BodyRejections, Problem, split_member};
 use super::sessions::{HistoryEntry, ReportedPose, Session, SessionSummary, StoreError, now_ms};
 use crate::geometry::{Point, heading_deg_to_angle};
@@ -14,6 +15,7 @@ use crate::mission::{Mission, MissionReport, simulate};
 use crate::planner::{Algorithm, PlanRequest, plan};
 use crate::route::{Route, RouteMetrics, measure};
 use crate::world::{Threat, World};
+use axum::Extension;
 use axum::Json;
 use axum::extract::{Path, State};
 use axum::http::StatusCode;
@@ -102,7 +104,7 @@ pub struct Health {
 }
 
 /// Plans a static route.
-#[utoipa::path(post, path = "/v1/plan", tag = "planning",
+#[utoipa::path(post, path = "/v1/plan", security((), ("bearer" = [])), tag = "planning",
     request_body = PlanBody,
     responses(
         (status = 200, description = "The route and its metrics", body = PlanResponse),
@@ -110,6 +112,7 @@ pub struct Health {
     ))]
 pub async fn plan_route(
     State(state): State<AppState>,
+    Extension(caller): Extension<Caller>,
     ApiJson(body): ApiJson<serde_json::Value>,
 ) -> Result<Json<PlanResponse>, ApiError> {
     let (uav_id, mut request): (Option<String>, PlanRequest) = split_member(body, "uav_id")?;
@@ -129,7 +132,7 @@ pub async fn plan_route(
             let _serial = lock.lock().await;
             Some(
                 state
-                    .store_plan(id, request, &planned.route, &planned.metrics)
+                    .store_plan(id, caller.0, request, &planned.route, &planned.metrics)
                     .await?,
             )
         }
@@ -168,7 +171,7 @@ fn check_uav_id(id: &str) -> Result<(), ApiError> {
 }
 
 /// Replans an aircraft's route around threats its radar just detected.
-#[utoipa::path(post, path = "/v1/replan", tag = "planning",
+#[utoipa::path(post, path = "/v1/replan", security((), ("bearer" = [])), tag = "planning",
     request_body = ReplanBody,
     responses(
         (status = 200, description = "The remaining route, with the detour when one was needed", body = ReplanResponse),
@@ -178,6 +181,7 @@ fn check_uav_id(id: &str) -> Result<(), ApiError> {
     ))]
 pub async fn replan_route(
     State(state): State<AppState>,
+    Extension(caller): Extension<Caller>,
     ApiJson(body): ApiJson<ReplanBody>,
 ) -> Result<Json<ReplanResponse>, ApiError> {
     check_uav_id(&body.uav_id)?;
@@ -188,6 +192,7 @@ pub async fn replan_route(
     let session = state
         .stored(move |s| s.get(&id))
         .await?
+        .filter(|s| caller.may_see(s.owner.as_ref()))
         .ok_or_else(|| ApiError::session_not_found(&body.uav_id))?;
     if let Some(v) = body.route_version
         && v != session.route_version
@@ -290,7 +295,7 @@ fn check_pose(pose: &PoseBody, request: &PlanRequest) -> Result<(), ApiError> {
 }
 
 /// Simulates a whole mission: plan, fly, sense unknown threats, replan.
-#[utoipa::path(post, path = "/v1/simulate", tag = "planning",
+#[utoipa::path(post, path = "/v1/simulate", security((), ("bearer" = [])), tag = "planning",
     request_body = Mission,
     responses(
         (status = 200, description = "What the mission did", body = MissionReport),
@@ -311,46 +316,61 @@ pub async fn simulate_mission(
 }
 
 /// Lists the live sessions.
-#[utoipa::path(get, path = "/v1/sessions", tag = "sessions",
-    responses((status = 200, description = "Every live session", body = Vec<SessionSummary>)))]
+#[utoipa::path(get, path = "/v1/sessions", security((), ("bearer" = [])), tag = "sessions",
+    responses(
+        (status = 200, description = "Every live session the caller may see", body = Vec<SessionSummary>),
+        (status = 401, description = "A tokens file is configured and no valid token was sent (`unauthorized`)", body = Problem, content_type = "application/problem+json"),
+    ))]
 pub async fn list_sessions(
     State(state): State<AppState>,
+    Extension(caller): Extension<Caller>,
 ) -> Result<Json<Vec<SessionSummary>>, ApiError> {
-    Ok(Json(state.stored(|s| s.list()).await?))
+    let mut all = state.stored(|s| s.list()).await?;
+    all.retain(|s| caller.may_see(s.owner.as_ref()));
+    Ok(Json(all))
 }
 
 /// Reads one aircraft's session.
-#[utoipa::path(get, path = "/v1/sessions/{uav_id}", tag = "sessions",
+#[utoipa::path(get, path = "/v1/sessions/{uav_id}", security((), ("bearer" = [])), tag = "sessions",
     params(("uav_id" = String, Path, description = "The aircraft")),
     responses(
         (status = 200, description = "The session", body = Session),
-        (status = 404, description = "No such session (`session_not_found`)", body = Problem, content_type = "application/problem+json"),
+        (status = 401, description = "A tokens file is configured and no valid token was sent (`unauthorized`)", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "No such session, or another token's (`session_not_found`)", body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn get_session(
     State(state): State<AppState>,
+    Extension(caller): Extension<Caller>,
     Path(uav_id): Path<String>,
 ) -> Result<Json<Session>, ApiError> {
     let id = uav_id.clone();
     state
         .stored(move |s| s.get(&id))
         .await?
+        .filter(|s| caller.may_see(s.owner.as_ref()))
         .map(Json)
         .ok_or_else(|| ApiError::session_not_found(&uav_id))
 }
 
 /// Deletes one aircraft's session.
-#[utoipa::path(delete, path = "/v1/sessions/{uav_id}", tag = "sessions",
+#[utoipa::path(delete, path = "/v1/sessions/{uav_id}", security((), ("bearer" = [])), tag = "sessions",
     params(("uav_id" = String, Path, description = "The aircraft")),
     responses(
         (status = 204, description = "Deleted"),
-        (status = 404, description = "No such session (`session_not_found`)", body = Problem, content_type = "application/problem+json"),
+        (status = 401, description = "A tokens file is configured and no valid token was sent (`unauthorized`)", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "No such session, or another token's (`session_not_found`)", body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn delete_session(
     State(state): State<AppState>,
+    Extension(caller): Extension<Caller>,
     Path(uav_id): Path<String>,
 ) -> Result<StatusCode, ApiError> {
     let id = uav_id.clone();
-    if state.stored(move |s| s.delete(&id)).await? {
+    let owned = move |s: &dyn super::sessions::SessionStore| match s.get(&id)? {
+        Some(session) if caller.may_see(session.owner.as_ref()) => s.delete(&id),
+        _ => Ok(false),
+    };
+    if state.stored(owned).await? {
         state.note_sessions().await;
         Ok(StatusCode::NO_CONTENT)
     } else {
@@ -388,7 +408,10 @@ pub async fn openapi_json(
 /// Prometheus metrics: requests by route and status, plans by algorithm and outcome,
 /// sessions live.
 #[utoipa::path(get, path = "/metrics", tag = "operations",
-    responses((status = 200, description = "Prometheus text exposition", body = String, content_type = "text/plain")))]
+    responses(
+        (status = 200, description = "Prometheus text exposition", body = String, content_type = "text/plain"),
+        (status = 401, description = "With `--protect-metrics`, no valid token was sent (`unauthorized`)", body = Problem, content_type = "application/problem+json"),
+    ))]
 pub async fn metrics_text(State(state): State<AppState>) -> impl IntoResponse {
     (
         [(

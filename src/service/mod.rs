@@ -2,6 +2,7 @@
 //! OpenAPI document cannot drift from them), with its middleware, worker pool and session
 //! store. Handlers stay thin; the planning core does the work off the async runtime.
 
+pub mod auth;
 pub mod embedded;
 pub mod error;
 pub mod handlers;
@@ -122,6 +123,8 @@ pub struct AppState {
     pub config: Arc<ServiceConfig>,
     /// Renders `/metrics`.
     pub metrics: PrometheusHandle,
+    /// Accepted bearer tokens; `None`: no authentication.
+    pub tokens: Option<Arc<auth::Tokens>>,
     locks: Arc<Mutex<HashMap<String, Arc<tokio::sync::Mutex<()>>>>>,
 }
 
@@ -137,7 +140,17 @@ impl AppState {
             )),
             config: Arc::new(config),
             metrics: metrics_handle(),
+            tokens: None,
             locks: Arc::default(),
+        }
+    }
+
+    /// The same state requiring one of `tokens` on the `/v1` routes.
+    #[must_use]
+    pub fn with_tokens(self, tokens: auth::Tokens) -> Self {
+        AppState {
+            tokens: Some(Arc::new(tokens)),
+            ..self
         }
     }
 
@@ -220,6 +233,7 @@ impl AppState {
     async fn store_plan(
         &self,
         uav_id: &str,
+        owner: Option<String>,
         request: PlanRequest,
         route: &Route,
         metrics: &RouteMetrics,
@@ -229,6 +243,10 @@ impl AppState {
         let version = self
             .stored(move |store| {
                 let previous = store.get(&id)?;
+                // Another token's aircraft is invisible: replacing it would be a takeover.
+                if previous.as_ref().is_some_and(|p| p.owner != owner) {
+                    return Err(StoreError::NotFound(id));
+                }
                 let route_version = previous.as_ref().map_or(1, |s| s.route_version + 1);
                 let mut history = previous.map(|s| s.history).unwrap_or_default();
                 history.push(HistoryEntry::Planned {
@@ -244,6 +262,7 @@ impl AppState {
                     last_pose: None,
                     history,
                     updated_at_ms: now_ms(),
+                    owner,
                 })?;
                 Ok(route_version)
             })
@@ -288,6 +307,7 @@ fn metrics_handle() -> PrometheusHandle {
         description = "Route planning for unmanned aircraft around circular threats: a heading-constrained A* for the static route and potential-field detours when the radar senses new threats. Positions are [x, y] metres (x east, y north), headings degrees clockwise from north. Errors are RFC 9457 problem documents with a stable `code`.",
         license(name = "MIT OR Apache-2.0")
     ),
+    modifiers(&BearerTokens),
     tags(
         (name = "planning", description = "Static routes, replanning and mission simulation"),
         (name = "sessions", description = "Per-aircraft sessions"),
@@ -295,6 +315,20 @@ fn metrics_handle() -> PrometheusHandle {
     )
 )]
 struct ApiDoc;
+
+/// Declares the optional bearer-token scheme (`--tokens-file`).
+struct BearerTokens;
+
+impl utoipa::Modify for BearerTokens {
+    fn modify(&self, openapi: &mut utoipa::openapi::OpenApi) {
+        use utoipa::openapi::security::{Http, HttpAuthScheme, SecurityScheme};
+        let components = openapi.components.get_or_insert_with(Default::default);
+        components.add_security_scheme(
+            "bearer",
+            SecurityScheme::Http(Http::new(HttpAuthScheme::Bearer)),
+        );
+    }
+}
 
 fn api_router() -> OpenApiRouter<AppState> {
     OpenApiRouter::with_openapi(ApiDoc::openapi())
@@ -318,6 +352,7 @@ pub fn openapi() -> utoipa::openapi::OpenApi {
 /// The service's router over `state`.
 pub fn app(state: AppState) -> Router {
     let limit = state.config.max_body_bytes;
+    let tokens = state.tokens.clone();
     let (router, api) = api_router().with_state(state).split_for_parts();
     let spec = Arc::new(serde_json::to_value(&api).unwrap_or_default());
     router
@@ -325,6 +360,7 @@ pub fn app(state: AppState) -> Router {
         .layer(axum::Extension(spec))
         .fallback(not_found)
         .method_not_allowed_fallback(method_not_allowed)
+        .layer(middleware::from_fn_with_state(tokens, auth::authenticate))
         .layer(middleware::from_fn(record_request))
         .layer(DefaultBodyLimit::max(limit))
         .layer(PropagateRequestIdLayer::x_request_id())

@@ -13,30 +13,33 @@ const PREFIX: &str = "uav-planner";
 const IO_TIMEOUT: Duration = Duration::from_secs(2);
 
 /// Creates or replaces a session unless that would exceed the limit.
-/// KEYS: session hash, index; ARGV: id, version, json, now, expiry, max, ttl ms.
+/// KEYS: session hash, index; ARGV: id, version, json, now, expiry, max, ttl ms, owner.
 const PUT: &str = r"
 redis.call('ZREMRANGEBYSCORE', KEYS[2], '-inf', ARGV[4])
 if redis.call('EXISTS', KEYS[1]) == 0 and redis.call('ZCARD', KEYS[2]) >= tonumber(ARGV[6]) then
   return -1
 end
-redis.call('HSET', KEYS[1], 'v', ARGV[2], 'u', ARGV[4], 'j', ARGV[3])
+redis.call('HSET', KEYS[1], 'v', ARGV[2], 'u', ARGV[4], 'j', ARGV[3], 'o', ARGV[8])
 redis.call('PEXPIRE', KEYS[1], ARGV[7])
 redis.call('ZADD', KEYS[2], ARGV[5], ARGV[1])
 return 0
 ";
 
 /// Replaces a session only at the expected version.
-/// KEYS: session hash, index; ARGV: id, expected, version, json, now, expiry, ttl ms.
+/// KEYS: session hash, index; ARGV: id, expected, version, json, now, expiry, ttl ms, owner.
 /// Returns -1 when missing, the stored version on a conflict, -2 on success.
 const UPDATE: &str = r"
 local current = redis.call('HGET', KEYS[1], 'v')
 if not current then return -1 end
 if tonumber(current) ~= tonumber(ARGV[2]) then return tonumber(current) end
-redis.call('HSET', KEYS[1], 'v', ARGV[3], 'u', ARGV[5], 'j', ARGV[4])
+redis.call('HSET', KEYS[1], 'v', ARGV[3], 'u', ARGV[5], 'j', ARGV[4], 'o', ARGV[8])
 redis.call('PEXPIRE', KEYS[1], ARGV[7])
 redis.call('ZADD', KEYS[2], ARGV[6], ARGV[1])
 return -2
 ";
+
+/// A session hash's version, update time and owner, as `HMGET` returns them.
+type SummaryFields = (Option<u64>, Option<u64>, Option<String>);
 
 /// Sessions in Redis, shared by every replica pointed at it.
 pub struct RedisStore {
@@ -139,6 +142,7 @@ impl SessionStore for RedisStore {
                 .arg(now.saturating_add(self.idle_ms))
                 .arg(self.max_sessions)
                 .arg(self.idle_ms)
+                .arg(session.owner.as_deref().unwrap_or(""))
                 .invoke(c)
         })?;
         if outcome < 0 {
@@ -162,6 +166,7 @@ impl SessionStore for RedisStore {
                 .arg(now)
                 .arg(now.saturating_add(self.idle_ms))
                 .arg(self.idle_ms)
+                .arg(session.owner.as_deref().unwrap_or(""))
                 .invoke(c)
         })?;
         match outcome {
@@ -199,21 +204,26 @@ impl SessionStore for RedisStore {
         if ids.is_empty() {
             return Ok(Vec::new());
         }
-        let fields: Vec<(Option<u64>, Option<u64>)> = self.with(|c| {
+        let fields: Vec<SummaryFields> = self.with(|c| {
             let mut pipe = redis::pipe();
             for id in &ids {
-                pipe.cmd("HMGET").arg(Self::key(id)).arg("v").arg("u");
+                pipe.cmd("HMGET")
+                    .arg(Self::key(id))
+                    .arg("v")
+                    .arg("u")
+                    .arg("o");
             }
             pipe.query(c)
         })?;
         Ok(ids
             .into_iter()
             .zip(fields)
-            .filter_map(|(uav_id, (v, u))| {
+            .filter_map(|(uav_id, (v, u, o))| {
                 Some(SessionSummary {
                     uav_id,
                     route_version: v?,
                     updated_at_ms: u?,
+                    owner: o.filter(|o| !o.is_empty()),
                 })
             })
             .collect())

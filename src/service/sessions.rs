@@ -65,6 +65,22 @@ pub struct Session {
     pub history: Vec<HistoryEntry>,
     /// Last change, milliseconds since the Unix epoch.
     pub updated_at_ms: u64,
+    /// Name of the token that created the session, when authentication is on.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub owner: Option<String>,
+}
+
+impl Session {
+    /// The session's listing entry.
+    #[must_use]
+    pub fn summary(&self) -> SessionSummary {
+        SessionSummary {
+            uav_id: self.uav_id.clone(),
+            route_version: self.route_version,
+            updated_at_ms: self.updated_at_ms,
+            owner: self.owner.clone(),
+        }
+    }
 }
 
 /// A session in a listing.
@@ -76,6 +92,9 @@ pub struct SessionSummary {
     pub route_version: u64,
     /// Last change, milliseconds since the Unix epoch.
     pub updated_at_ms: u64,
+    /// Name of the token that owns the session, when authentication is on.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub owner: Option<String>,
 }
 
 /// Why a store refused.
@@ -213,15 +232,7 @@ impl SessionStore for MemoryStore {
     }
 
     fn list(&self) -> Result<Vec<SessionSummary>, StoreError> {
-        let mut out: Vec<SessionSummary> = self
-            .live()
-            .values()
-            .map(|s| SessionSummary {
-                uav_id: s.uav_id.clone(),
-                route_version: s.route_version,
-                updated_at_ms: s.updated_at_ms,
-            })
-            .collect();
+        let mut out: Vec<SessionSummary> = self.live().values().map(Session::summary).collect();
         out.sort_by(|a, b| a.uav_id.cmp(&b.uav_id));
         Ok(out)
     }

@@ -1,0 +1,170 @@
+//! Bearer-token authentication: guarded `/v1` routes, open health checks, sessions visible
+//! only to the token that created them.
+
+mod common;
+
+use reqwest::{Client, StatusCode};
+use serde_json::{Value, json};
+use std::sync::Arc;
+use std::time::Duration;
+use uav_planner::service::auth::Tokens;
+use uav_planner::service::sessions::MemoryStore;
+use uav_planner::service::{self, AppState, ServiceConfig};
+
+async fn start(protect_metrics: bool) -> String {
+    let dir = std::env::temp_dir().join(format!("uav-planner-auth-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join(format!("tokens-{protect_metrics}"));
+    std::fs::write(
+        &file,
+        "# stations\nalpha secret-alpha\nbravo secret-bravo\n",
+    )
+    .unwrap();
+    let store = Arc::new(MemoryStore::new(100, Duration::from_hours(1)));
+    let state = AppState::new(store, ServiceConfig::default())
+        .with_tokens(Tokens::load(&file, protect_metrics).unwrap());
+    let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+    let base = format!("http://{}", listener.local_addr().unwrap());
+    tokio::spawn(async move { axum::serve(listener, service::app(state)).await.unwrap() });
+    base
+}
+
+async fn call(
+    method: reqwest::Method,
+    url: String,
+    token: Option<&str>,
+    body: Option<&Value>,
+) -> (StatusCode, reqwest::header::HeaderMap, Value) {
+    let mut request = Client::new().request(method, url);
+    if let Some(t) = token {
+        request = request.bearer_auth(t);
+    }
+    if let Some(b) = body {
+        request = request.json(b);
+    }
+    let response = request.send().await.unwrap();
+    let (status, headers) = (response.status(), response.headers().clone());
+    (
+        status,
+        headers,
+        response.json().await.unwrap_or(Value::Null),
+    )
+}
+
+#[tokio::test]
+async fn v1_routes_need_a_valid_token_and_health_checks_do_not() {
+    let base = start(false).await;
+    let mut plan = common::scenario(4);
+    plan["uav_id"] = json!("alpha-1");
+    for token in [None, Some("wrong"), Some("secret-alph")] {
+        let (status, headers, body) = call(
+            reqwest::Method::POST,
+            format!("{base}/v1/plan"),
+            token,
+            Some(&plan),
+        )
+        .await;
+        assert_eq!(status, StatusCode::UNAUTHORIZED, "{token:?}");
+        assert_eq!(body["code"], "unauthorized");
+        assert!(
+            headers["www-authenticate"]
+                .to_str()
+                .unwrap()
+                .starts_with("Bearer")
+        );
+    }
+    for open in ["/healthz", "/readyz", "/metrics", "/openapi.json"] {
+        let (status, _, _) = call(reqwest::Method::GET, format!("{base}{open}"), None, None).await;
+        assert_eq!(status, StatusCode::OK, "{open}");
+    }
+    let (status, _, body) = call(
+        reqwest::Method::POST,
+        format!("{base}/v1/plan"),
+        Some("secret-alpha"),
+        Some(&plan),
+    )
+    .await;
+    assert_eq!(status, StatusCode::OK, "{body}");
+}
+
+#[tokio::test]
+async fn sessions_belong_to_their_token_and_others_get_404() {
+    let base = start(true).await;
+    let mut plan = common::scenario(4);
+    plan["uav_id"] = json!("alpha-1");
+    let alpha = Some("secret-alpha");
+    let bravo = Some("secret-bravo");
+    assert_eq!(
+        call(
+            reqwest::Method::POST,
+            format!("{base}/v1/plan"),
+            alpha,
+            Some(&plan)
+        )
+        .await
+        .0,
+        StatusCode::OK
+    );
+    let url = format!("{base}/v1/sessions/alpha-1");
+    assert_eq!(
+        call(reqwest::Method::GET, url.clone(), alpha, None).await.0,
+        StatusCode::OK
+    );
+    let (status, _, body) = call(reqwest::Method::GET, url.clone(), bravo, None).await;
+    assert_eq!(status, StatusCode::NOT_FOUND);
+    assert_eq!(body["code"], "session_not_found");
+    let (_, _, listed) = call(
+        reqwest::Method::GET,
+        format!("{base}/v1/sessions"),
+        bravo,
+        None,
+    )
+    .await;
+    assert!(listed.as_array().unwrap().is_empty(), "{listed}");
+    let replan = json!({"uav_id": "alpha-1", "pose": {"position": [1000.0, 1000.0]}});
+    let (status, _, _) = call(
+        reqwest::Method::POST,
+        format!("{base}/v1/replan"),
+        bravo,
+        Some(&replan),
+    )
+    .await;
+    assert_eq!(status, StatusCode::NOT_FOUND);
+    // Bravo can neither take the id over nor delete it.
+    let (status, _, _) = call(
+        reqwest::Method::POST,
+        format!("{base}/v1/plan"),
+        bravo,
+        Some(&plan),
+    )
+    .await;
+    assert_eq!(status, StatusCode::NOT_FOUND);
+    assert_eq!(
+        call(reqwest::Method::DELETE, url.clone(), bravo, None)
+            .await
+            .0,
+        StatusCode::NOT_FOUND
+    );
+    assert_eq!(
+        call(reqwest::Method::GET, url.clone(), alpha, None).await.0,
+        StatusCode::OK
+    );
+    // Metrics are protected on request.
+    assert_eq!(
+        call(reqwest::Method::GET, format!("{base}/metrics"), None, None)
+            .await
+            .0,
+        StatusCode::UNAUTHORIZED
+    );
+    assert_eq!(
+        call(reqwest::Method::GET, format!("{base}/metrics"), alpha, None)
+            .await
+            .0
+            .as_u16(),
+        200
+    );
+    assert_eq!(
+        call(reqwest::Method::DELETE, url, alpha, None).await.0,
+        StatusCode::NO_CONTENT
+    );
+}
