@@ -107,6 +107,9 @@ struct ServeArgs {
     /// `Authorization: Bearer TOKEN`, and sessions belong to the token that created them.
     #[arg(long, env = "UAV_PLANNER_TOKENS_FILE")]
     tokens_file: Option<PathBuf>,
+    /// Origin allowed to call from a browser (repeat, or comma-separate; `*` for any).
+    #[arg(long, env = "UAV_PLANNER_CORS_ORIGINS", value_delimiter = ',')]
+    cors_origin: Vec<String>,
     /// With a tokens file, protect /metrics too.
     #[arg(long, env = "UAV_PLANNER_PROTECT_METRICS")]
     protect_metrics: bool,
@@ -145,6 +148,7 @@ fn serve(args: &ServeArgs) -> ExitCode {
         history_len: args.history_len,
         max_threats: args.max_threats,
         max_search_cells: args.max_search_cells,
+        cors_origins: args.cors_origin.clone(),
     };
     let idle = Duration::from_secs(args.session_idle_secs);
     let store: Arc<dyn SessionStore> = match args.store.as_str() {

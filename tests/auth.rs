@@ -168,3 +168,34 @@ async fn sessions_belong_to_their_token_and_others_get_404() {
         StatusCode::NO_CONTENT
     );
 }
+
+#[tokio::test]
+async fn cors_lets_the_configured_origin_in() {
+    let store = Arc::new(MemoryStore::new(10, Duration::from_hours(1)));
+    let config = ServiceConfig {
+        cors_origins: vec!["https://station.example".into()],
+        ..ServiceConfig::default()
+    };
+    let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+    let base = format!("http://{}", listener.local_addr().unwrap());
+    let app = service::app(AppState::new(store, config));
+    tokio::spawn(async move { axum::serve(listener, app).await.unwrap() });
+    let preflight = |origin: &'static str| {
+        Client::new()
+            .request(reqwest::Method::OPTIONS, format!("{base}/v1/plan"))
+            .header("origin", origin)
+            .header("access-control-request-method", "POST")
+            .header(
+                "access-control-request-headers",
+                "content-type,authorization",
+            )
+            .send()
+    };
+    let allowed = preflight("https://station.example").await.unwrap();
+    assert_eq!(
+        allowed.headers()["access-control-allow-origin"],
+        "https://station.example"
+    );
+    let other = preflight("https://elsewhere.example").await.unwrap();
+    assert!(!other.headers().contains_key("access-control-allow-origin"));
+}

@@ -48,6 +48,8 @@ pub struct ServiceConfig {
     pub max_threats: usize,
     /// Most search cells, bounds area / step², in one request.
     pub max_search_cells: f64,
+    /// Origins allowed to call from browsers (`*`: any); none: no CORS headers.
+    pub cors_origins: Vec<String>,
 }
 
 impl Default for ServiceConfig {
@@ -64,6 +66,7 @@ impl Default for ServiceConfig {
             max_threats: 2000,
             // A 1300 km square at 1 km steps, or the paper's 130 km map at 100 m.
             max_search_cells: 4.0e6,
+            cors_origins: Vec::new(),
         }
     }
 }
@@ -353,6 +356,7 @@ pub fn openapi() -> utoipa::openapi::OpenApi {
 pub fn app(state: AppState) -> Router {
     let limit = state.config.max_body_bytes;
     let tokens = state.tokens.clone();
+    let cors = cors_layer(&state.config.cors_origins);
     let (router, api) = api_router().with_state(state).split_for_parts();
     let spec = Arc::new(serde_json::to_value(&api).unwrap_or_default());
     router
@@ -366,6 +370,27 @@ pub fn app(state: AppState) -> Router {
         .layer(PropagateRequestIdLayer::x_request_id())
         .layer(TraceLayer::new_for_http())
         .layer(SetRequestIdLayer::x_request_id(MakeRequestUuid))
+        .layer(cors)
+}
+
+/// CORS for browser-based stations: the listed origins (or any, for `*`) may call with JSON
+/// bodies and bearer tokens; with no origins the layer adds nothing.
+fn cors_layer(origins: &[String]) -> tower_http::cors::CorsLayer {
+    use axum::http::{Method, header};
+    use tower_http::cors::{AllowOrigin, CorsLayer};
+    if origins.is_empty() {
+        return CorsLayer::new();
+    }
+    let allow = if origins.iter().any(|o| o == "*") {
+        AllowOrigin::any()
+    } else {
+        AllowOrigin::list(origins.iter().filter_map(|o| o.parse().ok()))
+    };
+    CorsLayer::new()
+        .allow_origin(allow)
+        .allow_methods([Method::GET, Method::POST, Method::DELETE])
+        .allow_headers([header::CONTENT_TYPE, header::AUTHORIZATION])
+        .expose_headers([header::RETRY_AFTER])
 }
 
 async fn not_found() -> ApiError {
