@@ -1,0 +1,46 @@
+//! Arbitrary small worlds for the APF and the hybrid: a mission built from the bytes (start,
+//! goal, known and unknown threats on a 100 km map) must end with an outcome, never panic.
+#![no_main]
+
+use libfuzzer_sys::fuzz_target;
+use uav_planner::mission::{Mission, simulate};
+use uav_planner::{Algorithm, Point, Threat};
+
+fn coordinate(b: &[u8]) -> f64 {
+    f64::from(u16::from_le_bytes([b[0], b[1]])) / 65535.0 * 100_000.0
+}
+
+fuzz_target!(|data: &[u8]| {
+    if data.len() < 9 {
+        return;
+    }
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/scenarios/paper-1.json");
+    let text = std::fs::read_to_string(path).expect("scenario");
+    let mut mission: Mission = serde_json::from_str(&text).expect("scenario parses");
+    mission.plan.bounds.max = Point::new(100_000.0, 100_000.0);
+    mission.plan.start = Point::new(coordinate(&data[0..2]), coordinate(&data[2..4]));
+    mission.plan.goal = Point::new(coordinate(&data[4..6]), coordinate(&data[6..8]));
+    mission.plan.algorithm = if data[8] % 2 == 0 { Algorithm::Astar } else { Algorithm::Apf };
+    mission.plan.limits.max_expansions = 20_000;
+    mission.plan.limits.timeout_ms = 200;
+    let threats: Vec<Threat> = data[9..]
+        .chunks_exact(6)
+        .take(8)
+        .enumerate()
+        .map(|(i, c)| Threat {
+            id: format!("t{i}"),
+            center: Point::new(coordinate(&c[0..2]), coordinate(&c[2..4])),
+            r_min_m: 500.0 + f64::from(c[4]) * 30.0,
+            r_max_m: 500.0 + f64::from(c[4]) * 30.0 + f64::from(c[5]) * 20.0,
+        })
+        .collect();
+    let (known, unknown) = threats.split_at(threats.len() / 2);
+    mission.plan.threats = known.to_vec();
+    mission.unknown_threats = unknown.to_vec();
+    if let Ok(report) = simulate(&mission) {
+        assert!(!report.outcome.is_empty());
+        if report.outcome == "reaches_goal" {
+            assert_eq!(report.flown_route.waypoints.last(), Some(&mission.plan.goal));
+        }
+    }
+});
