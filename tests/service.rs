@@ -480,3 +480,66 @@ async fn operations_endpoints_answer() {
     let page = docs.text().await.unwrap();
     assert!(!page.contains("cdn"), "the docs page must work offline");
 }
+
+#[tokio::test]
+async fn hostile_bodies_get_documented_answers() {
+    let base = start().await;
+    let deep = format!("{}{}", "[".repeat(10_000), "]".repeat(10_000));
+    let cases: Vec<(String, StatusCode, &str)> = vec![
+        (deep, StatusCode::BAD_REQUEST, "malformed_json"),
+        (
+            "{\"bounds\": {\"min\": [0, 0], \"max\": [1e400, 1]}}".to_owned(),
+            StatusCode::BAD_REQUEST,
+            "malformed_json",
+        ),
+        (
+            "{\"bounds\": {\"min\": [NaN, 0], \"max\": [1, 1]}}".to_owned(),
+            StatusCode::BAD_REQUEST,
+            "malformed_json",
+        ),
+        (
+            "[1, 2, 3]".to_owned(),
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "invalid_input",
+        ),
+        (
+            format!("{{\"pad\": \"{}\"}}", "x".repeat(10 * 1024 * 1024)),
+            StatusCode::PAYLOAD_TOO_LARGE,
+            "payload_too_large",
+        ),
+    ];
+    for (body, expected, code) in cases {
+        for path in ["/v1/plan", "/v1/simulate", "/v1/replan"] {
+            let response = Client::new()
+                .post(format!("{base}{path}"))
+                .header("content-type", "application/json")
+                .body(body.clone())
+                .send()
+                .await
+                .unwrap();
+            let status = response.status();
+            let problem: Value = response.json().await.unwrap();
+            assert_problem(status, &problem, expected, code);
+        }
+    }
+    // Duplicated keys: the last occurrence wins, as serde_json reads them (RFC 8259 leaves it
+    // to the receiver); the request is then planned like any other.
+    let mut duplicated = serde_json::to_string(&scenario(1)).unwrap();
+    duplicated.insert_str(1, "\"goal\": [1.0, 1.0], ");
+    let response = Client::new()
+        .post(format!("{base}/v1/plan"))
+        .header("content-type", "application/json")
+        .body(duplicated)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(response.status(), StatusCode::OK);
+    let planned: Value = response.json().await.unwrap();
+    let last = planned["route"]["waypoints"]
+        .as_array()
+        .unwrap()
+        .last()
+        .unwrap()
+        .clone();
+    assert_eq!(last, json!([113_000.0, 128_000.0]));
+}
