@@ -100,6 +100,13 @@ struct ServeArgs {
     /// Most threats in one request (known plus unknown or detected).
     #[arg(long, env = "UAV_PLANNER_MAX_THREATS", default_value_t = 2000)]
     max_threats: usize,
+    /// Most waypoints in a route the service returns or stores.
+    #[arg(
+        long,
+        env = "UAV_PLANNER_MAX_ROUTE_WAYPOINTS",
+        default_value_t = 20_000
+    )]
+    max_route_waypoints: usize,
     /// Most search cells (bounds area / step²) in one request.
     #[arg(long, env = "UAV_PLANNER_MAX_SEARCH_CELLS", default_value_t = 4.0e6)]
     max_search_cells: f64,
@@ -149,6 +156,7 @@ fn serve(args: &ServeArgs) -> ExitCode {
         max_threats: args.max_threats,
         max_search_cells: args.max_search_cells,
         cors_origins: args.cors_origin.clone(),
+        max_route_waypoints: args.max_route_waypoints,
     };
     let idle = Duration::from_secs(args.session_idle_secs);
     let store: Arc<dyn SessionStore> = match args.store.as_str() {

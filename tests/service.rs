@@ -422,6 +422,24 @@ async fn requests_beyond_the_service_limits_are_refused_with_the_limit() {
         body["detail"].as_str().unwrap().contains("at most 3"),
         "{body}"
     );
+    let short = start_with(ServiceConfig {
+        max_route_waypoints: 10,
+        ..ServiceConfig::default()
+    })
+    .await;
+    let mut apf = scenario(1);
+    apf["algorithm"] = json!("apf");
+    let (status, body) = post(&short, "/v1/plan", &apf).await;
+    assert_problem(
+        status,
+        &body,
+        StatusCode::UNPROCESSABLE_ENTITY,
+        "route_too_long",
+    );
+    assert!(
+        body["detail"].as_str().unwrap().contains("at most 10"),
+        "{body}"
+    );
     let mut fine = scenario(1);
     fine["vehicle"]["step_m"] = json!(100.0);
     let (status, body) = post(&base, "/v1/plan", &fine).await;

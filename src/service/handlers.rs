@@ -126,6 +126,7 @@ pub async fn plan_route(
     metrics::counter!("plans_total", "algorithm" => algorithm, "outcome" => outcome(&planned))
         .increment(1);
     let planned = planned?;
+    state.check_route_length(planned.route.waypoints.len())?;
     let route_version = match uav_id.as_deref() {
         Some(id) => {
             let lock = state.session_lock(id);
@@ -236,6 +237,7 @@ pub async fn replan_route(
         })
         .await??;
     let (r, metrics) = replanned;
+    state.check_route_length(r.route.len())?;
     let mut next = session.clone();
     next.request.threats.clone_from(&r.world.threats);
     next.route = Route {
@@ -312,6 +314,7 @@ pub async fn simulate_mission(
     };
     state.admit(&mut mission.plan, mission.unknown_threats.len())?;
     let report = state.pool.run(move || simulate(&mission)).await??;
+    state.check_route_length(report.flown_route.waypoints.len())?;
     Ok(Json(report))
 }
 

@@ -50,6 +50,8 @@ pub struct ServiceConfig {
     pub max_search_cells: f64,
     /// Origins allowed to call from browsers (`*`: any); none: no CORS headers.
     pub cors_origins: Vec<String>,
+    /// Most waypoints in a route the service returns or stores.
+    pub max_route_waypoints: usize,
 }
 
 impl Default for ServiceConfig {
@@ -67,6 +69,7 @@ impl Default for ServiceConfig {
             // A 1300 km square at 1 km steps, or the paper's 130 km map at 100 m.
             max_search_cells: 4.0e6,
             cors_origins: Vec::new(),
+            max_route_waypoints: 20_000,
         }
     }
 }
@@ -174,6 +177,22 @@ impl AppState {
             timeout_ms: limits.timeout_ms.min(self.config.max_planning_ms),
             ..limits
         }
+    }
+
+    /// 422 `route_too_long` for a route of more than the configured waypoints (a pure-APF run
+    /// at fine steps can fly tens of thousands).
+    fn check_route_length(&self, waypoints: usize) -> Result<(), ApiError> {
+        if waypoints > self.config.max_route_waypoints {
+            return Err(ApiError::new(
+                StatusCode::UNPROCESSABLE_ENTITY,
+                "route_too_long",
+                format!(
+                    "the route has {waypoints} waypoints; this service returns at most {}",
+                    self.config.max_route_waypoints
+                ),
+            ));
+        }
+        Ok(())
     }
 
     /// Caps the request's planning time and refuses requests larger than the service takes:
