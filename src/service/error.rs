@@ -185,9 +185,24 @@ impl<T: DeserializeOwned, S: Send + Sync> FromRequest<S> for ApiJson<T> {
 /// # Errors
 /// That 422.
 pub fn parse_as<T: DeserializeOwned>(value: serde_json::Value) -> Result<T, ApiError> {
+    read_under(value, None)
+}
+
+/// Reads `value` as a `T`, naming a mismatch by its path below `member` (the whole body
+/// when `None`).
+fn read_under<T: DeserializeOwned>(
+    value: serde_json::Value,
+    member: Option<&str>,
+) -> Result<T, ApiError> {
     serde_path_to_error::deserialize(value).map_err(|e| {
         let path = e.path().to_string();
-        let field = if path == "." { "body".to_owned() } else { path };
+        let field = match (member, path.as_str()) {
+            (None, ".") => "body".to_owned(),
+            (None, p) => p.to_owned(),
+            (Some(key), ".") => key.to_owned(),
+            (Some(key), p) if p.starts_with('[') => format!("{key}{p}"),
+            (Some(key), p) => format!("{key}.{p}"),
+        };
         ApiError::invalid(
             field.clone(),
             format!("invalid {field}: {}", e.into_inner()),
@@ -204,20 +219,8 @@ pub fn split_member<K: DeserializeOwned + Default, T: DeserializeOwned>(
     mut value: serde_json::Value,
     key: &str,
 ) -> Result<(K, T), ApiError> {
-    let member = value.as_object_mut().and_then(|o| o.remove(key));
-    let part = match member {
-        Some(v) => serde_path_to_error::deserialize(v).map_err(|e| {
-            let inner = e.path().to_string();
-            let field = match inner.as_str() {
-                "." => key.to_owned(),
-                p if p.starts_with('[') => format!("{key}{p}"),
-                p => format!("{key}.{p}"),
-            };
-            ApiError::invalid(
-                field.clone(),
-                format!("invalid {field}: {}", e.into_inner()),
-            )
-        })?,
+    let part = match value.as_object_mut().and_then(|o| o.remove(key)) {
+        Some(member) => read_under(member, Some(key))?,
         None => K::default(),
     };
     Ok((part, parse_as(value)?))
