@@ -9,10 +9,10 @@
 //! `goal_relief` (Ge & Cui), the repulsion is multiplied by ρ̂_g² (ρ̂_g = |X − X_g| / d capped
 //! at 1) and gains the matching pull towards the goal, so it vanishes at the goal.
 
-use crate::error::ApfFailure;
+use crate::error::{ApfFailure, PlanError};
 use crate::geometry::{Point, direction, unit, wrap_angle};
 use crate::route::Departure;
-use crate::world::{Bounds, Zone};
+use crate::world::{Bounds, Zone, non_negative, positive};
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
@@ -28,10 +28,13 @@ const STALL_PROGRESS: f64 = 0.25;
 #[serde(default)]
 pub struct ApfParams {
     /// Attraction gain `K_a`.
+    #[schema(exclusive_minimum = 0.0)]
     pub k_att: f64,
     /// Repulsion gain `K_r`.
+    #[schema(minimum = 0.0)]
     pub k_rep: f64,
     /// Influence distance beyond the exposure circle, metres.
+    #[schema(minimum = 0.0)]
     pub influence_margin_m: f64,
 }
 
@@ -43,6 +46,20 @@ impl Default for ApfParams {
             k_rep: 10.0,
             influence_margin_m: 4000.0,
         }
+    }
+}
+
+impl ApfParams {
+    /// Checks the gains: a field without attraction never reaches its goal, and a negative
+    /// repulsion or margin would pull the aircraft into threats.
+    ///
+    /// # Errors
+    /// `invalid_input` naming the `apf` field.
+    pub fn validate(&self) -> Result<(), PlanError> {
+        positive("apf.k_att", self.k_att)?;
+        non_negative("apf.k_rep", self.k_rep)?;
+        non_negative("apf.influence_margin_m", self.influence_margin_m)?;
+        Ok(())
     }
 }
 

@@ -70,6 +70,7 @@ pub struct PlanRequest {
     pub algorithm: Algorithm,
     /// Extra cost per metre flown inside exposure bands (0: shortest lethal-free route).
     #[serde(default = "default_exposure_weight")]
+    #[schema(minimum = 0.0, default = 1.0)]
     pub exposure_weight: f64,
     /// Search bounds.
     #[serde(default)]
@@ -137,6 +138,7 @@ impl PlanRequest {
                 "must be at least 1",
             ));
         }
+        self.apf.validate()?;
         if self.limits.timeout_ms == 0 {
             return Err(PlanError::invalid(
                 "limits.timeout_ms",

@@ -18,8 +18,10 @@ use utoipa::ToSchema;
 #[serde(default)]
 pub struct SearchLimits {
     /// Most nodes the search may expand.
+    #[schema(minimum = 1)]
     pub max_expansions: usize,
     /// Most wall time the search may take, milliseconds.
+    #[schema(minimum = 1)]
     pub timeout_ms: u64,
 }
 

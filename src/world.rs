@@ -43,8 +43,10 @@ pub struct Threat {
     #[schema(value_type = Vec<f64>, min_items = 2, max_items = 2)]
     pub center: Point,
     /// Lethal radius, metres (`0 < r_min_m <= r_max_m`).
+    #[schema(exclusive_minimum = 0.0)]
     pub r_min_m: f64,
     /// Detection radius, metres.
+    #[schema(exclusive_minimum = 0.0)]
     pub r_max_m: f64,
 }
 
@@ -52,14 +54,19 @@ pub struct Threat {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct Vehicle {
     /// Cruise speed, metres per second.
+    #[schema(exclusive_minimum = 0.0)]
     pub speed_mps: f64,
     /// Minimum turn radius `R_min`, metres.
+    #[schema(exclusive_minimum = 0.0)]
     pub min_turn_radius_m: f64,
     /// Largest heading change per planning step φmax, degrees.
+    #[schema(exclusive_minimum = 0.0, maximum = 90.0)]
     pub max_turn_angle_deg: f64,
-    /// Planning step length L, metres.
+    /// Planning step length L, metres; at most the larger side of the bounds.
+    #[schema(exclusive_minimum = 0.0)]
     pub step_m: f64,
     /// Radar range Ru, metres; added to both threat radii.
+    #[schema(minimum = 0.0)]
     pub radar_range_m: f64,
 }
 
@@ -101,7 +108,7 @@ pub struct World {
     index: ThreatIndex,
 }
 
-fn finite(field: &str, value: f64) -> Result<f64, PlanError> {
+pub(crate) fn finite(field: &str, value: f64) -> Result<f64, PlanError> {
     if value.is_finite() {
         Ok(value)
     } else {
@@ -109,11 +116,19 @@ fn finite(field: &str, value: f64) -> Result<f64, PlanError> {
     }
 }
 
-fn positive(field: &str, value: f64) -> Result<f64, PlanError> {
+pub(crate) fn positive(field: &str, value: f64) -> Result<f64, PlanError> {
     if finite(field, value)? > 0.0 {
         Ok(value)
     } else {
         Err(PlanError::invalid(field, "must be greater than 0"))
+    }
+}
+
+pub(crate) fn non_negative(field: &str, value: f64) -> Result<f64, PlanError> {
+    if finite(field, value)? >= 0.0 {
+        Ok(value)
+    } else {
+        Err(PlanError::invalid(field, "must not be negative"))
     }
 }
 
@@ -147,12 +162,7 @@ impl World {
                 "must be at most 90",
             ));
         }
-        if finite("vehicle.radar_range_m", vehicle.radar_range_m)? < 0.0 {
-            return Err(PlanError::invalid(
-                "vehicle.radar_range_m",
-                "must not be negative",
-            ));
-        }
+        non_negative("vehicle.radar_range_m", vehicle.radar_range_m)?;
         let (width, height) = bounds.size();
         if vehicle.step_m > width.max(height) {
             return Err(PlanError::invalid(

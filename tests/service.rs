@@ -204,6 +204,17 @@ async fn sessions_are_listed_read_and_deleted_and_stale_versions_are_refused() {
     });
     let (status, body) = post(&base, "/v1/replan", &stale).await;
     assert_problem(status, &body, StatusCode::CONFLICT, "version_conflict");
+    let mut backwards = stale.clone();
+    backwards["route_version"] = json!(2);
+    backwards["pose"]["straight_behind_m"] = json!(-5.0);
+    let (status, body) = post(&base, "/v1/replan", &backwards).await;
+    assert_problem(
+        status,
+        &body,
+        StatusCode::UNPROCESSABLE_ENTITY,
+        "invalid_input",
+    );
+    assert_eq!(body["field"], "pose.straight_behind_m");
     let (_, unchanged) = get(&base, "/v1/sessions/uav-7").await;
     assert_eq!(unchanged, session);
     // A known threat reported again is not new: no new version.
@@ -272,42 +283,56 @@ async fn body_rejections_are_problem_documents() {
 async fn invalid_input_and_domain_refusals_name_their_field_and_code() {
     let base = start().await;
     // 422 invalid input names the field, for a wrong type and for a refused value.
-    let mut bad = scenario(1);
-    bad["vehicle"]["step_m"] = json!("far");
-    let (status, body) = post(&base, "/v1/plan", &bad).await;
-    assert_problem(
-        status,
-        &body,
-        StatusCode::UNPROCESSABLE_ENTITY,
-        "invalid_input",
-    );
-    assert_eq!(body["field"], "vehicle.step_m");
-    let mut bad = scenario(1);
-    bad["threats"][1]["r_min_m"] = json!(9000.0);
-    let (status, body) = post(&base, "/v1/plan", &bad).await;
-    assert_problem(
-        status,
-        &body,
-        StatusCode::UNPROCESSABLE_ENTITY,
-        "invalid_input",
-    );
-    assert_eq!(body["field"], "threats[1].r_min_m");
-    let mut bad = scenario(1);
-    bad["unknown_threats"][0]["center"] = json!([1.0]);
-    let (status, body) = post(&base, "/v1/simulate", &bad).await;
-    assert_problem(
-        status,
-        &body,
-        StatusCode::UNPROCESSABLE_ENTITY,
-        "invalid_input",
-    );
-    assert!(
-        body["field"]
-            .as_str()
-            .unwrap()
-            .starts_with("unknown_threats[0]"),
-        "{body}"
-    );
+    let cases = [
+        (
+            "/v1/plan",
+            "/vehicle/step_m",
+            json!("far"),
+            "vehicle.step_m",
+        ),
+        (
+            "/v1/plan",
+            "/threats/1/r_min_m",
+            json!(9000.0),
+            "threats[1].r_min_m",
+        ),
+        ("/v1/plan", "/apf/k_att", json!(0.0), "apf.k_att"),
+        ("/v1/plan", "/apf/k_rep", json!(-1.0), "apf.k_rep"),
+        (
+            "/v1/plan",
+            "/exposure_weight",
+            json!(-0.5),
+            "exposure_weight",
+        ),
+        (
+            "/v1/simulate",
+            "/apf/influence_margin_m",
+            json!(-1.0),
+            "apf.influence_margin_m",
+        ),
+        (
+            "/v1/simulate",
+            "/unknown_threats/0/center",
+            json!([1.0]),
+            "unknown_threats[0].center",
+        ),
+    ];
+    for (path, pointer, value, field) in cases {
+        let mut bad = scenario(1);
+        let (parent, member) = pointer.rsplit_once('/').unwrap();
+        match bad.pointer_mut(pointer) {
+            Some(slot) => *slot = value,
+            None => bad.pointer_mut(parent).unwrap()[member] = value,
+        }
+        let (status, body) = post(&base, path, &bad).await;
+        assert_problem(
+            status,
+            &body,
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "invalid_input",
+        );
+        assert_eq!(body["field"], field, "{body}");
+    }
     // Domain refusals.
     let cases: [(&str, Value); 3] = [
         ("out_of_bounds", json!([140_000.0, 1.0])),
@@ -540,24 +565,27 @@ async fn hostile_bodies_get_documented_answers() {
             assert_problem(status, &problem, expected, code);
         }
     }
-    // Duplicated keys: the last occurrence wins, as serde_json reads them (RFC 8259 leaves it
-    // to the receiver); the request is then planned like any other.
-    let mut duplicated = serde_json::to_string(&scenario(1)).unwrap();
-    duplicated.insert_str(1, "\"goal\": [1.0, 1.0], ");
-    let response = Client::new()
-        .post(format!("{base}/v1/plan"))
-        .header("content-type", "application/json")
-        .body(duplicated)
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(response.status(), StatusCode::OK);
-    let planned: Value = response.json().await.unwrap();
-    let last = planned["route"]["waypoints"]
-        .as_array()
-        .unwrap()
-        .last()
-        .unwrap()
-        .clone();
-    assert_eq!(last, json!([113_000.0, 128_000.0]));
+    // A key given twice is refused, naming it: RFC 8259 leaves such a document's meaning to
+    // the receiver, and a guess could plan to a goal the station did not mean.
+    let body = serde_json::to_string(&scenario(1)).unwrap();
+    let top = body.replacen('{', "{\"goal\": [1.0, 1.0], ", 1);
+    let nested = body.replacen("\"step_m\"", "\"step_m\": 1.0, \"step_m\"", 1);
+    let in_array = body.replacen("\"r_min_m\"", "\"r_min_m\": 1.0, \"r_min_m\"", 1);
+    for (duplicated, field) in [
+        (top, "goal"),
+        (nested, "vehicle.step_m"),
+        (in_array, "threats[0].r_min_m"),
+    ] {
+        let response = Client::new()
+            .post(format!("{base}/v1/plan"))
+            .header("content-type", "application/json")
+            .body(duplicated)
+            .send()
+            .await
+            .unwrap();
+        let status = response.status();
+        let problem: Value = response.json().await.unwrap();
+        assert_problem(status, &problem, StatusCode::BAD_REQUEST, "duplicate_key");
+        assert_eq!(problem["field"], field);
+    }
 }

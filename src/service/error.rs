@@ -4,12 +4,13 @@
 use super::sessions::StoreError;
 use crate::error::PlanError;
 use axum::Json;
-use axum::extract::rejection::JsonRejection;
+use axum::body::Bytes;
+use axum::extract::rejection::BytesRejection;
 use axum::extract::{FromRequest, Request};
-use axum::http::{HeaderValue, StatusCode, header};
+use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
-use serde::Serialize;
-use serde::de::DeserializeOwned;
+use serde::de::{self, DeserializeOwned, MapAccess, SeqAccess, Visitor};
+use serde::{Deserialize, Deserializer, Serialize};
 use utoipa::{IntoResponses, ToSchema};
 
 /// The problem document sent with every error response (RFC 9457).
@@ -165,18 +166,155 @@ impl IntoResponse for ApiError {
 }
 
 /// A JSON body whose rejections are problem documents: malformed JSON is 400
-/// `malformed_json`, a wrong content type 415, an oversized body 413, and a body of the wrong
-/// shape 422 `invalid_input` naming the field.
+/// `malformed_json`, a key given twice in one object 400 `duplicate_key`, a wrong content type
+/// 415, an oversized body 413, and a body of the wrong shape 422 `invalid_input` naming the
+/// field.
 pub struct ApiJson<T>(pub T);
 
 impl<T: DeserializeOwned, S: Send + Sync> FromRequest<S> for ApiJson<T> {
     type Rejection = ApiError;
 
     async fn from_request(req: Request, state: &S) -> Result<Self, ApiError> {
-        match Json::<serde_json::Value>::from_request(req, state).await {
-            Ok(Json(value)) => parse_as(value).map(ApiJson),
-            Err(rejection) => Err(reject(&rejection)),
+        if !is_json(req.headers()) {
+            return Err(ApiError::new(
+                StatusCode::UNSUPPORTED_MEDIA_TYPE,
+                "unsupported_media_type",
+                "the body must be JSON, sent with `Content-Type: application/json`",
+            ));
         }
+        let body = Bytes::from_request(req, state)
+            .await
+            .map_err(|rejection| reject_body(&rejection))?;
+        parse_as(decode_json(&body)?).map(ApiJson)
+    }
+}
+
+/// `application/json` or any `application/*+json`, as axum's own `Json` accepts.
+fn is_json(headers: &HeaderMap) -> bool {
+    let Some(value) = headers
+        .get(header::CONTENT_TYPE)
+        .and_then(|v| v.to_str().ok())
+    else {
+        return false;
+    };
+    let essence = value.split(';').next().unwrap_or_default().trim();
+    let essence = essence.to_ascii_lowercase();
+    essence
+        .strip_prefix("application/")
+        .is_some_and(|subtype| subtype == "json" || subtype.ends_with("+json"))
+}
+
+/// Decodes a JSON document, refusing an object that repeats a key: RFC 8259 leaves such
+/// documents' meaning open, and a route planned from a key the station did not mean is
+/// worse than a refusal.
+///
+/// # Errors
+/// 400 `malformed_json` (syntax, nesting deeper than 128, numbers out of range, trailing
+/// bytes) or 400 `duplicate_key` naming the key's path.
+pub fn decode_json(body: &[u8]) -> Result<serde_json::Value, ApiError> {
+    let mut deserializer = serde_json::Deserializer::from_slice(body);
+    let UniqueKeys(value) = serde_path_to_error::deserialize(&mut deserializer)
+        .map_err(|e| undecodable(&e.path().to_string(), &e.into_inner()))?;
+    deserializer.end().map_err(|e| undecodable(".", &e))?;
+    Ok(value)
+}
+
+fn undecodable(path: &str, error: &serde_json::Error) -> ApiError {
+    if error.classify() != serde_json::error::Category::Data {
+        return ApiError::new(
+            StatusCode::BAD_REQUEST,
+            "malformed_json",
+            format!("the body is not valid JSON: {error}"),
+        );
+    }
+    // The only data error `UniqueKeys` raises is a repeated key, named between backticks.
+    let message = error.to_string();
+    let key = match (message.find('`'), message.rfind('`')) {
+        (Some(open), Some(close)) if open < close => &message[open + 1..close],
+        _ => "",
+    };
+    let field = if path == "." {
+        key.to_owned()
+    } else {
+        format!("{path}.{key}")
+    };
+    ApiError {
+        field: Some(field.clone()),
+        ..ApiError::new(
+            StatusCode::BAD_REQUEST,
+            "duplicate_key",
+            format!("the body gives `{field}` more than once"),
+        )
+    }
+}
+
+/// A JSON value read with every object's keys checked for repeats.
+struct UniqueKeys(serde_json::Value);
+
+impl<'de> Deserialize<'de> for UniqueKeys {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        deserializer
+            .deserialize_any(UniqueKeysVisitor)
+            .map(UniqueKeys)
+    }
+}
+
+struct UniqueKeysVisitor;
+
+impl<'de> Visitor<'de> for UniqueKeysVisitor {
+    type Value = serde_json::Value;
+
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("a JSON value")
+    }
+
+    fn visit_bool<E>(self, v: bool) -> Result<Self::Value, E> {
+        Ok(v.into())
+    }
+
+    fn visit_i64<E>(self, v: i64) -> Result<Self::Value, E> {
+        Ok(v.into())
+    }
+
+    fn visit_u64<E>(self, v: u64) -> Result<Self::Value, E> {
+        Ok(v.into())
+    }
+
+    fn visit_f64<E>(self, v: f64) -> Result<Self::Value, E> {
+        // serde_json refuses non-finite literals, so every f64 here is a JSON number.
+        Ok(v.into())
+    }
+
+    fn visit_str<E>(self, v: &str) -> Result<Self::Value, E> {
+        Ok(v.into())
+    }
+
+    fn visit_string<E>(self, v: String) -> Result<Self::Value, E> {
+        Ok(v.into())
+    }
+
+    fn visit_unit<E>(self) -> Result<Self::Value, E> {
+        Ok(serde_json::Value::Null)
+    }
+
+    fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Self::Value, A::Error> {
+        let mut items = Vec::with_capacity(seq.size_hint().unwrap_or(0).min(4096));
+        while let Some(UniqueKeys(item)) = seq.next_element()? {
+            items.push(item);
+        }
+        Ok(serde_json::Value::Array(items))
+    }
+
+    fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<Self::Value, A::Error> {
+        let mut object = serde_json::Map::new();
+        while let Some(key) = map.next_key::<String>()? {
+            if object.contains_key(&key) {
+                return Err(de::Error::custom(format_args!("duplicate key `{key}`")));
+            }
+            let UniqueKeys(value) = map.next_value()?;
+            object.insert(key, value);
+        }
+        Ok(serde_json::Value::Object(object))
     }
 }
 
@@ -226,25 +364,19 @@ pub fn split_member<K: DeserializeOwned + Default, T: DeserializeOwned>(
     Ok((part, parse_as(value)?))
 }
 
-fn reject(rejection: &JsonRejection) -> ApiError {
-    match rejection {
-        JsonRejection::MissingJsonContentType(_) => ApiError::new(
-            StatusCode::UNSUPPORTED_MEDIA_TYPE,
-            "unsupported_media_type",
-            "the body must be JSON, sent with `Content-Type: application/json`",
-        ),
-        JsonRejection::BytesRejection(e) if e.status() == StatusCode::PAYLOAD_TOO_LARGE => {
-            ApiError::new(
-                StatusCode::PAYLOAD_TOO_LARGE,
-                "payload_too_large",
-                "the request body is larger than the server accepts",
-            )
-        }
-        other => ApiError::new(
+fn reject_body(rejection: &BytesRejection) -> ApiError {
+    if rejection.status() == StatusCode::PAYLOAD_TOO_LARGE {
+        ApiError::new(
+            StatusCode::PAYLOAD_TOO_LARGE,
+            "payload_too_large",
+            "the request body is larger than the server accepts",
+        )
+    } else {
+        ApiError::new(
             StatusCode::BAD_REQUEST,
             "malformed_json",
-            format!("the body is not valid JSON: {}", other.body_text()),
-        ),
+            format!("the body could not be read: {}", rejection.body_text()),
+        )
     }
 }
 
@@ -254,7 +386,7 @@ pub enum BodyRejections {
     /// The body is not valid JSON.
     #[response(
         status = 400,
-        description = "Malformed JSON (`malformed_json`)",
+        description = "Malformed JSON (`malformed_json`) or a key given twice in one object (`duplicate_key`)",
         content_type = "application/problem+json"
     )]
     Malformed(Problem),

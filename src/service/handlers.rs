@@ -63,6 +63,7 @@ pub struct PoseBody {
     /// Straight flight since the aircraft's last turn, metres: a turn at the pose may use no
     /// more for its fillet. Absent: enough for a full step's turn.
     #[serde(default)]
+    #[schema(minimum = 0.0)]
     pub straight_behind_m: Option<f64>,
 }
 
@@ -291,6 +292,15 @@ fn check_pose(pose: &PoseBody, request: &PlanRequest) -> Result<(), ApiError> {
         return Err(ApiError::invalid(
             "pose.heading_deg",
             "must be a finite number",
+        ));
+    }
+    if pose
+        .straight_behind_m
+        .is_some_and(|behind| !behind.is_finite() || behind < 0.0)
+    {
+        return Err(ApiError::invalid(
+            "pose.straight_behind_m",
+            "must be a finite number >= 0",
         ));
     }
     Ok(())
