@@ -426,3 +426,46 @@ pub enum BodyRejections {
     )]
     Overloaded(Problem),
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn json_value() -> impl Strategy<Value = serde_json::Value> {
+        let leaf = prop_oneof![
+            Just(serde_json::Value::Null),
+            any::<bool>().prop_map(serde_json::Value::from),
+            any::<i64>().prop_map(serde_json::Value::from),
+            any::<u64>().prop_map(serde_json::Value::from),
+            (-1e300..1e300f64).prop_map(serde_json::Value::from),
+            ".*".prop_map(serde_json::Value::from),
+        ];
+        leaf.prop_recursive(4, 64, 8, |inner| {
+            prop_oneof![
+                prop::collection::vec(inner.clone(), 0..8).prop_map(serde_json::Value::Array),
+                prop::collection::btree_map(".*", inner, 0..8)
+                    .prop_map(|m| serde_json::Value::Object(m.into_iter().collect())),
+            ]
+        })
+    }
+
+    proptest! {
+        /// Without repeated keys, a document decodes to the value it was written from (floats
+        /// exactly: serde_json's `float_roundtrip` is on).
+        #[test]
+        fn documents_without_repeats_decode_as_serde_json_reads_them(value in json_value()) {
+            let text = serde_json::to_vec(&value).unwrap();
+            prop_assert_eq!(decode_json(&text).unwrap(), value);
+        }
+    }
+
+    #[test]
+    fn a_repeated_key_is_named_by_its_path() {
+        let refusal = decode_json(br#"{"a": [{"b": 1}, {"b`c": 1, "b`c": 2}]}"#).unwrap_err();
+        assert_eq!(refusal.code(), "duplicate_key");
+        assert_eq!(refusal.field.as_deref(), Some("a[1].b`c"));
+        let trailing = decode_json(br#"{"a": 1} x"#).unwrap_err();
+        assert_eq!(trailing.code(), "malformed_json");
+    }
+}
