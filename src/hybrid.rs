@@ -6,9 +6,10 @@
 use crate::apf::{ApfParams, Field, Flight, FlightEnd};
 use crate::astar::turn_and_shoot;
 use crate::error::PlanError;
-use crate::geometry::{Point, direction, segment_point_distance};
-use crate::planner::{Problem, SearchAlgorithm, plan_in};
-use crate::route::{Departure, check_flyable};
+use crate::frame::Positions;
+use crate::geometry::{Point, direction, heading_deg_to_angle, segment_point_distance};
+use crate::planner::{PlanRequest, Problem, SearchAlgorithm, plan_in};
+use crate::route::{Departure, Route, RouteMetrics, check_flyable, measure};
 use crate::search::SearchLimits;
 use crate::world::{Threat, World};
 use serde::{Deserialize, Serialize};
@@ -114,6 +115,111 @@ pub fn remaining_route(route: &[Point], position: &Point) -> Vec<Point> {
     let mut rest = vec![*position];
     rest.extend(route.iter().skip(leg + 1).filter(|p| *p != position));
     rest
+}
+
+/// What the aircraft reports when it asks for a replan, in its mission's frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PoseReport {
+    /// Position, in the mission's frame.
+    pub position: Point,
+    /// True heading, degrees clockwise from north.
+    pub heading_deg: Option<f64>,
+    /// Straight flight since the last turn, metres (see [`Pose::straight_behind_m`]).
+    pub straight_behind_m: Option<f64>,
+}
+
+/// A replan of a planned mission, in the mission's frame.
+#[derive(Debug, Clone)]
+pub struct MissionReplan {
+    /// The whole remaining route, from the pose to the goal.
+    pub route: Vec<Point>,
+    /// The detour, when the route changed.
+    pub detour: Option<Detour>,
+    /// The mission's threats with the new detections merged in, as the request gave them.
+    pub threats: Vec<Threat>,
+    /// Ids of the detected threats that were new.
+    pub new_threat_ids: Vec<String>,
+    /// Metrics of the remaining route.
+    pub metrics: RouteMetrics,
+}
+
+/// Replans `request`'s route `route` (both in the request's frame, local or `wgs84`) from
+/// `pose` around `detected` threats.
+///
+/// # Errors
+/// Positions that cannot be placed in the frame, and [`replan`]'s errors.
+pub fn replan_mission(
+    request: &PlanRequest,
+    route: &[Point],
+    pose: &PoseReport,
+    detected: &[Threat],
+) -> Result<MissionReplan, PlanError> {
+    let (local, geo) = request.localised()?;
+    let known = World::new(local.bounds, local.vehicle, local.threats.clone())?;
+    let (position, local_route, local_detected) = match &geo {
+        Some(geo) => (
+            geo.to_local("pose.position", pose.position)?,
+            route.iter().map(|p| geo.project(*p)).collect(),
+            geo.local_threats("detected_threats", detected)?,
+        ),
+        None => (pose.position, route.to_vec(), detected.to_vec()),
+    };
+    let heading_deg = match &geo {
+        Some(geo) => pose.heading_deg.map(|h| geo.heading_to_local(position, h)),
+        None => pose.heading_deg,
+    };
+    let local_pose = Pose {
+        position,
+        heading: heading_deg.map(heading_deg_to_angle),
+        straight_behind_m: pose.straight_behind_m,
+    };
+    let settings = ReplanSettings {
+        apf: local.apf,
+        exposure_weight: local.exposure_weight,
+        limits: local.limits,
+    };
+    let r = replan(
+        &known,
+        &local_route,
+        &local_pose,
+        &local_detected,
+        &settings,
+    )?;
+    let metrics = measure(
+        &r.world,
+        &Route {
+            waypoints: r.route.clone(),
+        },
+        local_pose.heading,
+        r.expanded_nodes,
+        0.0,
+    );
+    // Threats are kept as the request gave them, so that a re-reported one compares equal.
+    let mut threats: Vec<Threat> = request
+        .threats
+        .iter()
+        .filter(|t| !r.new_threat_ids.contains(&t.id))
+        .cloned()
+        .collect();
+    threats.extend(
+        detected
+            .iter()
+            .filter(|t| r.new_threat_ids.contains(&t.id))
+            .cloned(),
+    );
+    let (mut route, mut detour) = (r.route, r.detour);
+    if let Some(geo) = &geo {
+        let to_geographic = |p| geo.to_geographic(p);
+        route.map_positions(&to_geographic);
+        detour.map_positions(&to_geographic);
+    }
+    Ok(MissionReplan {
+        route,
+        detour,
+        threats,
+        new_threat_ids: r.new_threat_ids,
+        metrics,
+    })
 }
 
 /// Replans `route` (from the pose onward) for `detected` threats.

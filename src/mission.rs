@@ -4,12 +4,14 @@
 
 use crate::apf::{Field, Flight, FlightEnd};
 use crate::error::PlanError;
+use crate::frame::GeoFrame;
 use crate::geometry::{Point, direction, turn_between};
 use crate::hybrid::{Detour, Pose, ReplanSettings, replan};
 use crate::planner::{Algorithm, PlanRequest, plan};
 use crate::route::{Departure, Route, RouteMetrics, measure};
 use crate::world::{Threat, World};
 use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
 use std::time::Instant;
 use utoipa::ToSchema;
 
@@ -68,12 +70,48 @@ pub struct MissionReport {
 /// The outcome string of a mission that reached its goal.
 pub const REACHES_GOAL: &str = "reaches_goal";
 
-/// Simulates a mission.
+impl Mission {
+    /// The mission on the local plane, with the geographic frame it was given in (`None`
+    /// for `local`).
+    ///
+    /// # Errors
+    /// As [`PlanRequest::localised`], naming unknown threats' centres too.
+    pub fn localised(&self) -> Result<(Cow<'_, Mission>, Option<GeoFrame>), PlanError> {
+        match self.plan.localised()? {
+            (Cow::Borrowed(_), None) => Ok((Cow::Borrowed(self), None)),
+            (plan, geo) => {
+                let unknown_threats = match &geo {
+                    Some(geo) => geo.local_threats("unknown_threats", &self.unknown_threats)?,
+                    None => self.unknown_threats.clone(),
+                };
+                let plan = plan.into_owned();
+                Ok((
+                    Cow::Owned(Mission {
+                        plan,
+                        unknown_threats,
+                    }),
+                    geo,
+                ))
+            }
+        }
+    }
+}
+
+/// Simulates a mission; a `wgs84` one answers in longitude and latitude.
 ///
 /// # Errors
 /// Validation errors of the request or of the unknown threats, and a static route that cannot
 /// be planned. Failures in flight are reported in [`MissionReport::outcome`] instead.
 pub fn simulate(mission: &Mission) -> Result<MissionReport, PlanError> {
+    let (local, geo) = mission.localised()?;
+    let report = simulate_local(&local);
+    match geo {
+        Some(geo) => geo.answer(report),
+        None => report,
+    }
+}
+
+fn simulate_local(mission: &Mission) -> Result<MissionReport, PlanError> {
     let began = Instant::now();
     let request = &mission.plan;
     let (known, problem) = request.validate()?;

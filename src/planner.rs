@@ -5,12 +5,14 @@ use crate::apf::{ApfParams, Field, Flight, FlightEnd};
 use crate::astar::plan_improved;
 use crate::connectivity::may_reach;
 use crate::error::{Budget, PlanError};
+use crate::frame::{Frame, GeoFrame};
 use crate::geometry::{Point, heading_deg_to_angle};
 use crate::grid_astar::plan_grid;
 use crate::route::{Departure, Route, RouteMetrics, check_flyable, measure};
 use crate::search::{SearchFailure, SearchLimits};
 use crate::world::{Bounds, Threat, Vehicle, World};
 use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
 use std::time::Instant;
 use utoipa::ToSchema;
 
@@ -51,13 +53,13 @@ fn default_exposure_weight() -> f64 {
 pub struct PlanRequest {
     /// Map rectangle.
     pub bounds: Bounds,
-    /// Start position `[x, y]`, metres.
+    /// Start position: `[x, y]` metres, or `[lon, lat]` degrees with `wgs84`.
     #[schema(value_type = Vec<f64>, min_items = 2, max_items = 2)]
     pub start: Point,
-    /// Heading at the start, degrees clockwise from north; free when absent.
+    /// Heading at the start, degrees clockwise from (true) north; free when absent.
     #[serde(default)]
     pub start_heading_deg: Option<f64>,
-    /// Goal position `[x, y]`, metres.
+    /// Goal position: `[x, y]` metres, or `[lon, lat]` degrees with `wgs84`.
     #[schema(value_type = Vec<f64>, min_items = 2, max_items = 2)]
     pub goal: Point,
     /// Vehicle limits.
@@ -78,6 +80,14 @@ pub struct PlanRequest {
     /// Potential-field gains (pure APF runs and replanning detours).
     #[serde(default)]
     pub apf: ApfParams,
+    /// How positions are given: `local` `[x, y]` metres, or `wgs84` `[lon, lat]` degrees
+    /// (answers come back in the same frame).
+    #[serde(default)]
+    pub frame: Frame,
+    /// With `wgs84`: the tangent plane's origin `[lon, lat]`; the start when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(value_type = Option<Vec<f64>>, min_items = 2, max_items = 2)]
+    pub origin: Option<Point>,
 }
 
 /// A validated planning problem in internal units (math angles in radians).
@@ -107,6 +117,47 @@ pub struct Plan {
 }
 
 impl PlanRequest {
+    /// The request on the local plane, with the geographic frame it was given in (`None`
+    /// for `local`): every planner works on the former.
+    ///
+    /// # Errors
+    /// `invalid_input` naming a position that is not a longitude and latitude within range
+    /// of the origin, or an `origin` given with the `local` frame.
+    pub fn localised(&self) -> Result<(Cow<'_, PlanRequest>, Option<GeoFrame>), PlanError> {
+        if self.frame == Frame::Local {
+            if self.origin.is_some() {
+                return Err(PlanError::invalid(
+                    "origin",
+                    "applies only with `frame: \"wgs84\"`",
+                ));
+            }
+            return Ok((Cow::Borrowed(self), None));
+        }
+        let geo = match self.origin {
+            Some(origin) => GeoFrame::new("origin", origin)?,
+            None => GeoFrame::new("start", self.start)?,
+        };
+        let start = geo.to_local("start", self.start)?;
+        let start_heading_deg = self.start_heading_deg.map(|h| {
+            if h.is_finite() {
+                geo.heading_to_local(start, h)
+            } else {
+                h
+            }
+        });
+        let local = PlanRequest {
+            bounds: geo.local_bounds(&self.bounds)?,
+            start,
+            start_heading_deg,
+            goal: geo.to_local("goal", self.goal)?,
+            threats: geo.local_threats("threats", &self.threats)?,
+            frame: Frame::Local,
+            origin: None,
+            ..self.clone()
+        };
+        Ok((Cow::Owned(local), Some(geo)))
+    }
+
     /// Validates the request into a world and a problem.
     ///
     /// # Errors
@@ -165,6 +216,15 @@ impl PlanRequest {
 /// Validation errors, `no_route` (proved unreachable, or the search space exhausted),
 /// `search_budget_exceeded`.
 pub fn plan(request: &PlanRequest) -> Result<Plan, PlanError> {
+    let (local, geo) = request.localised()?;
+    let planned = plan_local(&local);
+    match geo {
+        Some(geo) => geo.answer(planned),
+        None => planned,
+    }
+}
+
+fn plan_local(request: &PlanRequest) -> Result<Plan, PlanError> {
     let began = Instant::now();
     let (world, problem) = request.validate()?;
     if request.algorithm == Algorithm::Apf {

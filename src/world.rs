@@ -11,10 +11,11 @@ use utoipa::ToSchema;
 /// Axis-aligned map rectangle, metres.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct Bounds {
-    /// South-west corner `[x, y]`, metres.
+    /// South-west corner: `[x, y]` metres, or `[lon, lat]` degrees with `wgs84` (the
+    /// operating area; routes stay in the largest east-north rectangle inside it).
     #[schema(value_type = Vec<f64>, min_items = 2, max_items = 2)]
     pub min: Point,
-    /// North-east corner `[x, y]`, metres.
+    /// North-east corner, in the same frame.
     #[schema(value_type = Vec<f64>, min_items = 2, max_items = 2)]
     pub max: Point,
 }
@@ -39,7 +40,7 @@ impl Bounds {
 pub struct Threat {
     /// Caller's identifier, unique per mission.
     pub id: String,
-    /// Centre `[x, y]`, metres.
+    /// Centre: `[x, y]` metres, or `[lon, lat]` degrees with `wgs84`.
     #[schema(value_type = Vec<f64>, min_items = 2, max_items = 2)]
     pub center: Point,
     /// Lethal radius, metres (`0 < r_min_m <= r_max_m`).

@@ -3,6 +3,7 @@
 
 use proptest::prelude::*;
 use uav_planner::apf::ApfParams;
+use uav_planner::frame::Frame;
 use uav_planner::geometry::heading_deg_to_angle;
 use uav_planner::{
     Algorithm, Bounds, Departure, Plan, PlanError, PlanRequest, Point, SearchLimits, Threat,
@@ -230,6 +231,8 @@ proptest! {
             exposure_weight: weight,
             limits: SearchLimits { max_expansions: 200_000, timeout_ms: 2_000 },
             apf: ApfParams::default(),
+            frame: Frame::Local,
+            origin: None,
         };
         match plan(&request) {
             Ok(result) => assert_valid_route(&request, &result),
@@ -279,6 +282,8 @@ proptest! {
             exposure_weight: 0.0,
             limits: SearchLimits::default(),
             apf: ApfParams::default(),
+            frame: Frame::Local,
+            origin: None,
         };
         let Ok((world, _)) = request.validate() else {
             return Ok(());

@@ -9,12 +9,12 @@ use super::AppState;
 use super::auth::Caller;
 use super::error::{ApiError, ApiJson, BodyRejections, Problem, split_member};
 use super::sessions::{HistoryEntry, ReportedPose, Session, SessionSummary, StoreError, now_ms};
-use crate::geometry::{Point, heading_deg_to_angle};
-use crate::hybrid::{Detour, Pose, ReplanSettings, replan};
+use crate::geometry::Point;
+use crate::hybrid::{Detour, PoseReport, replan_mission};
 use crate::mission::{Mission, MissionReport, simulate};
 use crate::planner::{Algorithm, PlanRequest, plan};
-use crate::route::{Route, RouteMetrics, measure};
-use crate::world::{Threat, World};
+use crate::route::{Route, RouteMetrics};
+use crate::world::Threat;
 use axum::Extension;
 use axum::Json;
 use axum::extract::{Path, State};
@@ -210,37 +210,19 @@ pub async fn replan_route(
     state.admit(&mut request, body.detected_threats.len())?;
     let route = session.route.waypoints.clone();
     let detected = body.detected_threats.clone();
-    let core_pose = Pose {
+    let report = PoseReport {
         position: pose.position,
-        heading: pose.heading_deg.map(heading_deg_to_angle),
+        heading_deg: pose.heading_deg,
         straight_behind_m: pose.straight_behind_m,
     };
-    let settings = ReplanSettings {
-        apf: request.apf,
-        exposure_weight: request.exposure_weight,
-        limits: request.limits,
-    };
-    let replanned = state
+    let r = state
         .pool
-        .run(move || {
-            let known = World::new(request.bounds, request.vehicle, request.threats.clone())?;
-            let r = replan(&known, &route, &core_pose, &detected, &settings)?;
-            let metrics = measure(
-                &r.world,
-                &Route {
-                    waypoints: r.route.clone(),
-                },
-                core_pose.heading,
-                r.expanded_nodes,
-                0.0,
-            );
-            Ok::<_, crate::PlanError>((r, metrics))
-        })
+        .run(move || replan_mission(&request, &route, &report, &detected))
         .await??;
-    let (r, metrics) = replanned;
     state.check_route_length(r.route.len())?;
+    let metrics = r.metrics;
     let mut next = session.clone();
-    next.request.threats.clone_from(&r.world.threats);
+    next.request.threats.clone_from(&r.threats);
     next.route = Route {
         waypoints: r.route.clone(),
     };

@@ -210,7 +210,8 @@ impl AppState {
                 ),
             ));
         }
-        let (width, height) = request.bounds.size();
+        // A `wgs84` request is judged on the plane it will be planned on.
+        let (width, height) = request.localised()?.0.bounds.size();
         let cells = (width / request.vehicle.step_m) * (height / request.vehicle.step_m);
         // NaN and infinities are refused by validation; only finite excess is judged here.
         if cells.is_finite() && cells > self.config.max_search_cells {

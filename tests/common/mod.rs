@@ -90,3 +90,50 @@ pub fn test_redis(db: u8) -> Option<String> {
     eprintln!("skipping: set UAV_PLANNER_TEST_REDIS=redis://127.0.0.1:PORT to run");
     None
 }
+
+/// Paper scenario `n` scaled by `scale` and placed on WGS84 with its centre at `centre`
+/// `[lon, lat]`: positions become `[lon, lat]` (`frame: "wgs84"`, origin the centre) and the
+/// bounds the longitude-latitude box around the scaled map, 2% wider on each side.
+pub fn geographic_scenario(n: u32, centre: [f64; 2], scale: f64) -> Value {
+    use uav_planner::Point;
+    use uav_planner::frame::GeoFrame;
+    let mut mission = scenario(n);
+    let frame = GeoFrame::new("origin", Point::new(centre[0], centre[1])).unwrap();
+    let min = &mission["bounds"]["min"];
+    let max = &mission["bounds"]["max"];
+    let (x0, y0) = (min[0].as_f64().unwrap(), min[1].as_f64().unwrap());
+    let (x1, y1) = (max[0].as_f64().unwrap(), max[1].as_f64().unwrap());
+    let middle = Point::new(f64::midpoint(x0, x1), f64::midpoint(y0, y1));
+    let place = |p: &Value| {
+        let local = Point::new(p[0].as_f64().unwrap(), p[1].as_f64().unwrap());
+        let geo = frame.to_geographic(middle + (local - middle) * scale);
+        serde_json::json!([geo.x, geo.y])
+    };
+    let corners: Vec<Point> = [(x0, y0), (x1, y0), (x1, y1), (x0, y1)]
+        .iter()
+        .map(|&(x, y)| frame.to_geographic(middle + (Point::new(x, y) - middle) * scale))
+        .collect();
+    let (mut lo, mut hi) = (corners[0], corners[0]);
+    for c in &corners {
+        lo = Point::new(lo.x.min(c.x), lo.y.min(c.y));
+        hi = Point::new(hi.x.max(c.x), hi.y.max(c.y));
+    }
+    let margin = (hi - lo) * 0.02;
+    mission["bounds"] = serde_json::json!({
+        "min": [lo.x - margin.x, lo.y - margin.y],
+        "max": [hi.x + margin.x, hi.y + margin.y],
+    });
+    for key in ["start", "goal"] {
+        mission[key] = place(&mission[key]);
+    }
+    for list in ["threats", "unknown_threats"] {
+        if let Some(threats) = mission[list].as_array_mut() {
+            for t in threats {
+                t["center"] = place(&t["center"]);
+            }
+        }
+    }
+    mission["frame"] = serde_json::json!("wgs84");
+    mission["origin"] = serde_json::json!(centre);
+    mission
+}

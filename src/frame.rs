@@ -1,0 +1,423 @@
+//! Geographic frames. A request in `wgs84` gives positions as `[lon, lat]` degrees (GeoJSON
+//! order); the planners work in metres on the local east-north tangent plane at the mission's
+//! origin (`map_3d`'s ENU on the WGS84 ellipsoid, height dropped), and answers go back to
+//! longitude and latitude through [`Positions`].
+
+use crate::error::PlanError;
+use crate::geometry::Point;
+use crate::hybrid::Detour;
+use crate::mission::{MissionEvent, MissionReport};
+use crate::planner::Plan;
+use crate::route::Route;
+use crate::world::{Bounds, Threat};
+use map_3d::{Ellipsoid, enu2geodetic, geodetic2enu};
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+/// How a request gives positions.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Frame {
+    /// `[x, y]` metres, x east and y north, on the caller's own plane.
+    #[default]
+    Local,
+    /// `[lon, lat]` degrees on WGS84; distances and radii stay in metres.
+    Wgs84,
+}
+
+/// Farthest a position may lie from the origin: within it the tangent plane's lengths stay
+/// within 0.1% of the geodesic ones (the scale error grows as `(d / R)² / 6`).
+pub const MAX_ORIGIN_DISTANCE_M: f64 = 500_000.0;
+
+/// Points sampled along each edge of a geographic rectangle to find its local box.
+const EDGE_SAMPLES: u32 = 32;
+
+/// The tangent plane at an origin on WGS84.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GeoFrame {
+    origin: Point,
+    lat0: f64,
+    lon0: f64,
+}
+
+fn check_lon_lat(field: &str, p: &Point) -> Result<(), PlanError> {
+    if !p.x.is_finite() || !(-180.0..=180.0).contains(&p.x) {
+        return Err(PlanError::invalid(
+            format!("{field}[0]"),
+            "must be a longitude in [-180, 180] degrees",
+        ));
+    }
+    if !p.y.is_finite() || !(-90.0..=90.0).contains(&p.y) {
+        return Err(PlanError::invalid(
+            format!("{field}[1]"),
+            "must be a latitude in [-90, 90] degrees",
+        ));
+    }
+    Ok(())
+}
+
+impl GeoFrame {
+    /// The tangent plane at `origin`, `[lon, lat]` degrees (the request's `field`).
+    ///
+    /// # Errors
+    /// `invalid_input` when `origin` is not a longitude and latitude, or lies within a degree
+    /// of a pole (where east and north stop being directions).
+    pub fn new(field: &str, origin: Point) -> Result<Self, PlanError> {
+        check_lon_lat(field, &origin)?;
+        if origin.y.abs() > 89.0 {
+            return Err(PlanError::invalid(
+                format!("{field}[1]"),
+                "must be within 89 degrees of the equator",
+            ));
+        }
+        Ok(GeoFrame {
+            origin,
+            lat0: origin.y.to_radians(),
+            lon0: origin.x.to_radians(),
+        })
+    }
+
+    /// The origin, `[lon, lat]` degrees.
+    #[must_use]
+    pub fn origin(&self) -> Point {
+        self.origin
+    }
+
+    /// `lon_lat` on the plane, metres, without range checks: for positions already checked.
+    #[must_use]
+    pub fn project(&self, lon_lat: Point) -> Point {
+        let (e, n, _) = geodetic2enu(
+            lon_lat.y.to_radians(),
+            lon_lat.x.to_radians(),
+            0.0,
+            self.lat0,
+            self.lon0,
+            0.0,
+            Ellipsoid::WGS84,
+        );
+        Point::new(e, n)
+    }
+
+    /// `lon_lat` (the request's `field`) on the plane, metres.
+    ///
+    /// # Errors
+    /// `invalid_input` naming `field` when it is not a longitude and latitude or lies farther
+    /// than [`MAX_ORIGIN_DISTANCE_M`] from the origin.
+    pub fn to_local(&self, field: &str, lon_lat: Point) -> Result<Point, PlanError> {
+        check_lon_lat(field, &lon_lat)?;
+        let local = self.project(lon_lat);
+        if local.coords.norm() > MAX_ORIGIN_DISTANCE_M {
+            return Err(PlanError::invalid(
+                field,
+                format!(
+                    "lies {:.0} km from the origin; the tangent plane is used to {:.0} km",
+                    local.coords.norm() / 1000.0,
+                    MAX_ORIGIN_DISTANCE_M / 1000.0
+                ),
+            ));
+        }
+        Ok(local)
+    }
+
+    /// The point on the ellipsoid whose projection is `local`, `[lon, lat]` degrees.
+    #[must_use]
+    pub fn to_geographic(&self, local: Point) -> Point {
+        // Moving along the origin's up axis keeps east and north; slide until the point lies
+        // on the ellipsoid (height 0). The height changes by about cos(arc) per metre of up,
+        // so a few steps reach well below a millimetre.
+        let mut up = 0.0;
+        let mut at = (0.0, 0.0);
+        for _ in 0..8 {
+            let (lat, lon, height) = enu2geodetic(
+                local.x,
+                local.y,
+                up,
+                self.lat0,
+                self.lon0,
+                0.0,
+                Ellipsoid::WGS84,
+            );
+            at = (lon, lat);
+            if height.abs() < 1e-6 {
+                break;
+            }
+            up -= height;
+        }
+        Point::new(at.0.to_degrees(), at.1.to_degrees())
+    }
+
+    /// Bearing of true north on the plane at `local`, degrees clockwise from the plane's
+    /// north (the meridian convergence).
+    fn convergence_deg(&self, local: Point) -> f64 {
+        let here = self.to_geographic(local);
+        let north = self.project(Point::new(here.x, (here.y + 1e-4).min(90.0)));
+        let d = north - local;
+        d.x.atan2(d.y).to_degrees()
+    }
+
+    /// A planner's answer on the plane, with its positions (also a failed APF run's
+    /// trajectory) as `[lon, lat]`.
+    ///
+    /// # Errors
+    /// The planner's error, reframed.
+    pub fn answer<T: Positions>(&self, planned: Result<T, PlanError>) -> Result<T, PlanError> {
+        let to_geographic = |p| self.to_geographic(p);
+        match planned {
+            Ok(mut value) => {
+                value.map_positions(&to_geographic);
+                Ok(value)
+            }
+            Err(PlanError::Apf {
+                failure,
+                mut partial_route,
+            }) => {
+                partial_route.map_positions(&to_geographic);
+                Err(PlanError::Apf {
+                    failure,
+                    partial_route,
+                })
+            }
+            Err(other) => Err(other),
+        }
+    }
+
+    /// A true heading at `local` as a heading on the plane, degrees.
+    #[must_use]
+    pub fn heading_to_local(&self, local: Point, true_heading_deg: f64) -> f64 {
+        (true_heading_deg + self.convergence_deg(local)).rem_euclid(360.0)
+    }
+
+    /// The largest east-north rectangle inside the geographic rectangle `bounds`: routes
+    /// planned in it stay in the operating area the station gave.
+    ///
+    /// # Errors
+    /// `invalid_input` naming the corner that is not a longitude and latitude, too far from
+    /// the origin, or not north-east of the other.
+    pub fn local_bounds(&self, bounds: &Bounds) -> Result<Bounds, PlanError> {
+        let (min, max) = (bounds.min, bounds.max);
+        check_lon_lat("bounds.min", &min)?;
+        check_lon_lat("bounds.max", &max)?;
+        if max.x <= min.x || max.y <= min.y {
+            return Err(PlanError::invalid(
+                "bounds.max",
+                "must be strictly north-east of bounds.min (a box across the antimeridian is not supported)",
+            ));
+        }
+        for (field, corner) in [
+            ("bounds.min", min),
+            ("bounds.max", max),
+            ("bounds.min", Point::new(max.x, min.y)),
+            ("bounds.max", Point::new(min.x, max.y)),
+        ] {
+            self.to_local(field, corner)?;
+        }
+        let along = |from: Point, to: Point| {
+            (0..=EDGE_SAMPLES).map(move |i| {
+                let t = f64::from(i) / f64::from(EDGE_SAMPLES);
+                self.project(from + (to - from) * t)
+            })
+        };
+        let (south_east, north_west) = (Point::new(max.x, min.y), Point::new(min.x, max.y));
+        let west = along(min, north_west).map(|p| p.x).fold(f64::MIN, f64::max);
+        let east = along(south_east, max).map(|p| p.x).fold(f64::MAX, f64::min);
+        let south = along(min, south_east).map(|p| p.y).fold(f64::MIN, f64::max);
+        let north = along(north_west, max).map(|p| p.y).fold(f64::MAX, f64::min);
+        Ok(Bounds {
+            min: Point::new(west, south),
+            max: Point::new(east, north),
+        })
+    }
+
+    /// `threats[i]` with their centres on the plane; `field` names the list in errors.
+    ///
+    /// # Errors
+    /// `invalid_input` naming the first centre that cannot be placed.
+    pub fn local_threats(&self, field: &str, threats: &[Threat]) -> Result<Vec<Threat>, PlanError> {
+        threats
+            .iter()
+            .enumerate()
+            .map(|(i, t)| {
+                Ok(Threat {
+                    center: self.to_local(&format!("{field}[{i}].center"), t.center)?,
+                    ..t.clone()
+                })
+            })
+            .collect()
+    }
+}
+
+/// Values that hold positions, mapped from one frame to another.
+pub trait Positions {
+    /// Replaces every position `p` with `f(p)`.
+    fn map_positions(&mut self, f: &impl Fn(Point) -> Point);
+}
+
+impl Positions for Point {
+    fn map_positions(&mut self, f: &impl Fn(Point) -> Point) {
+        *self = f(*self);
+    }
+}
+
+impl<T: Positions> Positions for Vec<T> {
+    fn map_positions(&mut self, f: &impl Fn(Point) -> Point) {
+        for item in self.iter_mut() {
+            item.map_positions(f);
+        }
+    }
+}
+
+impl<T: Positions> Positions for Option<T> {
+    fn map_positions(&mut self, f: &impl Fn(Point) -> Point) {
+        if let Some(item) = self {
+            item.map_positions(f);
+        }
+    }
+}
+
+impl Positions for Route {
+    fn map_positions(&mut self, f: &impl Fn(Point) -> Point) {
+        self.waypoints.map_positions(f);
+    }
+}
+
+impl Positions for Threat {
+    fn map_positions(&mut self, f: &impl Fn(Point) -> Point) {
+        self.center.map_positions(f);
+    }
+}
+
+impl Positions for Detour {
+    fn map_positions(&mut self, f: &impl Fn(Point) -> Point) {
+        self.entry.map_positions(f);
+        self.exit.map_positions(f);
+        self.waypoints.map_positions(f);
+    }
+}
+
+impl Positions for Plan {
+    fn map_positions(&mut self, f: &impl Fn(Point) -> Point) {
+        self.route.map_positions(f);
+    }
+}
+
+impl Positions for MissionEvent {
+    fn map_positions(&mut self, f: &impl Fn(Point) -> Point) {
+        match self {
+            MissionEvent::ThreatSensed { at, .. } => at.map_positions(f),
+            MissionEvent::Detour(detour) => detour.map_positions(f),
+            MissionEvent::RouteKept { .. } => {}
+        }
+    }
+}
+
+impl Positions for MissionReport {
+    fn map_positions(&mut self, f: &impl Fn(Point) -> Point) {
+        self.static_route.map_positions(f);
+        self.flown_route.map_positions(f);
+        self.events.map_positions(f);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use geographiclib_rs::{DirectGeodesic, Geodesic, InverseGeodesic};
+    use proptest::prelude::*;
+
+    proptest! {
+        /// Any point within range of any origin comes back within a centimetre.
+        #[test]
+        fn round_trips_stay_within_a_centimetre(
+            lon0 in -180.0..180.0f64,
+            lat0 in -80.0..80.0f64,
+            azimuth in 0.0..360.0f64,
+            distance in 0.0..MAX_ORIGIN_DISTANCE_M,
+        ) {
+            let frame = GeoFrame::new("origin", Point::new(lon0, lat0)).unwrap();
+            let geodesic = Geodesic::wgs84();
+            let (lat, lon, _) = geodesic.direct(lat0, lon0, azimuth, distance);
+            let local = frame.to_local("p", Point::new(lon, lat)).unwrap();
+            let back = frame.to_geographic(local);
+            let error: f64 = geodesic.inverse(lat, lon, back.y, back.x);
+            prop_assert!(error < 0.01, "{error} m");
+        }
+    }
+
+    #[test]
+    fn lengths_across_a_300_km_mission_match_the_geodesic_within_a_thousandth() {
+        let frame = GeoFrame::new("origin", Point::new(8.5, 47.0)).unwrap();
+        let geodesic = Geodesic::wgs84();
+        // Legs of 10 km around a 300 km box centred on the origin.
+        let corners = [
+            (-150e3, -150e3),
+            (150e3, -150e3),
+            (150e3, 150e3),
+            (-150e3, 150e3),
+        ];
+        for (k, a) in corners.iter().enumerate() {
+            let b = corners[(k + 1) % 4];
+            let (a, b) = (Point::new(a.0, a.1), Point::new(b.0, b.1));
+            let mut planar = 0.0;
+            let mut true_length = 0.0;
+            for i in 0..30 {
+                let p = a + (b - a) * (f64::from(i) / 30.0);
+                let q = a + (b - a) * (f64::from(i + 1) / 30.0);
+                planar += (q - p).norm();
+                let (gp, gq) = (frame.to_geographic(p), frame.to_geographic(q));
+                let s: f64 = geodesic.inverse(gp.y, gp.x, gq.y, gq.x);
+                true_length += s;
+            }
+            let relative = (planar - true_length).abs() / true_length;
+            assert!(relative < 1e-3, "edge {k}: {relative}");
+        }
+    }
+
+    #[test]
+    fn true_north_away_from_the_central_meridian_leans_towards_it() {
+        let frame = GeoFrame::new("origin", Point::new(10.0, 45.0)).unwrap();
+        let east = frame.to_local("p", Point::new(11.5, 45.0)).unwrap();
+        // East of the origin true north points slightly west of the plane's north.
+        let grid = frame.heading_to_local(east, 0.0);
+        assert!(grid > 358.0 && grid < 359.5, "{grid}");
+    }
+
+    #[test]
+    fn the_local_box_lies_inside_the_geographic_one() {
+        let frame = GeoFrame::new("origin", Point::new(10.0, 45.0)).unwrap();
+        let geographic = Bounds {
+            min: Point::new(9.0, 44.0),
+            max: Point::new(11.0, 46.0),
+        };
+        let local = frame.local_bounds(&geographic).unwrap();
+        for corner in [
+            local.min,
+            local.max,
+            Point::new(local.min.x, local.max.y),
+            Point::new(local.max.x, local.min.y),
+        ] {
+            assert!(
+                geographic.contains(&frame.to_geographic(corner)),
+                "{corner}"
+            );
+        }
+        let (width, height) = local.size();
+        assert!(width > 150e3 && height > 220e3, "{width} x {height}");
+    }
+
+    #[test]
+    fn positions_out_of_range_name_their_field() {
+        let frame = GeoFrame::new("origin", Point::new(10.0, 45.0)).unwrap();
+        let far = frame.to_local("goal", Point::new(20.0, 45.0)).unwrap_err();
+        assert!(
+            matches!(&far, PlanError::InvalidInput { field, .. } if field == "goal"),
+            "{far}"
+        );
+        let wrapped = frame
+            .to_local("start", Point::new(200.0, 45.0))
+            .unwrap_err();
+        assert!(
+            matches!(&wrapped, PlanError::InvalidInput { field, .. } if field == "start[0]"),
+            "{wrapped}"
+        );
+    }
+}
