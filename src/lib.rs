@@ -9,6 +9,7 @@ pub mod apf;
 pub mod astar;
 pub mod connectivity;
 pub mod error;
+pub mod export;
 pub mod frame;
 pub mod geometry;
 pub mod grid_astar;

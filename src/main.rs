@@ -13,7 +13,7 @@ use uav_planner::service::embedded::EmbeddedStore;
 use uav_planner::service::redis_store::RedisStore;
 use uav_planner::service::sessions::{MemoryStore, SessionStore};
 use uav_planner::service::{self, AppState, ServiceConfig};
-use uav_planner::svg::render;
+use uav_planner::svg::simulate_figure;
 use uav_planner::{Algorithm, PlanError, PlanRequest, plan};
 
 #[derive(Parser)]
@@ -357,22 +357,23 @@ fn main() -> ExitCode {
                     return ExitCode::from(EXIT_BAD_INPUT);
                 }
             };
-            let report = match simulate(&mission) {
-                Ok(r) => r,
+            let simulated = match &svg {
+                Some(_) => simulate_figure(&mission).map(|(r, figure)| (r, Some(figure))),
+                None => simulate(&mission).map(|r| (r, None)),
+            };
+            let (report, figure) = match simulated {
+                Ok(done) => done,
                 Err(e) => return fail(&e),
             };
             println!(
                 "{}",
                 serde_json::to_string_pretty(&report).expect("reports serialize")
             );
-            if let Some(out) = svg {
-                let mut pure = mission.clone();
-                pure.plan.algorithm = Algorithm::Apf;
-                let apf = simulate(&pure).ok();
-                if let Err(e) = std::fs::write(&out, render(&mission, &report, apf.as_ref())) {
-                    eprintln!("error: {}: {e}", out.display());
-                    return ExitCode::from(EXIT_BAD_INPUT);
-                }
+            if let (Some(out), Some(figure)) = (svg, figure)
+                && let Err(e) = std::fs::write(&out, figure)
+            {
+                eprintln!("error: {}: {e}", out.display());
+                return ExitCode::from(EXIT_BAD_INPUT);
             }
             ExitCode::SUCCESS
         }

@@ -8,18 +8,20 @@
 use super::AppState;
 use super::auth::Caller;
 use super::error::{ApiError, ApiJson, BodyRejections, Problem, split_member};
+use super::maps::{Answer, SVG, geojson_answer, typed};
 use super::sessions::{HistoryEntry, ReportedPose, Session, SessionSummary, StoreError, now_ms};
 use crate::geometry::Point;
 use crate::hybrid::{Detour, PoseReport, replan_mission};
 use crate::mission::{Mission, MissionReport, simulate};
 use crate::planner::{Algorithm, PlanRequest, plan};
 use crate::route::{Route, RouteMetrics};
+use crate::svg::simulate_figure;
 use crate::world::Threat;
 use axum::Extension;
 use axum::Json;
 use axum::extract::{Path, State};
-use axum::http::StatusCode;
-use axum::response::IntoResponse;
+use axum::http::{HeaderMap, StatusCode};
+use axum::response::{IntoResponse, Response};
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
@@ -190,12 +192,7 @@ pub async fn replan_route(
     // Replans of one aircraft run one at a time; different aircraft in parallel.
     let lock = state.session_lock(&body.uav_id);
     let _serial = lock.lock().await;
-    let id = body.uav_id.clone();
-    let session = state
-        .stored(move |s| s.get(&id))
-        .await?
-        .filter(|s| caller.may_see(s.owner.as_ref()))
-        .ok_or_else(|| ApiError::session_not_found(&body.uav_id))?;
+    let session = state.visible_session(caller, &body.uav_id).await?;
     if let Some(v) = body.route_version
         && v != session.route_version
     {
@@ -292,22 +289,52 @@ fn check_pose(pose: &PoseBody, request: &PlanRequest) -> Result<(), ApiError> {
 #[utoipa::path(post, path = "/v1/simulate", security((), ("bearer" = [])), tag = "planning",
     request_body = Mission,
     responses(
-        (status = 200, description = "What the mission did", body = MissionReport),
+        (status = 200, description = "What the mission did: the report (`application/json`, the default), its map as RFC 7946 GeoJSON (`Accept: application/geo+json`, geographic missions only) or the figure the CLI draws, with the pure APF for comparison (`Accept: image/svg+xml`)", content(
+            (MissionReport = "application/json"),
+            (serde_json::Value = "application/geo+json"),
+            (String = "image/svg+xml"),
+        )),
         BodyRejections,
     ))]
 pub async fn simulate_mission(
     State(state): State<AppState>,
+    headers: HeaderMap,
     ApiJson(body): ApiJson<serde_json::Value>,
-) -> Result<Json<MissionReport>, ApiError> {
+) -> Result<Response, ApiError> {
     let (unknown_threats, plan) = split_member(body, "unknown_threats")?;
     let mut mission = Mission {
         plan,
         unknown_threats,
     };
     state.admit(&mut mission.plan, mission.unknown_threats.len())?;
-    let report = state.pool.run(move || simulate(&mission)).await??;
-    state.check_route_length(report.flown_route.waypoints.len())?;
-    Ok(Json(report))
+    match Answer::from_accept(&headers) {
+        Answer::Report => {
+            let report = state.pool.run(move || simulate(&mission)).await??;
+            state.check_route_length(report.flown_route.waypoints.len())?;
+            Ok(Json(report).into_response())
+        }
+        Answer::Svg => {
+            let (report, figure) = state.pool.run(move || simulate_figure(&mission)).await??;
+            state.check_route_length(report.flown_route.waypoints.len())?;
+            Ok(typed(SVG, figure))
+        }
+        Answer::GeoJson => {
+            let (collection, waypoints) = state
+                .pool
+                .run(move || {
+                    let (local, geo) = mission.localised()?;
+                    let report = simulate(&local)?;
+                    let waypoints = report.flown_route.waypoints.len();
+                    Ok::<_, ApiError>((
+                        geojson_answer(geo.as_ref(), &local, &report, "flown_route")?,
+                        waypoints,
+                    ))
+                })
+                .await??;
+            state.check_route_length(waypoints)?;
+            Ok(collection)
+        }
+    }
 }
 
 /// Lists the live sessions.
@@ -338,13 +365,7 @@ pub async fn get_session(
     Extension(caller): Extension<Caller>,
     Path(uav_id): Path<String>,
 ) -> Result<Json<Session>, ApiError> {
-    let id = uav_id.clone();
-    state
-        .stored(move |s| s.get(&id))
-        .await?
-        .filter(|s| caller.may_see(s.owner.as_ref()))
-        .map(Json)
-        .ok_or_else(|| ApiError::session_not_found(&uav_id))
+    state.visible_session(caller, &uav_id).await.map(Json)
 }
 
 /// Deletes one aircraft's session.

@@ -6,6 +6,7 @@ pub mod auth;
 pub mod embedded;
 pub mod error;
 pub mod handlers;
+pub mod maps;
 pub mod redis_store;
 pub mod sessions;
 
@@ -227,6 +228,19 @@ impl AppState {
         Ok(())
     }
 
+    /// The session of `uav_id` if `caller` may see it; another token's is not found.
+    async fn visible_session(
+        &self,
+        caller: auth::Caller,
+        uav_id: &str,
+    ) -> Result<Session, ApiError> {
+        let id = uav_id.to_owned();
+        self.stored(move |s| s.get(&id))
+            .await?
+            .filter(|s| caller.may_see(s.owner.as_ref()))
+            .ok_or_else(|| ApiError::session_not_found(uav_id))
+    }
+
     fn trim_history(&self, session: &mut Session) {
         keep_last(&mut session.history, self.config.history_len);
     }
@@ -360,6 +374,9 @@ fn api_router() -> OpenApiRouter<AppState> {
         .routes(routes!(handlers::simulate_mission))
         .routes(routes!(handlers::list_sessions))
         .routes(routes!(handlers::get_session, handlers::delete_session))
+        .routes(routes!(maps::session_geojson))
+        .routes(routes!(maps::session_plan_file))
+        .routes(routes!(maps::session_svg))
         .routes(routes!(handlers::healthz))
         .routes(routes!(handlers::readyz))
         .routes(routes!(handlers::metrics_text))

@@ -1,0 +1,229 @@
+//! Map answers: a session's route as GeoJSON, as a QGroundControl plan and as an SVG map, and
+//! the media types `/v1/simulate` can answer in. The drawings and formats are the core's
+//! (`export`, `svg`); this module picks them by path or `Accept` and sets the media types.
+#![expect(
+    clippy::missing_errors_doc,
+    reason = "a handler's errors are its declared OpenAPI responses"
+)]
+
+use super::AppState;
+use super::auth::Caller;
+use super::error::{ApiError, Problem};
+use super::sessions::{HistoryEntry, Session};
+use crate::export::{feature_collection, qgc_plan};
+use crate::frame::{GeoFrame, Positions};
+use crate::hybrid::Detour;
+use crate::mission::{Mission, MissionEvent, MissionReport};
+use crate::route::measure;
+use crate::svg::render;
+use crate::world::World;
+use axum::Extension;
+use axum::extract::{Path, Query, State};
+use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
+use axum::response::{IntoResponse, Response};
+use serde::Deserialize;
+use utoipa::IntoParams;
+
+/// GeoJSON's media type (RFC 7946).
+pub const GEO_JSON: &str = "application/geo+json";
+/// SVG's media type.
+pub const SVG: &str = "image/svg+xml";
+
+/// How `/v1/simulate` answers, from the request's `Accept`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Answer {
+    /// The mission report, `application/json`.
+    Report,
+    /// The mission map, `application/geo+json`.
+    GeoJson,
+    /// The mission figure, `image/svg+xml`.
+    Svg,
+}
+
+impl Answer {
+    /// The first media type in `Accept` that the service offers; the report when none is
+    /// named (or `*/*`).
+    #[must_use]
+    pub fn from_accept(headers: &HeaderMap) -> Self {
+        let accept = headers
+            .get_all(header::ACCEPT)
+            .iter()
+            .filter_map(|v| v.to_str().ok())
+            .flat_map(|v| v.split(','))
+            .map(|item| {
+                item.split(';')
+                    .next()
+                    .unwrap_or_default()
+                    .trim()
+                    .to_ascii_lowercase()
+            });
+        for media in accept {
+            match media.as_str() {
+                GEO_JSON => return Answer::GeoJson,
+                SVG => return Answer::Svg,
+                "application/json" | "*/*" | "application/*" => return Answer::Report,
+                _ => {}
+            }
+        }
+        Answer::Report
+    }
+}
+
+/// A body with its media type.
+pub fn typed(media_type: &'static str, body: impl Into<axum::body::Body>) -> Response {
+    let mut response = body.into().into_response();
+    response
+        .headers_mut()
+        .insert(header::CONTENT_TYPE, HeaderValue::from_static(media_type));
+    response
+}
+
+/// 422 `no_geographic_frame`: the export needs longitudes and latitudes.
+fn no_geographic_frame(what: &str) -> ApiError {
+    ApiError::new(
+        StatusCode::UNPROCESSABLE_ENTITY,
+        "no_geographic_frame",
+        format!("{what} needs a geographic mission: plan it with `\"frame\": \"wgs84\"`"),
+    )
+}
+
+/// GeoJSON of a mission and its report on the local plane of `geo`.
+pub fn geojson_answer(
+    geo: Option<&GeoFrame>,
+    mission: &Mission,
+    report: &MissionReport,
+    flown_name: &str,
+) -> Result<Response, ApiError> {
+    let geo = geo.ok_or_else(|| no_geographic_frame("GeoJSON"))?;
+    let collection = feature_collection(geo, mission, report, flown_name);
+    let body = serde_json::to_vec(&collection).map_err(|e| {
+        ApiError::new(
+            StatusCode::INTERNAL_SERVER_ERROR,
+            "internal",
+            format!("GeoJSON could not be written: {e}"),
+        )
+    })?;
+    Ok(typed(GEO_JSON, body))
+}
+
+/// A session drawn as a mission on the local plane: its current route as the flown one and
+/// its detours as events.
+fn session_map(session: &Session) -> Result<(Mission, MissionReport, Option<GeoFrame>), ApiError> {
+    let (local, geo) = session.request.localised()?;
+    let mut route = session.route.clone();
+    let mut detours: Vec<Detour> = session
+        .history
+        .iter()
+        .filter_map(|entry| match entry {
+            HistoryEntry::Detoured { detour, .. } => Some(detour.clone()),
+            _ => None,
+        })
+        .collect();
+    if let Some(geo) = &geo {
+        let project = |p| geo.project(p);
+        route.map_positions(&project);
+        detours.map_positions(&project);
+    }
+    let world = World::new(local.bounds, local.vehicle, local.threats.clone())?;
+    let metrics = measure(&world, &route, None, 0, 0.0);
+    let report = MissionReport {
+        outcome: format!("route version {}", session.route_version),
+        algorithm: local.algorithm,
+        static_route: None,
+        flown_route: route,
+        detours: detours.len(),
+        events: detours.into_iter().map(MissionEvent::Detour).collect(),
+        metrics,
+    };
+    let mission = Mission {
+        plan: local.into_owned(),
+        unknown_threats: Vec::new(),
+    };
+    Ok((mission, report, geo))
+}
+
+/// A session's mission as RFC 7946 GeoJSON.
+#[utoipa::path(get, path = "/v1/sessions/{uav_id}/route.geojson", security((), ("bearer" = [])), tag = "sessions",
+    params(("uav_id" = String, Path, description = "The aircraft")),
+    responses(
+        (status = 200, description = "A FeatureCollection: planning area, lethal and exposure circles, the current route, start, goal, detours with entry and exit points; each feature's `kind` property names it", body = serde_json::Value, content_type = "application/geo+json"),
+        (status = 401, description = "A tokens file is configured and no valid token was sent (`unauthorized`)", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "No such session, or another token's (`session_not_found`)", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "The session's mission is in the local frame (`no_geographic_frame`)", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn session_geojson(
+    State(state): State<AppState>,
+    Extension(caller): Extension<Caller>,
+    Path(uav_id): Path<String>,
+) -> Result<Response, ApiError> {
+    let session = state.visible_session(caller, &uav_id).await?;
+    let (mission, report, geo) = session_map(&session)?;
+    geojson_answer(geo.as_ref(), &mission, &report, "route")
+}
+
+/// Options of the QGroundControl export.
+#[derive(Debug, Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
+pub struct PlanFileOptions {
+    /// Flight altitude above home, metres (default 100).
+    #[param(minimum = 0.0, maximum = 20000.0)]
+    pub altitude_m: Option<f64>,
+}
+
+/// A session's route as a QGroundControl `.plan` file.
+#[utoipa::path(get, path = "/v1/sessions/{uav_id}/mission.plan", security((), ("bearer" = [])), tag = "sessions",
+    params(("uav_id" = String, Path, description = "The aircraft"), PlanFileOptions),
+    responses(
+        (status = 200, description = "A QGroundControl plan: `MAV_CMD_NAV_WAYPOINT` items at the altitude, the planned home position, lethal circles as exclusion geofences", body = serde_json::Value, content_type = "application/json"),
+        (status = 400, description = "The query string is malformed (`invalid_query`)", body = Problem, content_type = "application/problem+json"),
+        (status = 401, description = "A tokens file is configured and no valid token was sent (`unauthorized`)", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "No such session, or another token's (`session_not_found`)", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "The session's mission is in the local frame (`no_geographic_frame`), or the altitude is refused (`invalid_input`)", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn session_plan_file(
+    State(state): State<AppState>,
+    Extension(caller): Extension<Caller>,
+    Path(uav_id): Path<String>,
+    query: Result<Query<PlanFileOptions>, axum::extract::rejection::QueryRejection>,
+) -> Result<Response, ApiError> {
+    let Query(options) = query
+        .map_err(|e| ApiError::new(StatusCode::BAD_REQUEST, "invalid_query", e.body_text()))?;
+    let altitude_m = options.altitude_m.unwrap_or(100.0);
+    if !altitude_m.is_finite() || !(0.0..=20_000.0).contains(&altitude_m) {
+        return Err(ApiError::invalid(
+            "altitude_m",
+            "must be between 0 and 20000 metres",
+        ));
+    }
+    let session = state.visible_session(caller, &uav_id).await?;
+    if session.request.frame != crate::frame::Frame::Wgs84 {
+        return Err(no_geographic_frame("a QGroundControl plan"));
+    }
+    let plan = qgc_plan(&session.request, &session.route, altitude_m);
+    let mut response = typed("application/json", plan.to_string());
+    let disposition = format!("attachment; filename=\"{uav_id}.plan\"");
+    if let Ok(value) = HeaderValue::from_str(&disposition) {
+        response
+            .headers_mut()
+            .insert(header::CONTENT_DISPOSITION, value);
+    }
+    Ok(response)
+}
+
+/// A session's map as SVG, drawn as the CLI draws missions.
+#[utoipa::path(get, path = "/v1/sessions/{uav_id}/map.svg", security((), ("bearer" = [])), tag = "sessions",
+    params(("uav_id" = String, Path, description = "The aircraft")),
+    responses(
+        (status = 200, description = "The map: bounds, threats, the current route, detours", body = String, content_type = "image/svg+xml"),
+        (status = 401, description = "A tokens file is configured and no valid token was sent (`unauthorized`)", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "No such session, or another token's (`session_not_found`)", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn session_svg(
+    State(state): State<AppState>,
+    Extension(caller): Extension<Caller>,
+    Path(uav_id): Path<String>,
+) -> Result<Response, ApiError> {
+    let session = state.visible_session(caller, &uav_id).await?;
+    let (mission, report, _) = session_map(&session)?;
+    Ok(typed(SVG, render(&mission, &report, None)))
+}

@@ -1,0 +1,325 @@
+//! Ground-station formats against a real server: a paper mission flown in WGS84 through
+//! `/v1/plan` and `/v1/replan`, then exported as GeoJSON (checked against RFC 7946's rules),
+//! as a QGroundControl plan (checked against the format's required fields) and as SVG;
+//! `/v1/simulate` answering in each media type; local missions refusing geographic exports.
+
+mod common;
+
+use common::{geographic_scenario, get, post, scenario};
+use reqwest::{Client, StatusCode};
+use serde_json::{Value, json};
+use std::sync::Arc;
+use std::time::Duration;
+use uav_planner::service::sessions::MemoryStore;
+use uav_planner::service::{self, AppState, ServiceConfig};
+
+async fn start() -> String {
+    let store = Arc::new(MemoryStore::new(100, Duration::from_hours(1)));
+    let app = service::app(AppState::new(store, ServiceConfig::default()));
+    let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+    let addr = listener.local_addr().unwrap();
+    tokio::spawn(async move { axum::serve(listener, app).await.unwrap() });
+    format!("http://{addr}")
+}
+
+/// GETs `path`; the status, the media type and the body text.
+async fn fetch(base: &str, path: &str) -> (StatusCode, String, String) {
+    let response = Client::new()
+        .get(format!("{base}{path}"))
+        .send()
+        .await
+        .unwrap();
+    let media = response.headers()["content-type"]
+        .to_str()
+        .unwrap()
+        .to_owned();
+    (response.status(), media, response.text().await.unwrap())
+}
+
+async fn simulate_as(base: &str, mission: &Value, accept: &str) -> (StatusCode, String, String) {
+    let response = Client::new()
+        .post(format!("{base}/v1/simulate"))
+        .header("accept", accept)
+        .json(mission)
+        .send()
+        .await
+        .unwrap();
+    let media = response.headers()["content-type"]
+        .to_str()
+        .unwrap()
+        .to_owned();
+    (response.status(), media, response.text().await.unwrap())
+}
+
+fn position(v: &Value) -> [f64; 2] {
+    let p = v.as_array().expect("a position is an array");
+    assert!(p.len() >= 2, "a position has at least two numbers");
+    let (lon, lat) = (p[0].as_f64().unwrap(), p[1].as_f64().unwrap());
+    assert!((-180.0..=180.0).contains(&lon) && (-90.0..=90.0).contains(&lat));
+    [lon, lat]
+}
+
+/// Twice the signed area of a ring, positive when counter-clockwise.
+fn signed_area(ring: &[[f64; 2]]) -> f64 {
+    ring.windows(2)
+        .map(|w| w[0][0] * w[1][1] - w[1][0] * w[0][1])
+        .sum()
+}
+
+/// Checks RFC 7946's rules on a FeatureCollection: types, `[lon, lat]` positions near
+/// `near`, closed linear rings of four or more positions, exteriors counter-clockwise and
+/// holes clockwise (§3.1.6), and a properties member on every feature; returns the features.
+fn check_rfc7946(collection: &Value, near: [f64; 2]) -> Vec<Value> {
+    assert_eq!(collection["type"], "FeatureCollection");
+    let features = collection["features"].as_array().unwrap().clone();
+    for f in &features {
+        assert_eq!(f["type"], "Feature");
+        assert!(f["properties"].is_object(), "{f}");
+        let geometry = &f["geometry"];
+        let coordinates = &geometry["coordinates"];
+        let close_to_mission = |p: [f64; 2]| {
+            assert!(
+                (p[0] - near[0]).abs() < 3.0 && (p[1] - near[1]).abs() < 3.0,
+                "{p:?} is not [lon, lat] near {near:?}"
+            );
+        };
+        match geometry["type"].as_str().unwrap() {
+            "Point" => close_to_mission(position(coordinates)),
+            "LineString" => {
+                let line: Vec<_> = coordinates
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .map(position)
+                    .collect();
+                assert!(line.len() >= 2);
+                line.into_iter().for_each(close_to_mission);
+            }
+            "Polygon" => {
+                for (k, ring) in coordinates.as_array().unwrap().iter().enumerate() {
+                    let ring: Vec<_> = ring.as_array().unwrap().iter().map(position).collect();
+                    assert!(ring.len() >= 4, "a linear ring has four or more positions");
+                    assert_eq!(ring.first(), ring.last(), "a linear ring is closed");
+                    let area = signed_area(&ring);
+                    if k == 0 {
+                        assert!(area > 0.0, "exterior rings are counter-clockwise");
+                    } else {
+                        assert!(area < 0.0, "holes are clockwise");
+                    }
+                    ring.into_iter().for_each(close_to_mission);
+                }
+            }
+            other => panic!("unexpected geometry {other}"),
+        }
+    }
+    features
+}
+
+fn of_kind<'a>(features: &'a [Value], kind: &str) -> Vec<&'a Value> {
+    features
+        .iter()
+        .filter(|f| f["properties"]["kind"] == kind)
+        .collect()
+}
+
+fn metres_apart(a: [f64; 2], b: [f64; 2]) -> f64 {
+    use geographiclib_rs::{Geodesic, InverseGeodesic};
+    Geodesic::wgs84().inverse(a[1], a[0], b[1], b[0])
+}
+
+/// Checks a QGroundControl plan's required fields: the file, the mission with its planned
+/// home at `home` and `MAV_CMD_NAV_WAYPOINT` items at 120 m ending at `goal`, `fences`
+/// exclusion circles and the rally points.
+fn check_qgc_plan(qgc: &Value, home_at: [f64; 2], goal: [f64; 2], fences: usize) {
+    assert_eq!(qgc["fileType"], "Plan");
+    assert_eq!(qgc["version"], 1);
+    assert!(qgc["groundStation"].is_string());
+    let m = &qgc["mission"];
+    assert_eq!(m["version"], 2);
+    for field in [
+        "firmwareType",
+        "vehicleType",
+        "cruiseSpeed",
+        "hoverSpeed",
+        "globalPlanAltitudeMode",
+    ] {
+        assert!(m[field].is_number(), "mission.{field}");
+    }
+    let home = m["plannedHomePosition"].as_array().unwrap();
+    assert_eq!(home.len(), 3);
+    let home = [home[1].as_f64().unwrap(), home[0].as_f64().unwrap()];
+    assert!(
+        metres_apart(home, home_at) < 0.01,
+        "home is where the current route starts"
+    );
+    let items = m["items"].as_array().unwrap();
+    assert!(items.len() >= 2);
+    for (i, item) in items.iter().enumerate() {
+        assert_eq!(item["type"], "SimpleItem");
+        assert_eq!(item["command"], 16, "MAV_CMD_NAV_WAYPOINT");
+        assert_eq!(item["frame"], 3, "MAV_FRAME_GLOBAL_RELATIVE_ALT");
+        assert_eq!(item["autoContinue"], true);
+        assert_eq!(item["doJumpId"], i + 1);
+        let params = item["params"].as_array().unwrap();
+        assert_eq!(params.len(), 7);
+        assert_eq!(params[6], 120.0);
+        assert_eq!(item["Altitude"], 120.0);
+    }
+    let last = &items.last().unwrap()["params"];
+    let last = [last[5].as_f64().unwrap(), last[4].as_f64().unwrap()];
+    assert!(
+        metres_apart(last, goal) < 0.01,
+        "the last waypoint is the goal"
+    );
+    assert_eq!(qgc["geoFence"]["version"], 2);
+    assert_eq!(qgc["geoFence"]["circles"].as_array().unwrap().len(), fences);
+    assert_eq!(qgc["rallyPoints"]["version"], 2);
+}
+
+const CENTRE: [f64; 2] = [-122.3, 37.6];
+
+#[tokio::test]
+async fn a_wgs84_mission_flown_by_a_station_exports_as_geojson_qgc_and_svg() {
+    let base = start().await;
+    let mission = geographic_scenario(1, CENTRE, 1.0);
+    // Where the aircraft senses its first unknown threat, from the simulated mission.
+    let (status, report) = post(&base, "/v1/simulate", &mission).await;
+    assert_eq!(status, StatusCode::OK, "{report}");
+    assert_eq!(report["outcome"], "reaches_goal");
+    let sensed = report["events"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|e| e["kind"] == "threat_sensed")
+        .unwrap()
+        .clone();
+    let mut plan = mission.clone();
+    plan["uav_id"] = json!("geo-1");
+    let (status, planned) = post(&base, "/v1/plan", &plan).await;
+    assert_eq!(status, StatusCode::OK, "{planned}");
+    let route = planned["route"]["waypoints"].as_array().unwrap();
+    assert!(metres_apart(position(&route[0]), position(&mission["start"])) < 0.01);
+    let goal = position(&mission["goal"]);
+    assert!(metres_apart(position(route.last().unwrap()), goal) < 0.01);
+    let threat = mission["unknown_threats"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|t| t["id"] == sensed["threat_id"])
+        .unwrap()
+        .clone();
+    let replan = json!({
+        "uav_id": "geo-1",
+        "route_version": 1,
+        "pose": {"position": sensed["at"]},
+        "detected_threats": [threat],
+    });
+    let (status, replanned) = post(&base, "/v1/replan", &replan).await;
+    assert_eq!(status, StatusCode::OK, "{replanned}");
+    assert!(!replanned["detour"].is_null(), "{replanned}");
+    let entry = position(&replanned["detour"]["entry"]);
+    assert!(metres_apart(entry, position(&sensed["at"])) < 0.01);
+    // The same report again is not new: the stored threat compares equal.
+    let again = json!({"uav_id": "geo-1", "pose": {"position": sensed["at"]}, "detected_threats": [replan["detected_threats"][0]]});
+    let (status, unchanged) = post(&base, "/v1/replan", &again).await;
+    assert_eq!(status, StatusCode::OK, "{unchanged}");
+    assert!(unchanged["detour"].is_null());
+    let (_, session) = get(&base, "/v1/sessions/geo-1").await;
+    assert_eq!(session["request"]["frame"], "wgs84");
+    assert_eq!(session["route_version"], 2);
+
+    let (status, media, text) = fetch(&base, "/v1/sessions/geo-1/route.geojson").await;
+    assert_eq!(status, StatusCode::OK, "{text}");
+    assert_eq!(media, "application/geo+json");
+    let features = check_rfc7946(&serde_json::from_str(&text).unwrap(), CENTRE);
+    assert_eq!(of_kind(&features, "planning_area").len(), 1);
+    assert_eq!(
+        of_kind(&features, "lethal").len(),
+        3,
+        "two known threats and the sensed one"
+    );
+    assert_eq!(of_kind(&features, "exposure").len(), 3);
+    assert_eq!(of_kind(&features, "route").len(), 1);
+    for kind in ["start", "goal", "detour", "detour_entry", "detour_exit"] {
+        assert_eq!(of_kind(&features, kind).len(), 1, "{kind}");
+    }
+    let lethal = of_kind(&features, "lethal");
+    assert!(
+        lethal
+            .iter()
+            .any(|f| f["properties"]["threat_id"] == sensed["threat_id"])
+    );
+
+    let (status, media, text) =
+        fetch(&base, "/v1/sessions/geo-1/mission.plan?altitude_m=120").await;
+    assert_eq!(status, StatusCode::OK, "{text}");
+    assert_eq!(media, "application/json");
+    check_qgc_plan(&serde_json::from_str(&text).unwrap(), entry, goal, 3);
+
+    let (status, media, text) = fetch(&base, "/v1/sessions/geo-1/map.svg").await;
+    assert_eq!(status, StatusCode::OK);
+    assert_eq!(media, "image/svg+xml");
+    assert!(text.starts_with("<svg") && text.contains("<polyline") && text.contains("A1"));
+
+    let (status, _, text) = fetch(&base, "/v1/sessions/geo-1/mission.plan?altitude_m=-5").await;
+    assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY);
+    let problem: Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(problem["field"], "altitude_m");
+}
+
+#[tokio::test]
+async fn simulate_answers_in_the_media_type_asked_for() {
+    let base = start().await;
+    let mission = geographic_scenario(1, CENTRE, 1.0);
+    let (status, media, text) = simulate_as(&base, &mission, "application/geo+json").await;
+    assert_eq!(status, StatusCode::OK, "{text}");
+    assert_eq!(media, "application/geo+json");
+    let features = check_rfc7946(&serde_json::from_str(&text).unwrap(), CENTRE);
+    assert_eq!(
+        of_kind(&features, "detour_entry").len(),
+        2,
+        "mission 1 makes two detours"
+    );
+    assert_eq!(of_kind(&features, "detour_exit").len(), 2);
+    assert_eq!(
+        of_kind(&features, "lethal").len(),
+        4,
+        "known and unknown threats"
+    );
+    let names: Vec<_> = of_kind(&features, "route")
+        .iter()
+        .map(|f| f["properties"]["name"].clone())
+        .collect();
+    assert_eq!(names, [json!("static_route"), json!("flown_route")]);
+
+    let (status, media, text) = simulate_as(&base, &scenario(1), "image/svg+xml").await;
+    assert_eq!(status, StatusCode::OK);
+    assert_eq!(media, "image/svg+xml");
+    assert!(text.contains("B2") && text.contains("pure APF"));
+    let (status, media, _) = simulate_as(&base, &scenario(1), "text/html, */*;q=0.8").await;
+    assert_eq!(status, StatusCode::OK);
+    assert_eq!(media, "application/json");
+}
+
+#[tokio::test]
+async fn local_missions_refuse_geographic_exports() {
+    let base = start().await;
+    let (status, _, text) = simulate_as(&base, &scenario(1), "application/geo+json").await;
+    assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY);
+    assert!(text.contains("no_geographic_frame"));
+    let mut plan = scenario(2);
+    plan["uav_id"] = json!("flat-2");
+    let (status, _) = post(&base, "/v1/plan", &plan).await;
+    assert_eq!(status, StatusCode::OK);
+    for path in ["route.geojson", "mission.plan"] {
+        let (status, media, text) = fetch(&base, &format!("/v1/sessions/flat-2/{path}")).await;
+        assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY, "{path}");
+        assert_eq!(media, "application/problem+json");
+        let problem: Value = serde_json::from_str(&text).unwrap();
+        assert_eq!(problem["code"], "no_geographic_frame");
+    }
+    let (status, media, _) = fetch(&base, "/v1/sessions/flat-2/map.svg").await;
+    assert_eq!((status, media.as_str()), (StatusCode::OK, "image/svg+xml"));
+    let (status, _, _) = fetch(&base, "/v1/sessions/nobody/route.geojson").await;
+    assert_eq!(status, StatusCode::NOT_FOUND);
+}
