@@ -5,6 +5,7 @@ COPY Cargo.toml Cargo.lock ./
 COPY src ./src
 COPY benches ./benches
 COPY examples ./examples
+COPY assets ./assets
 RUN cargo build --release --locked --bin uav-planner
 
 # Run: a slim image, a non-root user, the binary and nothing else.

@@ -9,6 +9,7 @@ pub mod handlers;
 pub mod maps;
 pub mod redis_store;
 pub mod sessions;
+pub mod viewer;
 
 use crate::planner::PlanRequest;
 use crate::route::{Route, RouteMetrics};
@@ -398,6 +399,7 @@ pub fn app(state: AppState) -> Router {
     let spec = Arc::new(serde_json::to_value(&api).unwrap_or_default());
     router
         .merge(SwaggerUi::new("/docs").config(utoipa_swagger_ui::Config::from("/openapi.json")))
+        .merge(viewer::routes())
         .layer(axum::Extension(spec))
         .fallback(not_found)
         .method_not_allowed_fallback(method_not_allowed)

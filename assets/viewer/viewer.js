@@ -1,0 +1,252 @@
+// The uav-planner viewer: draws missions, plans, simulations and live sessions from the
+// service's own JSON API. No framework and no network beyond this origin, so it works offline.
+"use strict";
+
+const SVG_NS = "http://www.w3.org/2000/svg";
+const SIZE = 800;
+const MARGIN = 20;
+const $ = (id) => document.getElementById(id);
+
+let view = null; // what is drawn: see `missionView`
+let projection = null;
+let following = null;
+let clicks = 0;
+
+function setStatus(text, error = false) {
+  $("status").textContent = text;
+  $("status").className = error ? "error" : "";
+}
+
+async function call(method, path, body) {
+  const headers = { accept: "application/json" };
+  if (body !== undefined) headers["content-type"] = "application/json";
+  const token = $("token").value.trim();
+  if (token) headers.authorization = `Bearer ${token}`;
+  const response = await fetch(path, {
+    method,
+    headers,
+    body: body === undefined ? undefined : JSON.stringify(body),
+  });
+  const answer = response.status === 204 ? null : await response.json();
+  if (!response.ok) {
+    const field = answer && answer.field ? ` (${answer.field})` : "";
+    throw new Error(`${response.status} ${answer ? answer.code : ""}: ${answer ? answer.detail : ""}${field}`);
+  }
+  return answer;
+}
+
+function readMission() {
+  try {
+    return JSON.parse($("mission").value);
+  } catch (e) {
+    throw new Error(`the mission is not valid JSON: ${e.message}`);
+  }
+}
+
+// Positions to metres on a plane: local missions as they are, wgs84 ones with an
+// equirectangular approximation at the map's centre (for drawing only).
+function makeProjection(mission) {
+  const b = mission.bounds;
+  if (mission.frame !== "wgs84") {
+    return { toPlane: (p) => p, toPosition: (q) => q, bounds: b };
+  }
+  const lat0 = (b.min[1] + b.max[1]) / 2;
+  const kx = 111320 * Math.cos((lat0 * Math.PI) / 180);
+  const ky = 110540;
+  const toPlane = (p) => [(p[0] - b.min[0]) * kx, (p[1] - b.min[1]) * ky];
+  const toPosition = (q) => [b.min[0] + q[0] / kx, b.min[1] + q[1] / ky];
+  return { toPlane, toPosition, bounds: { min: toPlane(b.min), max: toPlane(b.max) } };
+}
+
+function screen() {
+  const b = projection.bounds;
+  const scale = (SIZE - 2 * MARGIN) / Math.max(b.max[0] - b.min[0], b.max[1] - b.min[1]);
+  const x = (q) => MARGIN + (q[0] - b.min[0]) * scale;
+  const y = (q) => MARGIN + (b.max[1] - q[1]) * scale;
+  return { scale, x, y, at: (p) => { const q = projection.toPlane(p); return [x(q), y(q)]; } };
+}
+
+function element(name, attributes, parent) {
+  const e = document.createElementNS(SVG_NS, name);
+  for (const [k, v] of Object.entries(attributes)) e.setAttribute(k, v);
+  parent.appendChild(e);
+  return e;
+}
+
+function polyline(points, attributes, parent) {
+  const s = screen();
+  const coords = points.map((p) => s.at(p).map((c) => c.toFixed(1)).join(",")).join(" ");
+  return element("polyline", { points: coords, fill: "none", ...attributes }, parent);
+}
+
+function marker(p, radius, attributes, parent, label) {
+  const [cx, cy] = screen().at(p);
+  element("circle", { cx, cy, r: radius, ...attributes }, parent);
+  if (label) {
+    const t = element("text", { x: cx + 6, y: cy - 6, "font-size": 13, "font-weight": "bold" }, parent);
+    t.textContent = label;
+  }
+}
+
+function drawThreat(t, radar, known, parent) {
+  const s = screen();
+  const [cx, cy] = s.at(t.center);
+  const dash = known ? {} : { "stroke-dasharray": "6 4" };
+  const opacity = known ? 0.35 : 0.18;
+  element("circle", { cx, cy, r: (radar + t.r_max_m) * s.scale, fill: "#ffb74d", "fill-opacity": opacity, stroke: "#ef6c00", "data-kind": "exposure", ...dash }, parent);
+  element("circle", { cx, cy, r: (radar + t.r_min_m) * s.scale, fill: "#e53935", "fill-opacity": opacity, stroke: "#b71c1c", "data-kind": "lethal", "data-threat": t.id, ...dash }, parent);
+  const label = element("text", { x: cx + 4, y: cy - 4, "font-size": 11, fill: "#4e342e" }, parent);
+  label.textContent = t.id;
+}
+
+function draw() {
+  const map = $("map");
+  map.replaceChildren();
+  if (!view) return;
+  projection = makeProjection(view.mission);
+  const s = screen();
+  const b = projection.bounds;
+  element("rect", { x: s.x(b.min), y: s.y(b.max), width: s.x(b.max) - s.x(b.min), height: s.y(b.min) - s.y(b.max), fill: "#fff", stroke: "#333", "data-kind": "bounds" }, map);
+  const radar = view.mission.vehicle.radar_range_m;
+  for (const t of view.mission.threats || []) drawThreat(t, radar, true, map);
+  for (const t of view.unknown || []) drawThreat(t, radar, false, map);
+  if (view.staticRoute) polyline(view.staticRoute, { stroke: "#1565c0", "stroke-width": 2, "stroke-dasharray": "8 5", "data-kind": "static-route" }, map);
+  if (view.flownRoute) polyline(view.flownRoute, { stroke: "#2e7d32", "stroke-width": 2.5, "data-kind": "flown-route" }, map);
+  view.detours.forEach((d, i) => {
+    polyline(d.waypoints, { stroke: "#f57c00", "stroke-width": 2, "data-kind": "detour" }, map);
+    marker(d.entry, 4, { fill: "#2e7d32", "data-kind": "detour-entry" }, map, `A${i + 1}`);
+    marker(d.exit, 4, { fill: "#fff", stroke: "#2e7d32", "stroke-width": 2, "data-kind": "detour-exit" }, map, `B${i + 1}`);
+  });
+  marker(view.mission.start, 6, { fill: "#000", "data-kind": "start" }, map, "start");
+  marker(view.mission.goal, 6, { fill: "#fdd835", stroke: "#000", "data-kind": "goal" }, map, "goal");
+}
+
+function showMetrics(rows) {
+  const body = $("metrics").querySelector("tbody");
+  body.replaceChildren();
+  for (const [name, value] of Object.entries(rows)) {
+    if (value === null || value === undefined) continue;
+    const tr = document.createElement("tr");
+    const shown = typeof value === "number" ? (Number.isInteger(value) ? value : value.toFixed(1)) : value;
+    tr.innerHTML = `<td></td><td></td>`;
+    tr.children[0].textContent = name;
+    tr.children[1].textContent = shown;
+    body.appendChild(tr);
+  }
+}
+
+function detoursOf(events) {
+  return events.filter((e) => e.kind === "detour");
+}
+
+async function loadSample(n) {
+  const response = await fetch(`/viewer/samples/paper-${n}.json`);
+  const mission = await response.json();
+  $("mission").value = JSON.stringify(mission, null, 2);
+  view = { mission, unknown: mission.unknown_threats || [], staticRoute: null, flownRoute: null, detours: [] };
+  draw();
+  setStatus(`paper mission ${n} loaded`);
+}
+
+async function simulate() {
+  const mission = readMission();
+  setStatus("simulating…");
+  const report = await call("POST", "/v1/simulate", mission);
+  view = {
+    mission,
+    unknown: mission.unknown_threats || [],
+    staticRoute: report.static_route ? report.static_route.waypoints : null,
+    flownRoute: report.flown_route.waypoints,
+    detours: detoursOf(report.events),
+  };
+  draw();
+  showMetrics({ outcome: report.outcome, detours: report.detours, ...report.metrics });
+  setStatus(`simulated: ${report.outcome}, ${report.detours} detour(s)`);
+}
+
+async function plan() {
+  const mission = readMission();
+  const uavId = $("uav-id").value.trim();
+  const body = { ...mission };
+  delete body.unknown_threats;
+  if (uavId) body.uav_id = uavId;
+  setStatus("planning…");
+  const planned = await call("POST", "/v1/plan", body);
+  view = { mission, unknown: mission.unknown_threats || [], staticRoute: planned.route.waypoints, flownRoute: null, detours: [] };
+  draw();
+  showMetrics({ algorithm: planned.algorithm, route_version: planned.route_version, ...planned.metrics });
+  setStatus(`planned${uavId ? ` for ${uavId}, version ${planned.route_version}` : ""}`);
+  await listSessions();
+  if (uavId) follow(uavId);
+}
+
+function sessionView(session) {
+  const detours = session.history.filter((h) => h.kind === "detoured").map((h) => h.detour);
+  return { mission: session.request, unknown: [], staticRoute: null, flownRoute: session.route.waypoints, detours };
+}
+
+async function showSession(uavId) {
+  const session = await call("GET", `/v1/sessions/${encodeURIComponent(uavId)}`);
+  view = sessionView(session);
+  draw();
+  $("following").textContent = `following ${uavId}: route version ${session.route_version}, ${session.history.length} change(s)`;
+  return session;
+}
+
+function follow(uavId) {
+  if (following) clearInterval(following.timer);
+  following = { uavId, timer: setInterval(() => showSession(uavId).catch((e) => setStatus(e.message, true)), 1000) };
+  return showSession(uavId);
+}
+
+async function listSessions() {
+  const sessions = await call("GET", "/v1/sessions");
+  const list = $("sessions");
+  list.replaceChildren();
+  for (const s of sessions) {
+    const li = document.createElement("li");
+    li.textContent = `${s.uav_id} (v${s.route_version})`;
+    li.dataset.uavId = s.uav_id;
+    li.addEventListener("click", () => follow(s.uav_id).catch((e) => setStatus(e.message, true)));
+    list.appendChild(li);
+  }
+}
+
+// A click adds a threat there and replans the followed aircraft from its current position.
+async function addThreat(event) {
+  if (!view || !projection) return;
+  const uavId = following ? following.uavId : $("uav-id").value.trim();
+  const rect = $("map").getBoundingClientRect();
+  const sx = ((event.clientX - rect.left) / rect.width) * SIZE;
+  const sy = ((event.clientY - rect.top) / rect.height) * SIZE;
+  const s = screen();
+  const b = projection.bounds;
+  const plane = [b.min[0] + (sx - MARGIN) / s.scale, b.max[1] - (sy - MARGIN) / s.scale];
+  const center = projection.toPosition(plane);
+  const session = await call("GET", `/v1/sessions/${encodeURIComponent(uavId)}`);
+  clicks += 1;
+  const threat = { id: `clicked-${clicks}`, center, r_min_m: Number($("r-min").value), r_max_m: Number($("r-max").value) };
+  setStatus("replanning…");
+  const replanned = await call("POST", "/v1/replan", {
+    uav_id: uavId,
+    route_version: session.route_version,
+    pose: { position: session.route.waypoints[0] },
+    detected_threats: [threat],
+  });
+  showMetrics({ route_version: replanned.route_version, detour: replanned.detour ? replanned.detour.method : "none", ...replanned.metrics });
+  await follow(uavId);
+  setStatus(replanned.detour ? `detour by ${replanned.detour.method}, version ${replanned.route_version}` : "the new threat does not touch the route");
+}
+
+function guarded(action) {
+  return (...args) => action(...args).catch((e) => setStatus(e.message, true));
+}
+
+$("sample").addEventListener("change", guarded(async (e) => { if (e.target.value) await loadSample(e.target.value); }));
+$("simulate").addEventListener("click", guarded(simulate));
+$("plan").addEventListener("click", guarded(plan));
+$("refresh").addEventListener("click", guarded(listSessions));
+$("map").addEventListener("click", guarded(addThreat));
+$("token").value = localStorage.getItem("uav-planner-token") || "";
+$("token").addEventListener("change", () => localStorage.setItem("uav-planner-token", $("token").value));
+guarded(listSessions)();

@@ -1,0 +1,80 @@
+// The viewer end to end in headless Chromium: loads the page from a running server, runs paper
+// mission 1 and checks the drawn route and detour markers, then plans it as an aircraft,
+// clicks a threat onto the route and checks the replanned detour. Nothing may come from
+// another origin. Usage: node viewer.mjs BASE_URL [SCREENSHOT.png]
+import assert from "node:assert/strict";
+import { chromium } from "playwright-core";
+
+const [base, screenshot] = process.argv.slice(2);
+assert.ok(base, "usage: node viewer.mjs BASE_URL [SCREENSHOT.png]");
+
+const browser = await chromium.launch({
+  executablePath: process.env.CHROMIUM ?? "/usr/bin/chromium",
+  args: [
+    "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+    "--disable-background-networking", "--disable-component-update", "--disable-sync",
+  ],
+});
+
+/** The `[x, y]` viewBox coordinates of a polyline's points. */
+async function polylinePoints(page, selector) {
+  const text = await page.getAttribute(selector, "points");
+  return text.trim().split(" ").map((pair) => pair.split(",").map(Number));
+}
+
+async function centre(page, selector) {
+  const circle = page.locator(selector).first();
+  return [Number(await circle.getAttribute("cx")), Number(await circle.getAttribute("cy"))];
+}
+
+function near(a, b, what) {
+  assert.ok(Math.hypot(a[0] - b[0], a[1] - b[1]) < 1.5, `${what}: ${a} is not at ${b}`);
+}
+
+try {
+  const page = await browser.newPage({ viewport: { width: 1280, height: 1000 } });
+  const problems = [];
+  page.on("pageerror", (e) => problems.push(`page error: ${e.message}`));
+  page.on("console", (m) => m.type() === "error" && problems.push(`console: ${m.text()}`));
+  page.on("request", (r) => !r.url().startsWith(base) && problems.push(`foreign request: ${r.url()}`));
+
+  await page.goto(`${base}/`);
+  await page.selectOption("#sample", "1");
+  await page.waitForSelector('[data-kind="start"]');
+  assert.equal(await page.locator('[data-kind="lethal"]').count(), 4, "two known, two unknown threats");
+
+  await page.click("#simulate");
+  await page.waitForSelector('[data-kind="flown-route"]');
+  await page.waitForFunction(() => document.getElementById("status").textContent.startsWith("simulated"));
+  assert.match(await page.textContent("#status"), /reaches_goal, 2 detour/);
+  assert.equal(await page.locator('[data-kind="detour-entry"]').count(), 2, "A1 and A2 drawn");
+  assert.equal(await page.locator('[data-kind="detour-exit"]').count(), 2, "B1 and B2 drawn");
+  assert.equal(await page.locator('[data-kind="detour"]').count(), 2);
+  const flown = await polylinePoints(page, '[data-kind="flown-route"]');
+  assert.ok(flown.length > 20, `${flown.length} points`);
+  for (const [x, y] of flown) assert.ok(x >= 0 && x <= 800 && y >= 0 && y <= 800, "inside the map");
+  near(flown[0], await centre(page, '[data-kind="start"]'), "the flown route starts at the start");
+  near(flown.at(-1), await centre(page, '[data-kind="goal"]'), "the flown route ends at the goal");
+  assert.ok(await page.locator('[data-kind="static-route"]').count() === 1);
+  assert.match(await page.textContent("#metrics"), /length_m/);
+  if (screenshot) await page.screenshot({ path: screenshot, fullPage: true });
+
+  // As an aircraft: plan, then click a threat onto the route 40% along it.
+  await page.fill("#uav-id", "e2e-viewer");
+  await page.click("#plan");
+  await page.waitForFunction(() => document.getElementById("following").textContent.includes("e2e-viewer"));
+  assert.ok(await page.locator('#sessions li[data-uav-id="e2e-viewer"]').count() === 1, "listed");
+  const route = await polylinePoints(page, '[data-kind="flown-route"]');
+  const [x, y] = route[Math.floor(route.length * 0.4)];
+  const box = await page.locator("#map").boundingBox();
+  await page.mouse.click(box.x + (x / 800) * box.width, box.y + (y / 800) * box.height);
+  await page.waitForSelector('[data-kind="detour-entry"]');
+  assert.match(await page.textContent("#status"), /detour by/);
+  assert.match(await page.textContent("#following"), /route version 2/);
+  assert.ok(await page.locator('[data-threat="clicked-1"]').count() === 1, "the clicked threat is drawn");
+
+  assert.deepEqual(problems, []);
+  console.log("viewer e2e: paper mission 1 drawn with 2 detours; a clicked threat replanned");
+} finally {
+  await browser.close();
+}
