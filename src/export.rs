@@ -133,7 +133,7 @@ pub fn feature_collection(
                 Geometry::new_point(positions(geo, &[*at])[0]),
                 json!({"kind": "threat_sensed", "threat_id": threat_id}),
             )),
-            MissionEvent::Detour(d) => {
+            MissionEvent::Detour { detour: d } => {
                 detours += 1;
                 let about =
                     json!({"index": detours, "method": d.method, "threat_ids": d.threat_ids});

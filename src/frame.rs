@@ -304,7 +304,7 @@ impl Positions for MissionEvent {
     fn map_positions(&mut self, f: &impl Fn(Point) -> Point) {
         match self {
             MissionEvent::ThreatSensed { at, .. } => at.map_positions(f),
-            MissionEvent::Detour(detour) => detour.map_positions(f),
+            MissionEvent::Detour { detour } => detour.map_positions(f),
             MissionEvent::RouteKept { .. } => {}
         }
     }

@@ -40,7 +40,10 @@ pub enum MissionEvent {
         at: Point,
     },
     /// A detour was spliced in.
-    Detour(Detour),
+    Detour {
+        /// The detour.
+        detour: Detour,
+    },
     /// Sensed threats did not touch the rest of the route, which was kept.
     RouteKept {
         /// The threats.
@@ -274,7 +277,7 @@ impl Flyer {
                             // The detour starts mid-leg: the flown polyline bends there.
                             push_distinct(&mut flown, here);
                             detours += 1;
-                            self.events.push(MissionEvent::Detour(d));
+                            self.events.push(MissionEvent::Detour { detour: d });
                         } else {
                             self.events.push(MissionEvent::RouteKept {
                                 threat_ids: r.new_threat_ids,

@@ -190,7 +190,7 @@ pub fn render(mission: &Mission, report: &MissionReport, apf: Option<&MissionRep
     );
     let mut n = 0;
     for event in &report.events {
-        if let MissionEvent::Detour(detour) = event {
+        if let MissionEvent::Detour { detour } = event {
             n += 1;
             let (entry, exit) = (&detour.entry, &detour.exit);
             c.circle(entry, 4.0 / scale, r##"fill="#2e7d32""##);

@@ -323,3 +323,41 @@ async fn local_missions_refuse_geographic_exports() {
     let (status, _, _) = fetch(&base, "/v1/sessions/nobody/route.geojson").await;
     assert_eq!(status, StatusCode::NOT_FOUND);
 }
+
+#[tokio::test]
+async fn the_viewer_is_served_from_the_binary_with_its_samples() {
+    let base = start().await;
+    let response = Client::new().get(format!("{base}/")).send().await.unwrap();
+    assert_eq!(response.status(), StatusCode::OK);
+    let policy = response.headers()["content-security-policy"]
+        .to_str()
+        .unwrap()
+        .to_owned();
+    assert!(policy.contains("default-src 'self'"), "{policy}");
+    let page = response.text().await.unwrap();
+    assert!(page.contains(r#"<script src="/viewer/viewer.js">"#));
+    for other_origin in [r#"src="http"#, r#"href="http"#, "//cdn"] {
+        assert!(
+            !page.contains(other_origin),
+            "the page loads {other_origin}…"
+        );
+    }
+    for asset in ["/viewer/viewer.js", "/viewer/viewer.css"] {
+        let (status, _, text) = fetch(&base, asset).await;
+        assert_eq!(status, StatusCode::OK, "{asset}");
+        assert!(
+            !text.contains("https://"),
+            "{asset} loads nothing from elsewhere"
+        );
+    }
+    for n in 1..=4 {
+        let (status, media, text) = fetch(&base, &format!("/viewer/samples/paper-{n}.json")).await;
+        assert_eq!(
+            (status, media.as_str()),
+            (StatusCode::OK, "application/json")
+        );
+        assert_eq!(serde_json::from_str::<Value>(&text).unwrap(), scenario(n));
+    }
+    let (status, _, _) = fetch(&base, "/viewer/samples/paper-5.json").await;
+    assert_eq!(status, StatusCode::NOT_FOUND);
+}

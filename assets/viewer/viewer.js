@@ -136,7 +136,7 @@ function showMetrics(rows) {
 }
 
 function detoursOf(events) {
-  return events.filter((e) => e.kind === "detour");
+  return events.filter((e) => e.kind === "detour").map((e) => e.detour);
 }
 
 async function loadSample(n) {

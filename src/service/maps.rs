@@ -132,7 +132,10 @@ fn session_map(session: &Session) -> Result<(Mission, MissionReport, Option<GeoF
         static_route: None,
         flown_route: route,
         detours: detours.len(),
-        events: detours.into_iter().map(MissionEvent::Detour).collect(),
+        events: detours
+            .into_iter()
+            .map(|detour| MissionEvent::Detour { detour })
+            .collect(),
         metrics,
     };
     let mission = Mission {
