@@ -155,13 +155,20 @@ impl GeoFrame {
         d.x.atan2(d.y).to_degrees()
     }
 
-    /// A planner's answer on the plane, with its positions (also a failed APF run's
-    /// trajectory) as `[lon, lat]`.
+    /// A planner's answer on the plane in the request's frame: unchanged for a local request
+    /// (`geo` is `None`), else with its positions (also a failed APF run's trajectory) as
+    /// `[lon, lat]`.
     ///
     /// # Errors
     /// The planner's error, reframed.
-    pub fn answer<T: Positions>(&self, planned: Result<T, PlanError>) -> Result<T, PlanError> {
-        let to_geographic = |p| self.to_geographic(p);
+    pub fn answer<T: Positions>(
+        geo: Option<&GeoFrame>,
+        planned: Result<T, PlanError>,
+    ) -> Result<T, PlanError> {
+        let Some(geo) = geo else {
+            return planned;
+        };
+        let to_geographic = |p| geo.to_geographic(p);
         match planned {
             Ok(mut value) => {
                 value.map_positions(&to_geographic);

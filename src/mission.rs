@@ -107,11 +107,7 @@ impl Mission {
 /// be planned. Failures in flight are reported in [`MissionReport::outcome`] instead.
 pub fn simulate(mission: &Mission) -> Result<MissionReport, PlanError> {
     let (local, geo) = mission.localised()?;
-    let report = simulate_local(&local);
-    match geo {
-        Some(geo) => geo.answer(report),
-        None => report,
-    }
+    GeoFrame::answer(geo.as_ref(), simulate_local(&local))
 }
 
 fn simulate_local(mission: &Mission) -> Result<MissionReport, PlanError> {

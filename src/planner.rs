@@ -217,11 +217,7 @@ impl PlanRequest {
 /// `search_budget_exceeded`.
 pub fn plan(request: &PlanRequest) -> Result<Plan, PlanError> {
     let (local, geo) = request.localised()?;
-    let planned = plan_local(&local);
-    match geo {
-        Some(geo) => geo.answer(planned),
-        None => planned,
-    }
+    GeoFrame::answer(geo.as_ref(), plan_local(&local))
 }
 
 fn plan_local(request: &PlanRequest) -> Result<Plan, PlanError> {

@@ -3,6 +3,7 @@
 //! entry and exit points, start and goal, and the pure APF run with where it failed.
 
 use crate::error::PlanError;
+use crate::frame::GeoFrame;
 use crate::geometry::Point;
 use crate::mission::{Mission, MissionEvent, MissionReport, REACHES_GOAL, simulate};
 use crate::planner::Algorithm;
@@ -126,11 +127,7 @@ pub fn simulate_figure(mission: &Mission) -> Result<(MissionReport, String), Pla
     pure.plan.algorithm = Algorithm::Apf;
     let apf = simulate(&pure).ok();
     let figure = render(&local, &report, apf.as_ref());
-    let report = match geo {
-        Some(geo) => geo.answer(Ok(report))?,
-        None => report,
-    };
-    Ok((report, figure))
+    Ok((GeoFrame::answer(geo.as_ref(), Ok(report))?, figure))
 }
 
 /// Draws the hybrid's `report` for `mission` (both on the local plane), with the pure APF

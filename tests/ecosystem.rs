@@ -22,13 +22,9 @@ async fn start() -> String {
     format!("http://{addr}")
 }
 
-/// GETs `path`; the status, the media type and the body text.
-async fn fetch(base: &str, path: &str) -> (StatusCode, String, String) {
-    let response = Client::new()
-        .get(format!("{base}{path}"))
-        .send()
-        .await
-        .unwrap();
+/// Sends `request`; the status, the media type and the body text.
+async fn answer(request: reqwest::RequestBuilder) -> (StatusCode, String, String) {
+    let response = request.send().await.unwrap();
     let media = response.headers()["content-type"]
         .to_str()
         .unwrap()
@@ -36,19 +32,13 @@ async fn fetch(base: &str, path: &str) -> (StatusCode, String, String) {
     (response.status(), media, response.text().await.unwrap())
 }
 
+async fn fetch(base: &str, path: &str) -> (StatusCode, String, String) {
+    answer(Client::new().get(format!("{base}{path}"))).await
+}
+
 async fn simulate_as(base: &str, mission: &Value, accept: &str) -> (StatusCode, String, String) {
-    let response = Client::new()
-        .post(format!("{base}/v1/simulate"))
-        .header("accept", accept)
-        .json(mission)
-        .send()
-        .await
-        .unwrap();
-    let media = response.headers()["content-type"]
-        .to_str()
-        .unwrap()
-        .to_owned();
-    (response.status(), media, response.text().await.unwrap())
+    let request = Client::new().post(format!("{base}/v1/simulate"));
+    answer(request.header("accept", accept).json(mission)).await
 }
 
 fn position(v: &Value) -> [f64; 2] {

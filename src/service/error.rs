@@ -380,6 +380,25 @@ fn reject_body(rejection: &BytesRejection) -> ApiError {
     }
 }
 
+/// The rejections of an operation on one aircraft's session.
+#[derive(IntoResponses)]
+pub enum SessionRejections {
+    /// A tokens file is configured and the request has no valid bearer token.
+    #[response(
+        status = 401,
+        description = "A tokens file is configured and no valid token was sent (`unauthorized`)",
+        content_type = "application/problem+json"
+    )]
+    Unauthorized(Problem),
+    /// No session for the aircraft, or one another token owns.
+    #[response(
+        status = 404,
+        description = "No such session, or another token's (`session_not_found`)",
+        content_type = "application/problem+json"
+    )]
+    NotFound(Problem),
+}
+
 /// The rejections every JSON-body operation may answer with.
 #[derive(IntoResponses)]
 pub enum BodyRejections {

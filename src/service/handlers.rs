@@ -7,7 +7,7 @@
 
 use super::AppState;
 use super::auth::Caller;
-use super::error::{ApiError, ApiJson, BodyRejections, Problem, split_member};
+use super::error::{ApiError, ApiJson, BodyRejections, Problem, SessionRejections, split_member};
 use super::maps::{Answer, SVG, geojson_answer, typed};
 use super::sessions::{HistoryEntry, ReportedPose, Session, SessionSummary, StoreError, now_ms};
 use crate::geometry::Point;
@@ -357,8 +357,7 @@ pub async fn list_sessions(
     params(("uav_id" = String, Path, description = "The aircraft")),
     responses(
         (status = 200, description = "The session", body = Session),
-        (status = 401, description = "A tokens file is configured and no valid token was sent (`unauthorized`)", body = Problem, content_type = "application/problem+json"),
-        (status = 404, description = "No such session, or another token's (`session_not_found`)", body = Problem, content_type = "application/problem+json"),
+        SessionRejections,
     ))]
 pub async fn get_session(
     State(state): State<AppState>,
@@ -373,8 +372,7 @@ pub async fn get_session(
     params(("uav_id" = String, Path, description = "The aircraft")),
     responses(
         (status = 204, description = "Deleted"),
-        (status = 401, description = "A tokens file is configured and no valid token was sent (`unauthorized`)", body = Problem, content_type = "application/problem+json"),
-        (status = 404, description = "No such session, or another token's (`session_not_found`)", body = Problem, content_type = "application/problem+json"),
+        SessionRejections,
     ))]
 pub async fn delete_session(
     State(state): State<AppState>,

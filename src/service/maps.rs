@@ -8,7 +8,7 @@
 
 use super::AppState;
 use super::auth::Caller;
-use super::error::{ApiError, Problem};
+use super::error::{ApiError, Problem, SessionRejections};
 use super::sessions::{HistoryEntry, Session};
 use crate::export::{feature_collection, qgc_plan};
 use crate::frame::{GeoFrame, Positions};
@@ -150,8 +150,7 @@ fn session_map(session: &Session) -> Result<(Mission, MissionReport, Option<GeoF
     params(("uav_id" = String, Path, description = "The aircraft")),
     responses(
         (status = 200, description = "A FeatureCollection: planning area, lethal and exposure circles, the current route, start, goal, detours with entry and exit points; each feature's `kind` property names it", body = serde_json::Value, content_type = "application/geo+json"),
-        (status = 401, description = "A tokens file is configured and no valid token was sent (`unauthorized`)", body = Problem, content_type = "application/problem+json"),
-        (status = 404, description = "No such session, or another token's (`session_not_found`)", body = Problem, content_type = "application/problem+json"),
+        SessionRejections,
         (status = 422, description = "The session's mission is in the local frame (`no_geographic_frame`)", body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn session_geojson(
@@ -179,8 +178,7 @@ pub struct PlanFileOptions {
     responses(
         (status = 200, description = "A QGroundControl plan: `MAV_CMD_NAV_WAYPOINT` items at the altitude, the planned home position, lethal circles as exclusion geofences", body = serde_json::Value, content_type = "application/json"),
         (status = 400, description = "The query string is malformed (`invalid_query`)", body = Problem, content_type = "application/problem+json"),
-        (status = 401, description = "A tokens file is configured and no valid token was sent (`unauthorized`)", body = Problem, content_type = "application/problem+json"),
-        (status = 404, description = "No such session, or another token's (`session_not_found`)", body = Problem, content_type = "application/problem+json"),
+        SessionRejections,
         (status = 422, description = "The session's mission is in the local frame (`no_geographic_frame`), or the altitude is refused (`invalid_input`)", body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn session_plan_file(
@@ -218,8 +216,7 @@ pub async fn session_plan_file(
     params(("uav_id" = String, Path, description = "The aircraft")),
     responses(
         (status = 200, description = "The map: bounds, threats, the current route, detours", body = String, content_type = "image/svg+xml"),
-        (status = 401, description = "A tokens file is configured and no valid token was sent (`unauthorized`)", body = Problem, content_type = "application/problem+json"),
-        (status = 404, description = "No such session, or another token's (`session_not_found`)", body = Problem, content_type = "application/problem+json"),
+        SessionRejections,
     ))]
 pub async fn session_svg(
     State(state): State<AppState>,
