@@ -7,7 +7,7 @@ use criterion::{BenchmarkId, Criterion};
 use pathfinding::prelude::astar;
 use std::hint::black_box;
 use std::path::Path;
-use uav_planner::geometry::direction;
+use uav_planner::geometry::{direction, split_along};
 use uav_planner::grid_astar::NEIGHBOURS;
 use uav_planner::hybrid::{Pose, ReplanSettings, replan};
 use uav_planner::{PlanRequest, Point, Threat, World, plan};
@@ -137,27 +137,15 @@ fn bench(c: &mut Criterion) {
 }
 
 /// The point `distance` metres along `route`, and the direction of its leg there.
-fn along(route: &[Point], distance: f64) -> (Point, f64) {
-    let mut left = distance;
-    for w in route.windows(2) {
-        let leg = (w[1] - w[0]).norm();
-        if leg >= left {
-            return (w[0] + (w[1] - w[0]) * (left / leg), direction(&w[0], &w[1]));
-        }
-        left -= leg;
-    }
-    let n = route.len();
-    (route[n - 1], direction(&route[n - 2], &route[n - 1]))
-}
-
 /// A replan as in flight: the aircraft a third of the way along its static route senses a
 /// new threat centred on the route 8.5 km ahead.
 fn sensing_event(request: &PlanRequest) -> (World, Vec<Point>, Pose, Vec<Threat>) {
     let (world, _) = request.validate().unwrap();
     let route = plan(request).unwrap().route.waypoints;
     let total: f64 = route.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
-    let (position, heading) = along(&route, total / 3.0);
-    let (center, _) = along(&route, total / 3.0 + 8500.0);
+    let (position, onward) = split_along(&route, total / 3.0);
+    let heading = direction(&onward[0], &onward[1]);
+    let (center, _) = split_along(&route, total / 3.0 + 8500.0);
     let pose = Pose {
         position,
         heading: Some(heading),

@@ -124,6 +124,28 @@ pub fn polyline_length(points: &[Point]) -> f64 {
     points.windows(2).map(|w| (w[1] - w[0]).norm()).sum()
 }
 
+/// The point `distance` metres along `polyline`, and the polyline from there on (starting
+/// with that point); the last point when the polyline is shorter.
+///
+/// # Panics
+/// On an empty polyline.
+#[must_use]
+pub fn split_along(polyline: &[Point], distance: f64) -> (Point, Vec<Point>) {
+    let mut left = distance;
+    for (i, w) in polyline.windows(2).enumerate() {
+        let leg = (w[1] - w[0]).norm();
+        if leg > left {
+            let at = w[0] + (w[1] - w[0]) * (left / leg);
+            let mut onward = vec![at];
+            onward.extend(&polyline[i + 1..]);
+            return (at, onward);
+        }
+        left -= leg;
+    }
+    let last = *polyline.last().expect("a polyline has a point");
+    (last, vec![last])
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

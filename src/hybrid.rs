@@ -7,7 +7,9 @@ use crate::apf::{ApfParams, Field, Flight, FlightEnd};
 use crate::astar::turn_and_shoot;
 use crate::error::PlanError;
 use crate::frame::Positions;
-use crate::geometry::{Point, direction, heading_deg_to_angle, segment_point_distance};
+use crate::geometry::{
+    Point, direction, heading_deg_to_angle, segment_point_distance, split_along,
+};
 use crate::planner::{PlanRequest, Problem, SearchAlgorithm, plan_in};
 use crate::route::{Departure, Route, RouteMetrics, check_flyable, measure};
 use crate::search::SearchLimits;
@@ -368,24 +370,6 @@ fn detour_around(
     };
     let expanded = plan.metrics.expanded_nodes;
     Ok((route, made(plan.route.waypoints, method), expanded))
-}
-
-/// The point `distance` metres along `polyline`, and the polyline from there on (starting
-/// with that point); the last point when the polyline is shorter.
-fn split_along(polyline: &[Point], distance: f64) -> (Point, Vec<Point>) {
-    let mut left = distance;
-    for (i, w) in polyline.windows(2).enumerate() {
-        let leg = (w[1] - w[0]).norm();
-        if leg > left {
-            let at = w[0] + (w[1] - w[0]) * (left / leg);
-            let mut onward = vec![at];
-            onward.extend(&polyline[i + 1..]);
-            return (at, onward);
-        }
-        left -= leg;
-    }
-    let last = *polyline.last().expect("a tail holds at least B");
-    (last, vec![last])
 }
 
 /// The world with the detections merged in, and the detections that were new: a threat
