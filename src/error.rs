@@ -63,9 +63,9 @@ pub enum PlanError {
     OutOfBounds {
         /// `start` or `goal`.
         field: &'static str,
-        /// East coordinate, metres.
+        /// East coordinate, metres (the longitude for a `wgs84` request).
         x: f64,
-        /// North coordinate, metres.
+        /// North coordinate, metres (the latitude for a `wgs84` request).
         y: f64,
     },
     /// The start lies inside a threat's lethal circle.

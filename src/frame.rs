@@ -184,6 +184,14 @@ impl GeoFrame {
                     partial_route,
                 })
             }
+            Err(PlanError::OutOfBounds { field, x, y }) => {
+                let at = geo.to_geographic(Point::new(x, y));
+                Err(PlanError::OutOfBounds {
+                    field,
+                    x: at.x,
+                    y: at.y,
+                })
+            }
             Err(other) => Err(other),
         }
     }

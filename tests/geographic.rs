@@ -75,6 +75,22 @@ fn geographic_positions_out_of_range_name_their_field() {
     let refusal = plan(&request).unwrap_err();
     assert_eq!(refusal.code(), "invalid_input");
     assert!(refusal.to_string().contains("goal[1]"), "{refusal}");
+    // Outside the operating area: named in the request's own frame.
+    let mut mission = geographic_scenario(1, [10.0, 45.0], 1.0);
+    let east = mission["bounds"]["max"][0].as_f64().unwrap() + 0.01;
+    mission["goal"] = serde_json::json!([east, 45.0]);
+    let request: PlanRequest = serde_json::from_value(mission).unwrap();
+    let refusal = plan(&request).unwrap_err();
+    assert_eq!(refusal.code(), "out_of_bounds");
+    match refusal {
+        uav_planner::PlanError::OutOfBounds { x, y, .. } => {
+            assert!(
+                (x - east).abs() < 1e-9 && (y - 45.0).abs() < 1e-9,
+                "{x}, {y}"
+            );
+        }
+        other => panic!("{other}"),
+    }
     let mut local = scenario(1);
     local["origin"] = serde_json::json!([10.0, 45.0]);
     let request: PlanRequest = serde_json::from_value(local).unwrap();
