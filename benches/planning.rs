@@ -136,7 +136,6 @@ fn bench(c: &mut Criterion) {
     group.finish();
 }
 
-/// The point `distance` metres along `route`, and the direction of its leg there.
 /// A replan as in flight: the aircraft a third of the way along its static route senses a
 /// new threat centred on the route 8.5 km ahead.
 fn sensing_event(request: &PlanRequest) -> (World, Vec<Point>, Pose, Vec<Threat>) {
