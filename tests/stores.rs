@@ -83,11 +83,17 @@ fn concurrent_updates(store: &Arc<dyn SessionStore>) {
     assert_eq!(store.get("race").unwrap().unwrap().route_version, 2);
 }
 
-fn expiry_and_limit(store: &dyn SessionStore) {
+/// Idle sessions expire: for a store with a 60 ms idle expiry.
+fn expiry(store: &dyn SessionStore) {
     store.put(session("old", 1)).unwrap();
     std::thread::sleep(Duration::from_millis(120));
     assert_eq!(store.get("old").unwrap(), None, "idle sessions expire");
     assert!(store.list().unwrap().is_empty());
+}
+
+/// A full store refuses a new aircraft: for a store of two sessions that do not expire
+/// during the test (a short expiry would race a slow machine).
+fn limit(store: &dyn SessionStore) {
     store.put(session("one", 1)).unwrap();
     store.put(session("two", 1)).unwrap();
     assert_eq!(store.put(session("three", 1)), Err(StoreError::Full(2)));
@@ -105,7 +111,8 @@ fn the_memory_store_keeps_the_contract() {
     concurrent_updates(
         &(Arc::new(MemoryStore::new(100, Duration::from_hours(1))) as Arc<dyn SessionStore>),
     );
-    expiry_and_limit(&MemoryStore::new(2, Duration::from_millis(60)));
+    expiry(&MemoryStore::new(100, Duration::from_millis(60)));
+    limit(&MemoryStore::new(2, Duration::from_hours(1)));
 }
 
 #[test]
@@ -115,7 +122,8 @@ fn the_embedded_store_keeps_the_contract() {
     concurrent_updates(
         &(Arc::new(open("race", 100, Duration::from_hours(1))) as Arc<dyn SessionStore>),
     );
-    expiry_and_limit(&open("expiry", 2, Duration::from_millis(60)));
+    expiry(&open("expiry", 100, Duration::from_millis(60)));
+    limit(&open("limit", 2, Duration::from_hours(1)));
 }
 
 #[test]
@@ -156,7 +164,8 @@ fn the_redis_store_keeps_the_contract() {
     contract(&flushed(&url, 100, Duration::from_hours(1)));
     let store: Arc<dyn SessionStore> = Arc::new(flushed(&url, 100, Duration::from_hours(1)));
     concurrent_updates(&store);
-    expiry_and_limit(&flushed(&url, 2, Duration::from_millis(60)));
+    expiry(&flushed(&url, 100, Duration::from_millis(60)));
+    limit(&flushed(&url, 2, Duration::from_hours(1)));
 }
 
 #[test]
