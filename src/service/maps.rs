@@ -41,31 +41,34 @@ pub enum Answer {
 }
 
 impl Answer {
-    /// The first media type in `Accept` that the service offers; the report when none is
-    /// named (or `*/*`).
+    /// The offered media type `Accept` weighs highest (RFC 9110 `q`, earlier first on a tie;
+    /// `q=0` refuses); the report when nothing offered is named, `*/*` included.
     #[must_use]
     pub fn from_accept(headers: &HeaderMap) -> Self {
-        let accept = headers
+        let mut best: Option<(f64, Answer)> = None;
+        let items = headers
             .get_all(header::ACCEPT)
             .iter()
             .filter_map(|v| v.to_str().ok())
-            .flat_map(|v| v.split(','))
-            .map(|item| {
-                item.split(';')
-                    .next()
-                    .unwrap_or_default()
-                    .trim()
-                    .to_ascii_lowercase()
-            });
-        for media in accept {
-            match media.as_str() {
-                GEO_JSON => return Answer::GeoJson,
-                SVG => return Answer::Svg,
-                "application/json" | "*/*" | "application/*" => return Answer::Report,
-                _ => {}
+            .flat_map(|v| v.split(','));
+        for item in items {
+            let mut parts = item.split(';');
+            let media = parts.next().unwrap_or_default().trim().to_ascii_lowercase();
+            let q = parts
+                .filter_map(|p| p.trim().strip_prefix("q="))
+                .find_map(|q| q.trim().parse::<f64>().ok())
+                .unwrap_or(1.0);
+            let answer = match media.as_str() {
+                GEO_JSON => Answer::GeoJson,
+                SVG => Answer::Svg,
+                "application/json" | "*/*" | "application/*" => Answer::Report,
+                _ => continue,
+            };
+            if q > 0.0 && best.is_none_or(|(top, _)| q > top) {
+                best = Some((q, answer));
             }
         }
-        Answer::Report
+        best.map_or(Answer::Report, |(_, answer)| answer)
     }
 }
 
@@ -226,4 +229,39 @@ pub async fn session_svg(
     let session = state.visible_session(caller, &uav_id).await?;
     let (mission, report, _) = session_map(&session)?;
     Ok(typed(SVG, render(&mission, &report, None)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn answer_to(accept: &str) -> Answer {
+        let mut headers = HeaderMap::new();
+        headers.insert(header::ACCEPT, HeaderValue::from_str(accept).unwrap());
+        Answer::from_accept(&headers)
+    }
+
+    #[test]
+    fn the_highest_weighted_offered_type_wins() {
+        assert_eq!(answer_to("image/svg+xml"), Answer::Svg);
+        assert_eq!(
+            answer_to("text/html, application/geo+json"),
+            Answer::GeoJson
+        );
+        assert_eq!(
+            answer_to("application/json;q=0.5, image/svg+xml"),
+            Answer::Svg
+        );
+        assert_eq!(
+            answer_to("image/svg+xml;q=0.2, application/json"),
+            Answer::Report
+        );
+        assert_eq!(answer_to("application/geo+json;q=0, */*"), Answer::Report);
+        assert_eq!(answer_to("text/html"), Answer::Report);
+        assert_eq!(
+            answer_to("application/geo+json, image/svg+xml"),
+            Answer::GeoJson
+        );
+        assert_eq!(Answer::from_accept(&HeaderMap::new()), Answer::Report);
+    }
 }
