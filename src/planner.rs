@@ -124,18 +124,8 @@ impl PlanRequest {
     /// `invalid_input` naming a position that is not a longitude and latitude within range
     /// of the origin, or an `origin` given with the `local` frame.
     pub fn localised(&self) -> Result<(Cow<'_, PlanRequest>, Option<GeoFrame>), PlanError> {
-        if self.frame == Frame::Local {
-            if self.origin.is_some() {
-                return Err(PlanError::invalid(
-                    "origin",
-                    "applies only with `frame: \"wgs84\"`",
-                ));
-            }
+        let Some(geo) = self.geo_frame()? else {
             return Ok((Cow::Borrowed(self), None));
-        }
-        let geo = match self.origin {
-            Some(origin) => GeoFrame::new("origin", origin)?,
-            None => GeoFrame::new("start", self.start)?,
         };
         let start = geo.to_local("start", self.start)?;
         let start_heading_deg = self.start_heading_deg.map(|h| {
@@ -156,6 +146,31 @@ impl PlanRequest {
             ..self.clone()
         };
         Ok((Cow::Owned(local), Some(geo)))
+    }
+
+    /// The bounds the planners work in: as given in the `local` frame, the largest east-north
+    /// rectangle inside the longitude-latitude box in `wgs84`.
+    ///
+    /// # Errors
+    /// As [`PlanRequest::localised`], for the origin and the bounds.
+    pub fn planning_bounds(&self) -> Result<Bounds, PlanError> {
+        match self.geo_frame()? {
+            Some(geo) => geo.local_bounds(&self.bounds),
+            None => Ok(self.bounds),
+        }
+    }
+
+    /// The tangent plane of a `wgs84` request, at its origin (the start when absent).
+    fn geo_frame(&self) -> Result<Option<GeoFrame>, PlanError> {
+        match (self.frame, self.origin) {
+            (Frame::Local, None) => Ok(None),
+            (Frame::Local, Some(_)) => Err(PlanError::invalid(
+                "origin",
+                "applies only with `frame: \"wgs84\"`",
+            )),
+            (Frame::Wgs84, Some(origin)) => GeoFrame::new("origin", origin).map(Some),
+            (Frame::Wgs84, None) => GeoFrame::new("start", self.start).map(Some),
+        }
     }
 
     /// Validates the request into a world and a problem.

@@ -213,7 +213,7 @@ impl AppState {
             ));
         }
         // A `wgs84` request is judged on the plane it will be planned on.
-        let (width, height) = request.localised()?.0.bounds.size();
+        let (width, height) = request.planning_bounds()?.size();
         let cells = (width / request.vehicle.step_m) * (height / request.vehicle.step_m);
         // NaN and infinities are refused by validation; only finite excess is judged here.
         if cells.is_finite() && cells > self.config.max_search_cells {
