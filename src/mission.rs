@@ -80,23 +80,14 @@ impl Mission {
     /// # Errors
     /// As [`PlanRequest::localised`], naming unknown threats' centres too.
     pub fn localised(&self) -> Result<(Cow<'_, Mission>, Option<GeoFrame>), PlanError> {
-        match self.plan.localised()? {
-            (Cow::Borrowed(_), None) => Ok((Cow::Borrowed(self), None)),
-            (plan, geo) => {
-                let unknown_threats = match &geo {
-                    Some(geo) => geo.local_threats("unknown_threats", &self.unknown_threats)?,
-                    None => self.unknown_threats.clone(),
-                };
-                let plan = plan.into_owned();
-                Ok((
-                    Cow::Owned(Mission {
-                        plan,
-                        unknown_threats,
-                    }),
-                    geo,
-                ))
-            }
-        }
+        let (plan, Some(geo)) = self.plan.localised()? else {
+            return Ok((Cow::Borrowed(self), None));
+        };
+        let local = Mission {
+            plan: plan.into_owned(),
+            unknown_threats: geo.local_threats("unknown_threats", &self.unknown_threats)?,
+        };
+        Ok((Cow::Owned(local), Some(geo)))
     }
 }
 
