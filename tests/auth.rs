@@ -9,7 +9,7 @@ use std::sync::Arc;
 use std::time::Duration;
 use uav_planner::service::auth::Tokens;
 use uav_planner::service::sessions::MemoryStore;
-use uav_planner::service::{self, AppState, ServiceConfig};
+use uav_planner::service::{AppState, ServiceConfig};
 
 async fn start(protect_metrics: bool) -> String {
     let dir = std::env::temp_dir().join(format!("uav-planner-auth-{}", std::process::id()));
@@ -23,10 +23,7 @@ async fn start(protect_metrics: bool) -> String {
     let store = Arc::new(MemoryStore::new(100, Duration::from_hours(1)));
     let state = AppState::new(store, ServiceConfig::default())
         .with_tokens(Tokens::load(&file, protect_metrics).unwrap());
-    let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
-    let base = format!("http://{}", listener.local_addr().unwrap());
-    tokio::spawn(async move { axum::serve(listener, service::app(state)).await.unwrap() });
-    base
+    common::serve_state(state).await
 }
 
 async fn call(
@@ -171,15 +168,11 @@ async fn sessions_belong_to_their_token_and_others_get_404() {
 
 #[tokio::test]
 async fn cors_lets_the_configured_origin_in() {
-    let store = Arc::new(MemoryStore::new(10, Duration::from_hours(1)));
     let config = ServiceConfig {
         cors_origins: vec!["https://station.example".into()],
         ..ServiceConfig::default()
     };
-    let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
-    let base = format!("http://{}", listener.local_addr().unwrap());
-    let app = service::app(AppState::new(store, config));
-    tokio::spawn(async move { axum::serve(listener, app).await.unwrap() });
+    let base = common::serve_memory(10, config).await;
     let preflight = |origin: &'static str| {
         Client::new()
             .request(reqwest::Method::OPTIONS, format!("{base}/v1/plan"))

@@ -5,21 +5,13 @@
 
 mod common;
 
-use common::{geographic_scenario, get, post, scenario};
+use common::{geographic_scenario, get, post, scenario, serve_memory};
 use reqwest::{Client, StatusCode};
 use serde_json::{Value, json};
-use std::sync::Arc;
-use std::time::Duration;
-use uav_planner::service::sessions::MemoryStore;
-use uav_planner::service::{self, AppState, ServiceConfig};
+use uav_planner::service::ServiceConfig;
 
 async fn start() -> String {
-    let store = Arc::new(MemoryStore::new(100, Duration::from_hours(1)));
-    let app = service::app(AppState::new(store, ServiceConfig::default()));
-    let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
-    let addr = listener.local_addr().unwrap();
-    tokio::spawn(async move { axum::serve(listener, app).await.unwrap() });
-    format!("http://{addr}")
+    serve_memory(100, ServiceConfig::default()).await
 }
 
 /// Sends `request`; the status, the media type and the body text.

@@ -4,26 +4,14 @@
 
 mod common;
 
-use common::{get, post, scenario};
+use common::{get, post, scenario, serve_memory};
 use reqwest::{Client, StatusCode};
 use serde_json::{Value, json};
-use std::sync::Arc;
-use std::time::Duration;
-use uav_planner::service::sessions::MemoryStore;
-use uav_planner::service::{self, AppState, ServiceConfig};
+use uav_planner::service::ServiceConfig;
 use uav_planner::{Point, Threat, Vehicle, World};
 
-async fn serve(max_sessions: usize, config: ServiceConfig) -> String {
-    let store = Arc::new(MemoryStore::new(max_sessions, Duration::from_hours(1)));
-    let app = service::app(AppState::new(store, config));
-    let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
-    let addr = listener.local_addr().unwrap();
-    tokio::spawn(async move { axum::serve(listener, app).await.unwrap() });
-    format!("http://{addr}")
-}
-
 async fn start_with(config: ServiceConfig) -> String {
-    serve(1000, config).await
+    serve_memory(1000, config).await
 }
 
 async fn start() -> String {
@@ -479,7 +467,7 @@ async fn requests_beyond_the_service_limits_are_refused_with_the_limit() {
 
 #[tokio::test]
 async fn a_full_session_store_refuses_new_aircraft() {
-    let base = serve(1, ServiceConfig::default()).await;
+    let base = serve_memory(1, ServiceConfig::default()).await;
     let mut plan = scenario(4);
     plan["uav_id"] = json!("first");
     assert_eq!(post(&base, "/v1/plan", &plan).await.0, StatusCode::OK);

@@ -36,6 +36,29 @@ pub fn start_server(args: &[&std::ffi::OsStr]) -> (Child, String) {
     (child, format!("http://{addr}"))
 }
 
+/// Serves `state`'s app in this process on a free loopback port; returns the base URL.
+pub async fn serve_state(state: uav_planner::service::AppState) -> String {
+    let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+    let addr = listener.local_addr().unwrap();
+    let app = uav_planner::service::app(state);
+    tokio::spawn(async move { axum::serve(listener, app).await.unwrap() });
+    format!("http://{addr}")
+}
+
+/// Serves, as [`serve_state`], a service with `config` over a memory store of
+/// `max_sessions` sessions that expire after an hour.
+pub async fn serve_memory(
+    max_sessions: usize,
+    config: uav_planner::service::ServiceConfig,
+) -> String {
+    use uav_planner::service::sessions::MemoryStore;
+    let store = std::sync::Arc::new(MemoryStore::new(
+        max_sessions,
+        std::time::Duration::from_hours(1),
+    ));
+    serve_state(uav_planner::service::AppState::new(store, config)).await
+}
+
 /// POSTs JSON; returns the status and the JSON answer (null when there is none).
 pub async fn post(base: &str, path: &str, body: &Value) -> (StatusCode, Value) {
     let response = Client::new()
