@@ -25,15 +25,15 @@ fn feature(geometry: Geometry, properties: Value) -> Feature {
     f
 }
 
+/// The `[lon, lat]` position of local `p`.
+fn position(geo: &GeoFrame, p: Point) -> [f64; 2] {
+    let g = geo.to_geographic(p);
+    [g.x, g.y]
+}
+
 /// `[lon, lat]` positions of local `points`.
 fn positions(geo: &GeoFrame, points: &[Point]) -> Vec<[f64; 2]> {
-    points
-        .iter()
-        .map(|p| {
-            let g = geo.to_geographic(*p);
-            [g.x, g.y]
-        })
-        .collect()
+    points.iter().map(|p| position(geo, *p)).collect()
 }
 
 /// A closed ring, counter-clockwise (`ccw`) or clockwise, around `center` on the plane.
@@ -122,7 +122,7 @@ pub fn feature_collection(
     }
     for (kind, p) in [("start", plan.start), ("goal", plan.goal)] {
         features.push(feature(
-            Geometry::new_point(positions(geo, &[p])[0]),
+            Geometry::new_point(position(geo, p)),
             json!({"kind": kind}),
         ));
     }
@@ -130,7 +130,7 @@ pub fn feature_collection(
     for event in &report.events {
         match event {
             MissionEvent::ThreatSensed { threat_id, at } => features.push(feature(
-                Geometry::new_point(positions(geo, &[*at])[0]),
+                Geometry::new_point(position(geo, *at)),
                 json!({"kind": "threat_sensed", "threat_id": threat_id}),
             )),
             MissionEvent::Detour { detour: d } => {
@@ -149,11 +149,11 @@ pub fn feature_collection(
                     ));
                 }
                 features.push(feature(
-                    Geometry::new_point(positions(geo, &[d.entry])[0]),
+                    Geometry::new_point(position(geo, d.entry)),
                     with_kind("detour_entry"),
                 ));
                 features.push(feature(
-                    Geometry::new_point(positions(geo, &[d.exit])[0]),
+                    Geometry::new_point(position(geo, d.exit)),
                     with_kind("detour_exit"),
                 ));
             }
