@@ -148,7 +148,7 @@ fn sensing_event(request: &PlanRequest) -> (World, Vec<Point>, Pose, Vec<Threat>
     let pose = Pose {
         position,
         heading: Some(heading),
-        straight_behind_m: None,
+        turn_remaining_m: 0.0,
     };
     let threat = Threat {
         id: "sensed".into(),

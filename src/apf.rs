@@ -10,7 +10,7 @@
 //! at 1) and gains the matching pull towards the goal, so it vanishes at the goal.
 
 use crate::error::{ApfFailure, PlanError};
-use crate::geometry::{Point, direction, unit, wrap_angle};
+use crate::geometry::{Point, direction, turn_onto, unit, wrap_angle};
 use crate::route::Departure;
 use crate::world::{Bounds, Zone, non_negative, positive};
 use nalgebra::Vector2;
@@ -145,9 +145,13 @@ pub struct Flight {
     heading: Option<f64>,
     /// Largest turn of the next step: the departure's limit first, then `max_turn`.
     turn_limit: f64,
+    /// Whether the next step starts the flown path (a turn then flies from a lead-in corner).
+    path_begins: bool,
     step: f64,
     max_turn: f64,
     min_turn_radius: f64,
+    /// Extra distance steps keep from the lethal circles for the arcs at their corners.
+    arc_allowance: f64,
     bounds: Bounds,
     max_steps: usize,
 }
@@ -171,9 +175,11 @@ impl Flight {
             trajectory: vec![start],
             heading: departure.angle,
             turn_limit: departure.max_turn.min(max_turn),
+            path_begins: departure.path_begins,
             step,
             max_turn,
             min_turn_radius,
+            arc_allowance: min_turn_radius * (1.0 - (max_turn / 2.0).cos()),
             bounds,
             max_steps,
         }
@@ -197,20 +203,60 @@ impl Flight {
         self.heading
     }
 
+    /// The departure of the next step.
+    fn departure(&self) -> Departure {
+        Departure {
+            angle: self.heading,
+            max_turn: self.turn_limit,
+            path_begins: self.path_begins,
+        }
+    }
+
+    /// Flies from the current position through a lead-in corner (when the path begins here
+    /// and turns by `turn`) to `to`; `false` when a leg would come too close to a lethal circle.
+    fn fly_to(&mut self, field: &Field, turn: f64, to: Point) -> bool {
+        let mut from = self.position();
+        let mut legs = Vec::with_capacity(2);
+        if let Some(corner) = self.departure().lead_in(&from, turn, self.min_turn_radius) {
+            legs.push((from, corner));
+            from = corner;
+        }
+        legs.push((from, to));
+        if !legs
+            .iter()
+            .all(|(a, b)| clear(&field.zones, a, b, self.arc_allowance))
+        {
+            return false;
+        }
+        self.trajectory.extend(legs.into_iter().map(|(_, b)| b));
+        self.path_begins = false;
+        self.turn_limit = self.max_turn;
+        true
+    }
+
     /// Flies one step in `field`; `Some` when the flight ended.
     pub fn step(&mut self, field: &Field) -> Option<FlightEnd> {
         let here = self.position();
         let goal = field.goal;
         let to_goal = direction(&here, &goal);
-        let goal_turn = self.heading.map_or(0.0, |h| wrap_angle(to_goal - h).abs());
+        // The turn onto the goal: from a path's beginning the arc starts here.
+        let goal_turn = match self.heading {
+            Some(h) if self.path_begins => turn_onto(&here, h, &goal, self.min_turn_radius),
+            Some(h) => Some(wrap_angle(to_goal - h)),
+            None => Some(0.0),
+        };
         let goal_distance = (goal - here).norm();
         if goal_distance <= self.step
-            && goal_turn <= self.turn_limit + 1e-12
-            && self.min_turn_radius * (goal_turn / 2.0).tan() <= goal_distance
+            && let Some(turn) = goal_turn
+            && turn.abs() <= self.turn_limit + 1e-12
+            && (self.path_begins
+                || self.min_turn_radius * (turn.abs() / 2.0).tan() <= goal_distance)
         {
-            if lethal_free(&field.zones, &here, &goal) {
-                self.trajectory.push(goal);
-                self.heading = Some(to_goal);
+            if self.fly_to(field, turn, goal) {
+                self.heading = Some(direction(
+                    &self.trajectory[self.trajectory.len() - 2],
+                    &goal,
+                ));
                 return Some(FlightEnd::Arrived);
             }
             return Some(FlightEnd::Failed(ApfFailure::LethalEntry));
@@ -221,19 +267,21 @@ impl Flight {
         } else {
             self.heading.unwrap_or(to_goal)
         };
-        let heading = match self.heading {
-            Some(h) => h + wrap_angle(desired - h).clamp(-self.turn_limit, self.turn_limit),
-            None => desired,
-        };
-        self.turn_limit = self.max_turn;
-        let next = here + unit(heading) * self.step;
-        if !self.bounds.contains(&next) {
+        let turn = self.heading.map_or(0.0, |h| {
+            wrap_angle(desired - h).clamp(-self.turn_limit, self.turn_limit)
+        });
+        let heading = self.heading.map_or(desired, |h| h + turn);
+        let lead = self
+            .departure()
+            .lead_in(&here, turn, self.min_turn_radius)
+            .unwrap_or(here);
+        let next = lead + unit(heading) * self.step;
+        if !self.bounds.contains(&lead) || !self.bounds.contains(&next) {
             return Some(FlightEnd::Failed(ApfFailure::LeftBounds));
         }
-        if !lethal_free(&field.zones, &here, &next) {
+        if !self.fly_to(field, turn, next) {
             return Some(FlightEnd::Failed(ApfFailure::LethalEntry));
         }
-        self.trajectory.push(next);
         self.heading = Some(wrap_angle(heading));
         let steps = self.trajectory.len() - 1;
         if steps >= STALL_WINDOW {
@@ -267,10 +315,11 @@ impl Flight {
     }
 }
 
-fn lethal_free(zones: &[Zone], a: &Point, b: &Point) -> bool {
-    zones
-        .iter()
-        .all(|z| crate::geometry::segment_point_distance(a, b, &z.center) >= z.lethal_radius)
+/// Whether segment `a`–`b` keeps `extra` metres beyond every zone's keep-out circle.
+fn clear(zones: &[Zone], a: &Point, b: &Point, extra: f64) -> bool {
+    zones.iter().all(|z| {
+        crate::geometry::segment_point_distance(a, b, &z.center) >= z.keep_out_radius + extra
+    })
 }
 
 #[cfg(test)]
@@ -282,6 +331,7 @@ mod tests {
             center: Point::new(x, y),
             lethal_radius: 6000.0,
             exposure_radius: 9000.0,
+            keep_out_radius: 6000.0,
         }
     }
 

@@ -4,7 +4,7 @@
 //! path is shortcut and tightened into a short flyable route.
 
 use crate::geometry::{
-    Point, direction, polyline_length, turn_then_straight_length, unit, wrap_angle,
+    Point, direction, polyline_length, turn_onto, turn_then_straight_length, unit, wrap_angle,
 };
 use crate::planner::Problem;
 use crate::route::Departure;
@@ -48,23 +48,38 @@ struct Pose {
     /// Math angle of the last step; `None` at a start with a free heading.
     angle: Option<f64>,
     at_goal: bool,
-    /// For the goal: the turning steps the analytic shot took before its straight leg.
+    /// Corners flown before `position` since the previous node: a start's lead-in corner, or
+    /// the turning steps the analytic shot took before its straight leg.
     via: Vec<Point>,
     /// Whether the straight line to the goal is lethal-free from here.
     sees_goal: bool,
     /// Largest turn onto the next leg: φ, or less at a start with a tight departure.
     turn_limit: f64,
+    /// Whether the flown path begins here (the start): a turn then starts here, from a
+    /// lead-in corner ahead, instead of using the leg behind.
+    path_begins: bool,
 }
 
 impl Pose {
-    fn on_lattice(world: &World, goal: &Point, position: Point, angle: Option<f64>) -> Self {
+    fn on_lattice(lattice: &Lattice, position: Point, angle: Option<f64>) -> Self {
         Pose {
             position,
             angle,
             at_goal: false,
             via: Vec::new(),
-            sees_goal: world.segment_is_clear(&position, goal, 0.0),
-            turn_limit: world.vehicle.max_turn_per_step(),
+            sees_goal: lattice
+                .world
+                .segment_is_clear(&position, &lattice.goal, lattice.allowance),
+            turn_limit: lattice.phi,
+            path_begins: false,
+        }
+    }
+
+    fn departure(&self) -> Departure {
+        Departure {
+            angle: self.angle,
+            max_turn: self.turn_limit,
+            path_begins: self.path_begins,
         }
     }
 }
@@ -73,9 +88,11 @@ impl Pose {
 type PoseKey = (i64, i64, i64);
 
 /// Turn towards `target` at the full rate, one step at a time, until it is within one step's
-/// turn, then fly straight to it. Returns the points after `from` (the target last) and the
-/// summed cost of their legs by `leg` (`None` for a leg that may not be flown); `None` when a
-/// leg is refused or leaves the bounds, or the target lies inside the turning circle.
+/// turn, then fly straight to it; a path that begins at `from` turns from there (through a
+/// lead-in corner, see [`Departure::lead_in`]). Returns the points after `from` (the target
+/// last) and the summed cost of their legs by `leg` (`None` for a leg that may not be flown);
+/// `None` when a leg is refused or leaves the bounds, or the target lies inside the turning
+/// circle.
 pub fn turn_and_shoot(
     world: &World,
     from: Point,
@@ -85,26 +102,46 @@ pub fn turn_and_shoot(
 ) -> Option<(Vec<Point>, f64)> {
     let phi = world.vehicle.max_turn_per_step();
     let r_min = world.vehicle.min_turn_radius_m;
-    let (mut p, mut angle) = (from, departure.angle);
+    let mut here = departure;
+    here.max_turn = departure.max_turn.min(phi);
+    let mut p = from;
     let mut points = Vec::new();
     let mut cost = 0.0;
-    let mut limit = departure.max_turn.min(phi);
     // Half a turn at the full rate aligns with any target outside the turning circle.
     #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
     let max_turning_steps = (std::f64::consts::PI / phi).ceil() as usize + 1;
     for _ in 0..=max_turning_steps {
         let toward = direction(&p, target);
-        let turn = angle.map_or(0.0, |a| wrap_angle(toward - a));
-        if turn.abs() <= limit + 1e-12 {
-            if r_min * (turn.abs() / 2.0).tan() > (target - p).norm() {
+        let turn = here.angle.map_or(0.0, |a| wrap_angle(toward - a));
+        // From a path's beginning the arc starts here, so the turn onto the target is that of
+        // the arc-then-tangent path; mid-route the corner sits here.
+        let shot_turn = match here.angle {
+            Some(a) if here.path_begins => turn_onto(&p, a, target, r_min),
+            _ => Some(turn),
+        };
+        if let Some(shot) = shot_turn.filter(|t| t.abs() <= here.max_turn + 1e-12) {
+            if !here.path_begins && r_min * (shot.abs() / 2.0).tan() > (target - p).norm() {
                 return None;
+            }
+            if let Some(corner) = here.lead_in(&p, shot, r_min) {
+                cost += leg(&p, &corner)?;
+                points.push(corner);
+                p = corner;
             }
             cost += leg(&p, target)?;
             points.push(*target);
             return Some((points, cost));
         }
-        let next_angle = angle.map_or(toward, |a| a + limit * turn.signum());
-        limit = phi;
+        let step_turn = here.max_turn * turn.signum();
+        if let Some(corner) = here.lead_in(&p, step_turn, r_min) {
+            if !world.bounds.contains(&corner) {
+                return None;
+            }
+            cost += leg(&p, &corner)?;
+            points.push(corner);
+            p = corner;
+        }
+        let next_angle = here.angle.map_or(toward, |a| a + step_turn);
         let next = p + unit(next_angle) * world.vehicle.step_m;
         if !world.bounds.contains(&next) {
             return None;
@@ -112,7 +149,7 @@ pub fn turn_and_shoot(
         cost += leg(&p, &next)?;
         points.push(next);
         p = next;
-        angle = Some(next_angle);
+        here = Departure::mid_route(Some(next_angle), phi);
     }
     None
 }
@@ -131,13 +168,17 @@ struct Lattice<'w> {
     bin_width: f64,
     bins_per_turn: i64,
     exposure_weight: f64,
+    /// Extra distance legs keep from the lethal circles for the arcs at their corners
+    /// ([`crate::world::Vehicle::step_arc_allowance`]).
+    allowance: f64,
+    min_turn_radius: f64,
 }
 
 impl Lattice<'_> {
     /// Cost of a lethal-free leg, `None` for a lethal one.
     fn leg_cost(&self, a: &Point, b: &Point) -> Option<f64> {
         self.world
-            .lethal_free_exposure(a, b, 0.0)
+            .lethal_free_exposure(a, b, self.allowance)
             .map(|exposure| (b - a).norm() + self.exposure_weight * exposure)
     }
 
@@ -158,11 +199,13 @@ impl Lattice<'_> {
 
     /// The analytic shot from `pose` to the goal (see [`turn_and_shoot`]).
     fn analytic_shot(&self, pose: &Pose) -> Option<(Pose, f64)> {
-        let start = Departure::new(pose.angle, pose.turn_limit);
-        let (mut points, cost) =
-            turn_and_shoot(self.world, pose.position, start, &self.goal, |a, b| {
-                self.leg_cost(a, b)
-            })?;
+        let (mut points, cost) = turn_and_shoot(
+            self.world,
+            pose.position,
+            pose.departure(),
+            &self.goal,
+            |a, b| self.leg_cost(a, b),
+        )?;
         let arrival = points.pop()?;
         let last = points.last().copied().unwrap_or(pose.position);
         let goal = Pose {
@@ -172,6 +215,7 @@ impl Lattice<'_> {
             via: points,
             sees_goal: true,
             turn_limit: self.phi,
+            path_begins: false,
         };
         Some((goal, cost))
     }
@@ -196,16 +240,30 @@ impl Lattice<'_> {
             #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
             None => (0.0, self.heading_bins as usize),
         };
+        let departure = pose.departure();
         for k in 0..count {
             #[allow(clippy::cast_precision_loss)]
             let angle = first + k as f64 * self.dpsi;
-            let next = p + unit(angle) * self.step;
+            let mut from = p;
+            let mut via = Vec::new();
+            let mut cost = 0.0;
+            let turn = pose.angle.map_or(0.0, |a| angle - a);
+            if let Some(corner) = departure.lead_in(&p, turn, self.min_turn_radius) {
+                let Some(lead) = self.leg_cost(&p, &corner) else {
+                    continue;
+                };
+                cost += lead;
+                via.push(corner);
+                from = corner;
+            }
+            let next = from + unit(angle) * self.step;
             if !self.world.bounds.contains(&next) {
                 continue;
             }
-            if let Some(cost) = self.leg_cost(&p, &next) {
-                let pose = Pose::on_lattice(self.world, &self.goal, next, Some(angle));
-                out.push((pose, cost));
+            if let Some(step) = self.leg_cost(&from, &next) {
+                let mut pose = Pose::on_lattice(self, next, Some(angle));
+                pose.via = via;
+                out.push((pose, cost + step));
             }
         }
         out
@@ -345,6 +403,8 @@ fn search_and_smooth(
         bin_width,
         bins_per_turn: (TAU / bin_width).round() as i64,
         exposure_weight: problem.exposure_weight,
+        allowance: world.vehicle.step_arc_allowance(),
+        min_turn_radius: world.vehicle.min_turn_radius_m,
     };
     let r_min = world.vehicle.min_turn_radius_m;
     let heuristic = |pose: &Pose| {
@@ -364,8 +424,9 @@ fn search_and_smooth(
         });
         inflation * around.max(turning)
     };
-    let mut start = Pose::on_lattice(world, &problem.goal, problem.start, problem.departure.angle);
+    let mut start = Pose::on_lattice(&lattice, problem.start, problem.departure.angle);
     start.turn_limit = problem.departure.max_turn.min(phi);
+    start.path_begins = problem.departure.path_begins;
     let Found { path, expanded, .. } = astar(
         start,
         |pose| lattice.key(pose),

@@ -80,6 +80,12 @@ pub enum PlanError {
         /// The threat's id.
         threat_id: String,
     },
+    /// A replan's pose lies inside (or within the safety margin of) a lethal circle.
+    #[error("the pose is inside the lethal circle of threat {threat_id}")]
+    PoseInThreat {
+        /// The threat's id.
+        threat_id: String,
+    },
     /// No flyable lethal-free route exists (or none was found in the whole search space).
     #[error("no route: {reason}")]
     NoRoute {
@@ -117,6 +123,7 @@ impl PlanError {
             PlanError::OutOfBounds { .. } => "out_of_bounds",
             PlanError::StartInThreat { .. } => "start_in_threat",
             PlanError::GoalInThreat { .. } => "goal_in_threat",
+            PlanError::PoseInThreat { .. } => "pose_in_threat",
             PlanError::NoRoute { .. } => "no_route",
             PlanError::SearchBudgetExceeded { .. } => "search_budget_exceeded",
             PlanError::Apf { failure, .. } => failure.code(),

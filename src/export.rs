@@ -6,6 +6,7 @@
 use crate::frame::GeoFrame;
 use crate::geometry::Point;
 use crate::mission::{Mission, MissionEvent, MissionReport};
+use crate::path::densified;
 use crate::planner::PlanRequest;
 use crate::route::Route;
 use crate::world::{Bounds, Threat};
@@ -16,6 +17,10 @@ use serde_json::{Value, json};
 const CIRCLE_VERTICES: u32 = 72;
 /// Vertices along each edge of the planning area.
 const EDGE_VERTICES: u32 = 16;
+/// Largest turn between exported points on an arc of the flown path, radians (5°): lines
+/// drawn or flown between them stay within `R·(1 − cos 2.5°)`, under 0.1% of the radius,
+/// of the arc.
+pub const ARC_STEP: f64 = 0.0873;
 
 fn feature(geometry: Geometry, properties: Value) -> Feature {
     let mut f = Feature::from(geometry);
@@ -113,9 +118,9 @@ pub fn feature_collection(
         (flown_name, Some(&report.flown_route)),
     ];
     for (name, route) in routes {
-        if let Some(route) = route.filter(|r| r.waypoints.len() >= 2) {
+        if let Some(route) = route.filter(|r| !r.path.is_empty()) {
             features.push(feature(
-                Geometry::new_line_string(positions(geo, &route.waypoints)),
+                Geometry::new_line_string(positions(geo, &densified(&route.path, ARC_STEP))),
                 json!({"kind": "route", "name": name}),
             ));
         }
@@ -157,6 +162,10 @@ pub fn feature_collection(
                     with_kind("detour_exit"),
                 ));
             }
+            MissionEvent::ReplanFailed { code, at } => features.push(feature(
+                Geometry::new_point(position(geo, *at)),
+                json!({"kind": "replan_failed", "code": code}),
+            )),
             MissionEvent::RouteKept { .. } => {}
         }
     }
@@ -172,15 +181,21 @@ const MAV_TYPE_FIXED_WING: u8 = 1;
 /// MAVLink `MAV_AUTOPILOT_PX4`.
 const MAV_AUTOPILOT_PX4: u8 = 12;
 
-/// A QGroundControl plan (`fileType: Plan`) flying `route` at `altitude_m` above home:
-/// home is the route's first point, every later waypoint a `MAV_CMD_NAV_WAYPOINT`; the
-/// threats' lethal circles are exclusion geofences and the operating area an inclusion one.
-/// `request` and `route` are in `wgs84`.
+/// A QGroundControl plan (`fileType: Plan`) flying `route` (on the local plane of `geo`) at
+/// `altitude_m` above home: home is the route's start, and its flown path follows as
+/// `MAV_CMD_NAV_WAYPOINT`s, every line's end and points at most 5° apart on every arc. Dense
+/// arc points rather than corner waypoints because an autopilot turns at a corner with its
+/// own radius and acceptance logic, which need not keep the planned clearance; flying
+/// short legs along the planned arcs does. The threats' lethal circles are exclusion
+/// geofences and the operating area an inclusion one; `request` is in `wgs84`.
 #[must_use]
-pub fn qgc_plan(request: &PlanRequest, route: &Route, altitude_m: f64) -> Value {
-    let home = route.waypoints.first().copied().unwrap_or(request.start);
-    let items: Vec<Value> = route
-        .waypoints
+pub fn qgc_plan(geo: &GeoFrame, request: &PlanRequest, route: &Route, altitude_m: f64) -> Value {
+    let points: Vec<Point> = densified(&route.path, ARC_STEP)
+        .into_iter()
+        .map(|p| geo.to_geographic(p))
+        .collect();
+    let home = points.first().copied().unwrap_or(request.start);
+    let items: Vec<Value> = points
         .iter()
         .skip(1)
         .enumerate()

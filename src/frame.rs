@@ -7,6 +7,7 @@ use crate::error::PlanError;
 use crate::geometry::Point;
 use crate::hybrid::Detour;
 use crate::mission::{MissionEvent, MissionReport};
+use crate::path::PathElement;
 use crate::planner::Plan;
 use crate::route::Route;
 use crate::world::{Bounds, Threat};
@@ -292,6 +293,13 @@ impl<T: Positions> Positions for Option<T> {
 impl Positions for Route {
     fn map_positions(&mut self, f: &impl Fn(Point) -> Point) {
         self.waypoints.map_positions(f);
+        self.path.map_positions(f);
+    }
+}
+
+impl Positions for PathElement {
+    fn map_positions(&mut self, f: &impl Fn(Point) -> Point) {
+        *self = self.mapped(f);
     }
 }
 
@@ -318,7 +326,9 @@ impl Positions for Plan {
 impl Positions for MissionEvent {
     fn map_positions(&mut self, f: &impl Fn(Point) -> Point) {
         match self {
-            MissionEvent::ThreatSensed { at, .. } => at.map_positions(f),
+            MissionEvent::ThreatSensed { at, .. } | MissionEvent::ReplanFailed { at, .. } => {
+                at.map_positions(f);
+            }
             MissionEvent::Detour { detour } => detour.map_positions(f),
             MissionEvent::RouteKept { .. } => {}
         }

@@ -93,29 +93,47 @@ pub fn segment_disk_interval(a: &Point, b: &Point, c: &Point, r: f64) -> Option<
     (t0 < t1).then_some((t0, t1))
 }
 
-/// Length of the shortest path from the pose (`p`, heading `angle`) to the point `target`
-/// (any final heading) whose curvature never exceeds `1 / radius`: an arc turning towards
-/// the target, then the tangent line. Targets inside the turning circle get the straight
-/// distance, which is shorter than any such path, so the result never overestimates.
+/// The turn (radians, + left, − right) of the shortest path from the pose (`p`, heading
+/// `angle`) to `target` whose curvature never exceeds `1 / radius`: an arc turning towards the
+/// target until it points at it, then the tangent line. `None` when the target lies inside
+/// that turning circle.
 #[must_use]
-pub fn turn_then_straight_length(p: &Point, angle: f64, target: &Point, radius: f64) -> f64 {
+pub fn turn_onto(p: &Point, angle: f64, target: &Point, radius: f64) -> Option<f64> {
+    let (arc, _, side) = turn_and_tangent(p, angle, target, radius)?;
+    Some(arc * side)
+}
+
+/// The arc (radians, unsigned), the tangent length and the side (+1 left, −1 right) of
+/// [`turn_onto`]'s path.
+fn turn_and_tangent(p: &Point, angle: f64, target: &Point, radius: f64) -> Option<(f64, f64, f64)> {
     let d = target - p;
     let (cos, sin) = (angle.cos(), angle.sin());
     // The target in the pose's frame, mirrored so that it lies to the left.
     let x = cos * d.x + sin * d.y;
-    let y = (cos * d.y - sin * d.x).abs();
+    let lateral = cos * d.y - sin * d.x;
+    let y = lateral.abs();
     // Measured from the centre of the left turning circle, (0, radius).
     let (dx, dy) = (x, y - radius);
     let centre_distance = dx.hypot(dy);
     if centre_distance <= radius {
-        return x.hypot(y);
+        return None;
     }
     let tangent = (centre_distance * centre_distance - radius * radius).sqrt();
     let leave_at = dy.atan2(dx) - (radius / centre_distance).acos();
     let arc = (leave_at + std::f64::consts::FRAC_PI_2).rem_euclid(TAU);
     // Straight ahead rounds to just below a full turn.
     let arc = if arc > TAU - 1e-9 { 0.0 } else { arc };
-    radius * arc + tangent
+    Some((arc, tangent, if lateral < 0.0 { -1.0 } else { 1.0 }))
+}
+
+/// Length of [`turn_onto`]'s path. Targets inside the turning circle get the straight
+/// distance, which is shorter than any such path, so the result never overestimates.
+#[must_use]
+pub fn turn_then_straight_length(p: &Point, angle: f64, target: &Point, radius: f64) -> f64 {
+    turn_and_tangent(p, angle, target, radius).map_or_else(
+        || (target - p).norm(),
+        |(arc, tangent, _)| radius * arc + tangent,
+    )
 }
 
 /// Total length of a polyline.

@@ -8,13 +8,15 @@ use crate::astar::turn_and_shoot;
 use crate::error::PlanError;
 use crate::frame::Positions;
 use crate::geometry::{
-    Point, direction, heading_deg_to_angle, segment_point_distance, split_along,
+    Point, direction, heading_deg_to_angle, segment_point_distance, split_along, unit, wrap_angle,
 };
-use crate::planner::{PlanRequest, Problem, SearchAlgorithm, plan_in};
-use crate::route::{Departure, Route, RouteMetrics, check_flyable, measure};
+use crate::path::{PathElement, corners, flown_path, rest_from};
+use crate::planner::{Plan, PlanRequest, Problem, SearchAlgorithm, plan_in};
+use crate::route::{Departure, Route, RouteMetrics, measure, with_lead_in};
 use crate::search::SearchLimits;
 use crate::world::{Threat, World};
 use serde::{Deserialize, Serialize};
+use std::f64::consts::FRAC_PI_2;
 use std::time::Instant;
 use utoipa::ToSchema;
 
@@ -25,21 +27,46 @@ pub struct Pose {
     pub position: Point,
     /// Heading as a math angle (radians), when known.
     pub heading: Option<f64>,
-    /// Straight flight behind the aircraft since its last turn, metres, which a turn at the
-    /// pose may use for its fillet; `None` when that is at least a full step's turn.
-    pub straight_behind_m: Option<f64>,
+    /// Arc at the minimum turn radius the aircraft will still fly before it can change its
+    /// turn, metres (+ left, − right; 0 for none).
+    pub turn_remaining_m: f64,
 }
 
 impl Pose {
-    /// How a new route may leave this pose: at most one step's turn, and no more than the
-    /// straight flight behind the aircraft can hold the fillet of.
+    /// How a new route may leave this pose: the path begins here, its first step turning at
+    /// most one step's worth.
     #[must_use]
     pub fn departure(&self, world: &World) -> Departure {
-        let step_turn = world.vehicle.max_turn_per_step();
-        let max_turn = self.straight_behind_m.map_or(step_turn, |behind| {
-            (2.0 * (behind.max(0.0) / world.vehicle.min_turn_radius_m).atan()).min(step_turn)
-        });
-        Departure::new(self.heading, max_turn)
+        Departure::at_start(self.heading, world.vehicle.max_turn_per_step())
+    }
+
+    /// The turn still being flown, as corners after the position (arcs of more than a
+    /// quarter turn as several), and the pose where it ends.
+    #[must_use]
+    pub fn after_turn(&self, min_turn_radius: f64) -> (Vec<Point>, Pose) {
+        let Some(mut heading) = self.heading.filter(|_| self.turn_remaining_m != 0.0) else {
+            return (Vec::new(), *self);
+        };
+        let arc = self.turn_remaining_m.abs() / min_turn_radius;
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+        let pieces = (arc / FRAC_PI_2).ceil().max(1.0) as usize;
+        #[allow(clippy::cast_precision_loss)]
+        let piece = arc / pieces as f64;
+        let tangent = min_turn_radius * (piece / 2.0).tan();
+        let mut at = self.position;
+        let mut corners = Vec::with_capacity(pieces);
+        for _ in 0..pieces {
+            let corner = at + unit(heading) * tangent;
+            heading += piece * self.turn_remaining_m.signum();
+            at = corner + unit(heading) * tangent;
+            corners.push(corner);
+        }
+        let end = Pose {
+            position: at,
+            heading: Some(wrap_angle(heading)),
+            turn_remaining_m: 0.0,
+        };
+        (corners, end)
     }
 }
 
@@ -78,10 +105,13 @@ pub struct Detour {
 pub struct Replan {
     /// The world with the new threats added.
     pub world: World,
-    /// The whole remaining route, from the pose to the goal.
-    pub route: Vec<Point>,
-    /// The detour, when the route changed.
+    /// The whole remaining route, from the pose to the goal, through the safety gate.
+    pub route: Route,
+    /// The detour, when new threats made one.
     pub detour: Option<Detour>,
+    /// Whether the route differs from the old one's rest (a detour, a join from off the
+    /// route, or a new plan), so that it needs a new version.
+    pub changed: bool,
     /// Ids of the detected threats that were new (not known with the same geometry).
     pub new_threat_ids: Vec<String>,
     /// Search nodes expanded by a fallback, if any.
@@ -102,22 +132,24 @@ pub struct ReplanSettings {
     pub limits: SearchLimits,
 }
 
-/// The remaining route from `position`: the position, then every waypoint after the leg
-/// closest to it.
+/// The old route from the point of its flown path closest to `position` on, as the corners
+/// of that rest of the path: that point first (see [`corners`]), the goal last.
 #[must_use]
-pub fn remaining_route(route: &[Point], position: &Point) -> Vec<Point> {
-    let leg = route
-        .windows(2)
-        .enumerate()
-        .min_by(|(_, a), (_, b)| {
-            segment_point_distance(&a[0], &a[1], position)
-                .total_cmp(&segment_point_distance(&b[0], &b[1], position))
-        })
-        .map_or(0, |(i, _)| i);
-    let mut rest = vec![*position];
-    rest.extend(route.iter().skip(leg + 1).filter(|p| *p != position));
-    rest
+pub fn rest_of_route(route: &[Point], position: &Point, min_turn_radius: f64) -> Vec<Point> {
+    let rest = flown_path(route, None, min_turn_radius)
+        .map(|path| rest_from(&path, position))
+        .unwrap_or_default();
+    if rest.is_empty() {
+        return route.last().map(|goal| vec![*goal]).unwrap_or_default();
+    }
+    corners(&rest)
 }
+
+/// Points closer than this are one point, metres.
+const SAME_POINT_M: f64 = 1e-6;
+
+/// A new path that stays within this of the old one is the old route, metres.
+const SAME_ROUTE_M: f64 = 1.0;
 
 /// What the aircraft reports when it asks for a replan, in its mission's frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -126,17 +158,19 @@ pub struct PoseReport {
     pub position: Point,
     /// True heading, degrees clockwise from north.
     pub heading_deg: Option<f64>,
-    /// Straight flight since the last turn, metres (see [`Pose::straight_behind_m`]).
-    pub straight_behind_m: Option<f64>,
+    /// The turn still being flown, metres (see [`Pose::turn_remaining_m`]).
+    pub turn_remaining_m: f64,
 }
 
 /// A replan of a planned mission, in the mission's frame.
 #[derive(Debug, Clone)]
 pub struct MissionReplan {
     /// The whole remaining route, from the pose to the goal.
-    pub route: Vec<Point>,
-    /// The detour, when the route changed.
+    pub route: Route,
+    /// The detour, when new threats made one.
     pub detour: Option<Detour>,
+    /// Whether the route changed (see [`Replan::changed`]).
+    pub changed: bool,
     /// The mission's threats with the new detections merged in, as the request gave them.
     pub threats: Vec<Threat>,
     /// Ids of the detected threats that were new.
@@ -173,7 +207,7 @@ pub fn replan_mission(
     let local_pose = Pose {
         position,
         heading: heading_deg.map(heading_deg_to_angle),
-        straight_behind_m: pose.straight_behind_m,
+        turn_remaining_m: pose.turn_remaining_m,
     };
     let settings = ReplanSettings {
         apf: local.apf,
@@ -189,9 +223,7 @@ pub fn replan_mission(
     )?;
     let metrics = measure(
         &r.world,
-        &Route {
-            waypoints: r.route.clone(),
-        },
+        &r.route,
         local_pose.heading,
         r.expanded_nodes,
         0.0,
@@ -218,17 +250,21 @@ pub fn replan_mission(
     Ok(MissionReplan {
         route,
         detour,
+        changed: r.changed,
         threats,
         new_threat_ids: r.new_threat_ids,
         metrics,
     })
 }
 
-/// Replans `route` (from the pose onward) for `detected` threats.
+/// Replans `route` (from the pose onward) for `detected` threats. The answer leaves the pose
+/// along its heading (after the turn still being flown) and passes the safety gate: the old
+/// route's rest when that is safe from the pose, else a turn-limited join onto it, a detour
+/// around new threats that touch it, or a new plan to the goal.
 ///
 /// # Errors
-/// Validation of the new threats, or the fallback search's failure when neither the field
-/// nor the search can get around them.
+/// Validation of the new threats, `pose_in_threat`, and the fallback search's failure when
+/// nothing safe can be flown from the pose.
 pub fn replan(
     known: &World,
     route: &[Point],
@@ -238,7 +274,17 @@ pub fn replan(
 ) -> Result<Replan, PlanError> {
     let began = Instant::now();
     let (world, new) = merge_detections(known, detected)?;
-    let remaining = remaining_route(route, &pose.position);
+    if let Some(i) = world.lethal_zone_at(&pose.position) {
+        return Err(PlanError::PoseInThreat {
+            threat_id: world.threats[i].id.clone(),
+        });
+    }
+    let goal = *route
+        .last()
+        .ok_or_else(|| PlanError::invalid("route", "is empty"))?;
+    let r_min = world.vehicle.min_turn_radius_m;
+    let (turning, from) = pose.after_turn(r_min);
+    let rest = rest_of_route(route, &from.position, r_min);
     let new_threat_ids: Vec<String> = new.iter().map(|t| t.id.clone()).collect();
     // A new threat matters when the rest of the route comes within its exposure circle.
     let radar = known.vehicle.radar_range_m;
@@ -246,91 +292,180 @@ pub fn replan(
         .iter()
         .copied()
         .filter(|t| {
-            remaining
-                .windows(2)
+            rest.windows(2)
                 .any(|w| segment_point_distance(&w[0], &w[1], &t.center) < radar + t.r_max_m)
         })
         .collect();
-    if affecting.is_empty() {
-        return Ok(Replan {
-            world,
-            route: remaining,
-            detour: None,
-            new_threat_ids,
-            expanded_nodes: 0,
-        });
-    }
-    let (route, detour, expanded_nodes) =
-        detour_around(&world, &remaining, pose, &affecting, settings, began)?;
+    let (onward, detour, expanded_nodes) = if (from.position - goal).norm() <= SAME_POINT_M {
+        (vec![goal], None, 0)
+    } else if affecting.is_empty() {
+        let (onward, expanded) = keep_or_join(&world, &rest, &from, settings, began)?;
+        (onward, None, expanded)
+    } else {
+        let (onward, detour, expanded) =
+            detour_around(&world, &rest, &from, &affecting, settings, began)?;
+        (onward, Some(detour), expanded)
+    };
+    let mut whole = vec![pose.position];
+    whole.extend(turning);
+    whole.extend(onward.iter().skip(1));
+    whole.dedup_by(|a, b| (*a - *b).norm() <= SAME_POINT_M);
+    let route_now = Route::gated(&world, whole, pose.heading, &goal).map_err(|unsafe_route| {
+        PlanError::NoRoute {
+            reason: format!("nothing safe can be flown from the pose: {unsafe_route}"),
+        }
+    })?;
+    let changed = !follows(&route_now.path, route, r_min);
     Ok(Replan {
         world,
-        route,
-        detour: Some(detour),
+        route: route_now,
+        detour,
+        changed,
         new_threat_ids,
         expanded_nodes,
     })
 }
 
+/// Whether `path` runs along the flown path of the old `route` (within [`SAME_ROUTE_M`]).
+fn follows(path: &[PathElement], route: &[Point], min_turn_radius: f64) -> bool {
+    const SAMPLES: usize = 8;
+    let Ok(old) = flown_path(route, None, min_turn_radius) else {
+        return false;
+    };
+    path.iter().all(|e| {
+        (0..=SAMPLES).all(|k| {
+            #[allow(clippy::cast_precision_loss)]
+            let (p, _) = e.pose_at(e.length() * k as f64 / SAMPLES as f64);
+            old.iter().any(|o| o.distance_to(&p) <= SAME_ROUTE_M)
+        })
+    })
+}
+
+/// The rest of the old route from `from` when that is safe (with a lead-in when the pose
+/// points elsewhere), else a turn-limited join onto it further on, else a new plan to the
+/// goal; with the nodes a search expanded.
+fn keep_or_join(
+    world: &World,
+    rest: &[Point],
+    from: &Pose,
+    settings: &ReplanSettings,
+    began: Instant,
+) -> Result<(Vec<Point>, usize), PlanError> {
+    let departure = from.departure(world);
+    let r_min = world.vehicle.min_turn_radius_m;
+    let goal = *rest.last().expect("a rest of route has a point");
+    let mut direct = vec![from.position];
+    direct.extend(
+        rest.iter()
+            .skip(1)
+            .filter(|p| (*p - from.position).norm() > SAME_POINT_M),
+    );
+    let direct = with_lead_in(&direct, &departure, r_min);
+    if Route::gated(world, direct.clone(), departure.angle, &goal).is_ok() {
+        return Ok((direct, 0));
+    }
+    // Join the old route a little further on: far enough to turn onto it.
+    let reach = world.vehicle.step_m.max(r_min / 2.0);
+    #[allow(clippy::cast_precision_loss)]
+    let distances = (1..=JOIN_ATTEMPTS).map(|k| k as f64 * reach);
+    if let Some((whole, _)) = splice(world, &departure, &[from.position], rest, distances) {
+        return Ok((whole, 0));
+    }
+    let plan = search_from(world, from, goal, settings, began)?;
+    let expanded = plan.metrics.expanded_nodes;
+    Ok((plan.route.waypoints, expanded))
+}
+
+/// Rejoin distances tried by a join from off the route.
+const JOIN_ATTEMPTS: usize = 16;
+
+/// The improved A* from the pose to `goal`.
+fn search_from(
+    world: &World,
+    from: &Pose,
+    goal: Point,
+    settings: &ReplanSettings,
+    began: Instant,
+) -> Result<Plan, PlanError> {
+    let problem = Problem {
+        start: from.position,
+        departure: from.departure(world),
+        goal,
+        exposure_weight: settings.exposure_weight,
+        limits: settings.limits,
+    };
+    plan_in(world, &problem, SearchAlgorithm::Astar, began)
+}
+
+/// Splices `detour` (from the pose, leaving as `departure`) into the old route `tail`: right
+/// at the tail's start when the whole passes the safety gate, else through a turn-and-shoot
+/// manoeuvre onto the tail `distances` further on. Returns the whole new route and the
+/// detour up to where it rejoined.
+fn splice(
+    world: &World,
+    departure: &Departure,
+    detour: &[Point],
+    tail: &[Point],
+    distances: impl IntoIterator<Item = f64>,
+) -> Option<(Vec<Point>, Vec<Point>)> {
+    let phi = world.vehicle.max_turn_per_step();
+    let allowance = world.vehicle.step_arc_allowance();
+    let goal = *tail.last()?;
+    let safe =
+        |whole: &[Point]| Route::gated(world, whole.to_vec(), departure.angle, &goal).is_ok();
+    for distance in std::iter::once(0.0).chain(distances) {
+        let (join, onward) = split_along(tail, distance);
+        let mut joined = detour.to_vec();
+        if distance > 0.0 {
+            // The detour's last leg onto B may be short; manoeuvre from the point before.
+            if joined.len() > 2 {
+                joined.pop();
+            }
+            let n = joined.len();
+            let leaving = if n >= 2 {
+                Departure::mid_route(Some(direction(&joined[n - 2], &joined[n - 1])), phi)
+            } else {
+                *departure
+            };
+            let Some((manoeuvre, _)) =
+                turn_and_shoot(world, joined[n - 1], leaving, &join, |a, b| {
+                    world.segment_is_clear(a, b, allowance).then_some(0.0)
+                })
+            else {
+                continue;
+            };
+            joined.extend(manoeuvre);
+        }
+        let mut whole = joined.clone();
+        whole.extend(onward.iter().skip(1));
+        whole.dedup_by(|a, b| (*a - *b).norm() <= SAME_POINT_M);
+        if safe(&whole) {
+            return Some((whole, joined));
+        }
+    }
+    None
+}
+
 /// The new route around the `affecting` threats, its detour and the nodes a fallback search
-/// expanded: the field's detour to B if it can be spliced in flyably, else the improved A*
-/// to B, else the improved A* to the goal.
+/// expanded: the field's detour to B if it can be spliced in safely, else the improved A* to
+/// B, else the improved A* to the goal.
 fn detour_around(
     world: &World,
-    remaining: &[Point],
+    rest: &[Point],
     pose: &Pose,
     affecting: &[&Threat],
     settings: &ReplanSettings,
     began: Instant,
 ) -> Result<(Vec<Point>, Detour, usize), PlanError> {
     let threat_ids: Vec<String> = affecting.iter().map(|t| t.id.clone()).collect();
-    let (exit, exit_leg) = rejoin_point(remaining, world, affecting, &settings.apf);
+    let (exit, exit_leg) = rejoin_point(rest, world, affecting, &settings.apf);
     // The old route from B on.
     let mut tail = vec![exit];
-    tail.extend(remaining.iter().skip(exit_leg + 1).filter(|p| **p != exit));
+    tail.extend(rest.iter().skip(exit_leg + 1).filter(|p| **p != exit));
     let departure = pose.departure(world);
-    let r_min = world.vehicle.min_turn_radius_m;
-    let phi = world.vehicle.max_turn_per_step();
     let step = world.vehicle.step_m;
-    let fits = |whole: &[Point]| {
-        whole
-            .windows(2)
-            .all(|w| world.segment_is_clear(&w[0], &w[1], 0.0))
-            && check_flyable(whole, &departure, r_min).is_ok()
-    };
-    // Splices a detour that ends at B: right there when the turn onto the old route fits,
-    // else through a turn-and-shoot manoeuvre onto the old route a few steps further on.
-    // Returns the whole new route and the detour up to where it rejoined.
-    let splice = |detour: &[Point]| -> Option<(Vec<Point>, Vec<Point>)> {
-        for k in 0..=REJOIN_STEPS {
-            #[allow(clippy::cast_precision_loss)]
-            let (join, onward) = split_along(&tail, k as f64 * step);
-            let mut joined = detour.to_vec();
-            if k > 0 {
-                // The detour's last leg onto B may be short; manoeuvre from the point before.
-                if joined.len() > 2 {
-                    joined.pop();
-                }
-                let n = joined.len();
-                let heading = (n >= 2).then(|| direction(&joined[n - 2], &joined[n - 1]));
-                let Some((manoeuvre, _)) = turn_and_shoot(
-                    world,
-                    joined[n - 1],
-                    Departure::new(heading, phi),
-                    &join,
-                    |a, b| world.segment_is_clear(a, b, 0.0).then_some(0.0),
-                ) else {
-                    continue;
-                };
-                joined.extend(manoeuvre);
-            }
-            let mut whole = joined.clone();
-            whole.extend(onward.iter().skip(1));
-            if fits(&whole) {
-                return Some((whole, joined));
-            }
-        }
-        None
-    };
+    #[allow(clippy::cast_precision_loss)]
+    let rejoin_distances = || (1..=REJOIN_STEPS).map(|k| k as f64 * step);
     let made = |waypoints: Vec<Point>, method| Detour {
         entry: pose.position,
         exit: *waypoints.last().unwrap_or(&exit),
@@ -339,29 +474,25 @@ fn detour_around(
         threat_ids: threat_ids.clone(),
     };
     if let Some(flown) = fly_field(world, pose.position, departure, &exit, &settings.apf)
-        && let Some((whole, detour)) = splice(&flown)
+        && let Some((whole, detour)) = splice(world, &departure, &flown, &tail, rejoin_distances())
     {
         return Ok((whole, made(detour, DetourMethod::Apf), 0));
     }
-    let search = |goal: Point| {
-        let problem = Problem {
-            start: pose.position,
-            departure,
-            goal,
-            exposure_weight: settings.exposure_weight,
-            limits: settings.limits,
-        };
-        plan_in(world, &problem, SearchAlgorithm::Astar, began)
-    };
-    let goal = *remaining.last().unwrap_or(&pose.position);
+    let goal = *rest.last().unwrap_or(&pose.position);
     if exit != goal
-        && let Ok(plan) = search(exit)
-        && let Some((whole, detour)) = splice(&plan.route.waypoints)
+        && let Ok(plan) = search_from(world, pose, exit, settings, began)
+        && let Some((whole, detour)) = splice(
+            world,
+            &departure,
+            &plan.route.waypoints,
+            &tail,
+            rejoin_distances(),
+        )
     {
         let expanded = plan.metrics.expanded_nodes;
         return Ok((whole, made(detour, DetourMethod::Astar), expanded));
     }
-    let plan = search(goal)?;
+    let plan = search_from(world, pose, goal, settings, began)?;
     let route = plan.route.waypoints.clone();
     let method = if exit == goal {
         DetourMethod::Astar
@@ -397,7 +528,7 @@ fn merge_detections<'d>(
 /// steps, the first point past the last one inside an affecting threat's influence that is
 /// outside every threat's influence; the goal when there is none.
 fn rejoin_point(
-    remaining: &[Point],
+    rest: &[Point],
     world: &World,
     affecting: &[&Threat],
     apf: &ApfParams,
@@ -405,7 +536,7 @@ fn rejoin_point(
     let step = world.vehicle.step_m;
     let influence = |t: &Threat| world.vehicle.radar_range_m + t.r_max_m + apf.influence_margin_m;
     let mut samples: Vec<(Point, usize)> = Vec::new();
-    for (leg, w) in remaining.windows(2).enumerate() {
+    for (leg, w) in rest.windows(2).enumerate() {
         let length = (w[1] - w[0]).norm();
         #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
         let n = (length / step).ceil().max(1.0) as usize;
@@ -415,14 +546,14 @@ fn rejoin_point(
             samples.push((w[0] + (w[1] - w[0]) * t, leg));
         }
     }
-    let goal = *remaining.last().expect("a remaining route has the pose");
-    samples.push((goal, remaining.len().saturating_sub(2)));
+    let goal = *rest.last().expect("a rest route has the pose");
+    samples.push((goal, rest.len().saturating_sub(2)));
     let Some(last_inside) = samples.iter().rposition(|(p, _)| {
         affecting
             .iter()
             .any(|t| (p - t.center).norm() < influence(t))
     }) else {
-        return (goal, remaining.len().saturating_sub(2));
+        return (goal, rest.len().saturating_sub(2));
     };
     let outside_all = |p: &Point| {
         world
@@ -434,7 +565,7 @@ fn rejoin_point(
         .iter()
         .find(|(p, _)| outside_all(p))
         .copied()
-        .unwrap_or((goal, remaining.len().saturating_sub(2)))
+        .unwrap_or((goal, rest.len().saturating_sub(2)))
 }
 
 /// The goal-relieved field flown from the pose to `exit`, or `None` when it fails.

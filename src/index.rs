@@ -20,13 +20,14 @@ pub struct ThreatIndex {
 }
 
 impl ThreatIndex {
-    /// Buckets every zone whose exposure circle overlaps `bounds` into each cell its
-    /// bounding square touches.
+    /// Buckets every zone into each cell its bounding square touches; the square holds its
+    /// exposure circle and its keep-out circle grown by `extra_reach`, the most a query adds
+    /// to it.
     ///
     /// # Panics
     /// With 2³² threats or more.
     #[must_use]
-    pub fn new(bounds: &Bounds, zones: &[Zone]) -> Self {
+    pub fn new(bounds: &Bounds, zones: &[Zone], extra_reach: f64) -> Self {
         let (width, height) = bounds.size();
         let span = width.max(height);
         // About one exposure diameter per bucket: a query then meets few buckets and each
@@ -45,7 +46,7 @@ impl ThreatIndex {
         let mut buckets: Vec<Vec<u32>> = vec![Vec::new(); nx * ny];
         let origin = bounds.min;
         for (id, z) in zones.iter().enumerate() {
-            let r = z.exposure_radius;
+            let r = z.exposure_radius.max(z.keep_out_radius + extra_reach);
             if z.center.x + r < bounds.min.x
                 || z.center.x - r > bounds.max.x
                 || z.center.y + r < bounds.min.y
@@ -136,6 +137,26 @@ impl ThreatIndex {
             }
         }
     }
+
+    /// Calls `visit` with every zone bucketed in a cell that the box from `min` to `max`
+    /// overlaps (a zone may come more than once), until it returns false; returns whether it
+    /// never did.
+    pub fn for_each_in_box(
+        &self,
+        min: &Point,
+        max: &Point,
+        mut visit: impl FnMut(usize) -> bool,
+    ) -> bool {
+        let (x0, y0) = clamp_cell(self.origin, self.cell, self.nx, self.ny, min.x, min.y);
+        let (x1, y1) = clamp_cell(self.origin, self.cell, self.nx, self.ny, max.x, max.y);
+        (y0..=y1).all(|cy| {
+            (x0..=x1).all(|cx| {
+                let k = cy * self.nx + cx;
+                let (s, e) = (self.offsets[k] as usize, self.offsets[k + 1] as usize);
+                self.ids[s..e].iter().all(|&id| visit(id as usize))
+            })
+        })
+    }
 }
 
 fn cells_for(length: f64, cell: f64) -> usize {
@@ -174,9 +195,10 @@ mod tests {
                 ),
                 lethal_radius: 5.0,
                 exposure_radius: 8.0,
+                keep_out_radius: 5.0,
             })
             .collect();
-        let index = ThreatIndex::new(&bounds, &zones);
+        let index = ThreatIndex::new(&bounds, &zones, 0.0);
         for (a, b) in [
             (Point::new(1.0, 2.0), Point::new(998.0, 971.0)),
             (Point::new(900.0, 10.0), Point::new(20.0, 990.0)),

@@ -16,6 +16,7 @@ pub mod grid_astar;
 pub mod hybrid;
 pub mod index;
 pub mod mission;
+pub mod path;
 pub mod planner;
 pub mod route;
 pub mod search;

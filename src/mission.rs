@@ -3,10 +3,12 @@
 //! `apf` the pure potential field is flown instead, sensing the same way, for comparison.
 
 use crate::apf::{Field, Flight, FlightEnd};
+use crate::error::ApfFailure;
 use crate::error::PlanError;
 use crate::frame::GeoFrame;
-use crate::geometry::{Point, direction, turn_between};
+use crate::geometry::Point;
 use crate::hybrid::{Detour, Pose, ReplanSettings, replan};
+use crate::path::{PathElement, corners, flown_path};
 use crate::planner::{Algorithm, PlanRequest, plan};
 use crate::route::{Departure, Route, RouteMetrics, measure};
 use crate::world::{Threat, World};
@@ -48,6 +50,15 @@ pub enum MissionEvent {
     RouteKept {
         /// The threats.
         threat_ids: Vec<String>,
+    },
+    /// Nothing safe could be planned from where the threats were sensed; the aircraft flew
+    /// on along its route.
+    ReplanFailed {
+        /// The replan's error code.
+        code: String,
+        /// Where the aircraft was, `[x, y]` metres.
+        #[schema(value_type = Vec<f64>, min_items = 2, max_items = 2)]
+        at: Point,
     },
 }
 
@@ -127,12 +138,22 @@ fn simulate_local(mission: &Mission) -> Result<MissionReport, PlanError> {
         sensing: request.vehicle.radar_range_m,
     };
     let (outcome, static_route, flown, expanded, detours) = if request.algorithm == Algorithm::Apf {
-        let (outcome, flown) = flyer.fly_field(&known, request, problem.departure);
+        let (outcome, trajectory) = flyer.fly_field(&known, request, problem.departure);
+        // The field's steps as flown: their corners turned at the minimum turn radius.
+        let r_min = known.vehicle.min_turn_radius_m;
+        let flown = flown_path(&trajectory, problem.departure.angle, r_min).unwrap_or_else(|_| {
+            trajectory
+                .windows(2)
+                .map(|w| PathElement::Line {
+                    start: w[0],
+                    end: w[1],
+                })
+                .collect()
+        });
         (outcome, None, flown, 0, 0)
     } else {
         let first = plan(request)?;
-        let (outcome, flown, expanded, detours) =
-            flyer.fly_route(known, request, problem.departure, &first.route);
+        let (outcome, flown, expanded, detours) = flyer.fly_route(known, request, &first.route);
         (
             outcome,
             Some(first.route),
@@ -141,7 +162,24 @@ fn simulate_local(mission: &Mission) -> Result<MissionReport, PlanError> {
             detours,
         )
     };
-    let flown_route = Route { waypoints: flown };
+    let flown_route = Route {
+        waypoints: if flown.is_empty() {
+            vec![request.start]
+        } else {
+            corners(&flown)
+        },
+        path: flown,
+    };
+    // The outcome is the truth's: whatever the planner believed, a flight that entered a
+    // lethal circle failed.
+    let entered = truth
+        .nearest_lethal(&flown_route.path)
+        .is_some_and(|(_, clearance)| clearance < -LETHAL_TOLERANCE_M);
+    let outcome = if entered {
+        ApfFailure::LethalEntry.code().to_owned()
+    } else {
+        outcome
+    };
     let planning_ms = began.elapsed().as_secs_f64() * 1000.0;
     let metrics = measure(
         &truth,
@@ -172,10 +210,14 @@ impl Flyer {
     /// Unknown threats sensed at `at` (removed from the unknown set, logged).
     fn sense(&mut self, at: &Point) -> Vec<Threat> {
         let sensing = self.sensing;
-        let (sensed, still): (Vec<Threat>, Vec<Threat>) = self
-            .unknown
-            .drain(..)
-            .partition(|t| (at - t.center).norm() <= sensing + t.r_max_m);
+        self.take(at, |t| (at - t.center).norm() <= sensing + t.r_max_m)
+    }
+
+    /// The unknown threats `which` picks, removed from the unknown set and logged as sensed
+    /// at `at`.
+    fn take(&mut self, at: &Point, which: impl Fn(&Threat) -> bool) -> Vec<Threat> {
+        let (sensed, still): (Vec<Threat>, Vec<Threat>) =
+            self.unknown.drain(..).partition(|t| which(t));
         self.unknown = still;
         for t in &sensed {
             self.events.push(MissionEvent::ThreatSensed {
@@ -184,6 +226,15 @@ impl Flyer {
             });
         }
         sensed
+    }
+
+    /// How far along `element` the first unknown threat comes into sensing range (its
+    /// `Ru + r_max_m` circle), if one does.
+    fn first_sensing(&self, element: &PathElement) -> Option<f64> {
+        self.unknown
+            .iter()
+            .filter_map(|t| element.first_entry(&t.center, self.sensing + t.r_max_m))
+            .reduce(f64::min)
     }
 
     /// Flies the pure field, adding threats to it as they are sensed.
@@ -223,103 +274,87 @@ impl Flyer {
         }
     }
 
-    /// Flies `route` one step at a time, replanning on each sensing. Returns the outcome, the
-    /// flown polyline, the nodes expanded by replans and the number of detours.
+    /// Flies `route`'s path, sensing continuously: at the exact point where the path first
+    /// comes within sensing range of an unknown threat, the aircraft replans from its pose
+    /// there and flies the new path on. Returns the outcome, the flown path, the nodes
+    /// expanded by replans and the number of detours.
     fn fly_route(
         &mut self,
         mut world: World,
         request: &PlanRequest,
-        departure: Departure,
         route: &Route,
-    ) -> (String, Vec<Point>, usize, usize) {
+    ) -> (String, Vec<PathElement>, usize, usize) {
         let settings = ReplanSettings {
             apf: request.apf,
             exposure_weight: request.exposure_weight,
             limits: request.limits,
         };
-        let step = world.vehicle.step_m;
-        let r = world.vehicle.min_turn_radius_m;
-        let mut ahead: Vec<Point> = route.waypoints.clone();
-        let mut flown = vec![request.start];
+        let mut ahead: Vec<PathElement> = route.path.clone();
+        let mut flown = Vec::new();
         let (mut expanded, mut detours) = (0, 0);
-        let mut heading = departure.angle;
-        // Straight flight since the last corner, less that corner's fillet tangent: what a
-        // turn here may use. Unknown (a full step's turn allowed) before the first step.
-        let mut straight: Option<f64> = None;
-        loop {
-            let here = ahead[0];
-            let sensed = self.sense(&here);
-            if !sensed.is_empty() {
-                let pose = Pose {
-                    position: here,
-                    heading,
-                    straight_behind_m: straight,
-                };
-                match replan(&world, &ahead, &pose, &sensed, &settings) {
-                    Ok(r) => {
-                        expanded += r.expanded_nodes;
-                        world = r.world;
-                        ahead = r.route;
-                        if let Some(d) = r.detour {
-                            // The detour starts mid-leg: the flown polyline bends there.
-                            push_distinct(&mut flown, here);
-                            detours += 1;
-                            self.events.push(MissionEvent::Detour { detour: d });
-                        } else {
-                            self.events.push(MissionEvent::RouteKept {
-                                threat_ids: r.new_threat_ids,
-                            });
-                        }
-                    }
-                    Err(e) => {
-                        push_distinct(&mut flown, here);
-                        return (e.code().to_owned(), flown, expanded, detours);
-                    }
-                }
-            }
-            if ahead.len() < 2 {
-                push_distinct(&mut flown, here);
-                return (REACHES_GOAL.to_owned(), flown, expanded, detours);
-            }
-            let mut run = straight.unwrap_or(0.0);
-            // A corner's fillet starts the next straight run in debt by its tangent.
-            let corner = |heading: Option<f64>, next: f64| {
-                heading
-                    .map(|h| turn_between(h, next))
-                    .filter(|turn| *turn > 1e-9)
-                    .map(|turn| -r * (turn / 2.0).tan())
+        let mut failure: Option<String> = None;
+        let mut next = 0;
+        while let Some(&element) = ahead.get(next) {
+            let Some(s) = self.first_sensing(&element) else {
+                flown.push(element);
+                next += 1;
+                continue;
             };
-            // A corner right here: the start, or where a detour was spliced in.
-            let next = direction(&ahead[0], &ahead[1]);
-            run = corner(heading, next).unwrap_or(run);
-            heading = Some(next);
-            // Advance one step along the route; waypoints passed become flown vertices.
-            let mut left = step;
-            while ahead.len() >= 2 {
-                let leg = (ahead[1] - ahead[0]).norm();
-                if leg > left {
-                    let advance = (ahead[1] - ahead[0]) * (left / leg);
-                    ahead[0] += advance;
-                    run += left;
-                    break;
+            let (head, tail) = element.split_at(s);
+            if s > 0.0 {
+                flown.push(head);
+            }
+            let (at, heading) = element.pose_at(s);
+            let sensing = self.sensing;
+            let sensed = self.take(&at, |t| {
+                element
+                    .first_entry(&t.center, sensing + t.r_max_m)
+                    .is_some_and(|entry| entry <= s + LETHAL_TOLERANCE_M)
+            });
+            let mut rest: Vec<PathElement> = tail.into_iter().collect();
+            rest.extend_from_slice(&ahead[next + 1..]);
+            let remaining = if rest.is_empty() {
+                vec![at]
+            } else {
+                corners(&rest)
+            };
+            let pose = Pose {
+                position: at,
+                heading: Some(heading),
+                turn_remaining_m: 0.0,
+            };
+            match replan(&world, &remaining, &pose, &sensed, &settings) {
+                Ok(r) => {
+                    expanded += r.expanded_nodes;
+                    world = r.world;
+                    ahead = r.route.path;
+                    next = 0;
+                    if let Some(d) = r.detour {
+                        detours += 1;
+                        self.events.push(MissionEvent::Detour { detour: d });
+                    } else {
+                        self.events.push(MissionEvent::RouteKept {
+                            threat_ids: r.new_threat_ids,
+                        });
+                    }
                 }
-                left -= leg;
-                run += leg;
-                ahead.remove(0);
-                push_distinct(&mut flown, ahead[0]);
-                if ahead.len() >= 2 {
-                    let next = direction(&ahead[0], &ahead[1]);
-                    run = corner(heading, next).unwrap_or(0.0);
-                    heading = Some(next);
+                Err(e) => {
+                    // The aircraft has nothing else to fly: it goes on, and the truth check
+                    // tells whether that was fatal.
+                    failure.get_or_insert_with(|| e.code().to_owned());
+                    self.events.push(MissionEvent::ReplanFailed {
+                        code: e.code().to_owned(),
+                        at,
+                    });
+                    ahead = rest;
+                    next = 0;
                 }
             }
-            straight = Some(run);
         }
+        let outcome = failure.unwrap_or_else(|| REACHES_GOAL.to_owned());
+        (outcome, flown, expanded, detours)
     }
 }
 
-fn push_distinct(points: &mut Vec<Point>, p: Point) {
-    if points.last() != Some(&p) {
-        points.push(p);
-    }
-}
+/// Rounding allowed in the truth and sensing checks, metres.
+const LETHAL_TOLERANCE_M: f64 = 1e-6;

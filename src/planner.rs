@@ -4,11 +4,12 @@
 use crate::apf::{ApfParams, Field, Flight, FlightEnd};
 use crate::astar::plan_improved;
 use crate::connectivity::may_reach;
+use crate::error::ApfFailure;
 use crate::error::{Budget, PlanError};
 use crate::frame::{Frame, GeoFrame};
 use crate::geometry::{Point, heading_deg_to_angle};
 use crate::grid_astar::plan_grid;
-use crate::route::{Departure, Route, RouteMetrics, check_flyable, measure};
+use crate::route::{Departure, Route, RouteMetrics, Unsafe, measure};
 use crate::search::{SearchFailure, SearchLimits};
 use crate::world::{Bounds, Threat, Vehicle, World};
 use serde::{Deserialize, Serialize};
@@ -182,6 +183,9 @@ impl PlanRequest {
         let max_start_turn = world.vehicle.max_turn_per_step();
         world.check_endpoint("start", &self.start)?;
         world.check_endpoint("goal", &self.goal)?;
+        if self.start == self.goal {
+            return Err(PlanError::invalid("goal", "must differ from the start"));
+        }
         let start_angle = match self.start_heading_deg {
             Some(h) if !h.is_finite() => {
                 return Err(PlanError::invalid(
@@ -215,8 +219,8 @@ impl PlanRequest {
             world,
             Problem {
                 start: self.start,
-                // The start may turn one step's worth onto the first leg.
-                departure: Departure::new(start_angle, max_start_turn),
+                // The path begins at the start; its first step may turn one step's worth.
+                departure: Departure::at_start(start_angle, max_start_turn),
                 goal: self.goal,
                 exposure_weight: self.exposure_weight,
                 limits: self.limits,
@@ -305,9 +309,23 @@ pub fn plan_apf(
     match flight.run(&field) {
         FlightEnd::Arrived => {
             let steps = flight.trajectory.len() - 1;
-            let route = Route {
-                waypoints: flight.trajectory,
-            };
+            let route = Route::gated(
+                world,
+                flight.trajectory.clone(),
+                problem.departure.angle,
+                &problem.goal,
+            )
+            .map_err(|unsafe_route| match unsafe_route {
+                Unsafe::EntersThreat { .. } => PlanError::Apf {
+                    failure: ApfFailure::LethalEntry,
+                    partial_route: flight.trajectory.clone(),
+                },
+                Unsafe::LeavesBounds => PlanError::Apf {
+                    failure: ApfFailure::LeftBounds,
+                    partial_route: flight.trajectory.clone(),
+                },
+                other => refused(Algorithm::Apf, &other),
+            })?;
             let planning_ms = began.elapsed().as_secs_f64() * 1000.0;
             let metrics = measure(world, &route, problem.departure.angle, steps, planning_ms);
             Ok(Plan {
@@ -320,6 +338,16 @@ pub fn plan_apf(
             failure,
             partial_route: flight.trajectory,
         }),
+    }
+}
+
+/// The refusal of a route that failed the safety gate.
+fn refused(algorithm: Algorithm, unsafe_route: &Unsafe) -> PlanError {
+    PlanError::NoRoute {
+        reason: format!(
+            "the {} route is refused by the safety gate: {unsafe_route}",
+            algorithm.name()
+        ),
     }
 }
 
@@ -382,19 +410,8 @@ pub fn plan_in(
             elapsed_ms,
         },
     })?;
-    if let Err(violation) = check_flyable(
-        &waypoints,
-        &problem.departure,
-        world.vehicle.min_turn_radius_m,
-    ) {
-        return Err(PlanError::NoRoute {
-            reason: format!(
-                "the {} route is not flyable by this vehicle: {violation:?}",
-                Algorithm::from(algorithm).name()
-            ),
-        });
-    }
-    let route = Route { waypoints };
+    let route = Route::gated(world, waypoints, problem.departure.angle, &problem.goal)
+        .map_err(|unsafe_route| refused(algorithm.into(), &unsafe_route))?;
     let planning_ms = began.elapsed().as_secs_f64() * 1000.0;
     let metrics = measure(
         world,

@@ -1,25 +1,118 @@
 //! Routes as waypoint polylines, their metrics, and the flyability check every returned route
 //! passes: at each corner the fillet of radius `R_min` must fit on the legs either side of it.
 
-use crate::geometry::{Point, direction, polyline_length, turn_between};
+use crate::geometry::{Point, direction, turn_between, turn_onto, unit};
+use crate::path::{PathElement, densified, flown_path, path_length};
 use crate::world::World;
 use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
 use utoipa::ToSchema;
 
-/// A route from start to goal.
+/// A route from start to goal: the path the aircraft flies, and the corners of its lines.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct Route {
-    /// Waypoints `[x, y]` in metres, start first, goal last.
+    /// Waypoints `[x, y]` in metres (or `[lon, lat]` with `wgs84`), start first, goal last:
+    /// the corners of `path`'s lines, where the tangents of each arc meet.
     #[schema(value_type = Vec<Vec<f64>>)]
     pub waypoints: Vec<Point>,
+    /// What the aircraft flies, in order: lines and arcs of at least the minimum turn
+    /// radius, continuous and tangent-continuous, leaving the start along its heading (when
+    /// one is given) and ending at the goal. Empty when the start is the goal.
+    #[serde(default)]
+    pub path: Vec<PathElement>,
+}
+
+/// Why a route failed the safety gate.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Unsafe {
+    /// Its corners cannot be flown at the minimum turn radius.
+    Unflyable(FlyabilityViolation),
+    /// Its flown path comes closer to a lethal circle than the safety margin.
+    EntersThreat {
+        /// The threat's id.
+        threat_id: String,
+        /// The path's clearance from its lethal circle, metres (negative inside).
+        clearance_m: f64,
+    },
+    /// Part of its flown path leaves the bounds.
+    LeavesBounds,
+    /// It does not end at the goal.
+    MissesGoal,
+}
+
+impl std::fmt::Display for Unsafe {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Unsafe::Unflyable(violation) => write!(f, "not flyable: {violation}"),
+            Unsafe::EntersThreat {
+                threat_id,
+                clearance_m,
+            } => write!(
+                f,
+                "its flown path comes {clearance_m:.1} m from the lethal circle of threat {threat_id}, inside the safety margin"
+            ),
+            Unsafe::LeavesBounds => f.write_str("its flown path leaves the bounds"),
+            Unsafe::MissesGoal => f.write_str("it does not end at the goal"),
+        }
+    }
+}
+
+/// Distance within which a path's end counts as the goal, metres.
+const GOAL_TOLERANCE_M: f64 = 1e-3;
+
+/// Slack on the safety margin for rounding, metres.
+const CLEARANCE_TOLERANCE_M: f64 = 1e-6;
+
+impl Route {
+    /// The safety gate every answered route passes: `waypoints` flown from their first point
+    /// (along `start_angle` when given) at the world's minimum turn radius, every line and arc
+    /// of the path kept the safety margin from every lethal circle and inside the bounds, and
+    /// the path ending at `goal`. A single waypoint at the goal is the empty route.
+    ///
+    /// # Errors
+    /// The first reason the route is unsafe.
+    pub fn gated(
+        world: &World,
+        waypoints: Vec<Point>,
+        start_angle: Option<f64>,
+        goal: &Point,
+    ) -> Result<Route, Unsafe> {
+        let ends_at_goal = waypoints
+            .last()
+            .is_some_and(|p| (p - goal).norm() <= GOAL_TOLERANCE_M);
+        if !ends_at_goal {
+            return Err(Unsafe::MissesGoal);
+        }
+        if waypoints.len() == 1 {
+            return Ok(Route {
+                waypoints,
+                path: Vec::new(),
+            });
+        }
+        let path = flown_path(&waypoints, start_angle, world.vehicle.min_turn_radius_m)
+            .map_err(Unsafe::Unflyable)?;
+        if !path.iter().all(|e| e.within(&world.bounds)) {
+            return Err(Unsafe::LeavesBounds);
+        }
+        if let Some((i, clearance)) = world.nearest_lethal(&path)
+            && clearance < world.vehicle.safety_margin_m - CLEARANCE_TOLERANCE_M
+        {
+            return Err(Unsafe::EntersThreat {
+                threat_id: world.threats[i].id.clone(),
+                clearance_m: clearance,
+            });
+        }
+        Ok(Route { waypoints, path })
+    }
 }
 
 /// Quality and cost figures of a route.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct RouteMetrics {
-    /// Flown length, metres.
+    /// Length of the flown path, metres.
     pub length_m: f64,
-    /// Smallest distance from the route to any lethal circle, metres; `null` without threats.
+    /// Smallest distance from the flown path to any lethal circle, metres (negative inside
+    /// one); `null` without threats.
     pub min_clearance_m: Option<f64>,
     /// Route length inside exposure bands, metres.
     pub exposure_m: f64,
@@ -37,8 +130,12 @@ pub struct RouteMetrics {
 pub struct Departure {
     /// Heading at the start (math angle), when given; free when `None`.
     pub angle: Option<f64>,
-    /// Largest heading change at the start when a heading is given, radians.
+    /// Largest heading change of the first planning step, radians.
     pub max_turn: f64,
+    /// Whether the flown path begins at the start: then a turn there cannot use flight behind
+    /// it for its fillet and is flown from a corner ahead (see [`Departure::lead_in`]). False
+    /// for a pose in the middle of a route, whose previous leg holds the fillet.
+    pub path_begins: bool,
 }
 
 impl Departure {
@@ -47,15 +144,65 @@ impl Departure {
     pub fn free() -> Self {
         Departure {
             angle: None,
-            max_turn: std::f64::consts::PI,
+            max_turn: PI,
+            path_begins: true,
         }
     }
 
-    /// A start with `angle` (when given), turning at most `max_turn` onto the first leg.
+    /// A pose in the middle of a route, heading `angle`, turning at most `max_turn` onto the
+    /// next leg.
     #[must_use]
-    pub fn new(angle: Option<f64>, max_turn: f64) -> Self {
-        Departure { angle, max_turn }
+    pub fn mid_route(angle: Option<f64>, max_turn: f64) -> Self {
+        Departure {
+            angle,
+            max_turn,
+            path_begins: false,
+        }
     }
+
+    /// Where the flown path begins: at `angle` (when given), the first step turning at most
+    /// `max_turn`.
+    #[must_use]
+    pub fn at_start(angle: Option<f64>, max_turn: f64) -> Self {
+        Departure {
+            angle,
+            max_turn,
+            path_begins: true,
+        }
+    }
+
+    /// The corner from which a path that begins at `from` turns by `turn` radians: ahead on
+    /// the heading by the fillet's tangent `R·tan(turn/2)`, so that the arc starts exactly
+    /// at `from`. `None` when the turn needs no such corner (no heading, no turn, or a pose
+    /// mid-route).
+    #[must_use]
+    pub fn lead_in(&self, from: &Point, turn: f64, min_turn_radius: f64) -> Option<Point> {
+        let angle = self
+            .angle
+            .filter(|_| self.path_begins && turn.abs() > 1e-12)?;
+        Some(from + unit(angle) * (min_turn_radius * (turn.abs() / 2.0).tan()))
+    }
+}
+
+/// `waypoints` made to leave their start along the departure's heading: when the first leg
+/// turns off it, a lead-in corner is inserted where the turn onto the second waypoint (with
+/// the arc starting at the start) meets the heading. Unchanged when no corner is needed or
+/// the second waypoint lies inside the turning circle (the check then refuses the route).
+#[must_use]
+pub fn with_lead_in(
+    waypoints: &[Point],
+    departure: &Departure,
+    min_turn_radius: f64,
+) -> Vec<Point> {
+    let mut out = waypoints.to_vec();
+    if let (Some(angle), [start, next, ..]) = (departure.angle, waypoints)
+        && let Some(turn) = turn_onto(start, angle, next, min_turn_radius)
+        && turn.abs() < PI - 1e-6
+        && let Some(corner) = departure.lead_in(start, turn, min_turn_radius)
+    {
+        out.insert(1, corner);
+    }
+    out
 }
 
 /// Why a polyline cannot be flown.
@@ -78,6 +225,11 @@ pub enum FlyabilityViolation {
         /// The limit, radians.
         limit: f64,
     },
+    /// The first leg leaves a path that begins at the start off the start heading.
+    LeavesOffHeading {
+        /// The turn from the heading onto the first leg, radians.
+        turn: f64,
+    },
     /// The fillets at both ends of a leg need more room than the leg has.
     FilletsDoNotFit {
         /// Index of the leg (from waypoint `leg` to `leg + 1`).
@@ -87,6 +239,41 @@ pub enum FlyabilityViolation {
         /// Leg length, metres.
         available_m: f64,
     },
+}
+
+impl std::fmt::Display for FlyabilityViolation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            FlyabilityViolation::Degenerate { leg } => {
+                write!(
+                    f,
+                    "leg {leg} has no length (fewer than two distinct waypoints)"
+                )
+            }
+            FlyabilityViolation::Reversal { waypoint } => {
+                write!(f, "waypoint {waypoint} reverses the direction of flight")
+            }
+            FlyabilityViolation::StartTurnTooSharp { turn, limit } => write!(
+                f,
+                "the turn at the start ({:.1}°) exceeds the {:.1}° allowed",
+                turn.to_degrees(),
+                limit.to_degrees()
+            ),
+            FlyabilityViolation::LeavesOffHeading { turn } => write!(
+                f,
+                "the first leg leaves {:.1}° off the start heading",
+                turn.to_degrees()
+            ),
+            FlyabilityViolation::FilletsDoNotFit {
+                leg,
+                needed_m,
+                available_m,
+            } => write!(
+                f,
+                "leg {leg} is {available_m:.1} m long but its turns need {needed_m:.1} m"
+            ),
+        }
+    }
 }
 
 /// Heading change (radians, `[0, π]`) at each waypoint: index 0 is the turn from the start
@@ -129,11 +316,16 @@ pub fn check_leg(
     let mut needed = 0.0;
     for k in [leg, leg + 1] {
         let turn = turn_at(waypoints, departure.angle, k);
-        if k == 0 && departure.angle.is_some() && turn > departure.max_turn + 1e-9 {
-            return Err(FlyabilityViolation::StartTurnTooSharp {
-                turn,
-                limit: departure.max_turn,
-            });
+        if k == 0 && departure.angle.is_some() {
+            if departure.path_begins && turn > 1e-9 {
+                return Err(FlyabilityViolation::LeavesOffHeading { turn });
+            }
+            if turn > departure.max_turn + 1e-9 {
+                return Err(FlyabilityViolation::StartTurnTooSharp {
+                    turn,
+                    limit: departure.max_turn,
+                });
+            }
         }
         if turn > std::f64::consts::PI - 1e-9 {
             return Err(FlyabilityViolation::Reversal { waypoint: k });
@@ -173,7 +365,11 @@ pub fn check_flyable(
         .try_for_each(|leg| check_leg(waypoints, departure, min_turn_radius, leg))
 }
 
-/// Computes the metrics of `route` in `world`; the search figures are passed through.
+/// Largest angle between points of a densified arc for exposure measures, radians (2°).
+const EXPOSURE_ARC_STEP: f64 = 0.035;
+
+/// Computes the metrics of `route` in `world`, on its flown path; the search figures are
+/// passed through.
 #[must_use]
 pub fn measure(
     world: &World,
@@ -182,19 +378,17 @@ pub fn measure(
     expanded_nodes: usize,
     planning_ms: f64,
 ) -> RouteMetrics {
-    let wps = &route.waypoints;
-    let legs = wps.windows(2);
-    let min_clearance = legs
-        .clone()
-        .map(|w| world.segment_clearance(&w[0], &w[1]))
-        .fold(f64::INFINITY, f64::min);
-    let exposure = legs.map(|w| world.exposure_length(&w[0], &w[1])).sum();
-    let max_turn = corner_turns(wps, start_angle)
+    let samples = densified(&route.path, EXPOSURE_ARC_STEP);
+    let exposure = samples
+        .windows(2)
+        .map(|w| world.exposure_length(&w[0], &w[1]))
+        .sum();
+    let max_turn = corner_turns(&route.waypoints, start_angle)
         .into_iter()
         .fold(0.0, f64::max);
     RouteMetrics {
-        length_m: polyline_length(wps),
-        min_clearance_m: min_clearance.is_finite().then_some(min_clearance),
+        length_m: path_length(&route.path),
+        min_clearance_m: world.nearest_lethal(&route.path).map(|(_, c)| c),
         exposure_m: exposure,
         max_turn_deg: max_turn.to_degrees(),
         expanded_nodes,
@@ -223,22 +417,40 @@ mod tests {
     }
 
     #[test]
-    fn the_start_heading_is_a_corner() {
+    fn a_path_that_begins_at_the_start_leaves_along_its_heading() {
         let route = pts(&[(0.0, 0.0), (1000.0, 0.0)]);
-        // Heading north (math angle π/2), first leg east: a 90° turn needing R on the leg.
         let north = std::f64::consts::FRAC_PI_2;
-        assert!(check_flyable(&route, &Departure::new(Some(north), PI), 1000.0).is_ok());
-        assert!(check_flyable(&route, &Departure::new(Some(north), PI), 1200.0).is_err());
-        assert!(check_flyable(&route, &Departure::new(Some(0.0), PI), 1e9).is_ok());
+        assert!(matches!(
+            check_flyable(&route, &Departure::at_start(Some(north), PI), 1000.0),
+            Err(FlyabilityViolation::LeavesOffHeading { .. })
+        ));
+        assert!(check_flyable(&route, &Departure::at_start(Some(0.0), PI), 1e9).is_ok());
+        // Mid-route the corner at the pose may use the leg behind it.
+        assert!(check_flyable(&route, &Departure::mid_route(Some(north), PI), 1000.0).is_ok());
+        assert!(check_flyable(&route, &Departure::mid_route(Some(north), PI), 1200.0).is_err());
+    }
+
+    #[test]
+    fn a_lead_in_corner_turns_from_the_start_itself() {
+        // Heading north, the next waypoint due east far away: the lead-in corner lies north
+        // of the start, and the arc from the start onto the line to the waypoint fits.
+        let north = std::f64::consts::FRAC_PI_2;
+        let departure = Departure::at_start(Some(north), PI);
+        let wps = with_lead_in(&pts(&[(0.0, 0.0), (10_000.0, 0.0)]), &departure, 1000.0);
+        assert_eq!(wps.len(), 3);
+        assert!(wps[1].x.abs() < 1e-9 && wps[1].y > 0.0);
+        let path = flown_path(&wps, Some(north), 1000.0).unwrap();
+        assert!((path[0].start() - Point::origin()).norm() < 1e-9);
+        assert!(matches!(path[0], PathElement::Arc { .. }));
     }
 
     #[test]
     fn a_departure_limits_the_turn_at_the_start() {
         let route = pts(&[(0.0, 0.0), (1000.0, 1000.0)]);
         // Heading east, first leg north-east: 45°.
-        assert!(check_flyable(&route, &Departure::new(Some(0.0), 0.8), 10.0).is_ok());
+        assert!(check_flyable(&route, &Departure::mid_route(Some(0.0), 0.8), 10.0).is_ok());
         assert!(matches!(
-            check_flyable(&route, &Departure::new(Some(0.0), 0.7), 10.0),
+            check_flyable(&route, &Departure::mid_route(Some(0.0), 0.7), 10.0),
             Err(FlyabilityViolation::StartTurnTooSharp { .. })
         ));
     }

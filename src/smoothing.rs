@@ -3,6 +3,7 @@
 //! while the route stays lethal-free and flyable and its cost (length plus exposure) falls.
 
 use crate::geometry::Point;
+use crate::path::corner_arc;
 use crate::route::{Departure, FlyabilityViolation, check_flyable, check_leg};
 use crate::world::World;
 
@@ -53,12 +54,37 @@ impl Smoother<'_> {
     }
 
     /// Whether the legs around waypoint `i` (those whose corner turns depend on it) are
-    /// flyable.
+    /// flyable and the arcs flown at its corner and its neighbours' keep clear.
     fn flyable_around(&self, points: &[Point], i: usize) -> bool {
         let first = i.saturating_sub(2);
         let last = (i + 2).min(points.len() - 1);
         (first..last)
             .all(|leg| check_leg(points, &self.departure, self.min_turn_radius, leg).is_ok())
+            && (i.saturating_sub(1)..=i + 1).all(|k| self.arc_is_clear(points, k))
+    }
+
+    /// Whether the arc flown at corner `k` keeps clear of the lethal circles.
+    fn arc_is_clear(&self, points: &[Point], k: usize) -> bool {
+        corner_arc(points, k, self.min_turn_radius)
+            .is_none_or(|arc| self.world.element_is_clear(&arc))
+    }
+
+    /// The first leg of `points` that cannot be flown or whose corner's arc is not clear.
+    fn first_bad_leg(&self, points: &[Point]) -> Option<usize> {
+        match check_flyable(points, &self.departure, self.min_turn_radius) {
+            Err(
+                FlyabilityViolation::FilletsDoNotFit { leg, .. }
+                | FlyabilityViolation::Degenerate { leg },
+            ) => Some(leg),
+            Err(FlyabilityViolation::Reversal { waypoint }) => Some(waypoint.saturating_sub(1)),
+            Err(
+                FlyabilityViolation::StartTurnTooSharp { .. }
+                | FlyabilityViolation::LeavesOffHeading { .. },
+            ) => Some(0),
+            Ok(()) => (1..points.len().saturating_sub(1))
+                .find(|&k| !self.arc_is_clear(points, k))
+                .map(|k| k - 1),
+        }
     }
 
     /// Greedy line-of-sight shortcut: from each kept waypoint, jump to the farthest later one
@@ -97,23 +123,16 @@ impl Smoother<'_> {
         keep
     }
 
-    /// Shortcuts a flyable `path` while keeping it flyable: where a shortcut leaves a leg
-    /// whose fillets do not fit, the original waypoints around that leg are restored.
-    /// Converges, at worst, back to `path` itself.
+    /// Shortcuts a flyable `path` while keeping it flyable and its arcs clear: where a
+    /// shortcut leaves a leg whose fillets do not fit or whose corner's arc is not clear, the
+    /// original waypoints around that leg are restored. Converges, at worst, back to `path`.
     #[must_use]
     pub fn shortcut_flyable(&self, path: &[Point]) -> Vec<Point> {
         let mut keep = self.shortcut_mask(path);
         loop {
             let (points, origin) = kept(path, &keep);
-            let violation = match check_flyable(&points, &self.departure, self.min_turn_radius) {
-                Ok(()) => return points,
-                Err(v) => v,
-            };
-            let at = match violation {
-                FlyabilityViolation::FilletsDoNotFit { leg, .. }
-                | FlyabilityViolation::Degenerate { leg } => leg,
-                FlyabilityViolation::Reversal { waypoint } => waypoint.saturating_sub(1),
-                FlyabilityViolation::StartTurnTooSharp { .. } => 0,
+            let Some(at) = self.first_bad_leg(&points) else {
+                return points;
             };
             // Restore the original waypoints between the kept neighbours of the bad leg,
             // widening the window until something new is restored.
@@ -323,15 +342,8 @@ mod tests {
         };
         let tight = smoother.tighten(route.clone());
         assert!(polyline_length(&tight) < polyline_length(&route) - 1000.0);
-        let metrics = measure(
-            &world,
-            &Route {
-                waypoints: tight.clone(),
-            },
-            None,
-            0,
-            0.0,
-        );
+        let gated = Route::gated(&world, tight.clone(), None, route.last().unwrap()).unwrap();
+        let metrics = measure(&world, &gated, None, 0, 0.0);
         assert!(metrics.min_clearance_m.unwrap() >= 0.0);
         assert!(check_flyable(&tight, &Departure::free(), 2000.0).is_ok());
         assert_eq!(tight.first(), route.first());

@@ -3,9 +3,11 @@
 //! entry and exit points, start and goal, and the pure APF run with where it failed.
 
 use crate::error::PlanError;
+use crate::export::ARC_STEP;
 use crate::frame::GeoFrame;
 use crate::geometry::Point;
 use crate::mission::{Mission, MissionEvent, MissionReport, REACHES_GOAL, simulate};
+use crate::path::densified;
 use crate::planner::Algorithm;
 use crate::world::Threat;
 use std::fmt::Write;
@@ -163,12 +165,12 @@ pub fn render(mission: &Mission, report: &MissionReport, apf: Option<&MissionRep
     }
     if let Some(route) = &report.static_route {
         c.polyline(
-            &route.waypoints,
+            &densified(&route.path, ARC_STEP),
             r##"stroke="#1565c0" stroke-width="2" stroke-dasharray="8 5""##,
         );
     }
     if let Some(apf) = apf {
-        let trajectory = &apf.flown_route.waypoints;
+        let trajectory = &densified(&apf.flown_route.path, ARC_STEP);
         c.polyline(trajectory, r##"stroke="#8e24aa" stroke-width="1.5""##);
         if apf.outcome != REACHES_GOAL
             && let Some(end) = trajectory.last()
@@ -182,7 +184,7 @@ pub fn render(mission: &Mission, report: &MissionReport, apf: Option<&MissionRep
         }
     }
     c.polyline(
-        &report.flown_route.waypoints,
+        &densified(&report.flown_route.path, ARC_STEP),
         r##"stroke="#2e7d32" stroke-width="2.5""##,
     );
     let mut n = 0;

@@ -5,6 +5,7 @@
 use crate::error::PlanError;
 use crate::geometry::{Point, segment_disk_interval, segment_point_distance};
 use crate::index::ThreatIndex;
+use crate::path::PathElement;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
@@ -69,6 +70,11 @@ pub struct Vehicle {
     /// Radar range Ru, metres; added to both threat radii.
     #[schema(minimum = 0.0)]
     pub radar_range_m: f64,
+    /// Distance the flown path keeps from every lethal circle, metres (default 0); a start,
+    /// goal or pose closer than this is refused like one inside.
+    #[serde(default)]
+    #[schema(minimum = 0.0, default = 0.0)]
+    pub safety_margin_m: f64,
 }
 
 impl Vehicle {
@@ -82,6 +88,14 @@ impl Vehicle {
         let fillet_bound = 2.0 * (self.step_m / (2.0 * self.min_turn_radius_m)).atan();
         self.max_turn_angle_deg.to_radians().min(fillet_bound)
     }
+
+    /// How far the arc of a corner turning at most one step's worth strays from the corner's
+    /// legs, metres: `R_min·(1 − cos(φ/2))`. Searches keep their legs this much further from
+    /// the lethal circles, so that the arcs flown at their corners stay clear too.
+    #[must_use]
+    pub fn step_arc_allowance(&self) -> f64 {
+        self.min_turn_radius_m * (1.0 - (self.max_turn_per_step() / 2.0).cos())
+    }
 }
 
 /// A threat's zones with the radar range added.
@@ -93,6 +107,8 @@ pub struct Zone {
     pub lethal_radius: f64,
     /// `Ru + r_max_m`: inside it (and outside the lethal circle) is exposure.
     pub exposure_radius: f64,
+    /// The lethal radius plus the vehicle's safety margin: what planned paths stay out of.
+    pub keep_out_radius: f64,
 }
 
 /// A validated world: bounds, vehicle and indexed threat zones.
@@ -164,6 +180,7 @@ impl World {
             ));
         }
         non_negative("vehicle.radar_range_m", vehicle.radar_range_m)?;
+        non_negative("vehicle.safety_margin_m", vehicle.safety_margin_m)?;
         let (width, height) = bounds.size();
         if vehicle.step_m > width.max(height) {
             return Err(PlanError::invalid(
@@ -182,13 +199,15 @@ impl World {
                     "must not exceed r_max_m",
                 ));
             }
+            let lethal_radius = vehicle.radar_range_m + r_min;
             zones.push(Zone {
                 center: t.center,
-                lethal_radius: vehicle.radar_range_m + r_min,
+                lethal_radius,
                 exposure_radius: vehicle.radar_range_m + r_max,
+                keep_out_radius: lethal_radius + vehicle.safety_margin_m,
             });
         }
-        let index = ThreatIndex::new(&bounds, &zones);
+        let index = ThreatIndex::new(&bounds, &zones, vehicle.step_arc_allowance());
         Ok(World {
             bounds,
             vehicle,
@@ -238,13 +257,13 @@ impl World {
         Ok(())
     }
 
-    /// Index of a zone whose lethal circle contains `p`, if any.
+    /// Index of a zone whose lethal circle, grown by the safety margin, contains `p`.
     #[must_use]
     pub fn lethal_zone_at(&self, p: &Point) -> Option<usize> {
         let mut hit = None;
         self.index.for_each_near(p, p, |i| {
             let z = &self.zones[i];
-            if (p - z.center).norm() < z.lethal_radius {
+            if (p - z.center).norm() < z.keep_out_radius {
                 hit = Some(i);
                 false
             } else {
@@ -254,13 +273,40 @@ impl World {
         hit
     }
 
-    /// Whether segment `a`–`b` keeps at least `margin` metres from every lethal circle.
+    /// Whether segment `a`–`b` keeps the safety margin and `extra` metres more from every
+    /// lethal circle (`extra` at most [`Vehicle::step_arc_allowance`]).
     #[must_use]
-    pub fn segment_is_clear(&self, a: &Point, b: &Point, margin: f64) -> bool {
+    pub fn segment_is_clear(&self, a: &Point, b: &Point, extra: f64) -> bool {
         self.index.for_each_near(a, b, |i| {
             let z = &self.zones[i];
-            segment_point_distance(a, b, &z.center) >= z.lethal_radius + margin
+            segment_point_distance(a, b, &z.center) >= z.keep_out_radius + extra
         })
+    }
+
+    /// Whether a flown path element keeps the safety margin from every lethal circle.
+    #[must_use]
+    pub fn element_is_clear(&self, element: &PathElement) -> bool {
+        let (min, max) = element.bounding_box();
+        self.index.for_each_in_box(&min, &max, |i| {
+            let z = &self.zones[i];
+            element.distance_to(&z.center) >= z.keep_out_radius
+        })
+    }
+
+    /// The lethal circle nearest to a flown path, and the path's signed clearance from it in
+    /// metres (negative inside); `None` without threats or path.
+    #[must_use]
+    pub fn nearest_lethal(&self, path: &[PathElement]) -> Option<(usize, f64)> {
+        let mut nearest: Option<(usize, f64)> = None;
+        for element in path {
+            for (i, z) in self.zones.iter().enumerate() {
+                let clearance = element.distance_to(&z.center) - z.lethal_radius;
+                if nearest.is_none_or(|(_, c)| clearance < c) {
+                    nearest = Some((i, clearance));
+                }
+            }
+        }
+        nearest
     }
 
     /// Length of segment `a`–`b` inside the union of the exposure circles, metres.
@@ -275,15 +321,16 @@ impl World {
     }
 
     /// One pass over the nearby threats for a planning leg: `None` when the segment comes
-    /// closer than `margin` to a lethal circle, else its exposure length in metres.
+    /// closer than the safety margin and `extra` to a lethal circle, else its exposure length
+    /// in metres.
     #[must_use]
-    pub fn lethal_free_exposure(&self, a: &Point, b: &Point, margin: f64) -> Option<f64> {
+    pub fn lethal_free_exposure(&self, a: &Point, b: &Point, extra: f64) -> Option<f64> {
         // The first interval stays on the stack; most legs touch at most one band.
         let mut first: Option<(f64, f64)> = None;
         let mut more: Vec<(f64, f64)> = Vec::new();
         let clear = self.index.for_each_near(a, b, |i| {
             let z = &self.zones[i];
-            if segment_point_distance(a, b, &z.center) < z.lethal_radius + margin {
+            if segment_point_distance(a, b, &z.center) < z.keep_out_radius + extra {
                 return false;
             }
             if let Some(iv) = segment_disk_interval(a, b, &z.center, z.exposure_radius) {
@@ -352,6 +399,7 @@ pub(crate) mod tests {
             max_turn_angle_deg: 30.0,
             step_m: 1000.0,
             radar_range_m: 2000.0,
+            safety_margin_m: 0.0,
         }
     }
 

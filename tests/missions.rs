@@ -3,9 +3,10 @@
 //! succeeds, and random missions either reach the goal safely or fail with a code.
 
 use proptest::prelude::*;
-use uav_planner::geometry::heading_deg_to_angle;
 use uav_planner::mission::{Mission, MissionEvent, MissionReport, REACHES_GOAL, simulate};
-use uav_planner::{Algorithm, Departure, Point, Threat, check_flyable, plan};
+use uav_planner::{Algorithm, Point, Threat, plan};
+
+mod checker;
 
 fn scenario(n: u32) -> Mission {
     let path = format!(
@@ -21,21 +22,30 @@ fn with_algorithm(mission: &Mission, algorithm: Algorithm) -> Mission {
     m
 }
 
-/// A mission that reached its goal flew a lethal-free, flyable route from start to goal.
+/// A mission that reached its goal flew a path that the independent checker finds clear of
+/// every lethal circle, known and unknown, from the start to the goal.
 fn assert_safe_arrival(mission: &Mission, report: &MissionReport) {
     assert_eq!(report.outcome, REACHES_GOAL);
     let flown = &report.flown_route.waypoints;
     assert_eq!(flown.first(), Some(&mission.plan.start));
-    assert_eq!(flown.last(), Some(&mission.plan.goal));
-    if let Some(clearance) = report.metrics.min_clearance_m {
-        assert!(clearance >= 0.0, "entered a lethal circle by {clearance} m");
-    }
-    let departure = Departure::new(
-        mission.plan.start_heading_deg.map(heading_deg_to_angle),
-        mission.plan.vehicle.max_turn_per_step(),
-    );
-    check_flyable(flown, &departure, mission.plan.vehicle.min_turn_radius_m)
-        .unwrap_or_else(|v| panic!("flown route not flyable: {v:?}"));
+    assert!((flown.last().unwrap() - mission.plan.goal).norm() < 1e-3);
+    let clearance = checker::check_route(
+        &serde_json::to_value(&report.flown_route).unwrap(),
+        &truth(mission),
+    )
+    .unwrap_or_else(|e| panic!("unsafe flight: {e}"));
+    assert!(clearance >= 0.0);
+}
+
+/// What the flown path must satisfy against every threat, known and unknown.
+fn truth(mission: &Mission) -> checker::Expect {
+    let request = serde_json::to_value(&mission.plan).unwrap();
+    let mut expect = checker::expect_for(&request);
+    expect.lethal.extend(checker::lethal_circles(
+        &serde_json::to_value(&mission.unknown_threats).unwrap(),
+        mission.plan.vehicle.radar_range_m,
+    ));
+    expect
 }
 
 fn threat(id: &str, x: f64, y: f64) -> Threat {
@@ -78,10 +88,12 @@ fn mission_2_flies_the_static_route_unchanged() {
     let report = simulate(&scenario(2)).unwrap();
     assert_eq!(report.detours, 0);
     assert!(report.events.is_empty(), "{:?}", report.events);
-    assert_eq!(
-        report.flown_route.waypoints,
-        report.static_route.unwrap().waypoints
-    );
+    let flown = &report.flown_route.waypoints;
+    let planned = report.static_route.unwrap().waypoints;
+    assert_eq!(flown.len(), planned.len());
+    for (f, p) in flown.iter().zip(&planned) {
+        assert!((f - p).norm() < 1e-6, "flew {f}, planned {p}");
+    }
 }
 
 #[test]
@@ -123,12 +135,47 @@ fn a_trap_of_two_threats_is_a_local_minimum_for_apf_but_not_for_the_hybrid() {
     assert_eq!(err.code(), "local_minimum");
     let report = simulate(&mission).unwrap();
     assert_safe_arrival(&mission, &report);
-    // Met in flight instead: the hybrid senses the pair and still gets around.
+    // Met in flight instead, sensed early enough to turn: the hybrid gets around the pair.
     let mut hidden = mission.clone();
     hidden.unknown_threats = std::mem::take(&mut hidden.plan.threats);
+    for t in &mut hidden.unknown_threats {
+        t.r_max_m = 10_000.0;
+    }
     let report = simulate(&hidden).unwrap();
     assert_safe_arrival(&hidden, &report);
     assert!(report.detours >= 1);
+}
+
+#[test]
+fn a_wall_sensed_too_late_to_turn_away_is_not_reported_as_reached() {
+    // Sensed 3 km short of the lethal circles, a 2 km turn radius cannot turn away from a
+    // 24 km wall: no replan is safe, the aircraft flies on, and the truth says so.
+    let mut mission = small_world(
+        Point::new(5000.0, 50_000.0),
+        Point::new(95_000.0, 50_000.0),
+        Vec::new(),
+    );
+    mission.unknown_threats = vec![
+        threat("left", 50_000.0, 44_500.0),
+        threat("right", 50_000.0, 55_500.0),
+    ];
+    let report = simulate(&mission).unwrap();
+    assert_eq!(report.outcome, "lethal_entry");
+    assert!(report.metrics.min_clearance_m.unwrap() < 0.0);
+    assert!(
+        report
+            .events
+            .iter()
+            .any(|e| matches!(e, MissionEvent::ReplanFailed { .. }))
+    );
+    // The independent checker agrees that the flown path enters a lethal circle.
+    assert!(
+        checker::check_route(
+            &serde_json::to_value(&report.flown_route).unwrap(),
+            &truth(&mission)
+        )
+        .is_err()
+    );
 }
 
 #[test]

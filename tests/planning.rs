@@ -4,11 +4,12 @@
 use proptest::prelude::*;
 use uav_planner::apf::ApfParams;
 use uav_planner::frame::Frame;
-use uav_planner::geometry::heading_deg_to_angle;
 use uav_planner::{
-    Algorithm, Bounds, Departure, Plan, PlanError, PlanRequest, Point, SearchLimits, Threat,
-    Vehicle, check_flyable, plan, shortest_lethal_free_length,
+    Algorithm, Bounds, Plan, PlanError, PlanRequest, Point, SearchLimits, Threat, Vehicle, plan,
+    shortest_lethal_free_length,
 };
+
+mod checker;
 
 fn scenario(n: u32) -> PlanRequest {
     let path = format!(
@@ -18,7 +19,8 @@ fn scenario(n: u32) -> PlanRequest {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
 
-/// Every property a returned route must have, whatever the request.
+/// Every property a returned route must have, whatever the request, judged by the
+/// independent checker on the flown path.
 fn assert_valid_route(request: &PlanRequest, result: &Plan) {
     let wps = &result.route.waypoints;
     assert_eq!(
@@ -27,24 +29,16 @@ fn assert_valid_route(request: &PlanRequest, result: &Plan) {
         "route starts at the start"
     );
     assert_eq!(wps.last(), Some(&request.goal), "route ends at the goal");
-    for p in wps {
+    let expect = checker::expect_for(&serde_json::to_value(request).unwrap());
+    let route = serde_json::to_value(&result.route).unwrap();
+    let clearance = checker::check_route(&route, &expect)
+        .unwrap_or_else(|e| panic!("unsafe route: {e} in {route}"));
+    if let Some(reported) = result.metrics.min_clearance_m {
         assert!(
-            p.x >= request.bounds.min.x
-                && p.x <= request.bounds.max.x
-                && p.y >= request.bounds.min.y
-                && p.y <= request.bounds.max.y,
-            "{p} out of bounds"
+            (reported - clearance).abs() < 0.05,
+            "reported clearance {reported} vs measured {clearance}"
         );
     }
-    if let Some(clearance) = result.metrics.min_clearance_m {
-        assert!(clearance >= 0.0, "enters a lethal circle by {clearance} m");
-    }
-    let departure = Departure::new(
-        request.start_heading_deg.map(heading_deg_to_angle),
-        request.vehicle.max_turn_per_step(),
-    );
-    check_flyable(wps, &departure, request.vehicle.min_turn_radius_m)
-        .unwrap_or_else(|v| panic!("not flyable: {v:?} in {wps:?}"));
 }
 
 fn is_domain_refusal(e: &PlanError) -> bool {
@@ -176,6 +170,7 @@ fn vehicle(step: f64, turn_radius: f64) -> Vehicle {
         max_turn_angle_deg: 30.0,
         step_m: step,
         radar_range_m: 1000.0,
+        safety_margin_m: 0.0,
     }
 }
 

@@ -7,8 +7,11 @@ mod common;
 use common::{get, post, scenario, serve_memory};
 use reqwest::{Client, StatusCode};
 use serde_json::{Value, json};
+use uav_planner::path::PathElement;
 use uav_planner::service::ServiceConfig;
-use uav_planner::{Point, Threat, Vehicle, World};
+use uav_planner::{Point, Threat, Vehicle};
+
+mod checker;
 
 async fn start_with(config: ServiceConfig) -> String {
     serve_memory(1000, config).await
@@ -53,7 +56,15 @@ async fn the_paper_missions_reproduce_their_outcomes_through_simulate() {
             1 => assert!(detours >= 1),
             2 => {
                 assert_eq!(detours, 0);
-                assert_eq!(report["flown_route"], report["static_route"]);
+                let flown = waypoints(&report["flown_route"]);
+                let planned = waypoints(&report["static_route"]);
+                assert_eq!(flown.len(), planned.len());
+                assert!(
+                    flown
+                        .iter()
+                        .zip(&planned)
+                        .all(|(f, p)| (f - p).norm() < 1e-6)
+                );
             }
             _ => {}
         }
@@ -67,9 +78,10 @@ async fn the_paper_missions_reproduce_their_outcomes_through_simulate() {
     }
 }
 
-/// A ground station: plans, flies the route in steps, reports every unknown threat that
-/// comes within sensing range through `/v1/replan`, and follows the route it gets back.
-async fn fly_as_a_station(base: &str, n: u32) -> (Vec<Point>, usize) {
+/// A ground station: plans, flies the route's path a step at a time, reports every unknown
+/// threat its radar senses at a step through `/v1/replan` from wherever the aircraft is on
+/// the path (mid-turn included), and flies the path it gets back. Returns the flown path.
+async fn fly_as_a_station(base: &str, n: u32) -> (Vec<PathElement>, usize) {
     let mission = scenario(n);
     let uav_id = format!("station-{n}");
     let mut plan = mission.clone();
@@ -77,25 +89,43 @@ async fn fly_as_a_station(base: &str, n: u32) -> (Vec<Point>, usize) {
     let (status, planned) = post(base, "/v1/plan", &plan).await;
     assert_eq!(status, StatusCode::OK, "{planned}");
     let mut version = planned["route_version"].as_u64().unwrap();
-    let mut ahead = waypoints(&planned["route"]);
+    let mut ahead: Vec<PathElement> =
+        serde_json::from_value(planned["route"]["path"].clone()).unwrap();
     let vehicle: Vehicle = serde_json::from_value(mission["vehicle"].clone()).unwrap();
     let mut unknown: Vec<Threat> =
         serde_json::from_value(mission["unknown_threats"].clone()).unwrap();
-    let mut flown = vec![ahead[0]];
+    let mut flown = Vec::new();
     let mut detours = 0;
     for _ in 0..10_000 {
-        let here = ahead[0];
+        let mut left = vehicle.step_m;
+        while left > 0.0 && !ahead.is_empty() {
+            let (head, tail) = ahead[0].split_at(left);
+            left -= head.length();
+            flown.push(head);
+            match tail {
+                Some(t) => {
+                    ahead[0] = t;
+                    left = 0.0;
+                }
+                None => {
+                    ahead.remove(0);
+                }
+            }
+        }
+        let Some(next) = ahead.first() else {
+            return (flown, detours);
+        };
+        let (here, angle) = next.pose_at(0.0);
         let (sensed, rest): (Vec<Threat>, Vec<Threat>) = unknown
             .into_iter()
             .partition(|t| (here - t.center).norm() <= vehicle.radar_range_m + t.r_max_m);
         unknown = rest;
         if !sensed.is_empty() {
-            let d = ahead[1] - ahead[0];
-            let heading = 90.0 - d.y.atan2(d.x).to_degrees();
+            let heading = (90.0 - angle.to_degrees()).rem_euclid(360.0);
             let body = json!({
                 "uav_id": uav_id,
                 "route_version": version,
-                "pose": {"position": [here.x, here.y], "heading_deg": heading.rem_euclid(360.0)},
+                "pose": {"position": [here.x, here.y], "heading_deg": heading},
                 "detected_threats": sensed,
             });
             let (status, replanned) = post(base, "/v1/replan", &body).await;
@@ -105,23 +135,7 @@ async fn fly_as_a_station(base: &str, n: u32) -> (Vec<Point>, usize) {
                 assert_eq!(replanned["route_version"].as_u64().unwrap(), version + 1);
             }
             version = replanned["route_version"].as_u64().unwrap();
-            ahead = waypoints(&replanned["route"]);
-            flown.push(here);
-        }
-        if ahead.len() < 2 {
-            return (flown, detours);
-        }
-        let mut left = vehicle.step_m;
-        while ahead.len() >= 2 {
-            let leg = (ahead[1] - ahead[0]).norm();
-            if leg > left {
-                let advance = (ahead[1] - ahead[0]) * (left / leg);
-                ahead[0] += advance;
-                break;
-            }
-            left -= leg;
-            ahead.remove(0);
-            flown.push(ahead[0]);
+            ahead = serde_json::from_value(replanned["route"]["path"].clone()).unwrap();
         }
     }
     panic!("mission {n} did not end");
@@ -133,23 +147,15 @@ async fn a_ground_station_flies_the_paper_missions_with_plan_and_replan() {
     for n in 1..=4 {
         let (flown, detours) = fly_as_a_station(&base, n).await;
         let mission = scenario(n);
-        assert_eq!(flown.last(), Some(&point(&mission["goal"])), "mission {n}");
-        let mut threats: Vec<Threat> = serde_json::from_value(mission["threats"].clone()).unwrap();
-        threats.extend(
-            serde_json::from_value::<Vec<Threat>>(mission["unknown_threats"].clone()).unwrap(),
-        );
-        let world = World::new(
-            serde_json::from_value(mission["bounds"].clone()).unwrap(),
-            serde_json::from_value(mission["vehicle"].clone()).unwrap(),
-            threats,
-        )
-        .unwrap();
-        for w in flown.windows(2) {
-            assert!(
-                world.segment_is_clear(&w[0], &w[1], 0.0),
-                "mission {n} enters a lethal circle"
-            );
-        }
+        // The independent checker judges the whole flight against every threat.
+        let mut truth = checker::expect_for(&mission);
+        truth.lethal.extend(checker::lethal_circles(
+            &mission["unknown_threats"],
+            mission["vehicle"]["radar_range_m"].as_f64().unwrap(),
+        ));
+        let clearance = checker::check_route(&json!({ "path": flown }), &truth)
+            .unwrap_or_else(|e| panic!("mission {n}: {e}"));
+        assert!(clearance >= 0.0, "mission {n}");
         if n == 1 {
             assert!(detours >= 1);
         }
@@ -194,7 +200,7 @@ async fn sessions_are_listed_read_and_deleted_and_stale_versions_are_refused() {
     assert_problem(status, &body, StatusCode::CONFLICT, "version_conflict");
     let mut backwards = stale.clone();
     backwards["route_version"] = json!(2);
-    backwards["pose"]["straight_behind_m"] = json!(-5.0);
+    backwards["pose"]["turn_remaining_m"] = json!(1e9);
     let (status, body) = post(&base, "/v1/replan", &backwards).await;
     assert_problem(
         status,
@@ -202,13 +208,18 @@ async fn sessions_are_listed_read_and_deleted_and_stale_versions_are_refused() {
         StatusCode::UNPROCESSABLE_ENTITY,
         "invalid_input",
     );
-    assert_eq!(body["field"], "pose.straight_behind_m");
+    assert_eq!(body["field"], "pose.turn_remaining_m");
     let (_, unchanged) = get(&base, "/v1/sessions/uav-7").await;
     assert_eq!(unchanged, session);
-    // A known threat reported again is not new: no new version.
+    // A known threat reported again is not new, and a pose on the route flying it changes
+    // nothing: no new version.
+    let route = waypoints(&session["route"]);
+    let on_route = route[0] + (route[1] - route[0]) * 0.1;
+    let d = route[1] - route[0];
+    let along = (90.0 - d.y.atan2(d.x).to_degrees()).rem_euclid(360.0);
     let again = json!({
         "uav_id": "uav-7", "route_version": 2,
-        "pose": {"position": [1000.0, 1000.0], "heading_deg": 45.0},
+        "pose": {"position": [on_route.x, on_route.y], "heading_deg": along},
         "detected_threats": [plan["threats"][0]],
     });
     let (status, body) = post(&base, "/v1/replan", &again).await;

@@ -23,6 +23,7 @@ fn session(uav_id: &str, route_version: u64) -> Session {
         route_version,
         route: Route {
             waypoints: vec![request.start, request.goal],
+            path: Vec::new(),
         },
         request,
         last_pose: None,

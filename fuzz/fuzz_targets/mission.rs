@@ -1,5 +1,6 @@
 //! Arbitrary small worlds for the APF and the hybrid: a mission built from the bytes (start,
-//! goal, known and unknown threats on a 100 km map) must end with an outcome, never panic.
+//! goal, known and unknown threats on a 100 km map) must end with an outcome, never panic,
+//! and never report reaching the goal through a lethal circle.
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
@@ -40,7 +41,11 @@ fuzz_target!(|data: &[u8]| {
     if let Ok(report) = simulate(&mission) {
         assert!(!report.outcome.is_empty());
         if report.outcome == "reaches_goal" {
-            assert_eq!(report.flown_route.waypoints.last(), Some(&mission.plan.goal));
+            let end = report.flown_route.waypoints.last().expect("a flight has a start");
+            assert!((end - mission.plan.goal).norm() <= 1e-3, "ends off the goal");
+            // A flight that entered a lethal circle is never reported as reaching the goal.
+            let clearance = report.metrics.min_clearance_m;
+            assert!(clearance.is_none_or(|c| c >= -1e-6), "reached the goal through a threat");
         }
     }
 });

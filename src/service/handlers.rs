@@ -62,11 +62,11 @@ pub struct PoseBody {
     /// Heading, degrees clockwise from north.
     #[serde(default)]
     pub heading_deg: Option<f64>,
-    /// Straight flight since the aircraft's last turn, metres: a turn at the pose may use no
-    /// more for its fillet. Absent: enough for a full step's turn.
+    /// Arc at `min_turn_radius_m` the aircraft will still fly before it can change its turn,
+    /// metres, signed (+ left, − right; needs `heading_deg`, less than a full turn). Absent:
+    /// the path may begin a new turn at once.
     #[serde(default)]
-    #[schema(minimum = 0.0)]
-    pub straight_behind_m: Option<f64>,
+    pub turn_remaining_m: Option<f64>,
 }
 
 /// Threats the aircraft's radar reports, to be avoided from its current pose.
@@ -210,29 +210,33 @@ pub async fn replan_route(
     let report = PoseReport {
         position: pose.position,
         heading_deg: pose.heading_deg,
-        straight_behind_m: pose.straight_behind_m,
+        turn_remaining_m: pose.turn_remaining_m.unwrap_or(0.0),
     };
     let r = state
         .pool
         .run(move || replan_mission(&request, &route, &report, &detected))
         .await??;
-    state.check_route_length(r.route.len())?;
+    state.check_route_length(r.route.waypoints.len())?;
     let metrics = r.metrics;
     let mut next = session.clone();
     next.request.threats.clone_from(&r.threats);
-    next.route = Route {
-        waypoints: r.route.clone(),
-    };
+    next.route = r.route;
     next.last_pose = Some(ReportedPose {
         position: pose.position,
         heading_deg: pose.heading_deg,
     });
     next.updated_at_ms = now_ms();
-    if let Some(d) = &r.detour {
+    if r.changed {
         next.route_version += 1;
+    }
+    if let Some(d) = &r.detour {
         next.history.push(HistoryEntry::Detoured {
             route_version: next.route_version,
             detour: d.clone(),
+        });
+    } else if r.changed {
+        next.history.push(HistoryEntry::Rejoined {
+            route_version: next.route_version,
         });
     } else if !r.new_threat_ids.is_empty() {
         next.history.push(HistoryEntry::ThreatsNoted {
@@ -273,14 +277,22 @@ fn check_pose(pose: &PoseBody, request: &PlanRequest) -> Result<(), ApiError> {
             "must be a finite number",
         ));
     }
-    if pose
-        .straight_behind_m
-        .is_some_and(|behind| !behind.is_finite() || behind < 0.0)
-    {
-        return Err(ApiError::invalid(
-            "pose.straight_behind_m",
-            "must be a finite number >= 0",
-        ));
+    if let Some(turn) = pose.turn_remaining_m {
+        let full_turn = std::f64::consts::TAU * request.vehicle.min_turn_radius_m;
+        if !turn.is_finite() || turn.abs() >= full_turn {
+            return Err(ApiError::invalid(
+                "pose.turn_remaining_m",
+                format!(
+                    "must be a finite number of metres, less than a full turn ({full_turn:.1} m)"
+                ),
+            ));
+        }
+        if pose.heading_deg.is_none() && turn != 0.0 {
+            return Err(ApiError::invalid(
+                "pose.turn_remaining_m",
+                "needs pose.heading_deg",
+            ));
+        }
     }
     Ok(())
 }

@@ -203,7 +203,11 @@ pub async fn session_plan_file(
     if session.request.frame != crate::frame::Frame::Wgs84 {
         return Err(no_geographic_frame("a QGroundControl plan"));
     }
-    let plan = qgc_plan(&session.request, &session.route, altitude_m);
+    let (_, geo) = session.request.localised()?;
+    let geo = geo.ok_or_else(|| no_geographic_frame("a QGroundControl plan"))?;
+    let mut route = session.route.clone();
+    route.map_positions(&|p| geo.project(p));
+    let plan = qgc_plan(&geo, &session.request, &route, altitude_m);
     let mut response = typed("application/json", plan.to_string());
     let disposition = format!("attachment; filename=\"{uav_id}.plan\"");
     if let Ok(value) = HeaderValue::from_str(&disposition) {

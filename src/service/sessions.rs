@@ -41,6 +41,12 @@ pub enum HistoryEntry {
         /// The detour.
         detour: Detour,
     },
+    /// The aircraft was off its route (or pointing elsewhere) and was given a turn-limited
+    /// way back onto it or a new plan.
+    Rejoined {
+        /// The version it got.
+        route_version: u64,
+    },
     /// New threats were reported that do not touch the route.
     ThreatsNoted {
         /// Their ids.
