@@ -298,13 +298,29 @@ pub fn replan(
         .collect();
     let (onward, detour, expanded_nodes) = if (from.position - goal).norm() <= SAME_POINT_M {
         (vec![goal], None, 0)
-    } else if affecting.is_empty() {
-        let (onward, expanded) = keep_or_join(&world, &rest, &from, settings, began)?;
-        (onward, None, expanded)
     } else {
-        let (onward, detour, expanded) =
-            detour_around(&world, &rest, &from, &affecting, settings, began)?;
-        (onward, Some(detour), expanded)
+        // The planning step is the lattice's resolution; a threat sensed closer than a few
+        // steps can leave no room at that resolution although the aircraft can turn away, so
+        // a refused replan is tried again at finer steps before it is given up.
+        let mut fine = world.clone();
+        let mut refinements = 0;
+        loop {
+            let tried = if affecting.is_empty() {
+                keep_or_join(&fine, &rest, &from, settings, began).map(|(o, e)| (o, None, e))
+            } else {
+                detour_around(&fine, &rest, &from, &affecting, settings, began)
+                    .map(|(o, d, e)| (o, Some(d), e))
+            };
+            match tried {
+                Err(PlanError::NoRoute { .. }) if refinements < STEP_REFINEMENTS => {
+                    let mut vehicle = fine.vehicle;
+                    vehicle.step_m /= 2.0;
+                    fine = World::new(fine.bounds, vehicle, fine.threats.clone())?;
+                    refinements += 1;
+                }
+                other => break other?,
+            }
+        }
     };
     let mut whole = vec![pose.position];
     whole.extend(turning);
@@ -375,6 +391,9 @@ fn keep_or_join(
     let expanded = plan.metrics.expanded_nodes;
     Ok((plan.route.waypoints, expanded))
 }
+
+/// Times a refused replan is tried again with the planning step halved.
+const STEP_REFINEMENTS: usize = 3;
 
 /// Rejoin distances tried by a join from off the route.
 const JOIN_ATTEMPTS: usize = 16;

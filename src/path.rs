@@ -13,7 +13,7 @@ use utoipa::ToSchema;
 
 /// Lines shorter than this are left out of a path, metres: they are rounding between two
 /// arcs whose tangents exactly fill a leg.
-const MIN_LINE_M: f64 = 1e-9;
+const MIN_LINE_M: f64 = 1e-5;
 
 /// Corners turning less than this get no arc, radians.
 const MIN_ARC_TURN: f64 = 1e-9;

@@ -3,6 +3,7 @@
 //! succeeds, and random missions either reach the goal safely or fail with a code.
 
 use proptest::prelude::*;
+use uav_planner::hybrid::{PoseReport, replan_mission};
 use uav_planner::mission::{Mission, MissionEvent, MissionReport, REACHES_GOAL, simulate};
 use uav_planner::{Algorithm, Point, Threat, plan};
 
@@ -266,4 +267,79 @@ proptest! {
             Err(e) => prop_assert!(FAILURES.contains(&e.code()), "{e}"),
         }
     }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// A replan from any pose with room to turn (two turn diameters and a step from every
+    /// lethal circle and edge), any heading, with or without a turn still being flown, must
+    /// answer with a path that leaves the pose along its heading and reaches the goal clear.
+    #[test]
+    fn replans_from_random_poses_fly_clear_paths(
+        x in 0.0..1.0f64,
+        y in 0.0..1.0f64,
+        heading in 0.0..360.0f64,
+        turn in prop::option::of(-1.5..1.5f64),
+    ) {
+        let mission = scenario(1);
+        let plan = &mission.plan;
+        let v = &plan.vehicle;
+        let room = 4.0 * v.min_turn_radius_m + v.step_m;
+        let (b0, b1) = (plan.bounds.min, plan.bounds.max);
+        let position = Point::new(
+            b0.x + room + x * (b1.x - b0.x - 2.0 * room),
+            b0.y + room + y * (b1.y - b0.y - 2.0 * room),
+        );
+        let clear = plan.threats.iter().all(|t| {
+            (position - t.center).norm() > v.radar_range_m + t.r_min_m + room
+        });
+        prop_assume!(clear && (position - plan.goal).norm() > room);
+        let planned = uav_planner::plan(plan).unwrap();
+        let pose = PoseReport {
+            position,
+            heading_deg: Some(heading),
+            turn_remaining_m: turn.map_or(0.0, |t| t * std::f64::consts::PI * v.min_turn_radius_m),
+        };
+        let answer = replan_mission(plan, &planned.route.waypoints, &pose, &[])
+            .unwrap_or_else(|e| panic!("replan from {position} heading {heading}: {e}"));
+        let mut expect = truth(&mission);
+        expect.lethal.truncate(plan.threats.len());
+        expect.start = (position.x, position.y);
+        expect.start_heading_deg = Some(heading);
+        checker::check_route(&serde_json::to_value(&answer.route).unwrap(), &expect)
+            .unwrap_or_else(|e| panic!("replan from {position} heading {heading}: {e}"));
+    }
+}
+
+#[test]
+fn sensing_is_continuous_even_when_steps_are_longer_than_the_sensing_band() {
+    // 5 km steps, a threat whose sensing circle is only 3 km wider than its lethal one, right
+    // across the route: sampled every step the aircraft could fly past the band unwarned.
+    // Sensed the moment the path enters the band, a 1 km turn radius gets around it.
+    let mut mission = small_world(
+        Point::new(5000.0, 50_000.0),
+        Point::new(95_000.0, 50_000.0),
+        Vec::new(),
+    );
+    mission.plan.vehicle.step_m = 5000.0;
+    mission.plan.vehicle.min_turn_radius_m = 1000.0;
+    mission.unknown_threats = vec![Threat {
+        id: "thin".into(),
+        center: Point::new(52_300.0, 50_500.0),
+        r_min_m: 4000.0,
+        r_max_m: 7000.0,
+    }];
+    let report = simulate(&mission).unwrap();
+    let sensed_at = report.events.iter().find_map(|e| match e {
+        MissionEvent::ThreatSensed { at, .. } => Some(*at),
+        _ => None,
+    });
+    let at = sensed_at.expect("the threat is sensed");
+    let sensing = mission.plan.vehicle.radar_range_m + 7000.0;
+    assert!(
+        ((at - Point::new(52_300.0, 50_500.0)).norm() - sensing).abs() < 1e-3,
+        "sensed at {at}"
+    );
+    assert_safe_arrival(&mission, &report);
 }

@@ -300,3 +300,151 @@ proptest! {
         }
     }
 }
+
+/// A world built to be feasible at any vehicle scale: `count` threats in a row across the
+/// straight line from start to goal (each must be flown around), with room of several turn
+/// diameters and steps beside, between and beyond them, and around the start for any heading.
+fn feasible_world(
+    lethal: (f64, f64, f64),
+    turn_ratio: f64,
+    step_ratio: f64,
+    offsets: &[f64],
+    heading: Option<f64>,
+) -> PlanRequest {
+    let (r_min, band, radar) = lethal;
+    let d = radar + r_min;
+    let turn = turn_ratio * d;
+    let step = (step_ratio * turn).clamp(50.0, 5000.0);
+    let room = 6.0 * turn + 6.0 * step;
+    let height = 3.0 * d + 2.0 * (room + d);
+    let y = height / 2.0;
+    let start_x = 4.0 * turn + 4.0 * step;
+    let mut x = start_x + d + room;
+    let mut threats = Vec::new();
+    for (i, offset) in offsets.iter().enumerate() {
+        threats.push(Threat {
+            id: format!("t{i}"),
+            center: Point::new(x, y + offset * d),
+            r_min_m: r_min,
+            r_max_m: r_min + band,
+        });
+        x += 2.0 * d + room;
+    }
+    let goal_x = x - d;
+    PlanRequest {
+        bounds: Bounds {
+            min: Point::new(0.0, 0.0),
+            max: Point::new(goal_x + start_x, height),
+        },
+        start: Point::new(start_x, y),
+        start_heading_deg: heading,
+        goal: Point::new(goal_x, y),
+        vehicle: Vehicle {
+            speed_mps: 50.0,
+            min_turn_radius_m: turn,
+            max_turn_angle_deg: 30.0,
+            step_m: step,
+            radar_range_m: radar,
+            safety_margin_m: 0.0,
+        },
+        threats,
+        algorithm: Algorithm::Astar,
+        exposure_weight: 0.0,
+        limits: SearchLimits {
+            max_expansions: 5_000_000,
+            timeout_ms: 600_000,
+        },
+        apf: ApfParams::default(),
+        frame: Frame::Local,
+        origin: None,
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(128))]
+
+    /// On worlds built to be feasible, with the turn radius from 0.1 to 4 times the lethal
+    /// radius and steps from 50 m to 5 km, the improved A* must answer, and its flown path
+    /// must pass the independent checker (arcs included), with or without a start heading,
+    /// exposure costed or not, and a safety margin kept when one is asked for.
+    #[test]
+    fn feasible_worlds_get_routes_whose_flown_paths_are_clear(
+        r_min in 500.0..5000.0f64,
+        band in 0.0..3000.0f64,
+        radar in 0.0..2000.0f64,
+        turn_ratio in 0.1..4.0f64,
+        step_ratio in 0.05..2.0f64,
+        offsets in prop::collection::vec(-0.5..0.5f64, 1..4),
+        heading in prop::option::of(0.0..360.0f64),
+        costed in any::<bool>(),
+        margin in prop::option::of(0.0..0.5f64),
+    ) {
+        let mut request = feasible_world((r_min, band, radar), turn_ratio, step_ratio, &offsets, heading);
+        request.exposure_weight = if costed { 1.0 } else { 0.0 };
+        if let Some(m) = margin {
+            request.vehicle.safety_margin_m = m * request.vehicle.min_turn_radius_m;
+        }
+        let result = plan(&request).unwrap_or_else(|e| panic!("feasible world refused: {e}"));
+        assert_valid_route(&request, &result);
+    }
+
+    /// Whatever the baseline planners answer on the same worlds passes the checker too.
+    #[test]
+    fn baseline_answers_on_feasible_worlds_are_clear_or_refused(
+        r_min in 500.0..5000.0f64,
+        turn_ratio in 0.1..4.0f64,
+        step_ratio in 0.2..2.0f64,
+        offsets in prop::collection::vec(-0.5..0.5f64, 1..3),
+        heading in prop::option::of(0.0..360.0f64),
+        apf in any::<bool>(),
+    ) {
+        let mut request = feasible_world((r_min, 2000.0, 1000.0), turn_ratio, step_ratio, &offsets, heading);
+        request.algorithm = if apf { Algorithm::Apf } else { Algorithm::GridAstar };
+        request.limits = SearchLimits { max_expansions: 200_000, timeout_ms: 60_000 };
+        match plan(&request) {
+            Ok(result) => assert_valid_route(&request, &result),
+            Err(e) => prop_assert!(is_domain_refusal(&e) || matches!(e, PlanError::Apf { .. }), "{e}"),
+        }
+    }
+}
+
+#[test]
+fn a_turn_radius_larger_than_the_lethal_circle_keeps_the_arcs_out() {
+    // Paper mission 1, shortest route, R_min 9 km: the corners' arcs used to cut 7.5 m into a
+    // lethal circle while the polyline grazed it.
+    let mut request = scenario(1);
+    request.exposure_weight = 0.0;
+    request.vehicle.min_turn_radius_m = 9000.0;
+    let result = plan(&request).unwrap();
+    assert_valid_route(&request, &result);
+}
+
+#[test]
+fn a_start_at_the_goal_is_refused_naming_the_goal_for_every_algorithm() {
+    for algorithm in [Algorithm::Astar, Algorithm::GridAstar, Algorithm::Apf] {
+        let mut request = scenario(1);
+        request.algorithm = algorithm;
+        request.goal = request.start;
+        match plan(&request).unwrap_err() {
+            PlanError::InvalidInput { field, .. } => assert_eq!(field, "goal"),
+            other => panic!("{algorithm:?}: {other}"),
+        }
+    }
+}
+
+#[test]
+fn refusals_speak_words_not_rust() {
+    // The grid baseline cannot leave a start heading pointing away from its lattice.
+    let mut request = scenario(3);
+    request.algorithm = Algorithm::GridAstar;
+    request.start = Point::new(20_000.0, 20_000.0);
+    request.start_heading_deg = Some(200.0);
+    request.vehicle.min_turn_radius_m = 6000.0;
+    if let Err(e) = plan(&request) {
+        let detail = e.to_string();
+        assert!(
+            !detail.contains('{') && !detail.contains("Violation"),
+            "{detail}"
+        );
+    }
+}

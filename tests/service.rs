@@ -588,3 +588,97 @@ async fn hostile_bodies_get_documented_answers() {
         assert_eq!(problem["field"], field);
     }
 }
+
+/// What a replan's answer must satisfy: its flown path leaves the pose along its heading and
+/// reaches the goal clear of every lethal circle the session knows.
+fn expect_from_pose(mission: &Value, pose: &Value, detected: &Value) -> checker::Expect {
+    let mut expect = checker::expect_for(mission);
+    expect.start = (
+        pose["position"][0].as_f64().unwrap(),
+        pose["position"][1].as_f64().unwrap(),
+    );
+    expect.start_heading_deg = pose["heading_deg"].as_f64();
+    expect.lethal.extend(checker::lethal_circles(
+        detected,
+        mission["vehicle"]["radar_range_m"].as_f64().unwrap(),
+    ));
+    expect
+}
+
+#[tokio::test]
+async fn replans_from_off_route_poses_and_any_heading_are_safe_and_versioned() {
+    let base = start().await;
+    let mut plan = scenario(1);
+    plan["uav_id"] = json!("uav-off");
+    let (status, planned) = post(&base, "/v1/plan", &plan).await;
+    assert_eq!(status, StatusCode::OK, "{planned}");
+    let mut version = planned["route_version"].as_u64().unwrap();
+    // The poses the bug report used: at a threat's centre (the old answer was a route from
+    // inside its lethal circle), heading back at 180°, and off the route beside a lethal
+    // circle; then poses with a turn still being flown.
+    let poses = [
+        json!({"position": [11000.0, 15000.0], "heading_deg": 40.0}),
+        json!({"position": [60000.0, 20000.0], "heading_deg": 180.0}),
+        json!({"position": [6500.0, 20500.0], "heading_deg": 90.0}),
+        json!({"position": [30000.0, 60000.0], "heading_deg": 300.0, "turn_remaining_m": -5000.0}),
+        json!({"position": [30000.0, 60000.0], "heading_deg": 300.0, "turn_remaining_m": 9000.0}),
+    ];
+    let mut answered = 0;
+    for pose in poses {
+        let body = json!({"uav_id": "uav-off", "route_version": version, "pose": pose, "detected_threats": []});
+        let (status, answer) = post(&base, "/v1/replan", &body).await;
+        if status == StatusCode::UNPROCESSABLE_ENTITY {
+            assert_eq!(answer["code"], "pose_in_threat", "{pose}: {answer}");
+            continue;
+        }
+        assert_eq!(status, StatusCode::OK, "{pose}: {answer}");
+        let expect = expect_from_pose(&plan, &pose, &json!([]));
+        let clearance = checker::check_route(&answer["route"], &expect)
+            .unwrap_or_else(|e| panic!("{pose}: {e}"));
+        let reported = answer["metrics"]["min_clearance_m"].as_f64().unwrap();
+        assert!(
+            (reported - clearance).abs() < 0.05,
+            "{pose}: {reported} vs {clearance}"
+        );
+        if let Some(turn) = pose["turn_remaining_m"].as_f64() {
+            // The turn still being flown comes first, in its direction.
+            let way = if turn > 0.0 { "left" } else { "right" };
+            let flown: f64 = answer["route"]["path"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .take_while(|e| e["kind"] == "arc" && e["direction"] == way)
+                .map(|e| {
+                    let c = point(&e["center"]);
+                    let (s, t) = (point(&e["start"]) - c, point(&e["end"]) - c);
+                    let sign = if way == "left" { 1.0 } else { -1.0 };
+                    e["radius_m"].as_f64().unwrap()
+                        * (sign * (t.y.atan2(t.x) - s.y.atan2(s.x)))
+                            .rem_euclid(std::f64::consts::TAU)
+                })
+                .sum();
+            assert!(
+                flown >= turn.abs() - 1e-3,
+                "{pose}: {flown} m of the turn flown"
+            );
+        }
+        // Every one of these poses is off the route or pointing elsewhere: a new version.
+        let now = answer["route_version"].as_u64().unwrap();
+        assert_eq!(now, version + 1, "{pose}");
+        version = now;
+        let (_, session) = get(&base, "/v1/sessions/uav-off").await;
+        assert_eq!(session["route"], answer["route"]);
+        assert_eq!(session["route_version"], now);
+        answered += 1;
+    }
+    assert_eq!(answered, 4, "only the pose inside a threat is refused");
+    // Inside a lethal circle: refused with its own code.
+    let inside = json!({"uav_id": "uav-off", "pose": {"position": plan["threats"][0]["center"], "heading_deg": 0.0}});
+    let (status, body) = post(&base, "/v1/replan", &inside).await;
+    assert_problem(
+        status,
+        &body,
+        StatusCode::UNPROCESSABLE_ENTITY,
+        "pose_in_threat",
+    );
+}

@@ -88,6 +88,32 @@ function marker(p, radius, attributes, parent, label) {
   }
 }
 
+/** Points along a route's flown path, every 5° on its arcs (in `wgs84`, on a plane with
+ * longitudes scaled by the cosine of the latitude). */
+function flownPoints(route, mission) {
+  if (!route || !route.path || route.path.length === 0) return route ? route.waypoints : null;
+  const points = [route.path[0].start];
+  for (const e of route.path) {
+    if (e.kind === "arc") {
+      const k = mission.frame === "wgs84" ? Math.cos((e.center[1] * Math.PI) / 180) : 1;
+      const rel = (p) => [(p[0] - e.center[0]) * k, p[1] - e.center[1]];
+      const [sx, sy] = rel(e.start);
+      const [ex, ey] = rel(e.end);
+      const sign = e.direction === "left" ? 1 : -1;
+      const a0 = Math.atan2(sy, sx);
+      const sweep = (((sign * (Math.atan2(ey, ex) - a0)) % (2 * Math.PI)) + 2 * Math.PI) % (2 * Math.PI);
+      const r = Math.hypot(sx, sy);
+      const n = Math.max(1, Math.ceil(sweep / (Math.PI / 36)));
+      for (let i = 1; i < n; i++) {
+        const a = a0 + (sign * sweep * i) / n;
+        points.push([e.center[0] + (r * Math.cos(a)) / k, e.center[1] + r * Math.sin(a)]);
+      }
+    }
+    points.push(e.end);
+  }
+  return points;
+}
+
 function drawThreat(t, radar, known, parent) {
   const s = screen();
   const [cx, cy] = s.at(t.center);
@@ -155,8 +181,8 @@ async function simulate() {
   view = {
     mission,
     unknown: mission.unknown_threats || [],
-    staticRoute: report.static_route ? report.static_route.waypoints : null,
-    flownRoute: report.flown_route.waypoints,
+    staticRoute: flownPoints(report.static_route, mission),
+    flownRoute: flownPoints(report.flown_route, mission),
     detours: detoursOf(report.events),
   };
   draw();
@@ -172,7 +198,7 @@ async function plan() {
   if (uavId) body.uav_id = uavId;
   setStatus("planning…");
   const planned = await call("POST", "/v1/plan", body);
-  view = { mission, unknown: mission.unknown_threats || [], staticRoute: planned.route.waypoints, flownRoute: null, detours: [] };
+  view = { mission, unknown: mission.unknown_threats || [], staticRoute: flownPoints(planned.route, mission), flownRoute: null, detours: [] };
   draw();
   showMetrics({ algorithm: planned.algorithm, route_version: planned.route_version, ...planned.metrics });
   setStatus(`planned${uavId ? ` for ${uavId}, version ${planned.route_version}` : ""}`);
@@ -182,7 +208,7 @@ async function plan() {
 
 function sessionView(session) {
   const detours = session.history.filter((h) => h.kind === "detoured").map((h) => h.detour);
-  return { mission: session.request, unknown: [], staticRoute: null, flownRoute: session.route.waypoints, detours };
+  return { mission: session.request, unknown: [], staticRoute: null, flownRoute: flownPoints(session.route, session.request), detours };
 }
 
 async function showSession(uavId) {
