@@ -283,7 +283,13 @@ pub fn replan(
         .last()
         .ok_or_else(|| PlanError::invalid("route", "is empty"))?;
     let r_min = world.vehicle.min_turn_radius_m;
-    let (turning, from) = pose.after_turn(r_min);
+    // At the goal nothing is left to fly, whatever turn the aircraft is in.
+    let at_goal = (pose.position - goal).norm() <= SAME_POINT_M;
+    let (turning, from) = if at_goal {
+        (Vec::new(), *pose)
+    } else {
+        pose.after_turn(r_min)
+    };
     let rest = rest_of_route(route, &from.position, r_min);
     let new_threat_ids: Vec<String> = new.iter().map(|t| t.id.clone()).collect();
     // A new threat matters when the rest of the route comes within its exposure circle.
@@ -296,7 +302,7 @@ pub fn replan(
                 .any(|w| segment_point_distance(&w[0], &w[1], &t.center) < radar + t.r_max_m)
         })
         .collect();
-    let (onward, detour, expanded_nodes) = if (from.position - goal).norm() <= SAME_POINT_M {
+    let (onward, detour, expanded_nodes) = if at_goal {
         (vec![goal], None, 0)
     } else {
         // The planning step is the lattice's resolution; a threat sensed closer than a few

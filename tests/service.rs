@@ -672,6 +672,12 @@ async fn replans_from_off_route_poses_and_any_heading_are_safe_and_versioned() {
         answered += 1;
     }
     assert_eq!(answered, 4, "only the pose inside a threat is refused");
+    // At the goal nothing is left to fly.
+    let at_goal = json!({"uav_id": "uav-off", "pose": {"position": plan["goal"], "heading_deg": 10.0, "turn_remaining_m": 500.0}});
+    let (status, body) = post(&base, "/v1/replan", &at_goal).await;
+    assert_eq!(status, StatusCode::OK, "{body}");
+    assert_eq!(body["route"]["path"], json!([]));
+    assert_eq!(body["route"]["waypoints"], json!([plan["goal"]]));
     // Inside a lethal circle: refused with its own code.
     let inside = json!({"uav_id": "uav-off", "pose": {"position": plan["threats"][0]["center"], "heading_deg": 0.0}});
     let (status, body) = post(&base, "/v1/replan", &inside).await;
