@@ -12,13 +12,18 @@
 use crate::error::{ApfFailure, PlanError};
 use crate::geometry::{Point, direction, turn_onto, unit, wrap_angle};
 use crate::route::Departure;
+use crate::search::SearchLimits;
 use crate::world::{Bounds, Zone, non_negative, positive};
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
+use std::time::Instant;
 use utoipa::ToSchema;
 
 /// Steps over which progress is measured to detect a stall (the scenario files' 40).
 pub const STALL_WINDOW: usize = 40;
+
+/// How often (in steps) a flight reads the clock.
+const CLOCK_EVERY: usize = 64;
 
 /// A flight that moved less than this fraction of its window's flown length has stalled.
 const STALL_PROGRESS: f64 = 0.25;
@@ -154,6 +159,9 @@ pub struct Flight {
     arc_allowance: f64,
     bounds: Bounds,
     max_steps: usize,
+    /// The request's limits on steps and time.
+    budget_steps: usize,
+    deadline: Option<Instant>,
 }
 
 impl Flight {
@@ -182,7 +190,18 @@ impl Flight {
             arc_allowance: min_turn_radius * (1.0 - (max_turn / 2.0).cos()),
             bounds,
             max_steps,
+            budget_steps: usize::MAX,
+            deadline: None,
         }
+    }
+
+    /// The flight held to a request's limits: at most `max_expansions` steps, and none after
+    /// its deadline (then it fails [`ApfFailure::OverBudget`]).
+    #[must_use]
+    pub fn within(mut self, limits: &SearchLimits) -> Self {
+        self.budget_steps = limits.max_expansions;
+        self.deadline = limits.deadline;
+        self
     }
 
     /// Current position.
@@ -292,6 +311,13 @@ impl Flight {
                 return Some(FlightEnd::Failed(self.stall_kind(field)));
             }
         }
+        if steps >= self.budget_steps
+            || (steps.is_multiple_of(CLOCK_EVERY)
+                && self.deadline.is_some_and(|d| Instant::now() >= d))
+        {
+            return Some(FlightEnd::Failed(ApfFailure::OverBudget));
+        }
+        // Twenty times the way without arriving is wandering, not a budget.
         (steps >= self.max_steps).then_some(FlightEnd::Failed(ApfFailure::LocalMinimum))
     }
 

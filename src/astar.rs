@@ -41,6 +41,10 @@ pub const EXPOSURE_INFLATION: f64 = 1.3;
 /// a fraction of a degree; binning that finely would keep hundreds of poses per cell.
 pub const MIN_HEADING_BIN: f64 = 0.0873;
 
+/// Most headings a start with a free heading expands into (every half degree): a fine
+/// lattice's φ/n spacing would make that one expansion as large as the lattice is fine.
+pub const MAX_START_HEADINGS: usize = 720;
+
 /// A search node: a pose on the heading lattice, or the goal reached by the analytic shot.
 #[derive(Debug, Clone)]
 struct Pose {
@@ -163,7 +167,9 @@ struct Lattice<'w> {
     phi: f64,
     /// Heading spacing φ/n of the sector's successors.
     dpsi: f64,
-    heading_bins: i64,
+    /// Headings tried from a start with a free heading: the lattice's, at most
+    /// [`MAX_START_HEADINGS`].
+    start_headings: usize,
     /// Width of a closed-set heading bin, radians: at least [`MIN_HEADING_BIN`].
     bin_width: f64,
     bins_per_turn: i64,
@@ -238,12 +244,19 @@ impl Lattice<'_> {
                 (a - f64::from(reach) * self.dpsi, count)
             }
             #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
-            None => (0.0, self.heading_bins as usize),
+            None => (0.0, self.start_headings),
+        };
+        let spacing = if pose.angle.is_some() {
+            self.dpsi
+        } else {
+            #[allow(clippy::cast_precision_loss)]
+            let spacing = TAU / self.start_headings as f64;
+            spacing
         };
         let departure = pose.departure();
         for k in 0..count {
             #[allow(clippy::cast_precision_loss)]
-            let angle = first + k as f64 * self.dpsi;
+            let angle = first + k as f64 * spacing;
             let mut from = p;
             let mut via = Vec::new();
             let mut cost = 0.0;
@@ -304,39 +317,41 @@ pub fn plan_improved(
     let mut candidates = Vec::new();
     let mut expanded = 0;
     let mut first_failure = None;
-    let mut consider = |found: Result<(Vec<Point>, usize), SearchFailure>| match found {
-        Ok((route, more)) => {
-            expanded += more;
-            candidates.push(smoother.tighten(route));
+    let banded = world.with_exposure_as_lethal().filter(|banded| {
+        banded.lethal_zone_at(&problem.start).is_none()
+            && banded.lethal_zone_at(&problem.goal).is_none()
+    });
+    for candidate_world in std::iter::once(world).chain(banded.as_ref()) {
+        let left = Problem {
+            limits: problem.limits.less(expanded),
+            ..lengths_only
+        };
+        let candidate_tangent = if std::ptr::eq(candidate_world, world) {
+            None
+        } else {
+            TangentHeuristic::new(candidate_world, &problem.start, &problem.goal)
+        };
+        let heuristic = candidate_tangent.as_ref().or(tangent.as_ref());
+        match plan_shortest(candidate_world, &left, heuristic, false) {
+            Ok((route, more)) => {
+                expanded += more;
+                candidates.push(smoother.tighten(route));
+            }
+            Err(failure) => {
+                expanded += failure.expanded();
+                first_failure.get_or_insert(failure);
+            }
         }
-        Err(failure) => {
-            first_failure.get_or_insert(failure);
-        }
-    };
-    consider(plan_shortest(world, &lengths_only, tangent.as_ref(), false));
-    if let Some(banded) = world.with_exposure_as_lethal()
-        && banded.lethal_zone_at(&problem.start).is_none()
-        && banded.lethal_zone_at(&problem.goal).is_none()
-    {
-        let tangent = TangentHeuristic::new(&banded, &problem.start, &problem.goal);
-        consider(plan_shortest(
-            &banded,
-            &lengths_only,
-            tangent.as_ref(),
-            false,
-        ));
     }
     // The cost-aware search may mix the two; it gets a few times their effort when they
     // found something, since it can wander far before it pays off.
+    let left = problem.limits.less(expanded);
     let limits = if candidates.is_empty() {
-        problem.limits
+        left
     } else {
         SearchLimits {
-            max_expansions: problem
-                .limits
-                .max_expansions
-                .min((AWARE_EFFORT * expanded).max(4096)),
-            ..problem.limits
+            max_expansions: left.max_expansions.min((AWARE_EFFORT * expanded).max(4096)),
+            ..left
         }
     };
     let aware = Problem { limits, ..*problem };
@@ -371,13 +386,20 @@ fn plan_shortest(
     if !careful || exact.is_none_or(|e| fast_length <= e * (1.0 + RETRY_ABOVE_EXACT)) {
         return Ok((fast, fast_expanded));
     }
-    let (careful, careful_expanded) = search_and_smooth(world, problem, tangent, LENGTH_INFLATION)?;
-    let expanded = fast_expanded + careful_expanded;
-    Ok(if polyline_length(&careful) < fast_length {
-        (careful, expanded)
-    } else {
-        (fast, expanded)
-    })
+    let left = Problem {
+        limits: problem.limits.less(fast_expanded),
+        ..*problem
+    };
+    // The careful search only improves on a route already found: out of budget, keep that.
+    Ok(
+        match search_and_smooth(world, &left, tangent, LENGTH_INFLATION) {
+            Ok((careful, more)) if polyline_length(&careful) < fast_length => {
+                (careful, fast_expanded + more)
+            }
+            Ok((_, more)) => (fast, fast_expanded + more),
+            Err(failure) => (fast, fast_expanded + failure.expanded()),
+        },
+    )
 }
 
 /// One search with the heuristic inflated by `inflation`, then smoothing.
@@ -399,7 +421,8 @@ fn search_and_smooth(
         step: world.vehicle.step_m,
         phi,
         dpsi,
-        heading_bins: (TAU / dpsi).round() as i64,
+        #[allow(clippy::cast_sign_loss)]
+        start_headings: ((TAU / dpsi).round() as usize).clamp(1, MAX_START_HEADINGS),
         bin_width,
         bins_per_turn: (TAU / bin_width).round() as i64,
         exposure_weight: problem.exposure_weight,

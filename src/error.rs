@@ -32,6 +32,8 @@ pub enum ApfFailure {
     LethalEntry,
     /// Its next step would have left the bounds.
     LeftBounds,
+    /// It ran out of the request's steps (`limits.max_expansions`) or time.
+    OverBudget,
 }
 
 impl ApfFailure {
@@ -43,6 +45,7 @@ impl ApfFailure {
             ApfFailure::GoalUnreachable => "goal_unreachable",
             ApfFailure::LethalEntry => "lethal_entry",
             ApfFailure::LeftBounds => "left_bounds",
+            ApfFailure::OverBudget => "search_budget_exceeded",
         }
     }
 }
@@ -86,6 +89,25 @@ pub enum PlanError {
         /// The threat's id.
         threat_id: String,
     },
+    /// The vehicle turns so little per planning step that the heading lattice (and every
+    /// turning manoeuvre on it) would need more headings or steps than any request may use.
+    #[error(
+        "the vehicle turns {per_step_deg:.2e}° per planning step (min(max_turn_angle_deg, 2·atan(step_m / 2·min_turn_radius_m))); at least {limit_deg}° is needed: use a longer step_m or a smaller min_turn_radius_m"
+    )]
+    TurnResolutionTooFine {
+        /// The heading change per step, degrees.
+        per_step_deg: f64,
+        /// The smallest admitted, degrees.
+        limit_deg: f64,
+    },
+    /// The lattice of the bounds at the planning step is too large to search.
+    #[error("bounds area / step² is {} cells; at most {limit:.0} are admitted", cell_count(*.cells))]
+    SearchSpaceTooLarge {
+        /// The lattice cells (infinite when the count overflows).
+        cells: f64,
+        /// The largest admitted.
+        limit: f64,
+    },
     /// No flyable lethal-free route exists (or none was found in the whole search space).
     #[error("no route: {reason}")]
     NoRoute {
@@ -114,6 +136,15 @@ pub enum PlanError {
     },
 }
 
+/// A cell count as a whole number, or in words when it overflowed.
+fn cell_count(cells: f64) -> String {
+    if cells.is_finite() {
+        format!("{cells:.0}")
+    } else {
+        "more than can be counted".to_owned()
+    }
+}
+
 impl PlanError {
     /// The stable machine-readable code of this error (see `API.md`).
     #[must_use]
@@ -124,6 +155,8 @@ impl PlanError {
             PlanError::StartInThreat { .. } => "start_in_threat",
             PlanError::GoalInThreat { .. } => "goal_in_threat",
             PlanError::PoseInThreat { .. } => "pose_in_threat",
+            PlanError::TurnResolutionTooFine { .. } => "turn_resolution_too_fine",
+            PlanError::SearchSpaceTooLarge { .. } => "search_space_too_large",
             PlanError::NoRoute { .. } => "no_route",
             PlanError::SearchBudgetExceeded { .. } => "search_budget_exceeded",
             PlanError::Apf { failure, .. } => failure.code(),

@@ -14,7 +14,7 @@ use crate::path::{PathElement, corners, flown_path, rest_from};
 use crate::planner::{Plan, PlanRequest, Problem, SearchAlgorithm, plan_in};
 use crate::route::{Departure, Route, RouteMetrics, measure, with_lead_in};
 use crate::search::SearchLimits;
-use crate::world::{Threat, World};
+use crate::world::{MAX_LATTICE_CELLS, Threat, World};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::FRAC_PI_2;
 use std::time::Instant;
@@ -273,6 +273,11 @@ pub fn replan(
     settings: &ReplanSettings,
 ) -> Result<Replan, PlanError> {
     let began = Instant::now();
+    // One deadline for every field flight and search of this replan.
+    let settings = &ReplanSettings {
+        limits: settings.limits.from_now(),
+        ..*settings
+    };
     let (world, new) = merge_detections(known, detected)?;
     if let Some(i) = world.lethal_zone_at(&pose.position) {
         return Err(PlanError::PoseInThreat {
@@ -318,10 +323,10 @@ pub fn replan(
                     .map(|(o, d, e)| (o, Some(d), e))
             };
             match tried {
-                Err(PlanError::NoRoute { .. }) if refinements < STEP_REFINEMENTS => {
-                    let mut vehicle = fine.vehicle;
-                    vehicle.step_m /= 2.0;
-                    fine = World::new(fine.bounds, vehicle, fine.threats.clone())?;
+                Err(refusal @ PlanError::NoRoute { .. })
+                    if refinements < STEP_REFINEMENTS && !settings.limits.past_deadline() =>
+                {
+                    fine = finer(&fine).ok_or(refusal)?;
                     refinements += 1;
                 }
                 other => break other?,
@@ -396,6 +401,14 @@ fn keep_or_join(
     let plan = search_from(world, from, goal, settings, began)?;
     let expanded = plan.metrics.expanded_nodes;
     Ok((plan.route.waypoints, expanded))
+}
+
+/// The world at half the planning step, when that is still admitted work.
+fn finer(world: &World) -> Option<World> {
+    let mut vehicle = world.vehicle;
+    vehicle.step_m /= 2.0;
+    vehicle.check_work(&world.bounds, MAX_LATTICE_CELLS).ok()?;
+    World::new(world.bounds, vehicle, world.threats.clone()).ok()
 }
 
 /// Times a refused replan is tried again with the planning step halved.
@@ -498,8 +511,14 @@ fn detour_around(
         method,
         threat_ids: threat_ids.clone(),
     };
-    if let Some(flown) = fly_field(world, pose.position, departure, &exit, &settings.apf)
-        && let Some((whole, detour)) = splice(world, &departure, &flown, &tail, rejoin_distances())
+    if let Some(flown) = fly_field(
+        world,
+        pose.position,
+        departure,
+        &exit,
+        &settings.apf,
+        &settings.limits,
+    ) && let Some((whole, detour)) = splice(world, &departure, &flown, &tail, rejoin_distances())
     {
         return Ok((whole, made(detour, DetourMethod::Apf), 0));
     }
@@ -600,6 +619,7 @@ fn fly_field(
     departure: Departure,
     exit: &Point,
     apf: &ApfParams,
+    limits: &SearchLimits,
 ) -> Option<Vec<Point>> {
     let field = Field {
         zones: world.zones.clone(),
@@ -619,7 +639,8 @@ fn fly_field(
         world.vehicle.min_turn_radius_m,
         world.bounds,
         exit,
-    );
+    )
+    .within(limits);
     match flight.run(&field) {
         FlightEnd::Arrived => Some(flight.trajectory),
         FlightEnd::Failed(_) => None,

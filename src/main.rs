@@ -75,6 +75,9 @@ struct ServeArgs {
     /// Longest planning time a request may ask for, milliseconds.
     #[arg(long, env = "UAV_PLANNER_MAX_PLANNING_MS", default_value_t = 2000)]
     max_planning_ms: u64,
+    /// Most search expansions a request may ask for (they bound its memory).
+    #[arg(long, env = "UAV_PLANNER_MAX_EXPANSIONS", default_value_t = 500_000)]
+    max_expansions: usize,
     /// Plans computed at once (default: twice the number of cores).
     #[arg(long, env = "UAV_PLANNER_PLANNING_WORKERS")]
     planning_workers: Option<usize>,
@@ -150,6 +153,7 @@ fn serve(args: &ServeArgs) -> ExitCode {
     let config = ServiceConfig {
         max_body_bytes: args.max_body_bytes,
         max_planning_ms: args.max_planning_ms,
+        max_expansions: args.max_expansions,
         planning_workers: args.planning_workers.unwrap_or(defaults.planning_workers),
         max_queued_plans: args.max_queued_plans,
         history_len: args.history_len,
@@ -304,6 +308,9 @@ fn is_bad_input(e: &PlanError) -> bool {
             | PlanError::OutOfBounds { .. }
             | PlanError::StartInThreat { .. }
             | PlanError::GoalInThreat { .. }
+            | PlanError::PoseInThreat { .. }
+            | PlanError::TurnResolutionTooFine { .. }
+            | PlanError::SearchSpaceTooLarge { .. }
     )
 }
 

@@ -11,6 +11,7 @@ use crate::hybrid::{Detour, Pose, ReplanSettings, replan};
 use crate::path::{PathElement, corners, flown_path};
 use crate::planner::{Algorithm, PlanRequest, plan};
 use crate::route::{Departure, Route, RouteMetrics, measure};
+use crate::search::SearchLimits;
 use crate::world::{Threat, World};
 use serde::{Deserialize, Serialize};
 use std::borrow::Cow;
@@ -138,7 +139,8 @@ fn simulate_local(mission: &Mission) -> Result<MissionReport, PlanError> {
         sensing: request.vehicle.radar_range_m,
     };
     let (outcome, static_route, flown, expanded, detours) = if request.algorithm == Algorithm::Apf {
-        let (outcome, trajectory) = flyer.fly_field(&known, request, problem.departure);
+        let (outcome, trajectory) =
+            flyer.fly_field(&known, request, problem.departure, &problem.limits);
         // The field's steps as flown: their corners turned at the minimum turn radius.
         let r_min = known.vehicle.min_turn_radius_m;
         let flown = flown_path(&trajectory, problem.departure.angle, r_min).unwrap_or_else(|_| {
@@ -243,6 +245,7 @@ impl Flyer {
         known: &World,
         request: &PlanRequest,
         departure: Departure,
+        limits: &SearchLimits,
     ) -> (String, Vec<Point>) {
         let mut field = Field {
             zones: known.zones.clone(),
@@ -259,7 +262,8 @@ impl Flyer {
             vehicle.min_turn_radius_m,
             known.bounds,
             &request.goal,
-        );
+        )
+        .within(limits);
         loop {
             for t in self.sense(&flight.position()) {
                 if let Ok(w) = World::new(known.bounds, *vehicle, vec![t]) {

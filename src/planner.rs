@@ -11,7 +11,7 @@ use crate::geometry::{Point, heading_deg_to_angle};
 use crate::grid_astar::plan_grid;
 use crate::route::{Departure, Route, RouteMetrics, Unsafe, measure};
 use crate::search::{SearchFailure, SearchLimits};
-use crate::world::{Bounds, Threat, Vehicle, World};
+use crate::world::{Bounds, MAX_LATTICE_CELLS, Threat, Vehicle, World};
 use serde::{Deserialize, Serialize};
 use std::borrow::Cow;
 use std::time::Instant;
@@ -180,6 +180,7 @@ impl PlanRequest {
     /// The first validation failure, naming the field.
     pub fn validate(&self) -> Result<(World, Problem), PlanError> {
         let world = World::new(self.bounds, self.vehicle, self.threats.clone())?;
+        world.vehicle.check_work(&world.bounds, MAX_LATTICE_CELLS)?;
         let max_start_turn = world.vehicle.max_turn_per_step();
         world.check_endpoint("start", &self.start)?;
         world.check_endpoint("goal", &self.goal)?;
@@ -223,7 +224,7 @@ impl PlanRequest {
                 departure: Departure::at_start(start_angle, max_start_turn),
                 goal: self.goal,
                 exposure_weight: self.exposure_weight,
-                limits: self.limits,
+                limits: self.limits.from_now(),
             },
         ))
     }
@@ -305,7 +306,8 @@ pub fn plan_apf(
         world.vehicle.min_turn_radius_m,
         world.bounds,
         &problem.goal,
-    );
+    )
+    .within(&problem.limits);
     match flight.run(&field) {
         FlightEnd::Arrived => {
             let steps = flight.trajectory.len() - 1;
@@ -362,6 +364,8 @@ pub fn plan_in(
     algorithm: SearchAlgorithm,
     began: Instant,
 ) -> Result<Plan, PlanError> {
+    // One deadline and one expansion budget for every search this plan runs.
+    let limits = problem.limits.from_now();
     let search = |limits: SearchLimits| {
         let problem = Problem { limits, ..*problem };
         match algorithm {
@@ -372,25 +376,21 @@ pub fn plan_in(
     // Easy problems finish within a short first search; only a search that runs long pays
     // for the reachability check, which then refuses a walled-off goal before the budget burns.
     let first = SearchLimits {
-        max_expansions: problem.limits.max_expansions.min(QUICK_EXPANSIONS),
-        ..problem.limits
+        max_expansions: limits.max_expansions.min(QUICK_EXPANSIONS),
+        ..limits
     };
     let searched = match search(first) {
         Err(SearchFailure::OverBudget {
             limit: Budget::Expansions,
+            expanded,
             ..
-        }) if first.max_expansions < problem.limits.max_expansions => {
+        }) if first.max_expansions < limits.max_expansions => {
             if !may_reach(world, &problem.start, &problem.goal) {
                 return Err(PlanError::NoRoute {
                     reason: "lethal circles wall the goal off from the start".into(),
                 });
             }
-            #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
-            let spent_ms = began.elapsed().as_millis() as u64;
-            search(SearchLimits {
-                timeout_ms: problem.limits.timeout_ms.saturating_sub(spent_ms).max(1),
-                ..problem.limits
-            })
+            search(limits.less(expanded)).map(|(route, more)| (route, more + expanded))
         }
         other => other,
     };
@@ -401,13 +401,12 @@ pub fn plan_in(
             ),
         },
         SearchFailure::OverBudget {
-            limit,
-            expanded,
-            elapsed_ms,
+            limit, expanded, ..
         } => PlanError::SearchBudgetExceeded {
             limit,
             expanded_nodes: expanded,
-            elapsed_ms,
+            // The request's time, not the last search's.
+            elapsed_ms: began.elapsed().as_secs_f64() * 1000.0,
         },
     })?;
     let route = Route::gated(world, waypoints, problem.departure.angle, &problem.goal)

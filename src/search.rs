@@ -10,7 +10,7 @@ use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 use std::collections::hash_map::Entry;
 use std::hash::Hash;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 use utoipa::ToSchema;
 
 /// Bounds on one search.
@@ -23,6 +23,49 @@ pub struct SearchLimits {
     /// Most wall time the search may take, milliseconds.
     #[schema(minimum = 1)]
     pub timeout_ms: u64,
+    /// The request's deadline, shared by every search it runs (set when a request is
+    /// validated): a search stops at the earlier of it and its own `timeout_ms`.
+    #[serde(skip)]
+    pub deadline: Option<Instant>,
+}
+
+impl SearchLimits {
+    /// At most `max_expansions` expansions and `timeout_ms` milliseconds, no deadline yet.
+    #[must_use]
+    pub fn new(max_expansions: usize, timeout_ms: u64) -> Self {
+        SearchLimits {
+            max_expansions,
+            timeout_ms,
+            deadline: None,
+        }
+    }
+
+    /// These limits with the request's deadline fixed `timeout_ms` from now, unless one is
+    /// already set.
+    #[must_use]
+    pub fn from_now(self) -> Self {
+        SearchLimits {
+            deadline: self
+                .deadline
+                .or_else(|| Some(Instant::now() + Duration::from_millis(self.timeout_ms))),
+            ..self
+        }
+    }
+
+    /// The limits left after `expanded` expansions were spent.
+    #[must_use]
+    pub fn less(self, expanded: usize) -> Self {
+        SearchLimits {
+            max_expansions: self.max_expansions.saturating_sub(expanded),
+            ..self
+        }
+    }
+
+    /// Whether the request's deadline has passed.
+    #[must_use]
+    pub fn past_deadline(&self) -> bool {
+        self.deadline.is_some_and(|d| Instant::now() >= d)
+    }
 }
 
 impl Default for SearchLimits {
@@ -31,6 +74,7 @@ impl Default for SearchLimits {
         SearchLimits {
             max_expansions: 500_000,
             timeout_ms: 1000,
+            deadline: None,
         }
     }
 }
@@ -63,6 +107,18 @@ pub enum SearchFailure {
         /// Time spent, milliseconds.
         elapsed_ms: f64,
     },
+}
+
+impl SearchFailure {
+    /// Nodes expanded before the search gave up.
+    #[must_use]
+    pub fn expanded(&self) -> usize {
+        match *self {
+            SearchFailure::Exhausted { expanded } | SearchFailure::OverBudget { expanded, .. } => {
+                expanded
+            }
+        }
+    }
 }
 
 /// How often (in expansions) the clock is read.
@@ -106,6 +162,8 @@ where
     IN: IntoIterator<Item = (N, f64)>,
 {
     let began = Instant::now();
+    let own = began + Duration::from_millis(limits.timeout_ms);
+    let deadline = limits.deadline.map_or(own, |d| d.min(own));
     // Arena of (node, parent, g); the heap holds (f, -g, arena index) so ties prefer depth.
     let mut arena: Vec<(N, usize, f64)> = Vec::new();
     let mut best: FxHashMap<K, f64> = FxHashMap::default();
@@ -131,9 +189,7 @@ where
         if expanded > limits.max_expansions {
             return Err(over_budget(Budget::Expansions, expanded - 1, began));
         }
-        if expanded.is_multiple_of(CLOCK_EVERY)
-            && began.elapsed().as_millis() >= u128::from(limits.timeout_ms)
-        {
+        if expanded.is_multiple_of(CLOCK_EVERY) && Instant::now() >= deadline {
             return Err(over_budget(Budget::Time, expanded, began));
         }
         for (next, cost) in successors(&arena[idx].0) {

@@ -89,6 +89,33 @@ impl Vehicle {
         self.max_turn_angle_deg.to_radians().min(fillet_bound)
     }
 
+    /// Refuses vehicles whose planning would need unbounded work: a per-step turn below
+    /// [`MIN_TURN_PER_STEP_DEG`] (the free start's headings, the turning manoeuvres and the
+    /// heading bins all grow as its inverse), and a lattice of more than `max_cells` cells
+    /// over `bounds` (non-finite counts included).
+    ///
+    /// # Errors
+    /// `turn_resolution_too_fine` or `search_space_too_large`.
+    pub fn check_work(&self, bounds: &Bounds, max_cells: f64) -> Result<(), PlanError> {
+        let per_step_deg = self.max_turn_per_step().to_degrees();
+        // NaN counts as too fine: it is no resolution at all.
+        if per_step_deg.is_nan() || per_step_deg < MIN_TURN_PER_STEP_DEG {
+            return Err(PlanError::TurnResolutionTooFine {
+                per_step_deg,
+                limit_deg: MIN_TURN_PER_STEP_DEG,
+            });
+        }
+        let (width, height) = bounds.size();
+        let cells = (width / self.step_m) * (height / self.step_m);
+        if !cells.is_finite() || cells > max_cells {
+            return Err(PlanError::SearchSpaceTooLarge {
+                cells,
+                limit: max_cells,
+            });
+        }
+        Ok(())
+    }
+
     /// How far the arc of a corner turning at most one step's worth strays from the corner's
     /// legs, metres: `R_min·(1 − cos(φ/2))`. Searches keep their legs this much further from
     /// the lethal circles, so that the arcs flown at their corners stay clear too.
@@ -97,6 +124,15 @@ impl Vehicle {
         self.min_turn_radius_m * (1.0 - (self.max_turn_per_step() / 2.0).cos())
     }
 }
+
+/// Smallest heading change per planning step, degrees: with it a free start expands at most
+/// [`crate::astar::MAX_START_HEADINGS`] headings and a turn-and-shoot manoeuvre at most 3600
+/// steps; `R_min / step_m` up to about 1100 passes.
+pub const MIN_TURN_PER_STEP_DEG: f64 = 0.05;
+
+/// Largest lattice (bounds area / step²) the planning core accepts, whoever calls it; the
+/// service sets its own, smaller limit.
+pub const MAX_LATTICE_CELLS: f64 = 1e10;
 
 /// A threat's zones with the radar range added.
 #[derive(Debug, Clone, PartialEq)]

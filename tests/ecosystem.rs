@@ -338,7 +338,13 @@ async fn the_viewer_is_served_from_the_binary_with_its_samples() {
             (status, media.as_str()),
             (StatusCode::OK, "application/json")
         );
-        assert_eq!(serde_json::from_str::<Value>(&text).unwrap(), scenario(n));
+        let file = format!(
+            "{}/examples/scenarios/paper-{n}.json",
+            env!("CARGO_MANIFEST_DIR")
+        );
+        let unchanged: Value =
+            serde_json::from_str(&std::fs::read_to_string(file).unwrap()).unwrap();
+        assert_eq!(serde_json::from_str::<Value>(&text).unwrap(), unchanged);
     }
     let (status, _, _) = fetch(&base, "/viewer/samples/paper-5.json").await;
     assert_eq!(status, StatusCode::NOT_FOUND);

@@ -9,12 +9,18 @@ use uav_planner::{Algorithm, Point, Threat, plan};
 
 mod checker;
 
+/// The paper scenario `n`, with a time limit that an unoptimised test build on a busy
+/// machine cannot hit (the deadline covers every search of a request): these tests judge
+/// routes, not speed.
 fn scenario(n: u32) -> Mission {
     let path = format!(
         "{}/examples/scenarios/paper-{n}.json",
         env!("CARGO_MANIFEST_DIR")
     );
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+    let mut request: Mission =
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    request.plan.limits.timeout_ms = 600_000;
+    request
 }
 
 fn with_algorithm(mission: &Mission, algorithm: Algorithm) -> Mission {

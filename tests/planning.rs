@@ -11,12 +11,18 @@ use uav_planner::{
 
 mod checker;
 
+/// The paper scenario `n`, with a time limit that an unoptimised test build on a busy
+/// machine cannot hit (the deadline covers every search of a request): these tests judge
+/// routes, not speed.
 fn scenario(n: u32) -> PlanRequest {
     let path = format!(
         "{}/examples/scenarios/paper-{n}.json",
         env!("CARGO_MANIFEST_DIR")
     );
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+    let mut request: PlanRequest =
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    request.limits.timeout_ms = 600_000;
+    request
 }
 
 /// Every property a returned route must have, whatever the request, judged by the
@@ -133,10 +139,7 @@ fn a_walled_off_goal_is_refused_quickly_as_no_route() {
             }
         })
         .collect();
-    request.limits = SearchLimits {
-        max_expansions: 5_000_000,
-        timeout_ms: 60_000,
-    };
+    request.limits = SearchLimits::new(5_000_000, 60_000);
     let err = plan(&request).unwrap_err();
     assert_eq!(err.code(), "no_route", "{err}");
 }
@@ -224,7 +227,7 @@ proptest! {
             threats: threats(&raw),
             algorithm: if grid { Algorithm::GridAstar } else { Algorithm::Astar },
             exposure_weight: weight,
-            limits: SearchLimits { max_expansions: 200_000, timeout_ms: 2_000 },
+            limits: SearchLimits::new(200_000, 2_000),
             apf: ApfParams::default(),
             frame: Frame::Local,
             origin: None,
@@ -350,10 +353,7 @@ fn feasible_world(
         threats,
         algorithm: Algorithm::Astar,
         exposure_weight: 0.0,
-        limits: SearchLimits {
-            max_expansions: 5_000_000,
-            timeout_ms: 600_000,
-        },
+        limits: SearchLimits::new(5_000_000, 600_000),
         apf: ApfParams::default(),
         frame: Frame::Local,
         origin: None,
@@ -400,7 +400,7 @@ proptest! {
     ) {
         let mut request = feasible_world((r_min, 2000.0, 1000.0), turn_ratio, step_ratio, &offsets, heading);
         request.algorithm = if apf { Algorithm::Apf } else { Algorithm::GridAstar };
-        request.limits = SearchLimits { max_expansions: 200_000, timeout_ms: 60_000 };
+        request.limits = SearchLimits::new(200_000, 60_000);
         match plan(&request) {
             Ok(result) => assert_valid_route(&request, &result),
             Err(e) => prop_assert!(is_domain_refusal(&e) || matches!(e, PlanError::Apf { .. }), "{e}"),

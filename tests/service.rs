@@ -20,6 +20,7 @@ async fn start_with(config: ServiceConfig) -> String {
 async fn start() -> String {
     start_with(ServiceConfig {
         max_body_bytes: 256 * 1024,
+        max_planning_ms: common::TEST_PLANNING_MS,
         ..ServiceConfig::default()
     })
     .await
@@ -354,6 +355,7 @@ async fn invalid_input_and_domain_refusals_name_their_field_and_code() {
         let a = f64::from(k) * std::f64::consts::TAU / 12.0;
         json!({"id": format!("ring-{k}"), "center": [65_000.0 + 20_000.0 * a.cos(), 65_000.0 + 20_000.0 * a.sin()], "r_min_m": 4000.0, "r_max_m": 7000.0})
     }).collect::<Vec<_>>());
+    walled["limits"] = json!({"timeout_ms": common::TEST_PLANNING_MS});
     let (status, body) = post(&base, "/v1/plan", &walled).await;
     assert_problem(status, &body, StatusCode::UNPROCESSABLE_ENTITY, "no_route");
     let mut tight = scenario(3);
@@ -687,4 +689,34 @@ async fn replans_from_off_route_poses_and_any_heading_are_safe_and_versioned() {
         StatusCode::UNPROCESSABLE_ENTITY,
         "pose_in_threat",
     );
+}
+
+#[tokio::test]
+async fn requests_that_would_explode_the_lattice_are_refused_before_planning() {
+    let base = start().await;
+    let body = json!({"bounds": {"min": [0, 0], "max": [130_000, 130_000]}, "start": [0, 0],
+        "goal": [113_000, 128_000], "vehicle": {"speed_mps": 50, "min_turn_radius_m": 1e12,
+        "max_turn_angle_deg": 30, "step_m": 1000, "radar_range_m": 2000}});
+    for path in ["/v1/plan", "/v1/simulate"] {
+        let (status, answer) = post(&base, path, &body).await;
+        assert_problem(
+            status,
+            &answer,
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "turn_resolution_too_fine",
+        );
+    }
+    let mut huge = body.clone();
+    huge["vehicle"]["min_turn_radius_m"] = json!(2000);
+    huge["bounds"]["max"] = json!([1e308, 1e308]);
+    let (status, answer) = post(&base, "/v1/plan", &huge).await;
+    assert_problem(
+        status,
+        &answer,
+        StatusCode::UNPROCESSABLE_ENTITY,
+        "search_space_too_large",
+    );
+    // The service keeps answering.
+    let (status, _) = get(&base, "/healthz").await;
+    assert_eq!(status, StatusCode::OK);
 }

@@ -40,6 +40,10 @@ pub struct ServiceConfig {
     pub max_body_bytes: usize,
     /// Longest planning time a request may ask for, milliseconds.
     pub max_planning_ms: u64,
+    /// Most search expansions a request may ask for (every search of the request together):
+    /// with the lattice's at most eight successors per expansion this bounds a request's
+    /// memory (about 120 MB at 500 000, measured).
+    pub max_expansions: usize,
     /// Plans computed at once (threads of the planning pool; default twice the cores).
     pub planning_workers: usize,
     /// Plans running or waiting at once; beyond it requests get 503 `overloaded`.
@@ -61,6 +65,7 @@ impl Default for ServiceConfig {
         ServiceConfig {
             max_body_bytes: 1 << 20,
             max_planning_ms: 2000,
+            max_expansions: 500_000,
             // Twice the cores: with one job per core, the hand-over between a finished job
             // and the next leaves cores idle (measured: 65% of in-process throughput at 1×,
             // above 80% at 2× on 2 cores).
@@ -99,17 +104,25 @@ impl PlanningPool {
         &self,
         job: impl FnOnce() -> T + Send + 'static,
     ) -> Result<T, ApiError> {
-        let _queued = self
+        let queued = self
             .queue
             .clone()
             .try_acquire_owned()
             .map_err(|_| ApiError::overloaded())?;
-        let _worker = self
+        let worker = self
             .workers
             .clone()
             .acquire_owned()
             .await
             .map_err(|_| ApiError::overloaded())?;
+        // The permits go with the job, not with the request: a client that hangs up drops
+        // its handler, but the job runs on to its deadline and keeps its slot until then, so
+        // the queue limit counts every job that is really running.
+        let job = move || {
+            let result = job();
+            drop((queued, worker));
+            result
+        };
         tokio::task::spawn_blocking(job).await.map_err(|e| {
             ApiError::new(
                 StatusCode::INTERNAL_SERVER_ERROR,
@@ -177,6 +190,7 @@ impl AppState {
     fn capped(&self, limits: SearchLimits) -> SearchLimits {
         SearchLimits {
             timeout_ms: limits.timeout_ms.min(self.config.max_planning_ms),
+            max_expansions: limits.max_expansions.min(self.config.max_expansions),
             ..limits
         }
     }
@@ -213,18 +227,14 @@ impl AppState {
             ));
         }
         // A `wgs84` request is judged on the plane it will be planned on.
-        let (width, height) = request.planning_bounds()?.size();
-        let cells = (width / request.vehicle.step_m) * (height / request.vehicle.step_m);
-        // NaN and infinities are refused by validation; only finite excess is judged here.
-        if cells.is_finite() && cells > self.config.max_search_cells {
-            return Err(ApiError::new(
-                StatusCode::UNPROCESSABLE_ENTITY,
-                "search_space_too_large",
-                format!(
-                    "bounds area / step² is {cells:.0} cells; this service takes at most {:.0}",
-                    self.config.max_search_cells
-                ),
-            ));
+        // Values out of their domain are refused, naming the field, by validation.
+        let bounds = request.planning_bounds()?;
+        let v = &request.vehicle;
+        let judged = [v.step_m, v.min_turn_radius_m, v.max_turn_angle_deg]
+            .iter()
+            .all(|x| x.is_finite() && *x > 0.0);
+        if judged {
+            v.check_work(&bounds, self.config.max_search_cells)?;
         }
         Ok(())
     }

@@ -86,14 +86,20 @@ pub async fn get(base: &str, path: &str) -> (StatusCode, Value) {
     )
 }
 
-/// The paper scenario `n` as JSON.
+/// The paper scenario `n` as JSON, asking for the most planning time the test servers
+/// allow (an unoptimised build on a busy machine; these tests judge answers, not speed).
 pub fn scenario(n: u32) -> Value {
     let path = format!(
         "{}/examples/scenarios/paper-{n}.json",
         env!("CARGO_MANIFEST_DIR")
     );
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+    let mut mission: Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    mission["limits"] = serde_json::json!({"timeout_ms": TEST_PLANNING_MS});
+    mission
 }
+
+/// The planning time test servers allow and test scenarios ask for, milliseconds.
+pub const TEST_PLANNING_MS: u64 = 60_000;
 
 /// The Redis server for tests, database `db`: `UAV_PLANNER_TEST_REDIS` (`.ci/run` starts
 /// one). Without it Redis tests are skipped, except in CI.

@@ -1,0 +1,98 @@
+//! Requests that used to exhaust memory or run without end, planned by the real binary under
+//! an address-space cap (`ulimit -v`, RLIMIT_AS): a regression fails here, never the machine.
+//! Each must end with its own refusal code, or with the search budget, within the cap.
+
+use serde_json::{Value, json};
+use std::process::Command;
+
+/// The address-space cap, KiB: 1 GiB, several times the measured peak of the worst
+/// admitted request (about 120 MB resident).
+const CAP_KIB: u64 = 1 << 20;
+
+fn scenario(n: u32) -> Value {
+    let path = format!(
+        "{}/examples/scenarios/paper-{n}.json",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+/// Runs `uav-planner plan` on `request` under the cap; returns the exit code and stderr.
+fn plan_capped(name: &str, request: &Value) -> (Option<i32>, String) {
+    let dir = std::env::temp_dir().join(format!("uav-planner-limits-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join(format!("{name}.json"));
+    std::fs::write(&file, request.to_string()).unwrap();
+    let out = Command::new("sh")
+        .arg("-c")
+        .arg(format!("ulimit -v {CAP_KIB} && exec \"$0\" plan \"$1\""))
+        .arg(env!("CARGO_BIN_EXE_uav-planner"))
+        .arg(&file)
+        .output()
+        .unwrap();
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn turn_parameters_that_exploded_the_lattice_are_refused_with_their_code() {
+    let base = scenario(1);
+    let cases = [
+        (
+            "turn-radius",
+            "/vehicle/min_turn_radius_m",
+            json!(1e12),
+            "turn_resolution_too_fine",
+        ),
+        (
+            "turn-angle",
+            "/vehicle/max_turn_angle_deg",
+            json!(1e-9),
+            "turn_resolution_too_fine",
+        ),
+        (
+            "tiny-step",
+            "/vehicle/step_m",
+            json!(1e-150),
+            "turn_resolution_too_fine",
+        ),
+        (
+            "huge-bounds",
+            "/bounds/max",
+            json!([1e308, 1e308]),
+            "search_space_too_large",
+        ),
+    ];
+    for (name, pointer, value, code) in cases {
+        let mut request = base.clone();
+        *request.pointer_mut(pointer).unwrap() = value;
+        let (status, stderr) = plan_capped(name, &request);
+        assert_eq!(status, Some(2), "{name}: {stderr}");
+        assert!(stderr.contains(code), "{name}: {stderr}");
+    }
+}
+
+#[test]
+fn the_worst_admitted_search_ends_on_its_budget_within_the_cap() {
+    // A cup of threats between the start and the goal at 100 m steps: the search fills the
+    // cup until its 500 000 expansions run out.
+    let mut request = scenario(1);
+    request["bounds"] = json!({"min": [0.0, 0.0], "max": [200_000.0, 200_000.0]});
+    request["start"] = json!([100_000.0, 100_000.0]);
+    request["goal"] = json!([100_000.0, 190_000.0]);
+    request["vehicle"]["step_m"] = json!(100.0);
+    request["exposure_weight"] = json!(0.0);
+    request["limits"] = json!({"max_expansions": 500_000, "timeout_ms": 600_000});
+    request["threats"] = (0..19)
+        .map(|k| {
+            let a = f64::from(k * 10).to_radians();
+            json!({"id": format!("c{k}"), "r_min_m": 2500.0, "r_max_m": 2600.0,
+                   "center": [100_000.0 + 20_000.0 * a.cos(), 100_000.0 + 20_000.0 * a.sin()]})
+        })
+        .collect();
+    let (status, stderr) = plan_capped("cup", &request);
+    assert_eq!(status, Some(1), "{stderr}");
+    assert!(stderr.contains("search_budget_exceeded"), "{stderr}");
+}
