@@ -11,6 +11,7 @@ use uav_planner::mission::{Mission, simulate};
 use uav_planner::service::auth::Tokens;
 use uav_planner::service::embedded::EmbeddedStore;
 use uav_planner::service::redis_store::RedisStore;
+use uav_planner::service::server::{self, ConnectionLimits};
 use uav_planner::service::sessions::{MemoryStore, SessionStore};
 use uav_planner::service::{self, AppState, ServiceConfig};
 use uav_planner::svg::simulate_figure;
@@ -75,6 +76,19 @@ struct ServeArgs {
     /// Longest planning time a request may ask for, milliseconds.
     #[arg(long, env = "UAV_PLANNER_MAX_PLANNING_MS", default_value_t = 2000)]
     max_planning_ms: u64,
+    /// Seconds a client has to send a request's headers, also the idle keep-alive timeout.
+    #[arg(
+        long,
+        env = "UAV_PLANNER_HEADER_READ_TIMEOUT_SECS",
+        default_value_t = 10
+    )]
+    header_read_timeout_secs: u64,
+    /// Seconds a client has to send a request's body.
+    #[arg(long, env = "UAV_PLANNER_BODY_READ_TIMEOUT_SECS", default_value_t = 30)]
+    body_read_timeout_secs: u64,
+    /// Connections served at once (kept below the open-file limit).
+    #[arg(long, env = "UAV_PLANNER_MAX_CONNECTIONS", default_value_t = 1024)]
+    max_connections: usize,
     /// Most search expansions a request may ask for (they bound its memory).
     #[arg(long, env = "UAV_PLANNER_MAX_EXPANSIONS", default_value_t = 500_000)]
     max_expansions: usize,
@@ -161,6 +175,11 @@ fn serve(args: &ServeArgs) -> ExitCode {
         max_search_cells: args.max_search_cells,
         cors_origins: args.cors_origin.clone(),
         max_route_waypoints: args.max_route_waypoints,
+        body_read_timeout: Duration::from_secs(args.body_read_timeout_secs),
+    };
+    let connections = ConnectionLimits {
+        header_read: Duration::from_secs(args.header_read_timeout_secs),
+        max_connections: args.max_connections,
     };
     let idle = Duration::from_secs(args.session_idle_secs);
     let store: Arc<dyn SessionStore> = match args.store.as_str() {
@@ -217,16 +236,8 @@ fn serve(args: &ServeArgs) -> ExitCode {
         let addr = listener.local_addr().unwrap_or(addr);
         tracing::info!(%addr, "uav-planner listening");
         let app = service::app(state);
-        let served = axum::serve(listener, app)
-            .with_graceful_shutdown(shutdown_signal())
-            .await;
-        match served {
-            Ok(()) => ExitCode::SUCCESS,
-            Err(e) => {
-                eprintln!("error: {e}");
-                ExitCode::FAILURE
-            }
-        }
+        server::serve(listener, app, connections, shutdown_signal()).await;
+        ExitCode::SUCCESS
     })
 }
 

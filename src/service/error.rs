@@ -165,6 +165,11 @@ impl IntoResponse for ApiError {
     }
 }
 
+/// The most time a whole request body may take to arrive (a request extension the router
+/// sets): a body that trickles in or never ends is 408 `request_timeout`.
+#[derive(Debug, Clone, Copy)]
+pub struct BodyReadTimeout(pub std::time::Duration);
+
 /// A JSON body whose rejections are problem documents: malformed JSON is 400
 /// `malformed_json`, a key given twice in one object 400 `duplicate_key`, a wrong content type
 /// 415, an oversized body 413, and a body of the wrong shape 422 `invalid_input` naming the
@@ -182,9 +187,22 @@ impl<T: DeserializeOwned, S: Send + Sync> FromRequest<S> for ApiJson<T> {
                 "the body must be JSON, sent with `Content-Type: application/json`",
             ));
         }
-        let body = Bytes::from_request(req, state)
-            .await
-            .map_err(|rejection| reject_body(&rejection))?;
+        let deadline = req.extensions().get::<BodyReadTimeout>().map(|t| t.0);
+        let read = Bytes::from_request(req, state);
+        let read = match deadline {
+            Some(limit) => tokio::time::timeout(limit, read).await.map_err(|_| {
+                ApiError::new(
+                    StatusCode::REQUEST_TIMEOUT,
+                    "request_timeout",
+                    format!(
+                        "the request body did not arrive within {} s",
+                        limit.as_secs_f64()
+                    ),
+                )
+            })?,
+            None => read.await,
+        };
+        let body = read.map_err(|rejection| reject_body(&rejection))?;
         parse_as(decode_json(&body)?).map(ApiJson)
     }
 }
@@ -416,6 +434,13 @@ pub enum BodyRejections {
         content_type = "application/problem+json"
     )]
     Unauthorized(Problem),
+    /// The body did not arrive in time.
+    #[response(
+        status = 408,
+        description = "The body did not arrive within the body-read timeout (`request_timeout`)",
+        content_type = "application/problem+json"
+    )]
+    TimedOut(Problem),
     /// The body is larger than the limit.
     #[response(
         status = 413,

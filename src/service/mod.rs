@@ -8,6 +8,7 @@ pub mod error;
 pub mod handlers;
 pub mod maps;
 pub mod redis_store;
+pub mod server;
 pub mod sessions;
 pub mod viewer;
 
@@ -58,6 +59,8 @@ pub struct ServiceConfig {
     pub cors_origins: Vec<String>,
     /// Most waypoints in a route the service returns or stores.
     pub max_route_waypoints: usize,
+    /// Time a client has to send a request's whole body once its headers are in.
+    pub body_read_timeout: std::time::Duration,
 }
 
 impl Default for ServiceConfig {
@@ -77,6 +80,8 @@ impl Default for ServiceConfig {
             max_search_cells: 4.0e6,
             cors_origins: Vec::new(),
             max_route_waypoints: 20_000,
+            // A megabyte over a 300 kbit/s link, with room to spare.
+            body_read_timeout: std::time::Duration::from_secs(30),
         }
     }
 }
@@ -403,6 +408,7 @@ pub fn openapi() -> utoipa::openapi::OpenApi {
 /// The service's router over `state`.
 pub fn app(state: AppState) -> Router {
     let limit = state.config.max_body_bytes;
+    let body_read_timeout = state.config.body_read_timeout;
     let tokens = state.tokens.clone();
     let cors = cors_layer(&state.config.cors_origins);
     let (router, api) = api_router().with_state(state).split_for_parts();
@@ -416,6 +422,7 @@ pub fn app(state: AppState) -> Router {
         .layer(middleware::from_fn_with_state(tokens, auth::authenticate))
         .layer(middleware::from_fn(record_request))
         .layer(DefaultBodyLimit::max(limit))
+        .layer(axum::Extension(error::BodyReadTimeout(body_read_timeout)))
         .layer(PropagateRequestIdLayer::x_request_id())
         .layer(TraceLayer::new_for_http())
         .layer(SetRequestIdLayer::x_request_id(MakeRequestUuid))

@@ -41,7 +41,12 @@ pub async fn serve_state(state: uav_planner::service::AppState) -> String {
     let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
     let addr = listener.local_addr().unwrap();
     let app = uav_planner::service::app(state);
-    tokio::spawn(async move { axum::serve(listener, app).await.unwrap() });
+    tokio::spawn(uav_planner::service::server::serve(
+        listener,
+        app,
+        uav_planner::service::server::ConnectionLimits::default(),
+        std::future::pending(),
+    ));
     format!("http://{addr}")
 }
 

@@ -1,0 +1,202 @@
+//! Misbehaving clients on real sockets: slow headers, bodies that never come or never end,
+//! idle keep-alive connections, hundreds of idle sockets, and clients that hang up on long
+//! plans. Each loop here is bounded in count and time and ends by itself.
+
+mod common;
+
+use reqwest::StatusCode;
+use serde_json::{Value, json};
+use std::time::{Duration, Instant};
+use tokio::io::{AsyncReadExt, AsyncWriteExt};
+use tokio::net::TcpStream;
+use uav_planner::service::server::{ConnectionLimits, serve};
+use uav_planner::service::sessions::MemoryStore;
+use uav_planner::service::{AppState, ServiceConfig, app};
+
+async fn start(limits: ConnectionLimits, config: ServiceConfig) -> std::net::SocketAddr {
+    let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+    let addr = listener.local_addr().unwrap();
+    let store = std::sync::Arc::new(MemoryStore::new(100, Duration::from_hours(1)));
+    let router = app(AppState::new(store, config));
+    tokio::spawn(serve(listener, router, limits, std::future::pending()));
+    addr
+}
+
+fn quick() -> ConnectionLimits {
+    ConnectionLimits {
+        header_read: Duration::from_secs(1),
+        max_connections: 64,
+    }
+}
+
+fn short_bodies() -> ServiceConfig {
+    ServiceConfig {
+        body_read_timeout: Duration::from_secs(1),
+        ..ServiceConfig::default()
+    }
+}
+
+/// Reads until the server closes the connection or `limit` passes; returns what was read
+/// and whether it closed.
+async fn read_until_closed(stream: &mut TcpStream, limit: Duration) -> (String, bool) {
+    let mut got = Vec::new();
+    let mut buf = [0u8; 4096];
+    let until = Instant::now() + limit;
+    loop {
+        let left = until.saturating_duration_since(Instant::now());
+        match tokio::time::timeout(left, stream.read(&mut buf)).await {
+            Ok(Ok(0) | Err(_)) => return (String::from_utf8_lossy(&got).into_owned(), true),
+            Ok(Ok(n)) => got.extend_from_slice(&buf[..n]),
+            Err(_) => return (String::from_utf8_lossy(&got).into_owned(), false),
+        }
+    }
+}
+
+#[tokio::test]
+async fn slow_headers_are_cut_off() {
+    let addr = start(quick(), short_bodies()).await;
+    let mut stream = TcpStream::connect(addr).await.unwrap();
+    // Slowloris: one byte of headers every half second.
+    let mut closed = false;
+    for byte in b"GET /healthz HTTP/1.1\r\nHost: x\r\n".iter().take(20) {
+        if stream.write_all(&[*byte]).await.is_err() {
+            closed = true;
+            break;
+        }
+        tokio::time::sleep(Duration::from_millis(500)).await;
+    }
+    if !closed {
+        closed = read_until_closed(&mut stream, Duration::from_secs(5))
+            .await
+            .1;
+    }
+    assert!(closed, "the server kept a slowloris connection open");
+}
+
+#[tokio::test]
+async fn idle_keep_alive_connections_are_closed() {
+    let addr = start(quick(), short_bodies()).await;
+    let mut stream = TcpStream::connect(addr).await.unwrap();
+    stream
+        .write_all(b"GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n")
+        .await
+        .unwrap();
+    let (answer, closed) = read_until_closed(&mut stream, Duration::from_secs(5)).await;
+    assert!(answer.starts_with("HTTP/1.1 200"), "{answer}");
+    assert!(closed, "an idle keep-alive connection stayed open");
+}
+
+async fn post_raw(addr: std::net::SocketAddr, head: &str, chunks: &[&[u8]]) -> String {
+    let mut stream = TcpStream::connect(addr).await.unwrap();
+    stream.write_all(head.as_bytes()).await.unwrap();
+    for chunk in chunks {
+        if stream.write_all(chunk).await.is_err() {
+            break;
+        }
+        tokio::time::sleep(Duration::from_millis(200)).await;
+    }
+    read_until_closed(&mut stream, Duration::from_secs(10))
+        .await
+        .0
+}
+
+#[tokio::test]
+async fn bodies_that_never_come_or_never_end_get_408() {
+    let addr = start(quick(), short_bodies()).await;
+    // Content-Length promised, body never sent.
+    let answer = post_raw(
+        addr,
+        "POST /v1/plan HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nContent-Length: 100\r\n\r\n",
+        &[],
+    )
+    .await;
+    assert!(answer.starts_with("HTTP/1.1 408"), "{answer}");
+    assert!(answer.contains("request_timeout"), "{answer}");
+    // A chunked body that trickles on for longer than the timeout.
+    let chunk: &[u8] = b"1\r\n \r\n";
+    let answer = post_raw(
+        addr,
+        "POST /v1/plan HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\nTransfer-Encoding: chunked\r\n\r\n",
+        &[chunk; 30],
+    )
+    .await;
+    assert!(answer.starts_with("HTTP/1.1 408"), "{answer}");
+}
+
+#[tokio::test]
+async fn health_checks_are_answered_while_hundreds_of_sockets_idle() {
+    let limits = ConnectionLimits {
+        header_read: Duration::from_secs(30),
+        max_connections: 50,
+    };
+    let addr = start(limits, short_bodies()).await;
+    let mut idle = Vec::new();
+    for _ in 0..300 {
+        if let Ok(s) = TcpStream::connect(addr).await {
+            idle.push(s);
+        }
+    }
+    // The regular connections are all held by idle sockets; the overflow lane still serves
+    // one quick request per connection and cuts idle ones after a second.
+    let mut answered = false;
+    for _ in 0..20 {
+        let mut stream = TcpStream::connect(addr).await.unwrap();
+        let _ = stream
+            .write_all(b"GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n")
+            .await;
+        let (answer, _) = read_until_closed(&mut stream, Duration::from_secs(2)).await;
+        if answer.starts_with("HTTP/1.1 200") {
+            answered = true;
+            break;
+        }
+        tokio::time::sleep(Duration::from_millis(250)).await;
+    }
+    assert!(answered, "/healthz went unanswered behind 300 idle sockets");
+    drop(idle);
+}
+
+/// A plan that runs a few seconds: a cup of threats around the start at 100 m steps.
+fn slow_plan() -> Value {
+    let mut request = common::scenario(1);
+    request["bounds"] = json!({"min": [0.0, 0.0], "max": [200_000.0, 200_000.0]});
+    request["start"] = json!([100_000.0, 100_000.0]);
+    request["goal"] = json!([100_000.0, 190_000.0]);
+    request["vehicle"]["step_m"] = json!(100.0);
+    request["exposure_weight"] = json!(0.0);
+    request["limits"] = json!({"max_expansions": 500_000, "timeout_ms": 3000});
+    request["threats"] = (0..19)
+        .map(|k| {
+            let a = f64::from(k * 10).to_radians();
+            json!({"id": format!("c{k}"), "r_min_m": 2500.0, "r_max_m": 2600.0,
+                   "center": [100_000.0 + 20_000.0 * a.cos(), 100_000.0 + 20_000.0 * a.sin()]})
+        })
+        .collect();
+    request
+}
+
+#[tokio::test]
+async fn a_client_that_hangs_up_keeps_its_planning_slot_until_the_job_ends() {
+    let config = ServiceConfig {
+        planning_workers: 1,
+        max_queued_plans: 1,
+        max_search_cells: 1e8,
+        ..ServiceConfig::default()
+    };
+    let addr = start(ConnectionLimits::default(), config).await;
+    let base = format!("http://{addr}");
+    let impatient = reqwest::Client::builder()
+        .timeout(Duration::from_millis(300))
+        .build()
+        .unwrap();
+    let hung_up = impatient
+        .post(format!("{base}/v1/plan"))
+        .json(&slow_plan())
+        .send()
+        .await;
+    assert!(hung_up.is_err(), "the slow plan answered within 300 ms");
+    // The job still runs, so the only slot is taken: a new plan is shed, not queued behind
+    // a job nobody waits for.
+    let (status, body) = common::post(&base, "/v1/plan", &common::scenario(4)).await;
+    assert_eq!(status, StatusCode::SERVICE_UNAVAILABLE, "{body}");
+    assert_eq!(body["code"], "overloaded");
+}
