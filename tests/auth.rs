@@ -192,3 +192,37 @@ async fn cors_lets_the_configured_origin_in() {
     let other = preflight("https://elsewhere.example").await.unwrap();
     assert!(!other.headers().contains_key("access-control-allow-origin"));
 }
+
+#[test]
+fn a_tokens_file_that_would_make_two_callers_one_owner_is_refused() {
+    let dir = std::env::temp_dir().join(format!("uav-planner-auth-dup-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let cases = [
+        // A named token called what the bare token on line 2 is named.
+        ("token-2 secret-x\nsecret-bare\n", "token-2"),
+        ("alpha one\nalpha two\n", "alpha"),
+        ("alpha same\nbravo same\n", "one token"),
+    ];
+    for (i, (text, says)) in cases.iter().enumerate() {
+        let file = dir.join(format!("tokens-{i}"));
+        std::fs::write(&file, text).unwrap();
+        let err = Tokens::load(&file, false)
+            .err()
+            .unwrap_or_else(|| panic!("{text} loaded"));
+        assert!(err.contains(says), "{err}");
+    }
+}
+
+#[tokio::test]
+async fn the_bearer_scheme_is_case_insensitive() {
+    let base = start(false).await;
+    for scheme in ["bearer", "BEARER", "Bearer"] {
+        let response = Client::new()
+            .get(format!("{base}/v1/sessions"))
+            .header("authorization", format!("{scheme} secret-alpha"))
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(response.status(), StatusCode::OK, "{scheme}");
+    }
+}

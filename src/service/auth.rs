@@ -33,10 +33,13 @@ impl Caller {
 
 impl Tokens {
     /// Reads a tokens file: one token per line, optionally `NAME TOKEN`; blank lines and `#`
-    /// comments are skipped. A token without a name is named `token-LINE`.
+    /// comments are skipped. A token without a name is named `token-LINE`. Names own
+    /// sessions, so two lines with one name (given, or given and generated) or one token are
+    /// refused: they would make two callers one owner.
     ///
     /// # Errors
-    /// A one-line cause when the file cannot be read or holds no token.
+    /// A one-line cause when the file cannot be read, holds no token, or repeats a name or a
+    /// token.
     pub fn load(path: &Path, protect_metrics: bool) -> Result<Self, String> {
         let text = std::fs::read_to_string(path)
             .map_err(|e| format!("cannot read tokens file {}: {e}", path.display()))?;
@@ -53,6 +56,22 @@ impl Tokens {
             .collect();
         if entries.is_empty() {
             return Err(format!("tokens file {} holds no token", path.display()));
+        }
+        for (i, (name, token)) in entries.iter().enumerate() {
+            for (other, other_token) in &entries[..i] {
+                if other == name {
+                    return Err(format!(
+                        "tokens file {} names two tokens `{name}` (a token without a name on line N is named `token-N`)",
+                        path.display()
+                    ));
+                }
+                if other_token == token {
+                    return Err(format!(
+                        "tokens file {} gives one token to `{other}` and `{name}`",
+                        path.display()
+                    ));
+                }
+            }
         }
         Ok(Tokens {
             entries,
@@ -90,7 +109,7 @@ pub async fn authenticate(
                 .headers()
                 .get(header::AUTHORIZATION)
                 .and_then(|v| v.to_str().ok())
-                .and_then(|v| v.strip_prefix("Bearer "));
+                .and_then(bearer_token);
             match presented.and_then(|p| tokens.identify(p.as_bytes())) {
                 Some(name) => Caller(Some(name)),
                 None => return unauthorized(),
@@ -99,6 +118,16 @@ pub async fn authenticate(
     };
     request.extensions_mut().insert(caller);
     next.run(request).await
+}
+
+/// The token of an `Authorization: Bearer TOKEN` value; the scheme is case-insensitive
+/// (RFC 9110 §11.1).
+fn bearer_token(value: &str) -> Option<&str> {
+    let (scheme, token) = value.trim().split_once(' ')?;
+    scheme
+        .eq_ignore_ascii_case("bearer")
+        .then(|| token.trim_start())
+        .filter(|t| !t.is_empty())
 }
 
 fn unauthorized() -> Response {
