@@ -720,3 +720,36 @@ async fn requests_that_would_explode_the_lattice_are_refused_before_planning() {
     let (status, _) = get(&base, "/healthz").await;
     assert_eq!(status, StatusCode::OK);
 }
+
+#[tokio::test]
+async fn undecodable_paths_get_problem_documents() {
+    let base = start().await;
+    for path in [
+        "/v1/sessions/%FF",
+        "/v1/sessions/%FF/map.svg",
+        "/v1/sessions/%FF/route.geojson",
+    ] {
+        for method in [reqwest::Method::GET, reqwest::Method::DELETE] {
+            if method == reqwest::Method::DELETE && path != "/v1/sessions/%FF" {
+                continue;
+            }
+            let response = Client::new()
+                .request(method.clone(), format!("{base}{path}"))
+                .send()
+                .await
+                .unwrap();
+            assert_eq!(
+                response.status(),
+                StatusCode::BAD_REQUEST,
+                "{method} {path}"
+            );
+            assert_eq!(
+                response.headers()["content-type"],
+                "application/problem+json",
+                "{method} {path}"
+            );
+            let body: Value = response.json().await.unwrap();
+            assert_eq!(body["code"], "invalid_path", "{method} {path}");
+        }
+    }
+}

@@ -6,7 +6,8 @@ use crate::error::PlanError;
 use axum::Json;
 use axum::body::Bytes;
 use axum::extract::rejection::BytesRejection;
-use axum::extract::{FromRequest, Request};
+use axum::extract::{FromRequest, FromRequestParts, Path, Request};
+use axum::http::request::Parts;
 use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use serde::de::{self, DeserializeOwned, MapAccess, SeqAccess, Visitor};
@@ -398,9 +399,38 @@ fn reject_body(rejection: &BytesRejection) -> ApiError {
     }
 }
 
+/// The `{uav_id}` of a session's route. A path segment that does not decode (invalid
+/// percent-encoding or UTF-8) is 400 `invalid_path` as a problem document, not axum's
+/// plain-text refusal.
+pub struct UavId(pub String);
+
+impl<S: Send + Sync> FromRequestParts<S> for UavId {
+    type Rejection = ApiError;
+
+    async fn from_request_parts(parts: &mut Parts, state: &S) -> Result<Self, ApiError> {
+        Path::<String>::from_request_parts(parts, state)
+            .await
+            .map(|Path(id)| UavId(id))
+            .map_err(|rejection| {
+                ApiError::new(
+                    StatusCode::BAD_REQUEST,
+                    "invalid_path",
+                    format!("the aircraft id in the path: {}", rejection.body_text()),
+                )
+            })
+    }
+}
+
 /// The rejections of an operation on one aircraft's session.
 #[derive(IntoResponses)]
 pub enum SessionRejections {
+    /// The aircraft id in the path does not decode.
+    #[response(
+        status = 400,
+        description = "The aircraft id in the path is not valid percent-encoded UTF-8 (`invalid_path`)",
+        content_type = "application/problem+json"
+    )]
+    InvalidPath(Problem),
     /// A tokens file is configured and the request has no valid bearer token.
     #[response(
         status = 401,

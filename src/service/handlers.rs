@@ -7,7 +7,9 @@
 
 use super::AppState;
 use super::auth::Caller;
-use super::error::{ApiError, ApiJson, BodyRejections, Problem, SessionRejections, split_member};
+use super::error::{
+    ApiError, ApiJson, BodyRejections, Problem, SessionRejections, UavId, split_member,
+};
 use super::maps::{Answer, SVG, geojson_answer, typed};
 use super::sessions::{HistoryEntry, ReportedPose, Session, SessionSummary, StoreError, now_ms};
 use crate::geometry::Point;
@@ -19,7 +21,7 @@ use crate::svg::simulate_figure;
 use crate::world::Threat;
 use axum::Extension;
 use axum::Json;
-use axum::extract::{Path, State};
+use axum::extract::State;
 use axum::http::{HeaderMap, StatusCode};
 use axum::response::{IntoResponse, Response};
 use serde::{Deserialize, Serialize};
@@ -374,7 +376,7 @@ pub async fn list_sessions(
 pub async fn get_session(
     State(state): State<AppState>,
     Extension(caller): Extension<Caller>,
-    Path(uav_id): Path<String>,
+    UavId(uav_id): UavId,
 ) -> Result<Json<Session>, ApiError> {
     state.visible_session(caller, &uav_id).await.map(Json)
 }
@@ -389,7 +391,7 @@ pub async fn get_session(
 pub async fn delete_session(
     State(state): State<AppState>,
     Extension(caller): Extension<Caller>,
-    Path(uav_id): Path<String>,
+    UavId(uav_id): UavId,
 ) -> Result<StatusCode, ApiError> {
     let id = uav_id.clone();
     let owned = move |s: &dyn super::sessions::SessionStore| match s.get(&id)? {

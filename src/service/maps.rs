@@ -8,7 +8,7 @@
 
 use super::AppState;
 use super::auth::Caller;
-use super::error::{ApiError, Problem, SessionRejections};
+use super::error::{ApiError, Problem, SessionRejections, UavId};
 use super::sessions::{HistoryEntry, Session};
 use crate::export::{feature_collection, qgc_plan};
 use crate::frame::{GeoFrame, Positions};
@@ -18,7 +18,7 @@ use crate::route::measure;
 use crate::svg::render;
 use crate::world::World;
 use axum::Extension;
-use axum::extract::{Path, Query, State};
+use axum::extract::{Query, State};
 use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use serde::Deserialize;
@@ -159,7 +159,7 @@ fn session_map(session: &Session) -> Result<(Mission, MissionReport, Option<GeoF
 pub async fn session_geojson(
     State(state): State<AppState>,
     Extension(caller): Extension<Caller>,
-    Path(uav_id): Path<String>,
+    UavId(uav_id): UavId,
 ) -> Result<Response, ApiError> {
     let session = state.visible_session(caller, &uav_id).await?;
     let (mission, report, geo) = session_map(&session)?;
@@ -187,7 +187,7 @@ pub struct PlanFileOptions {
 pub async fn session_plan_file(
     State(state): State<AppState>,
     Extension(caller): Extension<Caller>,
-    Path(uav_id): Path<String>,
+    UavId(uav_id): UavId,
     query: Result<Query<PlanFileOptions>, axum::extract::rejection::QueryRejection>,
 ) -> Result<Response, ApiError> {
     let Query(options) = query
@@ -228,7 +228,7 @@ pub async fn session_plan_file(
 pub async fn session_svg(
     State(state): State<AppState>,
     Extension(caller): Extension<Caller>,
-    Path(uav_id): Path<String>,
+    UavId(uav_id): UavId,
 ) -> Result<Response, ApiError> {
     let session = state.visible_session(caller, &uav_id).await?;
     let (mission, report, _) = session_map(&session)?;
