@@ -30,7 +30,7 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Run the HTTP service.
-    Serve(ServeArgs),
+    Serve(Box<ServeArgs>),
     /// Print the service's OpenAPI document (JSON), as committed in `openapi/openapi.json`.
     Openapi,
     /// Exit 0 if the service at the address answers `/healthz` with 200 (the container's
