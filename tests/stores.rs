@@ -44,6 +44,7 @@ fn contract(store: &dyn SessionStore) {
         l.into_iter().map(|s| s.uav_id).collect()
     };
     assert_eq!(ids, ["a", "b"]);
+    assert_eq!(store.count().unwrap(), 2);
     // Replace unconditionally, then update conditionally.
     store.put(session("a", 2)).unwrap();
     store.update(session("a", 3), 2).unwrap();
@@ -62,6 +63,7 @@ fn contract(store: &dyn SessionStore) {
     assert!(store.delete("b").unwrap());
     assert!(!store.delete("b").unwrap());
     assert_eq!(store.get("b").unwrap(), None);
+    assert_eq!(store.count().unwrap(), 1);
 }
 
 /// Sixteen writers race to move one session from version 1 to 2: exactly one wins.

@@ -165,4 +165,12 @@ impl SessionStore for EmbeddedStore {
         }
         Ok(out)
     }
+
+    /// Rows stored: sessions that expired count until a write at the limit purges them.
+    fn count(&self) -> Result<usize, StoreError> {
+        let txn = self.db.begin_read().map_err(unavailable)?;
+        let table = txn.open_table(SESSIONS).map_err(unavailable)?;
+        let rows = table.len().map_err(unavailable)?;
+        Ok(usize::try_from(rows).unwrap_or(usize::MAX))
+    }
 }

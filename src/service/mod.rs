@@ -325,9 +325,9 @@ impl AppState {
     }
 
     async fn note_sessions(&self) {
-        if let Ok(list) = self.stored(|s| s.list()).await {
+        if let Ok(count) = self.stored(|s| s.count()).await {
             #[allow(clippy::cast_precision_loss)]
-            metrics::gauge!("sessions_live").set(list.len() as f64);
+            metrics::gauge!("sessions_live").set(count as f64);
         }
     }
 }

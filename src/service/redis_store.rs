@@ -192,6 +192,17 @@ impl SessionStore for RedisStore {
         Ok(removed > 0)
     }
 
+    fn count(&self) -> Result<usize, StoreError> {
+        let now = now_ms();
+        self.with(|c| {
+            redis::cmd("ZCOUNT")
+                .arg(Self::index())
+                .arg(now)
+                .arg("+inf")
+                .query(c)
+        })
+    }
+
     fn list(&self) -> Result<Vec<SessionSummary>, StoreError> {
         let now = now_ms();
         let ids: Vec<String> = self.with(|c| {

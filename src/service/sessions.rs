@@ -152,12 +152,18 @@ pub trait SessionStore: Send + Sync {
     /// # Errors
     /// Store failures.
     fn list(&self) -> Result<Vec<SessionSummary>, StoreError>;
+    /// How many sessions are stored, without reading them: a store's own count, so that
+    /// writes can keep the gauge current whatever the number of sessions.
+    ///
+    /// # Errors
+    /// Store failures.
+    fn count(&self) -> Result<usize, StoreError>;
     /// Whether the store answers (for readiness).
     ///
     /// # Errors
     /// [`StoreError::Unavailable`].
     fn ping(&self) -> Result<(), StoreError> {
-        self.list().map(drop)
+        self.count().map(drop)
     }
 }
 
@@ -241,5 +247,9 @@ impl SessionStore for MemoryStore {
         let mut out: Vec<SessionSummary> = self.live().values().map(Session::summary).collect();
         out.sort_by(|a, b| a.uav_id.cmp(&b.uav_id));
         Ok(out)
+    }
+
+    fn count(&self) -> Result<usize, StoreError> {
+        Ok(self.live().len())
     }
 }
