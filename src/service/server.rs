@@ -42,7 +42,7 @@ const RESERVED_FDS: usize = 64;
 const OVERFLOW_CONNECTIONS: usize = 32;
 
 /// Time an overflow connection has to send its one request.
-const OVERFLOW_HEADER_READ: Duration = Duration::from_secs(1);
+const OVERFLOW_HEADER_READ: Duration = Duration::from_millis(500);
 
 /// The soft limit on open files, from `/proc/self/limits` where there is one.
 fn open_file_limit() -> Option<usize> {
