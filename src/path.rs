@@ -90,20 +90,30 @@ impl PathElement {
     /// Angle turned by an arc, radians in `[0, 2π)`; 0 for a line.
     #[must_use]
     pub fn sweep(&self) -> f64 {
+        let turned = self.turned_to(direction(&self.center_or_start(), &self.end()));
+        // An arc turns less than a full turn: a hair below one is rounding of none.
+        if turned > TAU - 1e-9 { 0.0 } else { turned }
+    }
+
+    /// How far an arc turns from its start until it points, seen from its centre, in
+    /// direction `angle`: radians in `[0, 2π)`; 0 for a line.
+    fn turned_to(&self, angle: f64) -> f64 {
         match *self {
             PathElement::Line { .. } => 0.0,
             PathElement::Arc {
                 start,
-                end,
                 center,
                 direction: way,
                 ..
-            } => {
-                let turned = (way.sign() * (direction(&center, &end) - direction(&center, &start)))
-                    .rem_euclid(TAU);
-                // An arc turns less than a full turn: a hair below one is rounding of none.
-                if turned > TAU - 1e-9 { 0.0 } else { turned }
-            }
+            } => (way.sign() * (angle - direction(&center, &start))).rem_euclid(TAU),
+        }
+    }
+
+    /// An arc's centre; a line's start.
+    fn center_or_start(&self) -> Point {
+        match *self {
+            PathElement::Line { start, .. } => start,
+            PathElement::Arc { center, .. } => center,
         }
     }
 
@@ -227,10 +237,9 @@ impl PathElement {
                 end,
                 center,
                 radius_m,
-                direction: way,
+                ..
             } => {
-                let towards = direction(&center, p);
-                let turned = (way.sign() * (towards - direction(&center, &start))).rem_euclid(TAU);
+                let turned = self.turned_to(direction(&center, p));
                 if turned <= self.sweep() {
                     turned * radius_m
                 } else if (p - start).norm() <= (p - end).norm() {
@@ -255,11 +264,7 @@ impl PathElement {
                     .map(|(t0, _)| t0 * (end - start).norm())
             }
             PathElement::Arc {
-                start,
-                center,
-                radius_m,
-                direction: way,
-                ..
+                center, radius_m, ..
             } => {
                 // Where the turning circle crosses the disk's boundary (circle-circle
                 // intersection), the first crossing along the arc.
@@ -271,10 +276,9 @@ impl PathElement {
                 let half = ((radius_m * radius_m + d * d - r * r) / (2.0 * radius_m * d))
                     .clamp(-1.0, 1.0)
                     .acos();
-                let from = direction(&center, &start);
                 [towards - half, towards + half]
                     .into_iter()
-                    .map(|a| (way.sign() * (a - from)).rem_euclid(TAU))
+                    .map(|a| self.turned_to(a))
                     .filter(|turned| *turned <= self.sweep())
                     .map(|turned| turned * radius_m)
                     .reduce(f64::min)

@@ -5,7 +5,6 @@
 mod common;
 
 use reqwest::StatusCode;
-use serde_json::{Value, json};
 use std::time::{Duration, Instant};
 use tokio::io::{AsyncReadExt, AsyncWriteExt};
 use tokio::net::TcpStream;
@@ -155,25 +154,6 @@ async fn health_checks_are_answered_while_hundreds_of_sockets_idle() {
     drop(idle);
 }
 
-/// A plan that runs a few seconds: a cup of threats around the start at 100 m steps.
-fn slow_plan() -> Value {
-    let mut request = common::scenario(1);
-    request["bounds"] = json!({"min": [0.0, 0.0], "max": [200_000.0, 200_000.0]});
-    request["start"] = json!([100_000.0, 100_000.0]);
-    request["goal"] = json!([100_000.0, 190_000.0]);
-    request["vehicle"]["step_m"] = json!(100.0);
-    request["exposure_weight"] = json!(0.0);
-    request["limits"] = json!({"max_expansions": 500_000, "timeout_ms": 3000});
-    request["threats"] = (0..19)
-        .map(|k| {
-            let a = f64::from(k * 10).to_radians();
-            json!({"id": format!("c{k}"), "r_min_m": 2500.0, "r_max_m": 2600.0,
-                   "center": [100_000.0 + 20_000.0 * a.cos(), 100_000.0 + 20_000.0 * a.sin()]})
-        })
-        .collect();
-    request
-}
-
 #[tokio::test]
 async fn a_client_that_hangs_up_keeps_its_planning_slot_until_the_job_ends() {
     let config = ServiceConfig {
@@ -190,7 +170,7 @@ async fn a_client_that_hangs_up_keeps_its_planning_slot_until_the_job_ends() {
         .unwrap();
     let hung_up = impatient
         .post(format!("{base}/v1/plan"))
-        .json(&slow_plan())
+        .json(&common::cup_of_threats(500_000, 3000))
         .send()
         .await;
     assert!(hung_up.is_err(), "the slow plan answered within 300 ms");

@@ -2,20 +2,14 @@
 //! an address-space cap (`ulimit -v`, RLIMIT_AS): a regression fails here, never the machine.
 //! Each must end with its own refusal code, or with the search budget, within the cap.
 
+mod common;
+
 use serde_json::{Value, json};
 use std::process::Command;
 
 /// The address-space cap, KiB: 1 GiB, several times the measured peak of the worst
 /// admitted request (about 120 MB resident).
 const CAP_KIB: u64 = 1 << 20;
-
-fn scenario(n: u32) -> Value {
-    let path = format!(
-        "{}/examples/scenarios/paper-{n}.json",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
-}
 
 /// Runs `uav-planner plan` on `request` under the cap; returns the exit code and stderr.
 fn plan_capped(name: &str, request: &Value) -> (Option<i32>, String) {
@@ -38,7 +32,7 @@ fn plan_capped(name: &str, request: &Value) -> (Option<i32>, String) {
 
 #[test]
 fn turn_parameters_that_exploded_the_lattice_are_refused_with_their_code() {
-    let base = scenario(1);
+    let base = common::scenario(1);
     let cases = [
         (
             "turn-radius",
@@ -76,22 +70,7 @@ fn turn_parameters_that_exploded_the_lattice_are_refused_with_their_code() {
 
 #[test]
 fn the_worst_admitted_search_ends_on_its_budget_within_the_cap() {
-    // A cup of threats between the start and the goal at 100 m steps: the search fills the
-    // cup until its 500 000 expansions run out.
-    let mut request = scenario(1);
-    request["bounds"] = json!({"min": [0.0, 0.0], "max": [200_000.0, 200_000.0]});
-    request["start"] = json!([100_000.0, 100_000.0]);
-    request["goal"] = json!([100_000.0, 190_000.0]);
-    request["vehicle"]["step_m"] = json!(100.0);
-    request["exposure_weight"] = json!(0.0);
-    request["limits"] = json!({"max_expansions": 500_000, "timeout_ms": 600_000});
-    request["threats"] = (0..19)
-        .map(|k| {
-            let a = f64::from(k * 10).to_radians();
-            json!({"id": format!("c{k}"), "r_min_m": 2500.0, "r_max_m": 2600.0,
-                   "center": [100_000.0 + 20_000.0 * a.cos(), 100_000.0 + 20_000.0 * a.sin()]})
-        })
-        .collect();
+    let request = common::cup_of_threats(500_000, 600_000);
     let (status, stderr) = plan_capped("cup", &request);
     assert_eq!(status, Some(1), "{stderr}");
     assert!(stderr.contains("search_budget_exceeded"), "{stderr}");

@@ -103,6 +103,27 @@ pub fn scenario(n: u32) -> Value {
     mission
 }
 
+/// A plan that fills a cup of 19 threats between the start and the goal at 100 m steps until
+/// its budget runs out (the worst search the service admits, at 500 000 expansions).
+pub fn cup_of_threats(max_expansions: usize, timeout_ms: u64) -> Value {
+    use serde_json::json;
+    let mut request = scenario(1);
+    request["bounds"] = json!({"min": [0.0, 0.0], "max": [200_000.0, 200_000.0]});
+    request["start"] = json!([100_000.0, 100_000.0]);
+    request["goal"] = json!([100_000.0, 190_000.0]);
+    request["vehicle"]["step_m"] = json!(100.0);
+    request["exposure_weight"] = json!(0.0);
+    request["limits"] = json!({"max_expansions": max_expansions, "timeout_ms": timeout_ms});
+    request["threats"] = (0..19)
+        .map(|k| {
+            let a = f64::from(k * 10).to_radians();
+            json!({"id": format!("c{k}"), "r_min_m": 2500.0, "r_max_m": 2600.0,
+                   "center": [100_000.0 + 20_000.0 * a.cos(), 100_000.0 + 20_000.0 * a.sin()]})
+        })
+        .collect();
+    request
+}
+
 /// The planning time test servers allow and test scenarios ask for, milliseconds.
 pub const TEST_PLANNING_MS: u64 = 60_000;
 
