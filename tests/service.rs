@@ -753,3 +753,37 @@ async fn undecodable_paths_get_problem_documents() {
         }
     }
 }
+
+#[tokio::test]
+async fn the_session_listing_comes_in_linked_pages() {
+    let base = start().await;
+    let mut plan = scenario(4);
+    for k in 0..5 {
+        plan["uav_id"] = json!(format!("page-{k}"));
+        let (status, _) = post(&base, "/v1/plan", &plan).await;
+        assert_eq!(status, StatusCode::OK);
+    }
+    let mut seen = Vec::new();
+    let mut next = Some(format!("{base}/v1/sessions?limit=2"));
+    for _ in 0..10 {
+        let Some(url) = next.take() else { break };
+        let response = Client::new().get(url).send().await.unwrap();
+        assert_eq!(response.status(), StatusCode::OK);
+        next = response.headers().get("link").map(|link| {
+            let link = link.to_str().unwrap();
+            let path = link.trim_start_matches('<').split('>').next().unwrap();
+            assert!(link.ends_with("rel=\"next\""), "{link}");
+            format!("{base}{path}")
+        });
+        let page: Vec<Value> = response.json().await.unwrap();
+        assert!(page.len() <= 2);
+        seen.extend(
+            page.into_iter()
+                .map(|s| s["uav_id"].as_str().unwrap().to_owned()),
+        );
+    }
+    let expected: Vec<String> = (0..5).map(|k| format!("page-{k}")).collect();
+    assert_eq!(seen, expected);
+    let (status, body) = get(&base, "/v1/sessions?limit=0").await;
+    assert_problem(status, &body, StatusCode::BAD_REQUEST, "invalid_query");
+}

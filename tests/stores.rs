@@ -39,11 +39,22 @@ fn contract(store: &dyn SessionStore) {
     store.put(session("b", 1)).unwrap();
     assert_eq!(store.get("a").unwrap().unwrap().route_version, 1);
     let ids: Vec<String> = {
-        let mut l = store.list().unwrap();
-        l.sort_by(|x, y| x.uav_id.cmp(&y.uav_id));
+        let l = store.list(None, usize::MAX).unwrap();
         l.into_iter().map(|s| s.uav_id).collect()
     };
     assert_eq!(ids, ["a", "b"]);
+    // Pages, in id order.
+    let page = |after: Option<&str>, limit| -> Vec<String> {
+        store
+            .list(after, limit)
+            .unwrap()
+            .into_iter()
+            .map(|s| s.uav_id)
+            .collect()
+    };
+    assert_eq!(page(None, 1), ["a"]);
+    assert_eq!(page(Some("a"), 10), ["b"]);
+    assert!(page(Some("b"), 10).is_empty());
     assert_eq!(store.count().unwrap(), 2);
     // Replace unconditionally, then update conditionally.
     store.put(session("a", 2)).unwrap();
@@ -91,7 +102,7 @@ fn expiry(store: &dyn SessionStore) {
     store.put(session("old", 1)).unwrap();
     std::thread::sleep(Duration::from_millis(120));
     assert_eq!(store.get("old").unwrap(), None, "idle sessions expire");
-    assert!(store.list().unwrap().is_empty());
+    assert!(store.list(None, usize::MAX).unwrap().is_empty());
 }
 
 /// A full store refuses a new aircraft: for a store of two sessions that do not expire

@@ -4,6 +4,7 @@
 
 use super::sessions::{Session, SessionStore, SessionSummary, StoreError, now_ms};
 use redb::{Database, ReadableDatabase, ReadableTable, ReadableTableMetadata, TableDefinition};
+use std::ops::Bound;
 use std::path::Path;
 use std::time::Duration;
 
@@ -153,11 +154,19 @@ impl SessionStore for EmbeddedStore {
         Ok(())
     }
 
-    fn list(&self) -> Result<Vec<SessionSummary>, StoreError> {
+    fn list(&self, after: Option<&str>, limit: usize) -> Result<Vec<SessionSummary>, StoreError> {
         let txn = self.db.begin_read().map_err(unavailable)?;
         let table = txn.open_table(SESSIONS).map_err(unavailable)?;
+        let rows = match after {
+            Some(a) => table.range((Bound::Excluded(a), Bound::Unbounded)),
+            None => table.range(..),
+        }
+        .map_err(unavailable)?;
         let mut out = Vec::new();
-        for entry in table.iter().map_err(unavailable)? {
+        for entry in rows {
+            if out.len() >= limit {
+                break;
+            }
             let (_, json) = entry.map_err(unavailable)?;
             if let Some(s) = self.decode(json.value())? {
                 out.push(s.summary());

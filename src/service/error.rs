@@ -72,6 +72,12 @@ impl ApiError {
         }
     }
 
+    /// 400 `invalid_query`: a query string that does not parse or is out of range.
+    #[must_use]
+    pub fn invalid_query(detail: impl Into<String>) -> Self {
+        ApiError::new(StatusCode::BAD_REQUEST, "invalid_query", detail)
+    }
+
     /// 503 `overloaded`, asking the client to retry after a second.
     #[must_use]
     pub fn overloaded() -> Self {

@@ -21,11 +21,12 @@ use crate::svg::simulate_figure;
 use crate::world::Threat;
 use axum::Extension;
 use axum::Json;
-use axum::extract::State;
-use axum::http::{HeaderMap, StatusCode};
+use axum::extract::rejection::QueryRejection;
+use axum::extract::{Query, State};
+use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use serde::{Deserialize, Serialize};
-use utoipa::ToSchema;
+use utoipa::{IntoParams, ToSchema};
 
 /// A plan request, optionally stored as an aircraft's session (the request body's schema;
 /// handlers read it with [`split_member`] so that errors name their field).
@@ -351,19 +352,71 @@ pub async fn simulate_mission(
     }
 }
 
-/// Lists the live sessions.
+/// Largest page of `GET /v1/sessions`.
+const MAX_PAGE: usize = 1000;
+
+/// A page of the session listing.
+#[derive(Debug, Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
+pub struct ListQuery {
+    /// The last aircraft id of the previous page (from its `Link: rel="next"`).
+    pub after: Option<String>,
+    /// Sessions per page, 1 to 1000 (default 1000).
+    pub limit: Option<usize>,
+}
+
+/// Lists the live sessions, a page at a time, in aircraft-id order.
 #[utoipa::path(get, path = "/v1/sessions", security((), ("bearer" = [])), tag = "sessions",
+    params(ListQuery),
     responses(
-        (status = 200, description = "Every live session the caller may see", body = Vec<SessionSummary>),
+        (status = 200, description = "A page of the live sessions the caller may see, in aircraft-id order; when more follow, a `Link: <…>; rel=\"next\"` header gives the next page", body = Vec<SessionSummary>),
+        (status = 400, description = "A malformed or out-of-range query (`invalid_query`)", body = Problem, content_type = "application/problem+json"),
         (status = 401, description = "A tokens file is configured and no valid token was sent (`unauthorized`)", body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn list_sessions(
     State(state): State<AppState>,
     Extension(caller): Extension<Caller>,
-) -> Result<Json<Vec<SessionSummary>>, ApiError> {
-    let mut all = state.stored(|s| s.list()).await?;
-    all.retain(|s| caller.may_see(s.owner.as_ref()));
-    Ok(Json(all))
+    query: Result<Query<ListQuery>, QueryRejection>,
+) -> Result<Response, ApiError> {
+    let Query(query) = query.map_err(|e| ApiError::invalid_query(e.body_text()))?;
+    let limit = query.limit.unwrap_or(MAX_PAGE);
+    if !(1..=MAX_PAGE).contains(&limit) {
+        return Err(ApiError::invalid_query(format!(
+            "limit must be between 1 and {MAX_PAGE}"
+        )));
+    }
+    let after = query.after.clone();
+    // One more than the page tells whether another page follows.
+    let mut page = state
+        .stored(move |s| s.list(after.as_deref(), limit + 1))
+        .await?;
+    let more = page.len() > limit;
+    page.truncate(limit);
+    let next = page.last().filter(|_| more).map(|last| {
+        format!(
+            "</v1/sessions?after={}&limit={limit}>; rel=\"next\"",
+            percent_encode(&last.uav_id)
+        )
+    });
+    page.retain(|s| caller.may_see(s.owner.as_ref()));
+    let mut response = Json(page).into_response();
+    if let Some(link) = next.and_then(|l| HeaderValue::from_str(&l).ok()) {
+        response.headers_mut().insert(header::LINK, link);
+    }
+    Ok(response)
+}
+
+/// `id` with every byte outside the URL's unreserved set percent-encoded.
+fn percent_encode(id: &str) -> String {
+    id.bytes()
+        .map(|b| {
+            if b.is_ascii_alphanumeric() || b"-._~".contains(&b) {
+                char::from(b).to_string()
+            } else {
+                format!("%{b:02X}")
+            }
+        })
+        .collect()
 }
 
 /// Reads one aircraft's session.

@@ -190,8 +190,7 @@ pub async fn session_plan_file(
     UavId(uav_id): UavId,
     query: Result<Query<PlanFileOptions>, axum::extract::rejection::QueryRejection>,
 ) -> Result<Response, ApiError> {
-    let Query(options) = query
-        .map_err(|e| ApiError::new(StatusCode::BAD_REQUEST, "invalid_query", e.body_text()))?;
+    let Query(options) = query.map_err(|e| ApiError::invalid_query(e.body_text()))?;
     let altitude_m = options.altitude_m.unwrap_or(100.0);
     if !altitude_m.is_finite() || !(0.0..=20_000.0).contains(&altitude_m) {
         return Err(ApiError::invalid(

@@ -203,15 +203,19 @@ impl SessionStore for RedisStore {
         })
     }
 
-    fn list(&self) -> Result<Vec<SessionSummary>, StoreError> {
+    fn list(&self, after: Option<&str>, limit: usize) -> Result<Vec<SessionSummary>, StoreError> {
         let now = now_ms();
-        let ids: Vec<String> = self.with(|c| {
+        let mut ids: Vec<String> = self.with(|c| {
             redis::cmd("ZRANGEBYSCORE")
                 .arg(Self::index())
                 .arg(now)
                 .arg("+inf")
                 .query(c)
         })?;
+        // The index orders by expiry; a page is in id order, and only its sessions are read.
+        ids.retain(|id| after.is_none_or(|a| id.as_str() > a));
+        ids.sort();
+        ids.truncate(limit);
         if ids.is_empty() {
             return Ok(Vec::new());
         }

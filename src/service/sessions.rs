@@ -147,11 +147,12 @@ pub trait SessionStore: Send + Sync {
     /// # Errors
     /// Store failures.
     fn delete(&self, uav_id: &str) -> Result<bool, StoreError>;
-    /// Every live session.
+    /// Up to `limit` live sessions whose ids come after `after` (all when `None`), in id
+    /// order: one page of a listing, read without reading the rest.
     ///
     /// # Errors
     /// Store failures.
-    fn list(&self) -> Result<Vec<SessionSummary>, StoreError>;
+    fn list(&self, after: Option<&str>, limit: usize) -> Result<Vec<SessionSummary>, StoreError>;
     /// How many sessions are stored, without reading them: a store's own count, so that
     /// writes can keep the gauge current whatever the number of sessions.
     ///
@@ -243,10 +244,18 @@ impl SessionStore for MemoryStore {
         Ok(self.live().remove(uav_id).is_some())
     }
 
-    fn list(&self) -> Result<Vec<SessionSummary>, StoreError> {
-        let mut out: Vec<SessionSummary> = self.live().values().map(Session::summary).collect();
-        out.sort_by(|a, b| a.uav_id.cmp(&b.uav_id));
-        Ok(out)
+    fn list(&self, after: Option<&str>, limit: usize) -> Result<Vec<SessionSummary>, StoreError> {
+        let live = self.live();
+        let mut ids: Vec<&String> = live
+            .keys()
+            .filter(|id| after.is_none_or(|a| id.as_str() > a))
+            .collect();
+        ids.sort();
+        Ok(ids
+            .into_iter()
+            .take(limit)
+            .map(|id| live[id].summary())
+            .collect())
     }
 
     fn count(&self) -> Result<usize, StoreError> {
