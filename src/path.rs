@@ -207,16 +207,7 @@ impl PathElement {
     fn covers_angle(&self, angle: f64) -> bool {
         match *self {
             PathElement::Line { .. } => false,
-            PathElement::Arc {
-                start,
-                center,
-                direction: way,
-                ..
-            } => {
-                let from_start =
-                    (way.sign() * (angle - direction(&center, &start))).rem_euclid(TAU);
-                from_start <= self.sweep()
-            }
+            PathElement::Arc { .. } => self.turned_to(angle) <= self.sweep(),
         }
     }
 
