@@ -391,16 +391,6 @@ impl World {
         };
         Some(covered * (b - a).norm())
     }
-
-    /// Signed clearance of segment `a`–`b` from the nearest lethal circle, metres (negative
-    /// when it enters one); `f64::INFINITY` in a world without threats.
-    #[must_use]
-    pub fn segment_clearance(&self, a: &Point, b: &Point) -> f64 {
-        self.zones
-            .iter()
-            .map(|z| segment_point_distance(a, b, &z.center) - z.lethal_radius)
-            .fold(f64::INFINITY, f64::min)
-    }
 }
 
 /// Measure of the union of parameter intervals (sorted in place).
