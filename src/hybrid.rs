@@ -132,12 +132,17 @@ pub struct ReplanSettings {
     pub limits: SearchLimits,
 }
 
-/// The old route from the point of its flown path closest to `position` on, as the corners
-/// of that rest of the path: that point first (see [`corners`]), the goal last.
+/// The old `route` (flown as `path`, `None` when it cannot be) from the point of its path
+/// closest to `position` on, as the corners of that rest of the path: that point first (see
+/// [`corners`]), the goal last.
 #[must_use]
-pub fn rest_of_route(route: &[Point], position: &Point, min_turn_radius: f64) -> Vec<Point> {
-    let rest = flown_path(route, None, min_turn_radius)
-        .map(|path| rest_from(&path, position))
+pub fn rest_of_route(
+    route: &[Point],
+    path: Option<&[PathElement]>,
+    position: &Point,
+) -> Vec<Point> {
+    let rest = path
+        .map(|path| rest_from(path, position))
         .unwrap_or_default();
     if rest.is_empty() {
         return route.last().map(|goal| vec![*goal]).unwrap_or_default();
@@ -295,7 +300,9 @@ pub fn replan(
     } else {
         pose.after_turn(r_min)
     };
-    let rest = rest_of_route(route, &from.position, r_min);
+    // The old route as flown, read once for where the pose is on it and whether it changed.
+    let old_path = flown_path(route, None, r_min).ok();
+    let rest = rest_of_route(route, old_path.as_deref(), &from.position);
     let new_threat_ids: Vec<String> = new.iter().map(|t| t.id.clone()).collect();
     // A new threat matters when the rest of the route comes within its exposure circle.
     let radar = known.vehicle.radar_range_m;
@@ -342,7 +349,7 @@ pub fn replan(
             reason: format!("nothing safe can be flown from the pose: {unsafe_route}"),
         }
     })?;
-    let changed = !follows(&route_now.path, route, r_min);
+    let changed = !old_path.is_some_and(|old| follows(&route_now.path, &old));
     Ok(Replan {
         world,
         route: route_now,
@@ -353,12 +360,9 @@ pub fn replan(
     })
 }
 
-/// Whether `path` runs along the flown path of the old `route` (within [`SAME_ROUTE_M`]).
-fn follows(path: &[PathElement], route: &[Point], min_turn_radius: f64) -> bool {
+/// Whether `path` runs along the `old` one (within [`SAME_ROUTE_M`]).
+fn follows(path: &[PathElement], old: &[PathElement]) -> bool {
     const SAMPLES: usize = 8;
-    let Ok(old) = flown_path(route, None, min_turn_radius) else {
-        return false;
-    };
     path.iter().all(|e| {
         (0..=SAMPLES).all(|k| {
             #[allow(clippy::cast_precision_loss)]
