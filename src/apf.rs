@@ -13,20 +13,25 @@ use crate::error::{ApfFailure, PlanError};
 use crate::geometry::{Point, direction, turn_onto, unit, wrap_angle};
 use crate::route::Departure;
 use crate::search::SearchLimits;
-use crate::world::{Bounds, Zone, non_negative, positive};
+use crate::world::{Bounds, Vehicle, Zone, non_negative, positive};
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
+use std::f64::consts::TAU;
 use std::time::Instant;
 use utoipa::ToSchema;
 
-/// Steps over which progress is measured to detect a stall (the scenario files' 40).
-pub const STALL_WINDOW: usize = 40;
+/// A stall is judged over the last this many orbits flown, an orbit being the full circle
+/// of the flight's tightest turn (`2π · L/φ`): a flight held in place by the field can do
+/// no better than circle, so over two such circles it has made next to no progress, while
+/// one that turns away from a threat and on has covered a good part of them.
+const STALL_WINDOW_ORBITS: f64 = 2.0;
+
+/// A flight whose net displacement over its stall window is less than this fraction of the
+/// window has stalled.
+const STALL_PROGRESS: f64 = 0.25;
 
 /// How often (in steps) a flight reads the clock.
 const CLOCK_EVERY: usize = 64;
-
-/// A flight that moved less than this fraction of its window's flown length has stalled.
-const STALL_PROGRESS: f64 = 0.25;
 
 /// The potential field's gains.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
@@ -38,18 +43,21 @@ pub struct ApfParams {
     /// Repulsion gain `K_r`.
     #[schema(minimum = 0.0)]
     pub k_rep: f64,
-    /// Influence distance beyond the exposure circle, metres.
+    /// Influence distance beyond the exposure circle, metres; when absent, two of the
+    /// vehicle's turn radii (`2·L/φ`, the room it needs to turn away), about the paper's
+    /// 4 km at its 1 km steps and 2 km turn radius.
+    #[serde(skip_serializing_if = "Option::is_none")]
     #[schema(minimum = 0.0)]
-    pub influence_margin_m: f64,
+    pub influence_margin_m: Option<f64>,
 }
 
 impl Default for ApfParams {
-    /// The paper's gains, K_a = 5 and K_r = 10, and a 4 km margin.
+    /// The paper's gains, K_a = 5 and K_r = 10, and a margin at the vehicle's scale.
     fn default() -> Self {
         ApfParams {
             k_att: 5.0,
             k_rep: 10.0,
-            influence_margin_m: 4000.0,
+            influence_margin_m: None,
         }
     }
 }
@@ -63,8 +71,17 @@ impl ApfParams {
     pub fn validate(&self) -> Result<(), PlanError> {
         positive("apf.k_att", self.k_att)?;
         non_negative("apf.k_rep", self.k_rep)?;
-        non_negative("apf.influence_margin_m", self.influence_margin_m)?;
+        if let Some(margin) = self.influence_margin_m {
+            non_negative("apf.influence_margin_m", margin)?;
+        }
         Ok(())
+    }
+
+    /// The influence margin for `vehicle`: as given, or two of its turn radii.
+    #[must_use]
+    pub fn influence_margin(&self, vehicle: &Vehicle) -> f64 {
+        self.influence_margin_m
+            .unwrap_or_else(|| 2.0 * vehicle.step_turn_radius())
     }
 }
 
@@ -77,13 +94,39 @@ pub struct Field {
     pub goal: Point,
     /// Gains.
     pub params: ApfParams,
+    /// Influence distance beyond the exposure circles, metres.
+    pub influence_margin_m: f64,
     /// Whether the repulsion fades near the goal (Ge & Cui).
     pub goal_relief: bool,
+    /// Sense of the circulation added to the repulsion: `+1` turns its push 45°
+    /// anticlockwise, `−1` clockwise, `0` (the paper's field) not at all. A head-on threat
+    /// balances a radial field's pull and push on the line to the goal (a local minimum);
+    /// circulation in a chosen sense carries the flight round that threat on that side.
+    pub circulation: f64,
 }
 
 impl Field {
+    /// The field of `params` for `vehicle` towards `goal` over `zones`.
+    #[must_use]
+    pub fn new(
+        zones: Vec<Zone>,
+        goal: Point,
+        params: ApfParams,
+        vehicle: &Vehicle,
+        goal_relief: bool,
+    ) -> Self {
+        Field {
+            zones,
+            goal,
+            params,
+            influence_margin_m: params.influence_margin(vehicle),
+            goal_relief,
+            circulation: 0.0,
+        }
+    }
+
     fn band(&self, z: &Zone) -> f64 {
-        z.exposure_radius - z.lethal_radius + self.params.influence_margin_m
+        z.exposure_radius - z.lethal_radius + self.influence_margin_m
     }
 
     /// Attraction normalisation length: the widest influence band.
@@ -91,7 +134,7 @@ impl Field {
         self.zones
             .iter()
             .map(|z| self.band(z))
-            .fold(self.params.influence_margin_m, f64::max)
+            .fold(self.influence_margin_m, f64::max)
     }
 
     /// The total force at `x` (dimensionless, O(gains)).
@@ -115,17 +158,18 @@ impl Field {
                 continue;
             }
             let rho_hat = (rho / band).max(1e-3);
-            let gradient = if away.norm() > 0.0 {
+            let radial = if away.norm() > 0.0 {
                 away / away.norm()
             } else {
                 Vector2::x()
             };
+            let away_and_round = radial + Vector2::new(-radial.y, radial.x) * self.circulation;
             let push = self.params.k_rep * (1.0 / rho_hat - 1.0) / (rho_hat * rho_hat);
             if self.goal_relief {
-                force += gradient * push * rho_g * rho_g;
+                force += away_and_round * push * rho_g * rho_g;
                 force += toward_goal * self.params.k_rep * (1.0 / rho_hat - 1.0).powi(2) * rho_g;
             } else {
-                force += gradient * push;
+                force += away_and_round * push;
             }
         }
         force
@@ -141,12 +185,24 @@ pub enum FlightEnd {
     Failed(ApfFailure),
 }
 
-/// A vehicle flying a [`Field`]: one step of `step` metres per call, turning at most
-/// `max_turn` radians per step.
+/// A vehicle flying a [`Field`]: one step of `L` metres per call, turning at most `φ` per
+/// step (the vehicle's per-step limit), so that it turns at [`Vehicle::step_turn_radius`]
+/// at the tightest. Its rules are in metres and in that radius, never in steps, so that
+/// they mean the same at every step length:
+/// - it *arrives* when a turn-limited final approach reaches the goal (the turn onto it fits
+///   in one step's limit, its fillet fits before it and the leg is clear) from within one
+///   step, or from within one turn radius where the field pulls towards the goal;
+/// - within two turn radii of a goal that lies inside its turning circle it holds its heading
+///   (a go-around) instead of circling the goal for ever;
+/// - it has *stalled* when it moved less than a quarter of the distance it flew over the
+///   last [`STALL_WINDOW_ORBITS`] orbits, and has *wandered* after twenty times the straight
+///   distance plus that window.
 #[derive(Debug, Clone)]
 pub struct Flight {
     /// Positions flown, the start first.
     pub trajectory: Vec<Point>,
+    /// Distance flown to each trajectory point, metres.
+    flown_m: Vec<f64>,
     heading: Option<f64>,
     /// Largest turn of the next step: the departure's limit first, then `max_turn`.
     turn_limit: f64,
@@ -155,41 +211,47 @@ pub struct Flight {
     step: f64,
     max_turn: f64,
     min_turn_radius: f64,
+    /// The radius of the flight's tightest turn, `step / max_turn`.
+    turn_radius: f64,
     /// Extra distance steps keep from the lethal circles for the arcs at their corners.
     arc_allowance: f64,
     bounds: Bounds,
-    max_steps: usize,
+    /// Distance flown over which a stall is judged.
+    stall_window_m: f64,
+    /// Distance flown after which the flight is wandering.
+    max_flown_m: f64,
     /// The request's limits on steps and time.
     budget_steps: usize,
     deadline: Option<Instant>,
 }
 
 impl Flight {
-    /// A flight from `start` leaving as `departure` allows.
+    /// A flight of `vehicle` from `start` towards `goal` leaving as `departure` allows.
     #[must_use]
     pub fn new(
         start: Point,
         departure: Departure,
-        step: f64,
-        max_turn: f64,
-        min_turn_radius: f64,
+        vehicle: &Vehicle,
         bounds: Bounds,
         goal: &Point,
     ) -> Self {
-        // Generous: twenty times the straight distance in steps, plus room to go around.
-        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
-        let max_steps = (20.0 * (goal - start).norm() / step) as usize + 200;
+        let max_turn = vehicle.max_turn_per_step();
+        let turn_radius = vehicle.step_turn_radius();
+        let stall_window_m = STALL_WINDOW_ORBITS * TAU * turn_radius;
         Flight {
             trajectory: vec![start],
+            flown_m: vec![0.0],
             heading: departure.angle,
             turn_limit: departure.max_turn.min(max_turn),
             path_begins: departure.path_begins,
-            step,
+            step: vehicle.step_m,
             max_turn,
-            min_turn_radius,
-            arc_allowance: min_turn_radius * (1.0 - (max_turn / 2.0).cos()),
+            min_turn_radius: vehicle.min_turn_radius_m,
+            turn_radius,
+            arc_allowance: vehicle.step_arc_allowance(),
             bounds,
-            max_steps,
+            stall_window_m,
+            max_flown_m: 20.0 * (goal - start).norm() + stall_window_m,
             budget_steps: usize::MAX,
             deadline: None,
         }
@@ -214,12 +276,6 @@ impl Flight {
             .trajectory
             .last()
             .expect("a flight always has its start")
-    }
-
-    /// Current heading (math angle), once known.
-    #[must_use]
-    pub fn heading(&self) -> Option<f64> {
-        self.heading
     }
 
     /// The departure of the next step.
@@ -247,30 +303,43 @@ impl Flight {
         {
             return false;
         }
-        self.trajectory.extend(legs.into_iter().map(|(_, b)| b));
+        for (a, b) in legs {
+            let flown = self.flown_m.last().copied().unwrap_or(0.0) + (b - a).norm();
+            self.trajectory.push(b);
+            self.flown_m.push(flown);
+        }
         self.path_begins = false;
         self.turn_limit = self.max_turn;
         true
+    }
+
+    /// The turn of a turn-limited final approach onto `goal` from here, if one exists: the
+    /// turn fits in this step's limit and its fillet before the goal.
+    fn approach_turn(&self, goal: &Point) -> Option<f64> {
+        let here = self.position();
+        let turn = match self.heading {
+            // From a path's beginning the arc starts here.
+            Some(h) if self.path_begins => turn_onto(&here, h, goal, self.min_turn_radius)?,
+            Some(h) => wrap_angle(direction(&here, goal) - h),
+            None => 0.0,
+        };
+        let fits = self.path_begins
+            || self.min_turn_radius * (turn.abs() / 2.0).tan() <= (goal - here).norm();
+        (turn.abs() <= self.turn_limit + 1e-12 && fits).then_some(turn)
     }
 
     /// Flies one step in `field`; `Some` when the flight ended.
     pub fn step(&mut self, field: &Field) -> Option<FlightEnd> {
         let here = self.position();
         let goal = field.goal;
-        let to_goal = direction(&here, &goal);
-        // The turn onto the goal: from a path's beginning the arc starts here.
-        let goal_turn = match self.heading {
-            Some(h) if self.path_begins => turn_onto(&here, h, &goal, self.min_turn_radius),
-            Some(h) => Some(wrap_angle(to_goal - h)),
-            None => Some(0.0),
-        };
         let goal_distance = (goal - here).norm();
-        if goal_distance <= self.step
-            && let Some(turn) = goal_turn
-            && turn.abs() <= self.turn_limit + 1e-12
-            && (self.path_begins
-                || self.min_turn_radius * (turn.abs() / 2.0).tan() <= goal_distance)
-        {
+        let force = field.force(&here);
+        // Within a step the goal is reached as in the paper; within a turn radius only where
+        // the field leads to it, so that a goal the field holds the flight off (GNRON) stays
+        // unreachable.
+        let approach = goal_distance <= self.step
+            || (goal_distance <= self.turn_radius && force.dot(&(goal - here)) > 0.0);
+        if approach && let Some(turn) = self.approach_turn(&goal) {
             if self.fly_to(field, turn, goal) {
                 self.heading = Some(direction(
                     &self.trajectory[self.trajectory.len() - 2],
@@ -278,13 +347,18 @@ impl Flight {
                 ));
                 return Some(FlightEnd::Arrived);
             }
-            return Some(FlightEnd::Failed(ApfFailure::LethalEntry));
+            if goal_distance <= self.step {
+                return Some(FlightEnd::Failed(ApfFailure::LethalEntry));
+            }
         }
-        let force = field.force(&here);
-        let desired = if force.norm() > 1e-12 {
-            force.y.atan2(force.x)
-        } else {
-            self.heading.unwrap_or(to_goal)
+        let go_around = self.heading.is_some_and(|h| {
+            goal_distance <= 2.0 * self.turn_radius
+                && turn_onto(&here, h, &goal, self.turn_radius).is_none()
+        });
+        let desired = match self.heading {
+            Some(h) if go_around => h,
+            _ if force.norm() > 1e-12 => force.y.atan2(force.x),
+            heading => heading.unwrap_or_else(|| direction(&here, &goal)),
         };
         let turn = self.heading.map_or(0.0, |h| {
             wrap_angle(desired - h).clamp(-self.turn_limit, self.turn_limit)
@@ -302,15 +376,10 @@ impl Flight {
             return Some(FlightEnd::Failed(ApfFailure::LethalEntry));
         }
         self.heading = Some(wrap_angle(heading));
-        let steps = self.trajectory.len() - 1;
-        if steps >= STALL_WINDOW {
-            let back = self.trajectory[self.trajectory.len() - 1 - STALL_WINDOW];
-            #[allow(clippy::cast_precision_loss)]
-            let window = STALL_WINDOW as f64 * self.step;
-            if (next - back).norm() < STALL_PROGRESS * window {
-                return Some(FlightEnd::Failed(self.stall_kind(field)));
-            }
+        if self.stalled() {
+            return Some(FlightEnd::Failed(self.stall_kind(field)));
         }
+        let steps = self.trajectory.len() - 1;
         if steps >= self.budget_steps
             || (steps.is_multiple_of(CLOCK_EVERY)
                 && self.deadline.is_some_and(|d| Instant::now() >= d))
@@ -318,7 +387,27 @@ impl Flight {
             return Some(FlightEnd::Failed(ApfFailure::OverBudget));
         }
         // Twenty times the way without arriving is wandering, not a budget.
-        (steps >= self.max_steps).then_some(FlightEnd::Failed(ApfFailure::LocalMinimum))
+        (self.flown() >= self.max_flown_m).then_some(FlightEnd::Failed(ApfFailure::LocalMinimum))
+    }
+
+    /// Distance flown so far, metres.
+    fn flown(&self) -> f64 {
+        self.flown_m.last().copied().unwrap_or(0.0)
+    }
+
+    /// Whether the flight moved less than [`STALL_PROGRESS`] of its last stall window.
+    fn stalled(&self) -> bool {
+        let flown = self.flown();
+        if flown < self.stall_window_m {
+            return false;
+        }
+        // The last point at least a window back.
+        let back = self
+            .flown_m
+            .partition_point(|&f| f <= flown - self.stall_window_m)
+            .saturating_sub(1);
+        let moved = (self.position() - self.trajectory[back]).norm();
+        moved < STALL_PROGRESS * (flown - self.flown_m[back])
     }
 
     /// A stall near the goal is the goal being unreachable (GNRON); elsewhere it is a local
@@ -367,7 +456,9 @@ mod tests {
             zones: vec![zone(50_000.0, 0.0)],
             goal: Point::new(100_000.0, 0.0),
             params: ApfParams::default(),
+            influence_margin_m: 4000.0,
             goal_relief: false,
+            circulation: 0.0,
         };
         // Halfway into the influence band in front of the threat the push outweighs the pull.
         let f = field.force(&Point::new(50_000.0 - 6000.0 - 3500.0, 0.0));
@@ -383,7 +474,9 @@ mod tests {
             zones: vec![zone(0.0, 9000.0)],
             goal: Point::new(0.0, 0.0),
             params: ApfParams::default(),
+            influence_margin_m: 4000.0,
             goal_relief: false,
+            circulation: 0.0,
         };
         let near = Point::new(0.0, -10.0);
         assert!(field.force(&near).y < 0.0, "pushed off the goal");

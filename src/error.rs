@@ -1,7 +1,9 @@
 //! The planning core's error type: every way a plan request can be refused, as a value with a
 //! stable machine-readable code. It knows nothing of HTTP; the service maps codes to statuses.
 
+use serde::{Deserialize, Serialize};
 use thiserror::Error;
+use utoipa::ToSchema;
 
 /// Which search bound a planner ran into.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -21,8 +23,9 @@ impl std::fmt::Display for Budget {
     }
 }
 
-/// How a potential-field flight failed.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// How a potential-field flight failed (its `code` is also its JSON name).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
 pub enum ApfFailure {
     /// It stalled or oscillated far from the goal.
     LocalMinimum,
@@ -33,7 +36,11 @@ pub enum ApfFailure {
     /// Its next step would have left the bounds.
     LeftBounds,
     /// It ran out of the request's steps (`limits.max_expansions`) or time.
+    #[serde(rename = "search_budget_exceeded")]
     OverBudget,
+    /// A replan's detour only: the field reached the rejoin point B, but no turn-limited
+    /// join from there onto the old route passed the safety gate.
+    NoRejoin,
 }
 
 impl ApfFailure {
@@ -46,6 +53,7 @@ impl ApfFailure {
             ApfFailure::LethalEntry => "lethal_entry",
             ApfFailure::LeftBounds => "left_bounds",
             ApfFailure::OverBudget => "search_budget_exceeded",
+            ApfFailure::NoRejoin => "no_rejoin",
         }
     }
 }

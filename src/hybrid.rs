@@ -5,16 +5,17 @@
 
 use crate::apf::{ApfParams, Field, Flight, FlightEnd};
 use crate::astar::turn_and_shoot;
-use crate::error::PlanError;
+use crate::error::{ApfFailure, PlanError};
 use crate::frame::Positions;
 use crate::geometry::{
-    Point, direction, heading_deg_to_angle, segment_point_distance, split_along, unit, wrap_angle,
+    Point, direction, heading_deg_to_angle, polyline_length, segment_point_distance, split_along,
+    unit, wrap_angle,
 };
 use crate::path::{PathElement, corners, flown_path, rest_from};
 use crate::planner::{Plan, PlanRequest, Problem, SearchAlgorithm, plan_in};
 use crate::route::{Departure, Route, RouteMetrics, measure, with_lead_in};
 use crate::search::SearchLimits;
-use crate::world::{MAX_LATTICE_CELLS, Threat, World};
+use crate::world::{MAX_LATTICE_CELLS, Threat, Vehicle, World};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::FRAC_PI_2;
 use std::time::Instant;
@@ -96,6 +97,9 @@ pub struct Detour {
     pub waypoints: Vec<Point>,
     /// How it was made.
     pub method: DetourMethod,
+    /// Why the field's detour was not used, when `method` is not `apf`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub field_failure: Option<ApfFailure>,
     /// The new threats that caused it.
     pub threat_ids: Vec<String>,
 }
@@ -118,8 +122,25 @@ pub struct Replan {
     pub expanded_nodes: usize,
 }
 
-/// Steps along the old route past B over which a detour may rejoin it.
-const REJOIN_STEPS: usize = 12;
+/// How far along the old route past a point a join onto it is sought, in turn radii (see
+/// [`crate::world::Vehicle::step_turn_radius`]): turning onto a line from any heading,
+/// reversal included, takes at most about three turn radii along it, and the rest leaves
+/// room to pass obstacles on the way.
+const REJOIN_REACH_TURN_RADII: f64 = 6.0;
+
+/// The distances along the old route past a point at which a turn-limited join onto it is
+/// tried, nearest first: every step or half turn radius (whichever is longer) up to
+/// [`REJOIN_REACH_TURN_RADII`], so that at most a dozen are tried at any scale.
+fn rejoin_distances(vehicle: &Vehicle) -> impl Iterator<Item = f64> + Clone {
+    let radius = vehicle.step_turn_radius();
+    let spacing = vehicle.step_m.max(radius / 2.0);
+    let reach = REJOIN_REACH_TURN_RADII * radius;
+    // Less a rounding error, so that exactly twelve half radii make twelve tries.
+    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+    let count = (reach / spacing - 1e-9).ceil() as usize;
+    #[allow(clippy::cast_precision_loss)]
+    (1..=count).map(move |k| k as f64 * spacing)
+}
 
 /// Everything a replan needs besides the route and the detections.
 #[derive(Debug, Clone, Copy)]
@@ -396,9 +417,7 @@ fn keep_or_join(
         return Ok((direct, 0));
     }
     // Join the old route a little further on: far enough to turn onto it.
-    let reach = world.vehicle.step_m.max(r_min / 2.0);
-    #[allow(clippy::cast_precision_loss)]
-    let distances = (1..=JOIN_ATTEMPTS).map(|k| k as f64 * reach);
+    let distances = rejoin_distances(&world.vehicle);
     if let Some((whole, _)) = splice(world, &departure, &[from.position], rest, distances) {
         return Ok((whole, 0));
     }
@@ -417,9 +436,6 @@ fn finer(world: &World) -> Option<World> {
 
 /// Times a refused replan is tried again with the planning step halved.
 const STEP_REFINEMENTS: usize = 3;
-
-/// Rejoin distances tried by a join from off the route.
-const JOIN_ATTEMPTS: usize = 16;
 
 /// The improved A* from the pose to `goal`.
 fn search_from(
@@ -505,27 +521,35 @@ fn detour_around(
     let mut tail = vec![exit];
     tail.extend(rest.iter().skip(exit_leg + 1).filter(|p| **p != exit));
     let departure = pose.departure(world);
-    let step = world.vehicle.step_m;
-    #[allow(clippy::cast_precision_loss)]
-    let rejoin_distances = || (1..=REJOIN_STEPS).map(|k| k as f64 * step);
+    let rejoin_distances = || rejoin_distances(&world.vehicle);
+    let field_failure = match field_detours(world, pose.position, departure, &exit, settings) {
+        Ok(flights) => {
+            let spliced = flights
+                .iter()
+                .find_map(|flown| splice(world, &departure, flown, &tail, rejoin_distances()));
+            if let Some((whole, detour)) = spliced {
+                let detour = Detour {
+                    entry: pose.position,
+                    exit: *detour.last().unwrap_or(&exit),
+                    waypoints: detour,
+                    method: DetourMethod::Apf,
+                    field_failure: None,
+                    threat_ids,
+                };
+                return Ok((whole, detour, 0));
+            }
+            ApfFailure::NoRejoin
+        }
+        Err(failure) => failure,
+    };
     let made = |waypoints: Vec<Point>, method| Detour {
         entry: pose.position,
         exit: *waypoints.last().unwrap_or(&exit),
         waypoints,
         method,
+        field_failure: Some(field_failure),
         threat_ids: threat_ids.clone(),
     };
-    if let Some(flown) = fly_field(
-        world,
-        pose.position,
-        departure,
-        &exit,
-        &settings.apf,
-        &settings.limits,
-    ) && let Some((whole, detour)) = splice(world, &departure, &flown, &tail, rejoin_distances())
-    {
-        return Ok((whole, made(detour, DetourMethod::Apf), 0));
-    }
     let goal = *rest.last().unwrap_or(&pose.position);
     if exit != goal
         && let Ok(plan) = search_from(world, pose, exit, settings, began)
@@ -582,7 +606,8 @@ fn rejoin_point(
     apf: &ApfParams,
 ) -> (Point, usize) {
     let step = world.vehicle.step_m;
-    let influence = |t: &Threat| world.vehicle.radar_range_m + t.r_max_m + apf.influence_margin_m;
+    let margin = apf.influence_margin(&world.vehicle);
+    let influence = |t: &Threat| world.vehicle.radar_range_m + t.r_max_m + margin;
     let mut samples: Vec<(Point, usize)> = Vec::new();
     for (leg, w) in rest.windows(2).enumerate() {
         let length = (w[1] - w[0]).norm();
@@ -616,37 +641,277 @@ fn rejoin_point(
         .unwrap_or((goal, rest.len().saturating_sub(2)))
 }
 
-/// The goal-relieved field flown from the pose to `exit`, or `None` when it fails.
-fn fly_field(
+/// The goal-relieved field's flights from the pose to `exit`, in the order to try them, or
+/// how the paper's field failed: that field's flight when it arrives; when it stalls (a
+/// local minimum or GNRON), the flights that arrive with circulation in either sense, the
+/// shorter first.
+fn field_detours(
     world: &World,
     from: Point,
     departure: Departure,
     exit: &Point,
-    apf: &ApfParams,
-    limits: &SearchLimits,
-) -> Option<Vec<Point>> {
-    let field = Field {
-        zones: world.zones.clone(),
-        goal: *exit,
-        params: *apf,
-        goal_relief: true,
-    };
+    settings: &ReplanSettings,
+) -> Result<Vec<Vec<Point>>, ApfFailure> {
     let departure = Departure {
         angle: departure.angle.or_else(|| Some(direction(&from, exit))),
         ..departure
     };
-    let mut flight = Flight::new(
-        from,
-        departure,
-        world.vehicle.step_m,
-        world.vehicle.max_turn_per_step(),
-        world.vehicle.min_turn_radius_m,
-        world.bounds,
-        exit,
-    )
-    .within(limits);
-    match flight.run(&field) {
-        FlightEnd::Arrived => Some(flight.trajectory),
-        FlightEnd::Failed(_) => None,
+    let fly = |circulation: f64| {
+        let mut field = Field::new(
+            world.zones.clone(),
+            *exit,
+            settings.apf,
+            &world.vehicle,
+            true,
+        );
+        field.circulation = circulation;
+        let mut flight = Flight::new(from, departure, &world.vehicle, world.bounds, exit)
+            .within(&settings.limits);
+        match flight.run(&field) {
+            FlightEnd::Arrived => Ok(flight.trajectory),
+            FlightEnd::Failed(failure) => Err(failure),
+        }
+    };
+    let failure = match fly(0.0) {
+        Ok(flown) => return Ok(vec![flown]),
+        Err(failure @ (ApfFailure::LocalMinimum | ApfFailure::GoalUnreachable)) => failure,
+        Err(other) => return Err(other),
+    };
+    let mut round: Vec<Vec<Point>> = [1.0, -1.0]
+        .into_iter()
+        .filter_map(|c| fly(c).ok())
+        .collect();
+    if round.is_empty() {
+        return Err(failure);
+    }
+    round.sort_by(|a, b| polyline_length(a).total_cmp(&polyline_length(b)));
+    Ok(round)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::world::Bounds;
+
+    fn vehicle(step_m: f64, min_turn_radius_m: f64) -> Vehicle {
+        Vehicle {
+            speed_mps: 50.0,
+            min_turn_radius_m,
+            max_turn_angle_deg: 30.0,
+            step_m,
+            radar_range_m: 2000.0,
+            safety_margin_m: 0.0,
+        }
+    }
+
+    fn threat(id: &str, x: f64, y: f64) -> Threat {
+        Threat {
+            id: id.into(),
+            center: Point::new(x, y),
+            r_min_m: 4000.0,
+            r_max_m: 7000.0,
+        }
+    }
+
+    /// A 100 km square, the paper's vehicle, and `threats`.
+    fn world(threats: Vec<Threat>) -> World {
+        let bounds = Bounds {
+            min: Point::new(0.0, 0.0),
+            max: Point::new(100_000.0, 100_000.0),
+        };
+        World::new(bounds, vehicle(1000.0, 2000.0), threats).unwrap()
+    }
+
+    fn settings(apf: ApfParams) -> ReplanSettings {
+        ReplanSettings {
+            apf,
+            exposure_weight: 1.0,
+            limits: SearchLimits {
+                timeout_ms: 600_000,
+                ..SearchLimits::default()
+            },
+        }
+    }
+
+    fn east(from: f64) -> Pose {
+        Pose {
+            position: Point::new(from, 50_000.0),
+            heading: Some(0.0),
+            turn_remaining_m: 0.0,
+        }
+    }
+
+    const ROUTE: [Point; 2] = [Point::new(5000.0, 50_000.0), Point::new(95_000.0, 50_000.0)];
+
+    #[test]
+    fn rejoin_distances_reach_six_turn_radii_in_at_most_a_dozen_tries_at_any_scale() {
+        for (step, r_min) in [
+            (1000.0, 2000.0),
+            (100.0, 2000.0),
+            (3000.0, 2000.0),
+            (100.0, 200.0),
+        ] {
+            let v = vehicle(step, r_min);
+            let distances: Vec<f64> = rejoin_distances(&v).collect();
+            assert!(distances.len() <= 12, "{step}/{r_min}: {distances:?}");
+            assert!(distances[0] >= step);
+            let reach = *distances.last().unwrap();
+            assert!(reach >= REJOIN_REACH_TURN_RADII * v.step_turn_radius() - 1e-6);
+        }
+    }
+
+    #[test]
+    fn the_rejoin_point_is_the_first_point_past_the_threat_outside_every_influence() {
+        let w = world(vec![threat("new", 50_000.0, 50_000.0)]);
+        let apf = ApfParams::default();
+        let affecting: Vec<&Threat> = w.threats.iter().collect();
+        let (b, leg) = rejoin_point(&ROUTE, &w, &affecting, &apf);
+        assert_eq!(leg, 0);
+        let influence = 2000.0 + 7000.0 + apf.influence_margin(&w.vehicle);
+        let past = (b - w.threats[0].center).norm();
+        assert!(b.x > 50_000.0 && (b.y - 50_000.0).abs() < 1e-9, "{b}");
+        assert!(
+            past >= influence && past < influence + w.vehicle.step_m,
+            "{past}"
+        );
+    }
+
+    #[test]
+    fn a_threat_whose_influence_covers_the_goal_makes_the_goal_the_rejoin_point() {
+        let w = world(vec![threat("new", 88_000.0, 50_000.0)]);
+        let affecting: Vec<&Threat> = w.threats.iter().collect();
+        let (b, _) = rejoin_point(&ROUTE, &w, &affecting, &ApfParams::default());
+        assert_eq!(b, ROUTE[1]);
+    }
+
+    #[test]
+    fn a_detour_ending_on_the_route_is_spliced_in_where_it_ends() {
+        let w = world(Vec::new());
+        let departure = east(5000.0).departure(&w);
+        // A dog-leg that comes back onto the route's line at x = 40 km, heading along it.
+        let detour = [
+            Point::new(5000.0, 50_000.0),
+            Point::new(15_000.0, 50_000.0),
+            Point::new(22_000.0, 53_000.0),
+            Point::new(30_000.0, 53_000.0),
+            Point::new(37_000.0, 50_000.0),
+            Point::new(40_000.0, 50_000.0),
+        ];
+        let tail = [Point::new(40_000.0, 50_000.0), ROUTE[1]];
+        let (whole, joined) = splice(&w, &departure, &detour, &tail, rejoin_distances(&w.vehicle))
+            .expect("a flyable splice");
+        assert_eq!(joined, detour);
+        assert_eq!(whole.last(), Some(&ROUTE[1]));
+        assert_eq!(whole.len(), detour.len() + 1);
+    }
+
+    #[test]
+    fn a_detour_arriving_across_the_route_joins_it_further_on_with_a_turn_limited_manoeuvre() {
+        let w = world(Vec::new());
+        let departure = east(5000.0).departure(&w);
+        // Arrives at B = (40 km, 50 km) heading due south, a right angle to the route, 1 km
+        // after its last corner: too short for the 2 km a right-angle fillet needs.
+        let detour = [
+            Point::new(5000.0, 50_000.0),
+            Point::new(20_000.0, 50_000.0),
+            Point::new(40_000.0, 60_000.0),
+            Point::new(40_000.0, 51_000.0),
+            Point::new(40_000.0, 50_000.0),
+        ];
+        let tail = [Point::new(40_000.0, 50_000.0), ROUTE[1]];
+        assert!(
+            splice(&w, &departure, &detour, &tail, std::iter::empty()).is_none(),
+            "a right angle at B cannot be flown without room to turn"
+        );
+        let (whole, joined) = splice(&w, &departure, &detour, &tail, rejoin_distances(&w.vehicle))
+            .expect("a join further on");
+        let join = *joined.last().unwrap();
+        assert!(
+            join.x > 40_000.0 && (join.y - 50_000.0).abs() < 1e-6,
+            "{join}"
+        );
+        assert!(Route::gated(&w, whole, Some(0.0), &ROUTE[1]).is_ok());
+    }
+
+    #[test]
+    fn a_field_that_fails_is_replaced_by_the_search_and_the_detour_says_why() {
+        let w = world(Vec::new());
+        let new = [threat("new", 50_000.0, 50_000.0)];
+        // Without repulsion the field flies straight into the threat.
+        let no_push = ApfParams {
+            k_rep: 0.0,
+            ..ApfParams::default()
+        };
+        let r = replan(&w, &ROUTE, &east(30_000.0), &new, &settings(no_push)).unwrap();
+        let detour = r.detour.expect("a detour");
+        assert_eq!(detour.method, DetourMethod::Astar);
+        assert_eq!(detour.field_failure, Some(ApfFailure::LethalEntry));
+        assert!(r.expanded_nodes > 0);
+        assert!(r.changed);
+        // With the paper's gains the field itself goes round.
+        let r = replan(
+            &w,
+            &ROUTE,
+            &east(30_000.0),
+            &new,
+            &settings(ApfParams::default()),
+        )
+        .unwrap();
+        let detour = r.detour.expect("a detour");
+        assert_eq!(detour.method, DetourMethod::Apf);
+        assert_eq!(detour.field_failure, None);
+        assert_eq!(r.expanded_nodes, 0);
+    }
+
+    #[test]
+    fn a_threat_head_on_is_passed_by_the_field_with_circulation() {
+        let w = world(vec![threat("new", 50_000.0, 50_000.0)]);
+        let pose = east(30_000.0);
+        let exit = Point::new(70_000.0, 50_000.0);
+        let s = settings(ApfParams::default());
+        let flights = field_detours(&w, pose.position, pose.departure(&w), &exit, &s).unwrap();
+        let lethal = &w.zones[0];
+        for flown in &flights {
+            assert_eq!(flown.last(), Some(&exit));
+            let nearest = flown
+                .windows(2)
+                .map(|l| segment_point_distance(&l[0], &l[1], &lethal.center))
+                .fold(f64::INFINITY, f64::min);
+            assert!(nearest > lethal.keep_out_radius, "{nearest}");
+        }
+    }
+
+    #[test]
+    fn a_threat_away_from_the_route_keeps_it() {
+        let w = world(Vec::new());
+        let far = [threat("far", 50_000.0, 90_000.0)];
+        let r = replan(
+            &w,
+            &ROUTE,
+            &east(30_000.0),
+            &far,
+            &settings(ApfParams::default()),
+        )
+        .unwrap();
+        assert!(r.detour.is_none());
+        assert!(!r.changed);
+        assert_eq!(r.new_threat_ids, ["far"]);
+    }
+
+    #[test]
+    fn a_turn_still_being_flown_is_flown_first() {
+        let pose = Pose {
+            position: Point::new(0.0, 0.0),
+            heading: Some(0.0),
+            turn_remaining_m: std::f64::consts::FRAC_PI_2 * 2000.0,
+        };
+        let (corners, end) = pose.after_turn(2000.0);
+        assert_eq!(corners.len(), 1);
+        assert!(
+            (end.position - Point::new(2000.0, 2000.0)).norm() < 1e-6,
+            "{}",
+            end.position
+        );
+        assert!((end.heading.unwrap() - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
     }
 }

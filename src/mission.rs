@@ -247,19 +247,18 @@ impl Flyer {
         departure: Departure,
         limits: &SearchLimits,
     ) -> (String, Vec<Point>) {
-        let mut field = Field {
-            zones: known.zones.clone(),
-            goal: request.goal,
-            params: request.apf,
-            goal_relief: false,
-        };
+        let mut field = Field::new(
+            known.zones.clone(),
+            request.goal,
+            request.apf,
+            &known.vehicle,
+            false,
+        );
         let vehicle = &known.vehicle;
         let mut flight = Flight::new(
             request.start,
             departure,
-            vehicle.step_m,
-            vehicle.max_turn_per_step(),
-            vehicle.min_turn_radius_m,
+            vehicle,
             known.bounds,
             &request.goal,
         )

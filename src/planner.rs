@@ -292,18 +292,17 @@ pub fn plan_apf(
     params: &ApfParams,
     began: Instant,
 ) -> Result<Plan, PlanError> {
-    let field = Field {
-        zones: world.zones.clone(),
-        goal: problem.goal,
-        params: *params,
-        goal_relief: false,
-    };
+    let field = Field::new(
+        world.zones.clone(),
+        problem.goal,
+        *params,
+        &world.vehicle,
+        false,
+    );
     let mut flight = Flight::new(
         problem.start,
         problem.departure,
-        world.vehicle.step_m,
-        world.vehicle.max_turn_per_step(),
-        world.vehicle.min_turn_radius_m,
+        &world.vehicle,
         world.bounds,
         &problem.goal,
     )

@@ -123,6 +123,14 @@ impl Vehicle {
     pub fn step_arc_allowance(&self) -> f64 {
         self.min_turn_radius_m * (1.0 - (self.max_turn_per_step() / 2.0).cos())
     }
+
+    /// The radius a stepwise flight turns at when it turns its most every step, metres:
+    /// `L / φ` with φ the per-step limit, `R_min` or wider when φmax binds. Rules about
+    /// turning (how long an orbit is, how far a join needs) are in multiples of it.
+    #[must_use]
+    pub fn step_turn_radius(&self) -> f64 {
+        self.step_m / self.max_turn_per_step()
+    }
 }
 
 /// Smallest heading change per planning step, degrees: with it a free start expands at most

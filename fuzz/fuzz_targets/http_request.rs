@@ -47,8 +47,19 @@ fuzz_target!(|data: &[u8]| {
             let answer: serde_json::Value = serde_json::from_slice(&body).expect("JSON answer");
             assert!(!status.is_server_error(), "{path}: {status} {answer}");
             if status == StatusCode::OK {
-                if let Some(clearance) = answer["metrics"]["min_clearance_m"].as_f64() {
-                    assert!(clearance >= -1e-6, "{path}: route enters a lethal circle");
+                // A route answered must be clear; a simulated flight may honestly fail
+                // through a threat sensed too late, and must then say so.
+                let entered = answer["metrics"]["min_clearance_m"]
+                    .as_f64()
+                    .is_some_and(|clearance| clearance < -1e-6);
+                if path == "/v1/simulate" {
+                    assert!(
+                        !entered || answer["outcome"] == "lethal_entry",
+                        "{path}: a flight through a lethal circle reported as {}",
+                        answer["outcome"]
+                    );
+                } else {
+                    assert!(!entered, "{path}: route enters a lethal circle");
                 }
             } else {
                 assert!(answer["code"].is_string(), "{path}: {status} without a code");
