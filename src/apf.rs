@@ -7,7 +7,8 @@
 //! is `K_a (X_g − X) / d` capped at magnitude `K_a` beyond `d` (the widest band), so both
 //! terms are O(K) at map scale and the paper's K_a = 5, K_r = 10 avoid threats. With
 //! `goal_relief` (Ge & Cui), the repulsion is multiplied by ρ̂_g² (ρ̂_g = |X − X_g| / d capped
-//! at 1) and gains the matching pull towards the goal, so it vanishes at the goal.
+//! at 1) and gains the matching pull towards the goal, so it vanishes at the goal; with
+//! `circulation` the push is turned 45° one way, to carry a flight round a threat head-on.
 
 use crate::error::{ApfFailure, PlanError};
 use crate::geometry::{Point, direction, turn_onto, unit, wrap_angle};

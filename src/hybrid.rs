@@ -598,7 +598,9 @@ fn merge_detections<'d>(
 
 /// Point B and the index of the remaining route's leg it lies on: walking the route in
 /// steps, the first point past the last one inside an affecting threat's influence that is
-/// outside every threat's influence; the goal when there is none.
+/// outside every threat's influence; the goal when there is none. There the field pulls only
+/// towards B, so the flight arrives by its final approach, and [`splice`] looks for the
+/// turn-limited join onto the route up to [`REJOIN_REACH_TURN_RADII`] past it.
 fn rejoin_point(
     rest: &[Point],
     world: &World,

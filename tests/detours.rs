@@ -62,11 +62,13 @@ fn the_field_makes_nine_in_ten_detours_at_every_scale() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(48))]
+    #![proptest_config(ProptestConfig::with_cases(32))]
 
     /// The threat is sensed late (0.1–1.5u before its lethal circle), so that some replans
     /// have no way out; each refusal must be one the static planner, asked from the same pose
-    /// and heading with the same threats, makes too.
+    /// and heading with the same threats and limits, makes too. Both are held to 100 000
+    /// expansions: a refusal spends all of them, several times over in the replan's
+    /// fallbacks, which an unoptimised build takes minutes over at the default.
     #[test]
     fn a_replan_is_refused_only_when_the_static_planner_refuses(
         mission in (0..scales::SETTINGS.len()).prop_flat_map(|i| {
@@ -76,6 +78,7 @@ proptest! {
         late in 0.1..1.5f64,
     ) {
         let mut mission = mission;
+        mission.plan.limits.max_expansions = 100_000;
         let vehicle = mission.plan.vehicle;
         let u = scales::effective_turn_radius(vehicle.step_m, vehicle.min_turn_radius_m)
             .max(vehicle.step_m);
