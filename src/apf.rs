@@ -19,7 +19,6 @@ use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::TAU;
 use std::time::Instant;
-use utoipa::ToSchema;
 
 /// A stall is judged over the last this many orbits flown, an orbit being the full circle
 /// of the flight's tightest turn (`2π · L/φ`): a flight held in place by the field can do
@@ -35,20 +34,21 @@ const STALL_PROGRESS: f64 = 0.25;
 const CLOCK_EVERY: usize = 64;
 
 /// The potential field's gains.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(default)]
 pub struct ApfParams {
     /// Attraction gain `K_a`.
-    #[schema(exclusive_minimum = 0.0)]
+    #[cfg_attr(feature = "service", schema(exclusive_minimum = 0.0))]
     pub k_att: f64,
     /// Repulsion gain `K_r`.
-    #[schema(minimum = 0.0)]
+    #[cfg_attr(feature = "service", schema(minimum = 0.0))]
     pub k_rep: f64,
     /// Influence distance beyond the exposure circle, metres; when absent, two of the
     /// vehicle's turn radii (`2·L/φ`, the room it needs to turn away), about the paper's
     /// 4 km at its 1 km steps and 2 km turn radius.
     #[serde(skip_serializing_if = "Option::is_none")]
-    #[schema(minimum = 0.0)]
+    #[cfg_attr(feature = "service", schema(minimum = 0.0))]
     pub influence_margin_m: Option<f64>,
 }
 
@@ -196,7 +196,7 @@ pub enum FlightEnd {
 /// - within two turn radii of a goal that lies inside its turning circle it holds its heading
 ///   (a go-around) instead of circling the goal for ever;
 /// - it has *stalled* when it moved less than a quarter of the distance it flew over the
-///   last [`STALL_WINDOW_ORBITS`] orbits, and has *wandered* after twenty times the straight
+///   last two orbits, and has *wandered* after twenty times the straight
 ///   distance plus that window.
 #[derive(Debug, Clone)]
 pub struct Flight {

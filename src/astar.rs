@@ -286,7 +286,7 @@ impl Lattice<'_> {
 /// Runs the improved A* and post-processes its path. Returns the route's waypoints and the
 /// number of nodes expanded.
 ///
-/// Shortest routes (`exposure_weight` 0): see [`plan_shortest`]. With exposure costed the
+/// Shortest routes (`exposure_weight` 0): see `plan_shortest`. With exposure costed the
 /// heuristic cannot see the exposure still to pay, so one inflated search alone settles for
 /// routes through the bands; three candidates are planned and the cheapest kept: the
 /// cost-aware search, the shortest lethal-free route, and the shortest route that stays out

@@ -13,10 +13,10 @@ use crate::route::Route;
 use crate::world::{Bounds, Threat};
 use map_3d::{Ellipsoid, enu2geodetic, geodetic2enu};
 use serde::{Deserialize, Serialize};
-use utoipa::ToSchema;
 
 /// How a request gives positions.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum Frame {
     /// `[x, y]` metres, x east and y north, on the caller's own plane.

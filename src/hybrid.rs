@@ -19,7 +19,6 @@ use crate::world::{MAX_LATTICE_CELLS, Threat, Vehicle, World};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::FRAC_PI_2;
 use std::time::Instant;
-use utoipa::ToSchema;
 
 /// The aircraft's state when it asks for a replan.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -72,7 +71,8 @@ impl Pose {
 }
 
 /// How a detour was made.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum DetourMethod {
     /// The potential field from A to B.
@@ -84,16 +84,17 @@ pub enum DetourMethod {
 }
 
 /// A detour spliced into a route.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct Detour {
     /// Point A: where the detour leaves the old route (the pose), `[x, y]` metres.
-    #[schema(value_type = Vec<f64>, min_items = 2, max_items = 2)]
+    #[cfg_attr(feature = "service", schema(value_type = Vec<f64>, min_items = 2, max_items = 2))]
     pub entry: Point,
     /// Point B: where it rejoins the old route (the goal for `astar_to_goal`).
-    #[schema(value_type = Vec<f64>, min_items = 2, max_items = 2)]
+    #[cfg_attr(feature = "service", schema(value_type = Vec<f64>, min_items = 2, max_items = 2))]
     pub exit: Point,
     /// The detour's waypoints from A to B.
-    #[schema(value_type = Vec<Vec<f64>>)]
+    #[cfg_attr(feature = "service", schema(value_type = Vec<Vec<f64>>))]
     pub waypoints: Vec<Point>,
     /// How it was made.
     pub method: DetourMethod,

@@ -16,11 +16,11 @@ use crate::world::{Threat, World};
 use serde::{Deserialize, Serialize};
 use std::borrow::Cow;
 use std::time::Instant;
-use utoipa::ToSchema;
 
 /// A mission: a plan request plus the threats the aircraft does not know about yet. The
 /// scenario files' descriptive fields are ignored.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct Mission {
     /// The plan fields: bounds, start, goal, vehicle, known threats, algorithm, …
     #[serde(flatten)]
@@ -31,7 +31,8 @@ pub struct Mission {
 }
 
 /// Something that happened in flight.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum MissionEvent {
     /// An unknown threat came within sensing range.
@@ -39,7 +40,7 @@ pub enum MissionEvent {
         /// The threat.
         threat_id: String,
         /// Where the aircraft was, `[x, y]` metres.
-        #[schema(value_type = Vec<f64>, min_items = 2, max_items = 2)]
+        #[cfg_attr(feature = "service", schema(value_type = Vec<f64>, min_items = 2, max_items = 2))]
         at: Point,
     },
     /// A detour was spliced in.
@@ -58,13 +59,14 @@ pub enum MissionEvent {
         /// The replan's error code.
         code: String,
         /// Where the aircraft was, `[x, y]` metres.
-        #[schema(value_type = Vec<f64>, min_items = 2, max_items = 2)]
+        #[cfg_attr(feature = "service", schema(value_type = Vec<f64>, min_items = 2, max_items = 2))]
         at: Point,
     },
 }
 
 /// What a simulated mission did.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct MissionReport {
     /// `reaches_goal`, or the code of the failure that ended the flight.
     pub outcome: String,

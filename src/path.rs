@@ -9,7 +9,6 @@ use crate::world::Bounds;
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
-use utoipa::ToSchema;
 
 /// Lines shorter than this are left out of a path, metres: they are rounding between two
 /// arcs whose tangents exactly fill a leg.
@@ -19,7 +18,8 @@ const MIN_LINE_M: f64 = 1e-5;
 const MIN_ARC_TURN: f64 = 1e-9;
 
 /// Which way an arc turns, seen from above with x east and y north.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum TurnDirection {
     /// Counter-clockwise.
@@ -40,28 +40,29 @@ impl TurnDirection {
 }
 
 /// One piece of a flown path.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum PathElement {
     /// A straight line.
     Line {
         /// Where it starts: `[x, y]` metres, or `[lon, lat]` with `wgs84`.
-        #[schema(value_type = Vec<f64>, min_items = 2, max_items = 2)]
+        #[cfg_attr(feature = "service", schema(value_type = Vec<f64>, min_items = 2, max_items = 2))]
         start: Point,
         /// Where it ends, in the same frame.
-        #[schema(value_type = Vec<f64>, min_items = 2, max_items = 2)]
+        #[cfg_attr(feature = "service", schema(value_type = Vec<f64>, min_items = 2, max_items = 2))]
         end: Point,
     },
     /// An arc of a circle, turning less than a full turn.
     Arc {
         /// Where it starts.
-        #[schema(value_type = Vec<f64>, min_items = 2, max_items = 2)]
+        #[cfg_attr(feature = "service", schema(value_type = Vec<f64>, min_items = 2, max_items = 2))]
         start: Point,
         /// Where it ends.
-        #[schema(value_type = Vec<f64>, min_items = 2, max_items = 2)]
+        #[cfg_attr(feature = "service", schema(value_type = Vec<f64>, min_items = 2, max_items = 2))]
         end: Point,
         /// The circle's centre.
-        #[schema(value_type = Vec<f64>, min_items = 2, max_items = 2)]
+        #[cfg_attr(feature = "service", schema(value_type = Vec<f64>, min_items = 2, max_items = 2))]
         center: Point,
         /// The circle's radius, metres (at least the vehicle's minimum turn radius).
         radius_m: f64,

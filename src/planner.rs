@@ -15,10 +15,10 @@ use crate::world::{Bounds, MAX_LATTICE_CELLS, Threat, Vehicle, World};
 use serde::{Deserialize, Serialize};
 use std::borrow::Cow;
 use std::time::Instant;
-use utoipa::ToSchema;
 
 /// Which static planner to run.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum Algorithm {
     /// The paper's heading-constrained (improved) A*.
@@ -50,18 +50,19 @@ fn default_exposure_weight() -> f64 {
 }
 
 /// A request for a static route. Extra fields (as in the scenario files) are ignored.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct PlanRequest {
     /// Map rectangle.
     pub bounds: Bounds,
     /// Start position: `[x, y]` metres, or `[lon, lat]` degrees with `wgs84`.
-    #[schema(value_type = Vec<f64>, min_items = 2, max_items = 2)]
+    #[cfg_attr(feature = "service", schema(value_type = Vec<f64>, min_items = 2, max_items = 2))]
     pub start: Point,
     /// Heading at the start, degrees clockwise from (true) north; free when absent.
     #[serde(default)]
     pub start_heading_deg: Option<f64>,
     /// Goal position: `[x, y]` metres, or `[lon, lat]` degrees with `wgs84`.
-    #[schema(value_type = Vec<f64>, min_items = 2, max_items = 2)]
+    #[cfg_attr(feature = "service", schema(value_type = Vec<f64>, min_items = 2, max_items = 2))]
     pub goal: Point,
     /// Vehicle limits.
     pub vehicle: Vehicle,
@@ -73,7 +74,7 @@ pub struct PlanRequest {
     pub algorithm: Algorithm,
     /// Extra cost per metre flown inside exposure bands (0: shortest lethal-free route).
     #[serde(default = "default_exposure_weight")]
-    #[schema(minimum = 0.0, default = 1.0)]
+    #[cfg_attr(feature = "service", schema(minimum = 0.0, default = 1.0))]
     pub exposure_weight: f64,
     /// Search bounds.
     #[serde(default)]
@@ -87,7 +88,7 @@ pub struct PlanRequest {
     pub frame: Frame,
     /// With `wgs84`: the tangent plane's origin `[lon, lat]`; the start when absent.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    #[schema(value_type = Option<Vec<f64>>, min_items = 2, max_items = 2)]
+    #[cfg_attr(feature = "service", schema(value_type = Option<Vec<f64>>, min_items = 2, max_items = 2))]
     pub origin: Option<Point>,
 }
 
@@ -107,7 +108,8 @@ pub struct Problem {
 }
 
 /// A planned route with its metrics.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct Plan {
     /// The planner that produced it.
     pub algorithm: Algorithm,

@@ -6,14 +6,14 @@ use crate::path::{PathElement, densified, flown_path, path_length};
 use crate::world::World;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
-use utoipa::ToSchema;
 
 /// A route from start to goal: the path the aircraft flies, and the corners of its lines.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct Route {
     /// Waypoints `[x, y]` in metres (or `[lon, lat]` with `wgs84`), start first, goal last:
     /// the corners of `path`'s lines, where the tangents of each arc meet.
-    #[schema(value_type = Vec<Vec<f64>>)]
+    #[cfg_attr(feature = "service", schema(value_type = Vec<Vec<f64>>))]
     pub waypoints: Vec<Point>,
     /// What the aircraft flies, in order: lines and arcs of at least the minimum turn
     /// radius, continuous and tangent-continuous, leaving the start along its heading (when
@@ -107,7 +107,8 @@ impl Route {
 }
 
 /// Quality and cost figures of a route.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct RouteMetrics {
     /// Length of the flown path, metres.
     pub length_m: f64,

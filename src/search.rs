@@ -11,17 +11,17 @@ use std::collections::BinaryHeap;
 use std::collections::hash_map::Entry;
 use std::hash::Hash;
 use std::time::{Duration, Instant};
-use utoipa::ToSchema;
 
 /// Bounds on one search.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 #[serde(default)]
 pub struct SearchLimits {
     /// Most nodes the search may expand.
-    #[schema(minimum = 1)]
+    #[cfg_attr(feature = "service", schema(minimum = 1))]
     pub max_expansions: usize,
     /// Most wall time the search may take, milliseconds.
-    #[schema(minimum = 1)]
+    #[cfg_attr(feature = "service", schema(minimum = 1))]
     pub timeout_ms: u64,
     /// The request's deadline, shared by every search it runs (set when a request is
     /// validated): a search stops at the earlier of it and its own `timeout_ms`.

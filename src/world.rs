@@ -7,17 +7,17 @@ use crate::geometry::{Point, segment_disk_interval, segment_point_distance};
 use crate::index::ThreatIndex;
 use crate::path::PathElement;
 use serde::{Deserialize, Serialize};
-use utoipa::ToSchema;
 
 /// Axis-aligned map rectangle, metres.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct Bounds {
     /// South-west corner: `[x, y]` metres, or `[lon, lat]` degrees with `wgs84` (the
     /// operating area; routes stay in the largest east-north rectangle inside it).
-    #[schema(value_type = Vec<f64>, min_items = 2, max_items = 2)]
+    #[cfg_attr(feature = "service", schema(value_type = Vec<f64>, min_items = 2, max_items = 2))]
     pub min: Point,
     /// North-east corner, in the same frame.
-    #[schema(value_type = Vec<f64>, min_items = 2, max_items = 2)]
+    #[cfg_attr(feature = "service", schema(value_type = Vec<f64>, min_items = 2, max_items = 2))]
     pub max: Point,
 }
 
@@ -37,43 +37,45 @@ impl Bounds {
 
 /// A threat as given: a centre with a lethal and a detection radius, before the radar range
 /// is added.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct Threat {
     /// Caller's identifier, unique per mission.
     pub id: String,
     /// Centre: `[x, y]` metres, or `[lon, lat]` degrees with `wgs84`.
-    #[schema(value_type = Vec<f64>, min_items = 2, max_items = 2)]
+    #[cfg_attr(feature = "service", schema(value_type = Vec<f64>, min_items = 2, max_items = 2))]
     pub center: Point,
     /// Lethal radius, metres (`0 < r_min_m <= r_max_m`).
-    #[schema(exclusive_minimum = 0.0)]
+    #[cfg_attr(feature = "service", schema(exclusive_minimum = 0.0))]
     pub r_min_m: f64,
     /// Detection radius, metres.
-    #[schema(exclusive_minimum = 0.0)]
+    #[cfg_attr(feature = "service", schema(exclusive_minimum = 0.0))]
     pub r_max_m: f64,
 }
 
 /// The aircraft's performance and sensing limits.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct Vehicle {
     /// Cruise speed, metres per second.
-    #[schema(exclusive_minimum = 0.0)]
+    #[cfg_attr(feature = "service", schema(exclusive_minimum = 0.0))]
     pub speed_mps: f64,
     /// Minimum turn radius `R_min`, metres.
-    #[schema(exclusive_minimum = 0.0)]
+    #[cfg_attr(feature = "service", schema(exclusive_minimum = 0.0))]
     pub min_turn_radius_m: f64,
     /// Largest heading change per planning step φmax, degrees.
-    #[schema(exclusive_minimum = 0.0, maximum = 90.0)]
+    #[cfg_attr(feature = "service", schema(exclusive_minimum = 0.0, maximum = 90.0))]
     pub max_turn_angle_deg: f64,
     /// Planning step length L, metres; at most the larger side of the bounds.
-    #[schema(exclusive_minimum = 0.0)]
+    #[cfg_attr(feature = "service", schema(exclusive_minimum = 0.0))]
     pub step_m: f64,
     /// Radar range Ru, metres; added to both threat radii.
-    #[schema(minimum = 0.0)]
+    #[cfg_attr(feature = "service", schema(minimum = 0.0))]
     pub radar_range_m: f64,
     /// Distance the flown path keeps from every lethal circle, metres (default 0); a start,
     /// goal or pose closer than this is refused like one inside.
     #[serde(default)]
-    #[schema(minimum = 0.0, default = 0.0)]
+    #[cfg_attr(feature = "service", schema(minimum = 0.0, default = 0.0))]
     pub safety_margin_m: f64,
 }
 

@@ -1,5 +1,7 @@
 //! Bearer-token authentication: guarded `/v1` routes, open health checks, sessions visible
 //! only to the token that created them.
+// Drives the service (its router, binary or stores): needs the `service` feature.
+#![cfg(feature = "service")]
 
 mod common;
 

@@ -1,5 +1,7 @@
 //! The `uav-planner plan` command: JSON out for a scenario, one-line field errors and exit
 //! code 2 for bad files.
+// Drives the service (its router, binary or stores): needs the `service` feature.
+#![cfg(feature = "service")]
 
 use std::process::Command;
 

@@ -1,6 +1,8 @@
 //! Misbehaving clients on real sockets: slow headers, bodies that never come or never end,
 //! idle keep-alive connections, hundreds of idle sockets, and clients that hang up on long
 //! plans. Each loop here is bounded in count and time and ends by itself.
+// Drives the service (its router, binary or stores): needs the `service` feature.
+#![cfg(feature = "service")]
 
 mod common;
 

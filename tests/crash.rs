@@ -1,5 +1,7 @@
 //! Crash safety of the embedded store: a server killed with SIGKILL mid-mission comes back
 //! with every session at its latest version, and the mission goes on with `/v1/replan`.
+// Drives the service (its router, binary or stores): needs the `service` feature.
+#![cfg(feature = "service")]
 
 mod common;
 

@@ -2,6 +2,8 @@
 //! `/v1/plan` and `/v1/replan`, then exported as GeoJSON (checked against RFC 7946's rules),
 //! as a QGroundControl plan (checked against the format's required fields) and as SVG;
 //! `/v1/simulate` answering in each media type; local missions refusing geographic exports.
+// Drives the service (its router, binary or stores): needs the `service` feature.
+#![cfg(feature = "service")]
 
 mod common;
 

@@ -1,6 +1,8 @@
 //! The WGS84 frame end to end through the library: plans and missions given in longitude and
 //! latitude answer in longitude and latitude, with lengths that match the geodesic ones and
 //! routes that keep the geodesic clearance from every threat.
+// Drives the service (its router, binary or stores): needs the `service` feature.
+#![cfg(feature = "service")]
 
 mod common;
 

@@ -1,6 +1,8 @@
 //! Requests that used to exhaust memory or run without end, planned by the real binary under
 //! an address-space cap (`ulimit -v`, RLIMIT_AS): a regression fails here, never the machine.
 //! Each must end with its own refusal code, or with the search budget, within the cap.
+// Drives the service (its router, binary or stores): needs the `service` feature.
+#![cfg(feature = "service")]
 
 mod common;
 

@@ -1,4 +1,6 @@
 //! The committed OpenAPI document is the one the code generates.
+// Drives the service (its router, binary or stores): needs the `service` feature.
+#![cfg(feature = "service")]
 
 #[test]
 fn the_committed_openapi_document_matches_the_code() {

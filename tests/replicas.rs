@@ -1,6 +1,8 @@
 //! Two replicas of the service on one Redis: a session planned on one is replanned on the
 //! other and read back on the first; 50 concurrent replans of one session at one version,
 //! split across both, have exactly one winner.
+// Drives the service (its router, binary or stores): needs the `service` feature.
+#![cfg(feature = "service")]
 
 mod common;
 

@@ -1,6 +1,8 @@
 //! The HTTP service against a real server on 127.0.0.1:0, driven with reqwest: the paper's
 //! missions through `/v1/simulate` and flown by a ground station through `/v1/plan` and
 //! `/v1/replan`, the session endpoints, and every error code the service can answer with.
+// Drives the service (its router, binary or stores): needs the `service` feature.
+#![cfg(feature = "service")]
 
 mod common;
 

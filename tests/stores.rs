@@ -1,5 +1,7 @@
 //! One contract, every store: create, read, list, replace, conditional update, delete,
 //! expiry and concurrent conditional updates, run against the memory and embedded stores.
+// Drives the service (its router, binary or stores): needs the `service` feature.
+#![cfg(feature = "service")]
 
 mod common;
 
