@@ -11,10 +11,10 @@
 //! `circulation` the push is turned 45° one way, to carry a flight round a threat head-on.
 
 use crate::error::{ApfFailure, PlanError};
-use crate::geometry::{Point, direction, turn_onto, unit, wrap_angle};
+use crate::geometry::{Point, direction, fillet_tangent, turn_onto, unit, wrap_angle};
 use crate::route::Departure;
 use crate::search::SearchLimits;
-use crate::world::{Bounds, Vehicle, Zone, non_negative, positive};
+use crate::world::{Bounds, Threat, Vehicle, Zone, non_negative, positive};
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::TAU;
@@ -83,6 +83,13 @@ impl ApfParams {
     pub fn influence_margin(&self, vehicle: &Vehicle) -> f64 {
         self.influence_margin_m
             .unwrap_or_else(|| 2.0 * vehicle.step_turn_radius())
+    }
+
+    /// How far from a threat's centre its field reaches for `vehicle`: its exposure circle
+    /// (`Ru + r_max`) plus the influence margin.
+    #[must_use]
+    pub fn influence_radius(&self, threat: &Threat, vehicle: &Vehicle) -> f64 {
+        vehicle.radar_range_m + threat.r_max_m + self.influence_margin(vehicle)
     }
 }
 
@@ -324,8 +331,8 @@ impl Flight {
             Some(h) => wrap_angle(direction(&here, goal) - h),
             None => 0.0,
         };
-        let fits = self.path_begins
-            || self.min_turn_radius * (turn.abs() / 2.0).tan() <= (goal - here).norm();
+        let fits =
+            self.path_begins || fillet_tangent(self.min_turn_radius, turn) <= (goal - here).norm();
         (turn.abs() <= self.turn_limit + 1e-12 && fits).then_some(turn)
     }
 

@@ -4,7 +4,8 @@
 //! path is shortcut and tightened into a short flyable route.
 
 use crate::geometry::{
-    Point, direction, polyline_length, turn_onto, turn_then_straight_length, unit, wrap_angle,
+    Point, direction, fillet_tangent, polyline_length, turn_onto, turn_then_straight_length, unit,
+    wrap_angle,
 };
 use crate::planner::Problem;
 use crate::route::Departure;
@@ -124,7 +125,7 @@ pub fn turn_and_shoot(
             _ => Some(turn),
         };
         if let Some(shot) = shot_turn.filter(|t| t.abs() <= here.max_turn + 1e-12) {
-            if !here.path_begins && r_min * (shot.abs() / 2.0).tan() > (target - p).norm() {
+            if !here.path_begins && fillet_tangent(r_min, shot) > (target - p).norm() {
                 return None;
             }
             if let Some(corner) = here.lead_in(&p, shot, r_min) {
@@ -184,8 +185,7 @@ impl Lattice<'_> {
     /// Cost of a lethal-free leg, `None` for a lethal one.
     fn leg_cost(&self, a: &Point, b: &Point) -> Option<f64> {
         self.world
-            .lethal_free_exposure(a, b, self.allowance)
-            .map(|exposure| (b - a).norm() + self.exposure_weight * exposure)
+            .leg_cost(a, b, self.allowance, self.exposure_weight)
     }
 
     /// One pose per step-sized cell and heading bin: finer cells multiply the states without

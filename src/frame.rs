@@ -5,10 +5,7 @@
 
 use crate::error::PlanError;
 use crate::geometry::Point;
-use crate::hybrid::Detour;
-use crate::mission::{MissionEvent, MissionReport};
 use crate::path::PathElement;
-use crate::planner::Plan;
 use crate::route::Route;
 use crate::world::{Bounds, Threat};
 use map_3d::{Ellipsoid, enu2geodetic, geodetic2enu};
@@ -76,12 +73,6 @@ impl GeoFrame {
             lat0: origin.y.to_radians(),
             lon0: origin.x.to_radians(),
         })
-    }
-
-    /// The origin, `[lon, lat]` degrees.
-    #[must_use]
-    pub fn origin(&self) -> Point {
-        self.origin
     }
 
     /// `lon_lat` on the plane, metres, without range checks: for positions already checked.
@@ -306,40 +297,6 @@ impl Positions for PathElement {
 impl Positions for Threat {
     fn map_positions(&mut self, f: &impl Fn(Point) -> Point) {
         self.center.map_positions(f);
-    }
-}
-
-impl Positions for Detour {
-    fn map_positions(&mut self, f: &impl Fn(Point) -> Point) {
-        self.entry.map_positions(f);
-        self.exit.map_positions(f);
-        self.waypoints.map_positions(f);
-    }
-}
-
-impl Positions for Plan {
-    fn map_positions(&mut self, f: &impl Fn(Point) -> Point) {
-        self.route.map_positions(f);
-    }
-}
-
-impl Positions for MissionEvent {
-    fn map_positions(&mut self, f: &impl Fn(Point) -> Point) {
-        match self {
-            MissionEvent::ThreatSensed { at, .. } | MissionEvent::ReplanFailed { at, .. } => {
-                at.map_positions(f);
-            }
-            MissionEvent::Detour { detour } => detour.map_positions(f),
-            MissionEvent::RouteKept { .. } => {}
-        }
-    }
-}
-
-impl Positions for MissionReport {
-    fn map_positions(&mut self, f: &impl Fn(Point) -> Point) {
-        self.static_route.map_positions(f);
-        self.flown_route.map_positions(f);
-        self.events.map_positions(f);
     }
 }
 

@@ -62,13 +62,26 @@ pub fn turn_between(from: f64, to: f64) -> f64 {
 /// Distance from `c` to the closest point of segment `a`–`b`.
 #[must_use]
 pub fn segment_point_distance(a: &Point, b: &Point, c: &Point) -> f64 {
+    (c - closest_on_segment(a, b, c)).norm()
+}
+
+/// The point of segment `a`–`b` closest to `p` (`a` for a degenerate segment).
+#[must_use]
+pub fn closest_on_segment(a: &Point, b: &Point, p: &Point) -> Point {
     let ab = b - a;
     let len2 = ab.norm_squared();
     if len2 == 0.0 {
-        return (c - a).norm();
+        return *a;
     }
-    let t = ((c - a).dot(&ab) / len2).clamp(0.0, 1.0);
-    (c - (a + ab * t)).norm()
+    let t = ((p - a).dot(&ab) / len2).clamp(0.0, 1.0);
+    a + ab * t
+}
+
+/// How far before and after a corner turning by `turn` radians its fillet of `radius` starts
+/// and ends on the legs: `radius · tan(|turn| / 2)`.
+#[must_use]
+pub fn fillet_tangent(radius: f64, turn: f64) -> f64 {
+    radius * (turn.abs() / 2.0).tan()
 }
 
 /// The parameter interval `[t0, t1] ⊆ [0, 1]` of segment `a`–`b` that lies inside the open

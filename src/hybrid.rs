@@ -8,8 +8,8 @@ use crate::astar::turn_and_shoot;
 use crate::error::{ApfFailure, PlanError};
 use crate::frame::Positions;
 use crate::geometry::{
-    Point, direction, heading_deg_to_angle, polyline_length, segment_point_distance, split_along,
-    unit, wrap_angle,
+    Point, direction, fillet_tangent, heading_deg_to_angle, polyline_length,
+    segment_point_distance, split_along, unit, wrap_angle,
 };
 use crate::path::{PathElement, corners, flown_path, rest_from};
 use crate::planner::{Plan, PlanRequest, Problem, SearchAlgorithm, plan_in};
@@ -52,7 +52,7 @@ impl Pose {
         let pieces = (arc / FRAC_PI_2).ceil().max(1.0) as usize;
         #[allow(clippy::cast_precision_loss)]
         let piece = arc / pieces as f64;
-        let tangent = min_turn_radius * (piece / 2.0).tan();
+        let tangent = fillet_tangent(min_turn_radius, piece);
         let mut at = self.position;
         let mut corners = Vec::with_capacity(pieces);
         for _ in 0..pieces {
@@ -523,33 +523,25 @@ fn detour_around(
     tail.extend(rest.iter().skip(exit_leg + 1).filter(|p| **p != exit));
     let departure = pose.departure(world);
     let rejoin_distances = || rejoin_distances(&world.vehicle);
+    let made = |waypoints: Vec<Point>, method, field_failure| Detour {
+        entry: pose.position,
+        exit: *waypoints.last().unwrap_or(&exit),
+        waypoints,
+        method,
+        field_failure,
+        threat_ids: threat_ids.clone(),
+    };
     let field_failure = match field_detours(world, pose.position, departure, &exit, settings) {
         Ok(flights) => {
             let spliced = flights
                 .iter()
                 .find_map(|flown| splice(world, &departure, flown, &tail, rejoin_distances()));
             if let Some((whole, detour)) = spliced {
-                let detour = Detour {
-                    entry: pose.position,
-                    exit: *detour.last().unwrap_or(&exit),
-                    waypoints: detour,
-                    method: DetourMethod::Apf,
-                    field_failure: None,
-                    threat_ids,
-                };
-                return Ok((whole, detour, 0));
+                return Ok((whole, made(detour, DetourMethod::Apf, None), 0));
             }
             ApfFailure::NoRejoin
         }
         Err(failure) => failure,
-    };
-    let made = |waypoints: Vec<Point>, method| Detour {
-        entry: pose.position,
-        exit: *waypoints.last().unwrap_or(&exit),
-        waypoints,
-        method,
-        field_failure: Some(field_failure),
-        threat_ids: threat_ids.clone(),
     };
     let goal = *rest.last().unwrap_or(&pose.position);
     if exit != goal
@@ -563,7 +555,8 @@ fn detour_around(
         )
     {
         let expanded = plan.metrics.expanded_nodes;
-        return Ok((whole, made(detour, DetourMethod::Astar), expanded));
+        let detour = made(detour, DetourMethod::Astar, Some(field_failure));
+        return Ok((whole, detour, expanded));
     }
     let plan = search_from(world, pose, goal, settings, began)?;
     let route = plan.route.waypoints.clone();
@@ -573,7 +566,11 @@ fn detour_around(
         DetourMethod::AstarToGoal
     };
     let expanded = plan.metrics.expanded_nodes;
-    Ok((route, made(plan.route.waypoints, method), expanded))
+    Ok((
+        route,
+        made(plan.route.waypoints, method, Some(field_failure)),
+        expanded,
+    ))
 }
 
 /// The world with the detections merged in, and the detections that were new: a threat
@@ -609,8 +606,7 @@ fn rejoin_point(
     apf: &ApfParams,
 ) -> (Point, usize) {
     let step = world.vehicle.step_m;
-    let margin = apf.influence_margin(&world.vehicle);
-    let influence = |t: &Threat| world.vehicle.radar_range_m + t.r_max_m + margin;
+    let influence = |t: &Threat| apf.influence_radius(t, &world.vehicle);
     let mut samples: Vec<(Point, usize)> = Vec::new();
     for (leg, w) in rest.windows(2).enumerate() {
         let length = (w[1] - w[0]).norm();
@@ -689,6 +685,14 @@ fn field_detours(
     }
     round.sort_by(|a, b| polyline_length(a).total_cmp(&polyline_length(b)));
     Ok(round)
+}
+
+impl Positions for Detour {
+    fn map_positions(&mut self, f: &impl Fn(Point) -> Point) {
+        self.entry.map_positions(f);
+        self.exit.map_positions(f);
+        self.waypoints.map_positions(f);
+    }
 }
 
 #[cfg(test)]
@@ -770,7 +774,7 @@ mod tests {
         let affecting: Vec<&Threat> = w.threats.iter().collect();
         let (b, leg) = rejoin_point(&ROUTE, &w, &affecting, &apf);
         assert_eq!(leg, 0);
-        let influence = 2000.0 + 7000.0 + apf.influence_margin(&w.vehicle);
+        let influence = apf.influence_radius(&w.threats[0], &w.vehicle);
         let past = (b - w.threats[0].center).norm();
         assert!(b.x > 50_000.0 && (b.y - 50_000.0).abs() < 1e-9, "{b}");
         assert!(

@@ -5,7 +5,7 @@
 use crate::apf::{Field, Flight, FlightEnd};
 use crate::error::ApfFailure;
 use crate::error::PlanError;
-use crate::frame::GeoFrame;
+use crate::frame::{GeoFrame, Positions};
 use crate::geometry::Point;
 use crate::hybrid::{Detour, Pose, ReplanSettings, replan};
 use crate::path::{PathElement, corners, flown_path};
@@ -363,3 +363,23 @@ impl Flyer {
 
 /// Rounding allowed in the truth and sensing checks, metres.
 const LETHAL_TOLERANCE_M: f64 = 1e-6;
+
+impl Positions for MissionEvent {
+    fn map_positions(&mut self, f: &impl Fn(Point) -> Point) {
+        match self {
+            MissionEvent::ThreatSensed { at, .. } | MissionEvent::ReplanFailed { at, .. } => {
+                at.map_positions(f);
+            }
+            MissionEvent::Detour { detour } => detour.map_positions(f),
+            MissionEvent::RouteKept { .. } => {}
+        }
+    }
+}
+
+impl Positions for MissionReport {
+    fn map_positions(&mut self, f: &impl Fn(Point) -> Point) {
+        self.static_route.map_positions(f);
+        self.flown_route.map_positions(f);
+        self.events.map_positions(f);
+    }
+}

@@ -3,7 +3,7 @@
 //! gate, the simulator and the exports need from it: clearance from circles, first entry into
 //! a circle, bounds, splitting, and the corners of its lines.
 
-use crate::geometry::{Point, direction, turn_between, unit, wrap_angle};
+use crate::geometry::{Point, direction, fillet_tangent, turn_between, unit, wrap_angle};
 use crate::route::{Departure, FlyabilityViolation, check_flyable};
 use crate::world::Bounds;
 use nalgebra::Vector2;
@@ -399,7 +399,7 @@ pub fn corner_arc(waypoints: &[Point], k: usize, radius: f64) -> Option<PathElem
     if turn < MIN_ARC_TURN {
         return None;
     }
-    let tangent = radius * (turn / 2.0).tan();
+    let tangent = fillet_tangent(radius, turn);
     let start = v - unit(incoming) * tangent;
     let way = if wrap_angle(outgoing - incoming) > 0.0 {
         TurnDirection::Left

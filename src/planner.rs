@@ -6,7 +6,7 @@ use crate::astar::plan_improved;
 use crate::connectivity::may_reach;
 use crate::error::ApfFailure;
 use crate::error::{Budget, PlanError};
-use crate::frame::{Frame, GeoFrame};
+use crate::frame::{Frame, GeoFrame, Positions};
 use crate::geometry::{Point, heading_deg_to_angle};
 use crate::grid_astar::plan_grid;
 use crate::route::{Departure, Route, RouteMetrics, Unsafe, measure};
@@ -425,4 +425,10 @@ pub fn plan_in(
         route,
         metrics,
     })
+}
+
+impl Positions for Plan {
+    fn map_positions(&mut self, f: &impl Fn(Point) -> Point) {
+        self.route.map_positions(f);
+    }
 }

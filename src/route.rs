@@ -1,7 +1,7 @@
 //! Routes as waypoint polylines, their metrics, and the flyability check every returned route
 //! passes: at each corner the fillet of radius `R_min` must fit on the legs either side of it.
 
-use crate::geometry::{Point, direction, turn_between, turn_onto, unit};
+use crate::geometry::{Point, direction, fillet_tangent, turn_between, turn_onto, unit};
 use crate::path::{PathElement, densified, flown_path, path_length};
 use crate::world::World;
 use serde::{Deserialize, Serialize};
@@ -181,7 +181,7 @@ impl Departure {
         let angle = self
             .angle
             .filter(|_| self.path_begins && turn.abs() > 1e-12)?;
-        Some(from + unit(angle) * (min_turn_radius * (turn.abs() / 2.0).tan()))
+        Some(from + unit(angle) * (fillet_tangent(min_turn_radius, turn)))
     }
 }
 
@@ -331,7 +331,7 @@ pub fn check_leg(
         if turn > std::f64::consts::PI - 1e-9 {
             return Err(FlyabilityViolation::Reversal { waypoint: k });
         }
-        needed += min_turn_radius * (turn / 2.0).tan();
+        needed += fillet_tangent(min_turn_radius, turn);
     }
     // A micrometre of slack absorbs rounding on legs that exactly fit.
     if needed > available + 1e-6 {

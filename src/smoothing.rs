@@ -2,7 +2,7 @@
 //! flyability where a shortcut broke it, and a tightening pass that pulls and cuts corners
 //! while the route stays lethal-free and flyable and its cost (length plus exposure) falls.
 
-use crate::geometry::Point;
+use crate::geometry::{Point, closest_on_segment};
 use crate::path::corner_arc;
 use crate::route::{Departure, FlyabilityViolation, check_flyable, check_leg};
 use crate::world::World;
@@ -35,9 +35,7 @@ pub struct Smoother<'w> {
 impl Smoother<'_> {
     /// Cost of a lethal-free leg, `None` for a lethal one.
     fn leg_cost(&self, a: &Point, b: &Point) -> Option<f64> {
-        self.world
-            .lethal_free_exposure(a, b, 0.0)
-            .map(|exposure| (b - a).norm() + self.exposure_weight * exposure)
+        self.world.leg_cost(a, b, 0.0, self.exposure_weight)
     }
 
     /// Cost of the legs from waypoint `first` to waypoint `last`, `None` if one is lethal.
@@ -286,16 +284,6 @@ fn kept(path: &[Point], keep: &[bool]) -> (Vec<Point>, Vec<usize>) {
         .filter(|(_, (_, k))| **k)
         .map(|(i, (p, _))| (*p, i))
         .unzip()
-}
-
-fn closest_on_segment(a: &Point, b: &Point, p: &Point) -> Point {
-    let ab = b - a;
-    let len2 = ab.norm_squared();
-    if len2 == 0.0 {
-        return *a;
-    }
-    let t = ((p - a).dot(&ab) / len2).clamp(0.0, 1.0);
-    a + ab * t
 }
 
 #[cfg(test)]

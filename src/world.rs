@@ -366,6 +366,14 @@ impl World {
             .expect("no lethal check at an infinitely negative margin")
     }
 
+    /// The cost of a planning leg: its length plus `exposure_weight` per metre of exposure,
+    /// or `None` when it comes closer than the safety margin and `extra` to a lethal circle.
+    #[must_use]
+    pub fn leg_cost(&self, a: &Point, b: &Point, extra: f64, exposure_weight: f64) -> Option<f64> {
+        self.lethal_free_exposure(a, b, extra)
+            .map(|exposure| (b - a).norm() + exposure_weight * exposure)
+    }
+
     /// One pass over the nearby threats for a planning leg: `None` when the segment comes
     /// closer than the safety margin and `extra` to a lethal circle, else its exposure length
     /// in metres.
