@@ -39,7 +39,6 @@ pub mod frame;
 pub mod geometry;
 pub mod grid_astar;
 pub mod hybrid;
-pub mod index;
 pub mod mission;
 pub mod path;
 pub mod planner;

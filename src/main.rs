@@ -10,11 +10,11 @@ use std::time::Duration;
 use uav_planner::mission::{Mission, simulate};
 use uav_planner::service::auth::Tokens;
 use uav_planner::service::embedded::EmbeddedStore;
+use uav_planner::service::maps::simulate_figure;
 use uav_planner::service::redis_store::RedisStore;
 use uav_planner::service::server::{self, ConnectionLimits};
 use uav_planner::service::sessions::{MemoryStore, SessionStore};
 use uav_planner::service::{self, AppState, ServiceConfig};
-use uav_planner::svg::simulate_figure;
 use uav_planner::{Algorithm, PlanError, PlanRequest, plan};
 
 #[derive(Parser)]

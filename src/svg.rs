@@ -2,13 +2,10 @@
 //! and exposure circles (unknown threats dashed), static and flown routes, numbered detour
 //! entry and exit points, start and goal, and the pure APF run with where it failed.
 
-use crate::error::PlanError;
 use crate::export::ARC_STEP;
-use crate::frame::GeoFrame;
 use crate::geometry::Point;
-use crate::mission::{Mission, MissionEvent, MissionReport, REACHES_GOAL, simulate};
+use crate::mission::{Mission, MissionEvent, MissionReport, REACHES_GOAL};
 use crate::path::densified;
-use crate::planner::Algorithm;
 use crate::world::Threat;
 use std::fmt::Write;
 
@@ -114,22 +111,6 @@ fn escape(text: &str) -> String {
     text.replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")
-}
-
-/// Simulates `mission` (in any frame) with the hybrid and with the pure APF, and draws both:
-/// the CLI's and the service's figure. Returns the hybrid's report, in the mission's frame,
-/// and the drawing.
-///
-/// # Errors
-/// As [`simulate`].
-pub fn simulate_figure(mission: &Mission) -> Result<(MissionReport, String), PlanError> {
-    let (local, geo) = mission.localised()?;
-    let report = simulate(&local)?;
-    let mut pure = local.clone().into_owned();
-    pure.plan.algorithm = Algorithm::Apf;
-    let apf = simulate(&pure).ok();
-    let figure = render(&local, &report, apf.as_ref());
-    Ok((GeoFrame::answer(geo.as_ref(), Ok(report))?, figure))
 }
 
 /// Draws the hybrid's `report` for `mission` (both on the local plane), with the pure APF

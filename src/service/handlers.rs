@@ -10,6 +10,7 @@ use super::auth::Caller;
 use super::error::{
     ApiError, ApiJson, BodyRejections, Problem, SessionRejections, UavId, split_member,
 };
+use super::maps::simulate_figure;
 use super::maps::{Answer, SVG, geojson_answer, typed};
 use super::sessions::{HistoryEntry, ReportedPose, Session, SessionSummary, StoreError, now_ms};
 use crate::geometry::Point;
@@ -17,7 +18,6 @@ use crate::hybrid::{Detour, PoseReport, replan_mission};
 use crate::mission::{Mission, MissionReport, simulate};
 use crate::planner::{Algorithm, PlanRequest, plan};
 use crate::route::{Route, RouteMetrics};
-use crate::svg::simulate_figure;
 use crate::world::Threat;
 use axum::Extension;
 use axum::Json;

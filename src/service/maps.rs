@@ -10,10 +10,12 @@ use super::AppState;
 use super::auth::Caller;
 use super::error::{ApiError, Problem, SessionRejections, UavId};
 use super::sessions::{HistoryEntry, Session};
+use crate::error::PlanError;
 use crate::export::{feature_collection, qgc_plan};
 use crate::frame::{GeoFrame, Positions};
 use crate::hybrid::Detour;
-use crate::mission::{Mission, MissionEvent, MissionReport};
+use crate::mission::{Mission, MissionEvent, MissionReport, simulate};
+use crate::planner::Algorithm;
 use crate::route::measure;
 use crate::svg::render;
 use crate::world::World;
@@ -232,6 +234,22 @@ pub async fn session_svg(
     let session = state.visible_session(caller, &uav_id).await?;
     let (mission, report, _) = session_map(&session)?;
     Ok(typed(SVG, render(&mission, &report, None)))
+}
+
+/// Simulates `mission` (in any frame) with the hybrid and with the pure APF, and draws both:
+/// the CLI's and the service's figure. Returns the hybrid's report, in the mission's frame,
+/// and the drawing.
+///
+/// # Errors
+/// As [`crate::mission::simulate`].
+pub fn simulate_figure(mission: &Mission) -> Result<(MissionReport, String), PlanError> {
+    let (local, geo) = mission.localised()?;
+    let report = simulate(&local)?;
+    let mut pure = local.clone().into_owned();
+    pure.plan.algorithm = Algorithm::Apf;
+    let apf = simulate(&pure).ok();
+    let figure = render(&local, &report, apf.as_ref());
+    Ok((GeoFrame::answer(geo.as_ref(), Ok(report))?, figure))
 }
 
 #[cfg(test)]

@@ -2,8 +2,8 @@
 //! segment only looks at the threats whose exposure circle can touch the buckets the segment
 //! crosses: a world of 1000 threats costs about as much per query as one of 10.
 
+use super::{Bounds, Zone};
 use crate::geometry::Point;
-use crate::world::{Bounds, Zone};
 
 /// Buckets per side are capped so the index stays small on huge maps with few threats.
 const MAX_BUCKETS_PER_SIDE: usize = 256;

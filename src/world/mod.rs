@@ -2,10 +2,12 @@
 //! A validated [`World`] holds each threat's lethal and exposure radii with the radar range
 //! already added, and a spatial index over them for the planners' collision and cost queries.
 
+mod index;
+
 use crate::error::PlanError;
 use crate::geometry::{Point, segment_disk_interval, segment_point_distance};
-use crate::index::ThreatIndex;
 use crate::path::PathElement;
+use index::ThreatIndex;
 use serde::{Deserialize, Serialize};
 
 /// Axis-aligned map rectangle, metres.
