@@ -154,7 +154,7 @@ fn cell_count(cells: f64) -> String {
 }
 
 impl PlanError {
-    /// The stable machine-readable code of this error (see `API.md`).
+    /// The stable machine-readable code of this error (the README's "Errors" list; the service maps it to an HTTP status).
     #[must_use]
     pub fn code(&self) -> &'static str {
         match self {

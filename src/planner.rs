@@ -245,15 +245,12 @@ pub fn plan(request: &PlanRequest) -> Result<Plan, PlanError> {
 fn plan_local(request: &PlanRequest) -> Result<Plan, PlanError> {
     let began = Instant::now();
     let (world, problem) = request.validate()?;
-    if request.algorithm == Algorithm::Apf {
-        return plan_apf(&world, &problem, &request.apf, began);
-    }
-    plan_in(
-        &world,
-        &problem,
-        SearchAlgorithm::from(request.algorithm),
-        began,
-    )
+    let search = match request.algorithm {
+        Algorithm::Apf => return plan_apf(&world, &problem, &request.apf, began),
+        Algorithm::Astar => SearchAlgorithm::Astar,
+        Algorithm::GridAstar => SearchAlgorithm::GridAstar,
+    };
+    plan_in(&world, &problem, search, began)
 }
 
 /// The search-based planners.
@@ -263,16 +260,6 @@ pub enum SearchAlgorithm {
     Astar,
     /// The grid baseline.
     GridAstar,
-}
-
-impl From<Algorithm> for SearchAlgorithm {
-    /// `apf` is not a search; it maps to the improved A* that replaces it in the hybrid.
-    fn from(algorithm: Algorithm) -> Self {
-        match algorithm {
-            Algorithm::GridAstar => SearchAlgorithm::GridAstar,
-            Algorithm::Astar | Algorithm::Apf => SearchAlgorithm::Astar,
-        }
-    }
 }
 
 impl From<SearchAlgorithm> for Algorithm {
