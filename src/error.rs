@@ -154,7 +154,8 @@ fn cell_count(cells: f64) -> String {
 }
 
 impl PlanError {
-    /// The stable machine-readable code of this error (the README's "Errors" list; the service maps it to an HTTP status).
+    /// The stable machine-readable code of this error (listed under "Errors" in the README;
+    /// the service maps each to an HTTP status).
     #[must_use]
     pub fn code(&self) -> &'static str {
         match self {
