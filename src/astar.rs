@@ -48,7 +48,7 @@ pub const MAX_START_HEADINGS: usize = 720;
 
 /// A search node: a pose on the heading lattice, or the goal reached by the analytic shot.
 #[derive(Debug, Clone)]
-struct Pose {
+struct Node {
     position: Point,
     /// Math angle of the last step; `None` at a start with a free heading.
     angle: Option<f64>,
@@ -65,9 +65,9 @@ struct Pose {
     path_begins: bool,
 }
 
-impl Pose {
+impl Node {
     fn on_lattice(lattice: &Lattice, position: Point, angle: Option<f64>) -> Self {
-        Pose {
+        Node {
             position,
             angle,
             at_goal: false,
@@ -90,7 +90,7 @@ impl Pose {
 }
 
 /// Closed-set key: position cell and heading bin.
-type PoseKey = (i64, i64, i64);
+type NodeKey = (i64, i64, i64);
 
 /// Turn towards `target` at the full rate, one step at a time, until it is within one step's
 /// turn, then fly straight to it; a path that begins at `from` turns from there (through a
@@ -190,7 +190,7 @@ impl Lattice<'_> {
 
     /// One pose per step-sized cell and heading bin: finer cells multiply the states without
     /// shortening the route once it is smoothed.
-    fn key(&self, pose: &Pose) -> PoseKey {
+    fn key(&self, pose: &Node) -> NodeKey {
         if pose.at_goal {
             return (i64::MAX, i64::MAX, i64::MAX);
         }
@@ -204,7 +204,7 @@ impl Lattice<'_> {
     }
 
     /// The analytic shot from `pose` to the goal (see [`turn_and_shoot`]).
-    fn analytic_shot(&self, pose: &Pose) -> Option<(Pose, f64)> {
+    fn analytic_shot(&self, pose: &Node) -> Option<(Node, f64)> {
         let (mut points, cost) = turn_and_shoot(
             self.world,
             pose.position,
@@ -214,7 +214,7 @@ impl Lattice<'_> {
         )?;
         let arrival = points.pop()?;
         let last = points.last().copied().unwrap_or(pose.position);
-        let goal = Pose {
+        let goal = Node {
             position: arrival,
             angle: Some(direction(&last, &arrival)),
             at_goal: true,
@@ -226,7 +226,7 @@ impl Lattice<'_> {
         Some((goal, cost))
     }
 
-    fn successors(&self, pose: &Pose) -> Vec<(Pose, f64)> {
+    fn successors(&self, pose: &Node) -> Vec<(Node, f64)> {
         let mut out = Vec::with_capacity(2 * SECTOR_DIVISIONS as usize + 2);
         let p = pose.position;
         // The shot mostly fails while a threat hides the goal; only try it once one does not.
@@ -274,7 +274,7 @@ impl Lattice<'_> {
                 continue;
             }
             if let Some(step) = self.leg_cost(&from, &next) {
-                let mut pose = Pose::on_lattice(self, next, Some(angle));
+                let mut pose = Node::on_lattice(self, next, Some(angle));
                 pose.via = via;
                 out.push((pose, cost + step));
             }
@@ -430,7 +430,7 @@ fn search_and_smooth(
         min_turn_radius: world.vehicle.min_turn_radius_m,
     };
     let r_min = world.vehicle.min_turn_radius_m;
-    let heuristic = |pose: &Pose| {
+    let heuristic = |pose: &Node| {
         if pose.at_goal {
             return 0.0;
         }
@@ -447,7 +447,7 @@ fn search_and_smooth(
         });
         inflation * around.max(turning)
     };
-    let mut start = Pose::on_lattice(&lattice, problem.start, problem.departure.angle);
+    let mut start = Node::on_lattice(&lattice, problem.start, problem.departure.angle);
     start.turn_limit = problem.departure.max_turn.min(phi);
     start.path_begins = problem.departure.path_begins;
     let Found { path, expanded, .. } = astar(
@@ -455,7 +455,7 @@ fn search_and_smooth(
         |pose| lattice.key(pose),
         |pose| lattice.successors(pose),
         heuristic,
-        |pose: &Pose| pose.at_goal,
+        |pose: &Node| pose.at_goal,
         &problem.limits,
     )?;
     let smoother = Smoother {

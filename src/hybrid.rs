@@ -178,15 +178,22 @@ const SAME_POINT_M: f64 = 1e-6;
 /// A new path that stays within this of the old one is the old route, metres.
 const SAME_ROUTE_M: f64 = 1.0;
 
-/// What the aircraft reports when it asks for a replan, in its mission's frame.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// The aircraft's pose as it reports it with a replan (and as a session keeps it), in its
+/// mission's frame: the one wire pose (the core replans from its local form, `Pose`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct PoseReport {
-    /// Position, in the mission's frame.
+    /// Position: `[x, y]` metres, or `[lon, lat]` degrees in a `wgs84` mission.
+    #[cfg_attr(feature = "service", schema(value_type = Vec<f64>, min_items = 2, max_items = 2))]
     pub position: Point,
     /// True heading, degrees clockwise from north.
+    #[serde(default)]
     pub heading_deg: Option<f64>,
-    /// The turn still being flown, metres (see [`Pose::turn_remaining_m`]).
-    pub turn_remaining_m: f64,
+    /// Arc at `min_turn_radius_m` the aircraft will still fly before it can change its turn,
+    /// metres, signed (+ left, − right; needs `heading_deg`, less than a full turn). Absent:
+    /// the path may begin a new turn at once.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub turn_remaining_m: Option<f64>,
 }
 
 /// A replan of a planned mission, in the mission's frame.
@@ -234,7 +241,7 @@ pub fn replan_mission(
     let local_pose = Pose {
         position,
         heading: heading_deg.map(heading_deg_to_angle),
-        turn_remaining_m: pose.turn_remaining_m,
+        turn_remaining_m: pose.turn_remaining_m.unwrap_or(0.0),
     };
     let settings = ReplanSettings {
         apf: local.apf,

@@ -305,7 +305,7 @@ proptest! {
         let pose = PoseReport {
             position,
             heading_deg: Some(heading),
-            turn_remaining_m: turn.map_or(0.0, |t| t * std::f64::consts::PI * v.min_turn_radius_m),
+            turn_remaining_m: turn.map(|t| t * std::f64::consts::PI * v.min_turn_radius_m),
         };
         let answer = replan_mission(plan, &planned.route.waypoints, &pose, &[])
             .unwrap_or_else(|e| panic!("replan from {position} heading {heading}: {e}"));

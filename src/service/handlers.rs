@@ -12,8 +12,7 @@ use super::error::{
 };
 use super::maps::simulate_figure;
 use super::maps::{Answer, SVG, geojson_answer, typed};
-use super::sessions::{HistoryEntry, ReportedPose, Session, SessionSummary, StoreError, now_ms};
-use crate::geometry::Point;
+use super::sessions::{HistoryEntry, Session, SessionSummary, StoreError, now_ms};
 use crate::hybrid::{Detour, PoseReport, replan_mission};
 use crate::mission::{Mission, MissionReport, simulate};
 use crate::planner::{Algorithm, PlanRequest, plan};
@@ -56,22 +55,6 @@ pub struct PlanResponse {
     pub metrics: RouteMetrics,
 }
 
-/// The aircraft's pose when it asks for a replan.
-#[derive(Debug, Clone, Deserialize, ToSchema)]
-pub struct PoseBody {
-    /// Position `[x, y]`, metres.
-    #[schema(value_type = Vec<f64>, min_items = 2, max_items = 2)]
-    pub position: Point,
-    /// Heading, degrees clockwise from north.
-    #[serde(default)]
-    pub heading_deg: Option<f64>,
-    /// Arc at `min_turn_radius_m` the aircraft will still fly before it can change its turn,
-    /// metres, signed (+ left, − right; needs `heading_deg`, less than a full turn). Absent:
-    /// the path may begin a new turn at once.
-    #[serde(default)]
-    pub turn_remaining_m: Option<f64>,
-}
-
 /// Threats the aircraft's radar reports, to be avoided from its current pose.
 #[derive(Debug, Clone, Deserialize, ToSchema)]
 pub struct ReplanBody {
@@ -81,7 +64,7 @@ pub struct ReplanBody {
     #[serde(default)]
     pub route_version: Option<u64>,
     /// Where the aircraft is.
-    pub pose: PoseBody,
+    pub pose: PoseReport,
     /// The threats detected; one already known with the same geometry is not new.
     #[serde(default)]
     pub detected_threats: Vec<Threat>,
@@ -210,11 +193,7 @@ pub async fn replan_route(
     state.admit(&mut request, body.detected_threats.len())?;
     let route = session.route.waypoints.clone();
     let detected = body.detected_threats.clone();
-    let report = PoseReport {
-        position: pose.position,
-        heading_deg: pose.heading_deg,
-        turn_remaining_m: pose.turn_remaining_m.unwrap_or(0.0),
-    };
+    let report = *pose;
     let r = state
         .pool
         .run(move || replan_mission(&request, &route, &report, &detected))
@@ -224,10 +203,7 @@ pub async fn replan_route(
     let mut next = session.clone();
     next.request.threats.clone_from(&r.threats);
     next.route = r.route;
-    next.last_pose = Some(ReportedPose {
-        position: pose.position,
-        heading_deg: pose.heading_deg,
-    });
+    next.last_pose = Some(*pose);
     next.updated_at_ms = now_ms();
     if r.changed {
         next.route_version += 1;
@@ -258,7 +234,7 @@ pub async fn replan_route(
     }))
 }
 
-fn check_pose(pose: &PoseBody, request: &PlanRequest) -> Result<(), ApiError> {
+fn check_pose(pose: &PoseReport, request: &PlanRequest) -> Result<(), ApiError> {
     for (i, value) in [pose.position.x, pose.position.y].into_iter().enumerate() {
         if !value.is_finite() {
             return Err(ApiError::invalid(

@@ -2,8 +2,7 @@
 //! [`SessionStore`] trait so that other stores can plug in; [`MemoryStore`] keeps them in
 //! process with a bound on their number and an idle expiry.
 
-use crate::geometry::Point;
-use crate::hybrid::Detour;
+use crate::hybrid::{Detour, PoseReport};
 use crate::planner::PlanRequest;
 use crate::route::Route;
 use serde::{Deserialize, Serialize};
@@ -12,16 +11,6 @@ use std::sync::Mutex;
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 use thiserror::Error;
 use utoipa::ToSchema;
-
-/// The aircraft's last reported pose.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
-pub struct ReportedPose {
-    /// Position `[x, y]`, metres.
-    #[schema(value_type = Vec<f64>, min_items = 2, max_items = 2)]
-    pub position: Point,
-    /// Heading, degrees clockwise from north.
-    pub heading_deg: Option<f64>,
-}
 
 /// Something that happened to a session's route.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
@@ -66,7 +55,7 @@ pub struct Session {
     /// The current route from the last pose (or the start) to the goal.
     pub route: Route,
     /// The last pose reported with a replan.
-    pub last_pose: Option<ReportedPose>,
+    pub last_pose: Option<PoseReport>,
     /// The latest route changes, oldest first (bounded).
     pub history: Vec<HistoryEntry>,
     /// Last change, milliseconds since the Unix epoch.
