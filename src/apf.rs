@@ -89,7 +89,7 @@ impl ApfParams {
     /// (`Ru + r_max`) plus the influence margin.
     #[must_use]
     pub fn influence_radius(&self, threat: &Threat, vehicle: &Vehicle) -> f64 {
-        vehicle.radar_range_m + threat.r_max_m + self.influence_margin(vehicle)
+        threat.exposure_radius(vehicle.radar_range_m) + self.influence_margin(vehicle)
     }
 }
 

@@ -75,7 +75,7 @@ fn area_ring(geo: &GeoFrame, bounds: &Bounds) -> Vec<[f64; 2]> {
 }
 
 fn threat_features(geo: &GeoFrame, t: &Threat, radar: f64, known: bool) -> [Feature; 2] {
-    let (lethal, exposure) = (radar + t.r_min_m, radar + t.r_max_m);
+    let (lethal, exposure) = (t.lethal_radius(radar), t.exposure_radius(radar));
     let lethal_ring = circle_ring(geo, t.center, lethal, true);
     let hole = circle_ring(geo, t.center, lethal, false);
     [

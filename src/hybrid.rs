@@ -339,8 +339,9 @@ pub fn replan(
         .iter()
         .copied()
         .filter(|t| {
-            rest.windows(2)
-                .any(|w| segment_point_distance(&w[0], &w[1], &t.center) < radar + t.r_max_m)
+            rest.windows(2).any(|w| {
+                segment_point_distance(&w[0], &w[1], &t.center) <= t.exposure_radius(radar)
+            })
         })
         .collect();
     let (onward, detour, expanded_nodes) = if at_goal {

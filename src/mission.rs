@@ -214,7 +214,7 @@ impl Flyer {
     /// Unknown threats sensed at `at` (removed from the unknown set, logged).
     fn sense(&mut self, at: &Point) -> Vec<Threat> {
         let sensing = self.sensing;
-        self.take(at, |t| (at - t.center).norm() <= sensing + t.r_max_m)
+        self.take(at, |t| t.exposes(at, sensing))
     }
 
     /// The unknown threats `which` picks, removed from the unknown set and logged as sensed
@@ -237,7 +237,7 @@ impl Flyer {
     fn first_sensing(&self, element: &PathElement) -> Option<f64> {
         self.unknown
             .iter()
-            .filter_map(|t| element.first_entry(&t.center, self.sensing + t.r_max_m))
+            .filter_map(|t| element.first_entry(&t.center, t.exposure_radius(self.sensing)))
             .reduce(f64::min)
     }
 
@@ -313,7 +313,7 @@ impl Flyer {
             let sensing = self.sensing;
             let sensed = self.take(&at, |t| {
                 element
-                    .first_entry(&t.center, sensing + t.r_max_m)
+                    .first_entry(&t.center, t.exposure_radius(sensing))
                     .is_some_and(|entry| entry <= s + LETHAL_TOLERANCE_M)
             });
             let mut rest: Vec<PathElement> = tail.into_iter().collect();

@@ -69,12 +69,12 @@ impl Canvas {
         let opacity = if known { "0.35" } else { "0.18" };
         self.circle(
             &t.center,
-            radar + t.r_max_m,
+            t.exposure_radius(radar),
             &format!(r##"fill="#ffb74d" fill-opacity="{opacity}" stroke="#ef6c00"{dash}"##),
         );
         self.circle(
             &t.center,
-            radar + t.r_min_m,
+            t.lethal_radius(radar),
             &format!(r##"fill="#e53935" fill-opacity="{opacity}" stroke="#b71c1c"{dash}"##),
         );
         self.label(&t.center, &escape(&t.id), r##"fill="#4e342e""##);

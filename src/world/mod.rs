@@ -55,6 +55,29 @@ pub struct Threat {
     pub r_max_m: f64,
 }
 
+impl Threat {
+    /// The capture circle's radius for an aircraft with radar range `radar_range_m`:
+    /// `Ru + r_min`, never to be entered.
+    #[must_use]
+    pub fn lethal_radius(&self, radar_range_m: f64) -> f64 {
+        radar_range_m + self.r_min_m
+    }
+
+    /// The exposure circle's radius, `Ru + r_max`: inside it the aircraft is exposed, and on
+    /// reaching it an unknown threat is sensed.
+    #[must_use]
+    pub fn exposure_radius(&self, radar_range_m: f64) -> f64 {
+        radar_range_m + self.r_max_m
+    }
+
+    /// Whether `p` is within the exposure circle (its boundary included): where the threat
+    /// is sensed, and where a route is touched by it.
+    #[must_use]
+    pub fn exposes(&self, p: &Point, radar_range_m: f64) -> bool {
+        (p - self.center).norm() <= self.exposure_radius(radar_range_m)
+    }
+}
+
 /// The aircraft's performance and sensing limits.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
@@ -247,11 +270,11 @@ impl World {
                     "must not exceed r_max_m",
                 ));
             }
-            let lethal_radius = vehicle.radar_range_m + r_min;
+            let lethal_radius = t.lethal_radius(vehicle.radar_range_m);
             zones.push(Zone {
                 center: t.center,
                 lethal_radius,
-                exposure_radius: vehicle.radar_range_m + r_max,
+                exposure_radius: t.exposure_radius(vehicle.radar_range_m),
                 keep_out_radius: lethal_radius + vehicle.safety_margin_m,
             });
         }
