@@ -8,7 +8,7 @@ mod scales;
 
 use std::collections::BTreeMap;
 use std::time::Instant;
-use uav_planner::mission::{MissionEvent, REACHES_GOAL, simulate};
+use uav_planner::mission::{MissionEvent, MissionOutcome, simulate};
 use uav_planner::path::path_length;
 
 fn main() {
@@ -42,7 +42,7 @@ fn main() {
                     }
                 }
             }
-            if report.outcome == REACHES_GOAL {
+            if report.outcome == MissionOutcome::ReachesGoal {
                 reached += 1;
                 let planned = report
                     .static_route

@@ -68,8 +68,8 @@ pub enum MissionEvent {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct MissionReport {
-    /// `reaches_goal`, or the code of the failure that ended the flight.
-    pub outcome: String,
+    /// `reaches_goal`, or how the flight failed.
+    pub outcome: MissionOutcome,
     /// The planner flown.
     pub algorithm: Algorithm,
     /// The static route planned before take-off (none for `apf`).
@@ -84,8 +84,80 @@ pub struct MissionReport {
     pub metrics: RouteMetrics,
 }
 
-/// The outcome string of a mission that reached its goal.
-pub const REACHES_GOAL: &str = "reaches_goal";
+/// How a simulated mission ended. The truth decides: a flight whose path entered a lethal
+/// circle is `lethal_entry` whatever the planner believed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
+#[serde(rename_all = "snake_case")]
+pub enum MissionOutcome {
+    /// The goal was reached on a path clear of every lethal circle, known and unknown.
+    ReachesGoal,
+    /// The flown path entered a lethal circle.
+    LethalEntry,
+    /// The pure field stalled far from the goal.
+    LocalMinimum,
+    /// The pure field hovered near a goal it could not settle on (GNRON).
+    GoalUnreachable,
+    /// The pure field's next step would have left the bounds.
+    LeftBounds,
+    /// A replan or the pure field ran out of the request's expansions or time.
+    SearchBudgetExceeded,
+    /// A sensing pose lay within the safety margin of a lethal circle.
+    PoseInThreat,
+    /// A replan found nothing safe to fly from the pose; the aircraft flew on along its route.
+    NoRoute,
+}
+
+impl MissionOutcome {
+    /// The outcome's name as it appears in reports.
+    #[must_use]
+    pub fn code(self) -> &'static str {
+        match self {
+            MissionOutcome::ReachesGoal => "reaches_goal",
+            MissionOutcome::LethalEntry => ApfFailure::LethalEntry.code(),
+            MissionOutcome::LocalMinimum => ApfFailure::LocalMinimum.code(),
+            MissionOutcome::GoalUnreachable => ApfFailure::GoalUnreachable.code(),
+            MissionOutcome::LeftBounds => ApfFailure::LeftBounds.code(),
+            MissionOutcome::SearchBudgetExceeded => ApfFailure::OverBudget.code(),
+            MissionOutcome::PoseInThreat => "pose_in_threat",
+            MissionOutcome::NoRoute => "no_route",
+        }
+    }
+}
+
+impl std::fmt::Display for MissionOutcome {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.code())
+    }
+}
+
+impl From<ApfFailure> for MissionOutcome {
+    fn from(failure: ApfFailure) -> Self {
+        match failure {
+            ApfFailure::LocalMinimum => MissionOutcome::LocalMinimum,
+            ApfFailure::GoalUnreachable => MissionOutcome::GoalUnreachable,
+            ApfFailure::LethalEntry => MissionOutcome::LethalEntry,
+            ApfFailure::LeftBounds => MissionOutcome::LeftBounds,
+            ApfFailure::OverBudget => MissionOutcome::SearchBudgetExceeded,
+            // Only a replan's detour fails this way, and a replan then falls back to A*.
+            ApfFailure::NoRejoin => MissionOutcome::NoRoute,
+        }
+    }
+}
+
+impl From<&PlanError> for MissionOutcome {
+    /// A replan refused in flight. The world and the pose were validated before take-off,
+    /// so any refusal other than a budget, a pose in a margin or the field's own failure
+    /// means that nothing safe could be planned from the pose.
+    fn from(refusal: &PlanError) -> Self {
+        match refusal {
+            PlanError::SearchBudgetExceeded { .. } => MissionOutcome::SearchBudgetExceeded,
+            PlanError::PoseInThreat { .. } => MissionOutcome::PoseInThreat,
+            PlanError::Apf { failure, .. } => (*failure).into(),
+            _ => MissionOutcome::NoRoute,
+        }
+    }
+}
 
 impl Mission {
     /// The mission on the local plane, with the geographic frame it was given in (`None`
@@ -180,7 +252,7 @@ fn simulate_local(mission: &Mission) -> Result<MissionReport, PlanError> {
         .nearest_lethal(&flown_route.path)
         .is_some_and(|(_, clearance)| clearance < -LETHAL_TOLERANCE_M);
     let outcome = if entered {
-        ApfFailure::LethalEntry.code().to_owned()
+        MissionOutcome::LethalEntry
     } else {
         outcome
     };
@@ -248,7 +320,7 @@ impl Flyer {
         request: &PlanRequest,
         departure: Departure,
         limits: &SearchLimits,
-    ) -> (String, Vec<Point>) {
+    ) -> (MissionOutcome, Vec<Point>) {
         let mut field = Field::new(
             known.zones.clone(),
             request.goal,
@@ -273,8 +345,10 @@ impl Flyer {
             }
             match flight.step(&field) {
                 None => {}
-                Some(FlightEnd::Arrived) => return (REACHES_GOAL.to_owned(), flight.trajectory),
-                Some(FlightEnd::Failed(f)) => return (f.code().to_owned(), flight.trajectory),
+                Some(FlightEnd::Arrived) => {
+                    return (MissionOutcome::ReachesGoal, flight.trajectory);
+                }
+                Some(FlightEnd::Failed(f)) => return (f.into(), flight.trajectory),
             }
         }
     }
@@ -288,7 +362,7 @@ impl Flyer {
         mut world: World,
         request: &PlanRequest,
         route: &Route,
-    ) -> (String, Vec<PathElement>, usize, usize) {
+    ) -> (MissionOutcome, Vec<PathElement>, usize, usize) {
         let settings = ReplanSettings {
             apf: request.apf,
             exposure_weight: request.exposure_weight,
@@ -297,7 +371,7 @@ impl Flyer {
         let mut ahead: Vec<PathElement> = route.path.clone();
         let mut flown = Vec::new();
         let (mut expanded, mut detours) = (0, 0);
-        let mut failure: Option<String> = None;
+        let mut failure: Option<MissionOutcome> = None;
         let mut next = 0;
         while let Some(&element) = ahead.get(next) {
             let Some(s) = self.first_sensing(&element) else {
@@ -346,7 +420,7 @@ impl Flyer {
                 Err(e) => {
                     // The aircraft has nothing else to fly: it goes on, and the truth check
                     // tells whether that was fatal.
-                    failure.get_or_insert_with(|| e.code().to_owned());
+                    failure.get_or_insert_with(|| MissionOutcome::from(&e));
                     self.events.push(MissionEvent::ReplanFailed {
                         code: e.code().to_owned(),
                         at,
@@ -356,7 +430,7 @@ impl Flyer {
                 }
             }
         }
-        let outcome = failure.unwrap_or_else(|| REACHES_GOAL.to_owned());
+        let outcome = failure.unwrap_or(MissionOutcome::ReachesGoal);
         (outcome, flown, expanded, detours)
     }
 }

@@ -4,7 +4,7 @@
 
 use crate::export::ARC_STEP;
 use crate::geometry::Point;
-use crate::mission::{Mission, MissionEvent, MissionReport, REACHES_GOAL};
+use crate::mission::{Mission, MissionEvent, MissionOutcome, MissionReport};
 use crate::path::densified;
 use crate::world::Threat;
 use std::fmt::Write;
@@ -114,9 +114,14 @@ fn escape(text: &str) -> String {
 }
 
 /// Draws the hybrid's `report` for `mission` (both on the local plane), with the pure APF
-/// run `apf` for comparison.
+/// run `apf` for comparison and `caption` in the legend.
 #[must_use]
-pub fn render(mission: &Mission, report: &MissionReport, apf: Option<&MissionReport>) -> String {
+pub fn render(
+    mission: &Mission,
+    report: &MissionReport,
+    apf: Option<&MissionReport>,
+    caption: &str,
+) -> String {
     let bounds = mission.plan.bounds;
     let (width, height) = bounds.size();
     let scale = MAP_PX / width.max(height);
@@ -153,7 +158,7 @@ pub fn render(mission: &Mission, report: &MissionReport, apf: Option<&MissionRep
     if let Some(apf) = apf {
         let trajectory = &densified(&apf.flown_route.path, ARC_STEP);
         c.polyline(trajectory, r##"stroke="#8e24aa" stroke-width="1.5""##);
-        if apf.outcome != REACHES_GOAL
+        if apf.outcome != MissionOutcome::ReachesGoal
             && let Some(end) = trajectory.last()
         {
             c.circle(
@@ -199,7 +204,7 @@ pub fn render(mission: &Mission, report: &MissionReport, apf: Option<&MissionRep
         r##"fill="#fdd835" stroke="#000""##,
     );
     c.label(&mission.plan.goal, "goal", r##"fill="#000""##);
-    c.legend(h_px + 2.0 * MARGIN_PX + 16.0, &report.outcome);
+    c.legend(h_px + 2.0 * MARGIN_PX + 16.0, caption);
     c.out.push_str("</svg>\n");
     c.out
 }

@@ -6,7 +6,7 @@
 use proptest::prelude::*;
 use uav_planner::geometry::angle_to_heading_deg;
 use uav_planner::hybrid::{DetourMethod, Pose, ReplanSettings, replan};
-use uav_planner::mission::{Mission, MissionEvent, REACHES_GOAL, simulate};
+use uav_planner::mission::{Mission, MissionEvent, MissionOutcome, simulate};
 use uav_planner::{World, plan};
 
 mod checker;
@@ -35,7 +35,12 @@ fn the_field_makes_nine_in_ten_detours_at_every_scale() {
         {
             let report = simulate(mission).unwrap();
             let at = format!("step {step} m, R_min {r_min} m, mission {i}");
-            assert_eq!(report.outcome, REACHES_GOAL, "{at}: {:?}", report.events);
+            assert_eq!(
+                report.outcome,
+                MissionOutcome::ReachesGoal,
+                "{at}: {:?}",
+                report.events
+            );
             let flown = serde_json::to_value(&report.flown_route).unwrap();
             checker::check_route(&flown, &truth(mission))
                 .unwrap_or_else(|e| panic!("{at}: unsafe flight: {e}"));

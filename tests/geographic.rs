@@ -8,7 +8,7 @@ mod common;
 
 use common::{geographic_scenario, scenario};
 use geographiclib_rs::{Geodesic, InverseGeodesic};
-use uav_planner::mission::{Mission, REACHES_GOAL, simulate};
+use uav_planner::mission::{Mission, MissionOutcome, simulate};
 use uav_planner::{PlanRequest, Point, plan};
 
 fn geodesic_m(a: &Point, b: &Point) -> f64 {
@@ -56,7 +56,7 @@ fn paper_mission_1_in_wgs84_flies_as_in_the_local_frame() {
     let geographic: Mission =
         serde_json::from_value(geographic_scenario(1, [-122.3, 37.6], 1.0)).unwrap();
     let (flat, round) = (simulate(&local).unwrap(), simulate(&geographic).unwrap());
-    assert_eq!(round.outcome, REACHES_GOAL);
+    assert_eq!(round.outcome, MissionOutcome::ReachesGoal);
     assert_eq!(round.detours, flat.detours);
     let end = round.flown_route.waypoints.last().unwrap();
     assert!(geodesic_m(end, &geographic.plan.goal) < 0.01);

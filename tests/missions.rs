@@ -4,7 +4,7 @@
 
 use proptest::prelude::*;
 use uav_planner::hybrid::{PoseReport, replan_mission};
-use uav_planner::mission::{Mission, MissionEvent, MissionReport, REACHES_GOAL, simulate};
+use uav_planner::mission::{Mission, MissionEvent, MissionOutcome, MissionReport, simulate};
 use uav_planner::{Algorithm, Point, Threat, plan};
 
 mod checker;
@@ -32,7 +32,7 @@ fn with_algorithm(mission: &Mission, algorithm: Algorithm) -> Mission {
 /// A mission that reached its goal flew a path that the independent checker finds clear of
 /// every lethal circle, known and unknown, from the start to the goal.
 fn assert_safe_arrival(mission: &Mission, report: &MissionReport) {
-    assert_eq!(report.outcome, REACHES_GOAL);
+    assert_eq!(report.outcome, MissionOutcome::ReachesGoal);
     let flown = &report.flown_route.waypoints;
     assert_eq!(flown.first(), Some(&mission.plan.start));
     assert!((flown.last().unwrap() - mission.plan.goal).norm() < 1e-3);
@@ -110,10 +110,10 @@ fn pure_apf_fails_on_missions_3_and_4_as_in_the_paper_and_reaches_1_and_2() {
             .unwrap()
             .outcome
     };
-    assert_eq!(outcome(1), REACHES_GOAL);
-    assert_eq!(outcome(2), REACHES_GOAL);
-    assert_eq!(outcome(3), "local_minimum");
-    assert_eq!(outcome(4), "goal_unreachable");
+    assert_eq!(outcome(1), MissionOutcome::ReachesGoal);
+    assert_eq!(outcome(2), MissionOutcome::ReachesGoal);
+    assert_eq!(outcome(3), MissionOutcome::LocalMinimum);
+    assert_eq!(outcome(4), MissionOutcome::GoalUnreachable);
 }
 
 fn small_world(start: Point, goal: Point, threats: Vec<Threat>) -> Mission {
@@ -167,7 +167,7 @@ fn a_wall_sensed_too_late_to_turn_away_is_not_reported_as_reached() {
         threat("right", 50_000.0, 55_500.0),
     ];
     let report = simulate(&mission).unwrap();
-    assert_eq!(report.outcome, "lethal_entry");
+    assert_eq!(report.outcome, MissionOutcome::LethalEntry);
     assert!(report.metrics.min_clearance_m.unwrap() < 0.0);
     assert!(
         report
@@ -268,8 +268,8 @@ proptest! {
         let inside = |p: &Point| all.iter().any(|t| (p - t.center).norm() < radar + t.r_min_m + 1.0);
         prop_assume!(!inside(&mission.plan.start) && !inside(&mission.plan.goal));
         match simulate(&mission) {
-            Ok(report) if report.outcome == REACHES_GOAL => assert_safe_arrival(&mission, &report),
-            Ok(report) => prop_assert!(FAILURES.contains(&report.outcome.as_str()), "{}", report.outcome),
+            Ok(report) if report.outcome == MissionOutcome::ReachesGoal => assert_safe_arrival(&mission, &report),
+            Ok(report) => prop_assert!(FAILURES.contains(&report.outcome.code()), "{}", report.outcome),
             Err(e) => prop_assert!(FAILURES.contains(&e.code()), "{e}"),
         }
     }

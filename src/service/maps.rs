@@ -14,7 +14,7 @@ use crate::error::PlanError;
 use crate::export::{feature_collection, qgc_plan};
 use crate::frame::{GeoFrame, Positions};
 use crate::hybrid::Detour;
-use crate::mission::{Mission, MissionEvent, MissionReport, simulate};
+use crate::mission::{Mission, MissionEvent, MissionOutcome, MissionReport, simulate};
 use crate::planner::Algorithm;
 use crate::route::measure;
 use crate::svg::render;
@@ -132,7 +132,9 @@ fn session_map(session: &Session) -> Result<(Mission, MissionReport, Option<GeoF
     let world = World::new(local.bounds, local.vehicle, local.threats.clone())?;
     let metrics = measure(&world, &route, None, 0, 0.0);
     let report = MissionReport {
-        outcome: format!("route version {}", session.route_version),
+        // A session is a route being flown, not a finished flight; the map's caption says
+        // its version instead.
+        outcome: MissionOutcome::ReachesGoal,
         algorithm: local.algorithm,
         static_route: None,
         flown_route: route,
@@ -233,7 +235,8 @@ pub async fn session_svg(
 ) -> Result<Response, ApiError> {
     let session = state.visible_session(caller, &uav_id).await?;
     let (mission, report, _) = session_map(&session)?;
-    Ok(typed(SVG, render(&mission, &report, None)))
+    let caption = format!("route version {}", session.route_version);
+    Ok(typed(SVG, render(&mission, &report, None, &caption)))
 }
 
 /// Simulates `mission` (in any frame) with the hybrid and with the pure APF, and draws both:
@@ -248,7 +251,7 @@ pub fn simulate_figure(mission: &Mission) -> Result<(MissionReport, String), Pla
     let mut pure = local.clone().into_owned();
     pure.plan.algorithm = Algorithm::Apf;
     let apf = simulate(&pure).ok();
-    let figure = render(&local, &report, apf.as_ref());
+    let figure = render(&local, &report, apf.as_ref(), report.outcome.code());
     Ok((GeoFrame::answer(geo.as_ref(), Ok(report))?, figure))
 }
 
