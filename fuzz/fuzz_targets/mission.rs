@@ -4,7 +4,7 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use uav_planner::mission::{Mission, simulate};
+use uav_planner::mission::{Mission, MissionOutcome, simulate};
 use uav_planner::{Algorithm, Point, Threat};
 
 fn coordinate(b: &[u8]) -> f64 {
@@ -39,8 +39,7 @@ fuzz_target!(|data: &[u8]| {
     mission.plan.threats = known.to_vec();
     mission.unknown_threats = unknown.to_vec();
     if let Ok(report) = simulate(&mission) {
-        assert!(!report.outcome.is_empty());
-        if report.outcome == "reaches_goal" {
+        if report.outcome == MissionOutcome::ReachesGoal {
             let end = report.flown_route.waypoints.last().expect("a flight has a start");
             assert!((end - mission.plan.goal).norm() <= 1e-3, "ends off the goal");
             // A flight that entered a lethal circle is never reported as reaching the goal.
