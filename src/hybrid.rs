@@ -530,7 +530,7 @@ fn detour_around(
     let mut tail = vec![exit];
     tail.extend(rest.iter().skip(exit_leg + 1).filter(|p| **p != exit));
     let departure = pose.departure(world);
-    let rejoin_distances = || rejoin_distances(&world.vehicle);
+    let rejoin = rejoin_distances(&world.vehicle);
     let made = |waypoints: Vec<Point>, method, field_failure| Detour {
         entry: pose.position,
         exit: *waypoints.last().unwrap_or(&exit),
@@ -543,7 +543,7 @@ fn detour_around(
         Ok(flights) => {
             let spliced = flights
                 .iter()
-                .find_map(|flown| splice(world, &departure, flown, &tail, rejoin_distances()));
+                .find_map(|flown| splice(world, &departure, flown, &tail, rejoin.clone()));
             if let Some((whole, detour)) = spliced {
                 return Ok((whole, made(detour, DetourMethod::Apf, None), 0));
             }
@@ -559,7 +559,7 @@ fn detour_around(
             &departure,
             &plan.route.waypoints,
             &tail,
-            rejoin_distances(),
+            rejoin.clone(),
         )
     {
         let expanded = plan.metrics.expanded_nodes;
@@ -706,35 +706,11 @@ impl Positions for Detour {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::world::Bounds;
-
-    fn vehicle(step_m: f64, min_turn_radius_m: f64) -> Vehicle {
-        Vehicle {
-            speed_mps: 50.0,
-            min_turn_radius_m,
-            max_turn_angle_deg: 30.0,
-            step_m,
-            radar_range_m: 2000.0,
-            safety_margin_m: 0.0,
-        }
-    }
-
-    fn threat(id: &str, x: f64, y: f64) -> Threat {
-        Threat {
-            id: id.into(),
-            center: Point::new(x, y),
-            r_min_m: 4000.0,
-            r_max_m: 7000.0,
-        }
-    }
+    use crate::world::tests::{bounds, paper_vehicle, threat};
 
     /// A 100 km square, the paper's vehicle, and `threats`.
     fn world(threats: Vec<Threat>) -> World {
-        let bounds = Bounds {
-            min: Point::new(0.0, 0.0),
-            max: Point::new(100_000.0, 100_000.0),
-        };
-        World::new(bounds, vehicle(1000.0, 2000.0), threats).unwrap()
+        World::new(bounds(), paper_vehicle(), threats).unwrap()
     }
 
     fn settings(apf: ApfParams) -> ReplanSettings {
@@ -766,7 +742,11 @@ mod tests {
             (3000.0, 2000.0),
             (100.0, 200.0),
         ] {
-            let v = vehicle(step, r_min);
+            let v = Vehicle {
+                step_m: step,
+                min_turn_radius_m: r_min,
+                ..paper_vehicle()
+            };
             let distances: Vec<f64> = rejoin_distances(&v).collect();
             assert!(distances.len() <= 12, "{step}/{r_min}: {distances:?}");
             assert!(distances[0] >= step);

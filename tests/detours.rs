@@ -17,12 +17,7 @@ const MISSIONS_PER_SETTING: usize = 20;
 
 /// What the flown path must satisfy: every lethal circle, known and unknown.
 fn truth(mission: &Mission) -> checker::Expect {
-    let mut expect = checker::expect_for(&serde_json::to_value(&mission.plan).unwrap());
-    expect.lethal.extend(checker::lethal_circles(
-        &serde_json::to_value(&mission.unknown_threats).unwrap(),
-        mission.plan.vehicle.radar_range_m,
-    ));
-    expect
+    checker::expect_for_mission(&serde_json::to_value(mission).unwrap())
 }
 
 #[test]

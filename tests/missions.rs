@@ -46,13 +46,7 @@ fn assert_safe_arrival(mission: &Mission, report: &MissionReport) {
 
 /// What the flown path must satisfy against every threat, known and unknown.
 fn truth(mission: &Mission) -> checker::Expect {
-    let request = serde_json::to_value(&mission.plan).unwrap();
-    let mut expect = checker::expect_for(&request);
-    expect.lethal.extend(checker::lethal_circles(
-        &serde_json::to_value(&mission.unknown_threats).unwrap(),
-        mission.plan.vehicle.radar_range_m,
-    ));
-    expect
+    checker::expect_for_mission(&serde_json::to_value(mission).unwrap())
 }
 
 fn threat(id: &str, x: f64, y: f64) -> Threat {

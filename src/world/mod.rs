@@ -472,7 +472,8 @@ pub(crate) mod tests {
         }
     }
 
-    fn threat(id: &str, x: f64, y: f64) -> Threat {
+    /// A threat of the paper's size: lethal radius 4 km, detection radius 7 km.
+    pub(crate) fn threat(id: &str, x: f64, y: f64) -> Threat {
         Threat {
             id: id.into(),
             center: Point::new(x, y),
@@ -481,7 +482,8 @@ pub(crate) mod tests {
         }
     }
 
-    fn bounds() -> Bounds {
+    /// A 100 km square.
+    pub(crate) fn bounds() -> Bounds {
         Bounds {
             min: Point::new(0.0, 0.0),
             max: Point::new(100_000.0, 100_000.0),

@@ -241,3 +241,14 @@ pub fn expect_for(request: &Value) -> Expect {
         margin: v["safety_margin_m"].as_f64().unwrap_or(0.0),
     }
 }
+
+/// What a mission's flown path must satisfy: the request's bounds and lethal circles, and the
+/// lethal circles of its unknown threats too. `mission` is the mission as JSON.
+pub fn expect_for_mission(mission: &Value) -> Expect {
+    let mut expect = expect_for(mission);
+    expect.lethal.extend(lethal_circles(
+        &mission["unknown_threats"],
+        mission["vehicle"]["radar_range_m"].as_f64().unwrap(),
+    ));
+    expect
+}
