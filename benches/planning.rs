@@ -7,9 +7,9 @@ use criterion::{BenchmarkId, Criterion};
 use pathfinding::prelude::astar;
 use std::hint::black_box;
 use std::path::Path;
-use uav_planner::geometry::{direction, split_along};
-use uav_planner::grid_astar::NEIGHBOURS;
-use uav_planner::hybrid::{Pose, ReplanSettings, replan};
+use uav_planner::dynamic::hybrid::{Pose, ReplanSettings, replan};
+use uav_planner::model::geometry::{direction, split_along};
+use uav_planner::search::grid_astar::NEIGHBOURS;
 use uav_planner::{PlanRequest, Point, Threat, World, plan};
 
 fn scenario(n: u32, step: f64) -> PlanRequest {

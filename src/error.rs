@@ -140,7 +140,7 @@ pub enum PlanError {
         /// How it failed.
         failure: ApfFailure,
         /// The trajectory flown up to the failure.
-        partial_route: Vec<crate::geometry::Point>,
+        partial_route: Vec<crate::model::geometry::Point>,
     },
 }
 

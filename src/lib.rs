@@ -1,11 +1,13 @@
 //! uav-planner: route planning for unmanned aircraft around graded circular threats.
 //!
-//! The planning core: world model ([`world`]), geometry, the paper's improved A* ([`astar`])
-//! and its grid baseline ([`grid_astar`]), route post-processing and flyability ([`route`]),
-//! and the exact tangent-graph oracle ([`tangent`]), the potential field ([`apf`]), the hybrid
-//! replanner ([`hybrid`]) and mission simulation ([`mission`]). None of it knows about HTTP:
-//! the HTTP service (`service`, with its stores) is the default `service` feature, and
-//! `--no-default-features` builds the core alone, without axum, tokio, redis, redb or utoipa.
+//! The planning core is four layers, each using only those below it: the world and its
+//! geometry ([`model`]), the static searches ([`search`]: the paper's improved A*, the grid
+//! baseline, the exact tangent-graph oracle), the dynamic stage ([`dynamic`]: the potential
+//! field, the hybrid replanner, mission simulation), and the request bodies a station sends
+//! ([`planner`]), converted once into the core's problem; [`export`] writes GeoJSON,
+//! QGroundControl plans and SVG figures. None of it knows about HTTP: the service (`service`,
+//! with its stores) is the default `service` feature, and `--no-default-features` builds the
+//! core alone, without axum, tokio, redis, redb or utoipa.
 //!
 //! Planning a route around a threat, and reading what the aircraft will fly:
 //!
@@ -30,31 +32,19 @@
 //! ```
 #![deny(missing_docs)]
 
-pub mod apf;
-pub mod astar;
-pub mod connectivity;
+pub mod dynamic;
 pub mod error;
 pub mod export;
-pub mod frame;
-pub mod geometry;
-pub mod grid_astar;
-pub mod hybrid;
-pub mod mission;
-pub mod path;
+pub mod model;
 pub mod planner;
-pub mod route;
 pub mod search;
 #[cfg(feature = "service")]
 pub mod service;
-pub mod smoothing;
-pub mod svg;
-pub mod tangent;
-pub mod world;
 
 pub use error::PlanError;
-pub use geometry::Point;
+pub use model::geometry::Point;
+pub use model::route::{Departure, Route, RouteMetrics, check_flyable};
+pub use model::world::{Bounds, Threat, Vehicle, World};
 pub use planner::{Algorithm, Plan, PlanRequest, plan};
-pub use route::{Departure, Route, RouteMetrics, check_flyable};
-pub use search::SearchLimits;
-pub use tangent::shortest_lethal_free_length;
-pub use world::{Bounds, Threat, Vehicle, World};
+pub use search::bounded::SearchLimits;
+pub use search::tangent::shortest_lethal_free_length;

@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::Arc;
 use std::time::Duration;
-use uav_planner::mission::{Mission, simulate};
+use uav_planner::dynamic::mission::{Mission, simulate};
 use uav_planner::service::auth::Tokens;
 use uav_planner::service::embedded::EmbeddedStore;
 use uav_planner::service::maps::simulate_figure;

@@ -1,17 +1,17 @@
 //! The static planning entry point: validates a plan request, refuses hopeless ones early,
 //! runs the chosen algorithm, and checks and measures the route before returning it.
 
-use crate::apf::{ApfParams, Field, Flight, FlightEnd};
-use crate::astar::plan_improved;
-use crate::connectivity::may_reach;
+use crate::dynamic::apf::{ApfParams, Field, Flight, FlightEnd};
 use crate::error::ApfFailure;
 use crate::error::{Budget, PlanError};
-use crate::frame::{Frame, GeoFrame, Positions};
-use crate::geometry::{Point, heading_deg_to_angle};
-use crate::grid_astar::plan_grid;
-use crate::route::{Departure, Route, RouteMetrics, Unsafe, measure};
-use crate::search::{SearchFailure, SearchLimits};
-use crate::world::{Bounds, MAX_LATTICE_CELLS, Threat, Vehicle, World};
+use crate::model::frame::{Frame, GeoFrame, Positions};
+use crate::model::geometry::{Point, heading_deg_to_angle};
+use crate::model::route::{Departure, Route, RouteMetrics, Unsafe, measure};
+use crate::model::world::{Bounds, MAX_LATTICE_CELLS, Threat, Vehicle, World};
+use crate::search::astar::plan_improved;
+use crate::search::bounded::{SearchFailure, SearchLimits};
+use crate::search::connectivity::may_reach;
+use crate::search::grid_astar::plan_grid;
 use serde::{Deserialize, Serialize};
 use std::borrow::Cow;
 use std::time::Instant;

@@ -4,9 +4,9 @@
 //! and a replan is refused only when the static planner from the same pose refuses too.
 
 use proptest::prelude::*;
-use uav_planner::geometry::angle_to_heading_deg;
-use uav_planner::hybrid::{DetourMethod, Pose, ReplanSettings, replan};
-use uav_planner::mission::{Mission, MissionEvent, MissionOutcome, simulate};
+use uav_planner::dynamic::hybrid::{DetourMethod, Pose, ReplanSettings, replan};
+use uav_planner::dynamic::mission::{Mission, MissionEvent, MissionOutcome, simulate};
+use uav_planner::model::geometry::angle_to_heading_deg;
 use uav_planner::{World, plan};
 
 mod checker;

@@ -3,8 +3,10 @@
 //! succeeds, and random missions either reach the goal safely or fail with a code.
 
 use proptest::prelude::*;
-use uav_planner::hybrid::{PoseReport, replan_mission};
-use uav_planner::mission::{Mission, MissionEvent, MissionOutcome, MissionReport, simulate};
+use uav_planner::dynamic::hybrid::{PoseReport, replan_mission};
+use uav_planner::dynamic::mission::{
+    Mission, MissionEvent, MissionOutcome, MissionReport, simulate,
+};
 use uav_planner::{Algorithm, Point, Threat, plan};
 
 mod checker;

@@ -2,8 +2,8 @@
 //! exact tangent-graph oracle, and properties over random worlds.
 
 use proptest::prelude::*;
-use uav_planner::apf::ApfParams;
-use uav_planner::frame::Frame;
+use uav_planner::dynamic::apf::ApfParams;
+use uav_planner::model::frame::Frame;
 use uav_planner::{
     Algorithm, Bounds, Plan, PlanError, PlanRequest, Point, SearchLimits, Threat, Vehicle, plan,
     shortest_lethal_free_length,

@@ -9,7 +9,7 @@ mod common;
 use common::{get, post, scenario, serve_memory};
 use reqwest::{Client, StatusCode};
 use serde_json::{Value, json};
-use uav_planner::path::PathElement;
+use uav_planner::model::path::PathElement;
 use uav_planner::service::ServiceConfig;
 use uav_planner::{Point, Threat, Vehicle};
 

@@ -4,7 +4,7 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use uav_planner::mission::{Mission, MissionOutcome, simulate};
+use uav_planner::dynamic::mission::{Mission, MissionOutcome, simulate};
 use uav_planner::{Algorithm, Point, Threat};
 
 fn coordinate(b: &[u8]) -> f64 {

@@ -34,7 +34,7 @@ pub struct Problem {
     /// For a failed pure-APF run: the trajectory flown, `[x, y]` metres.
     #[serde(skip_serializing_if = "Option::is_none")]
     #[schema(value_type = Option<Vec<Vec<f64>>>)]
-    pub partial_route: Option<Vec<crate::geometry::Point>>,
+    pub partial_route: Option<Vec<crate::model::geometry::Point>>,
 }
 
 /// An error on its way to the client.
@@ -44,7 +44,7 @@ pub struct ApiError {
     code: &'static str,
     detail: String,
     field: Option<String>,
-    partial_route: Option<Vec<crate::geometry::Point>>,
+    partial_route: Option<Vec<crate::model::geometry::Point>>,
     retry_after_s: Option<u64>,
 }
 

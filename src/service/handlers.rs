@@ -13,11 +13,11 @@ use super::error::{
 use super::maps::simulate_figure;
 use super::maps::{Answer, SVG, geojson_answer, typed};
 use super::sessions::{HistoryEntry, Session, SessionSummary, StoreError, now_ms};
-use crate::hybrid::{Detour, PoseReport, replan_mission};
-use crate::mission::{Mission, MissionReport, simulate};
+use crate::dynamic::hybrid::{Detour, PoseReport, replan_mission};
+use crate::dynamic::mission::{Mission, MissionReport, simulate};
+use crate::model::route::{Route, RouteMetrics};
+use crate::model::world::Threat;
 use crate::planner::{Algorithm, PlanRequest, plan};
-use crate::route::{Route, RouteMetrics};
-use crate::world::Threat;
 use axum::Extension;
 use axum::Json;
 use axum::extract::rejection::QueryRejection;

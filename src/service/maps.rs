@@ -10,15 +10,15 @@ use super::AppState;
 use super::auth::Caller;
 use super::error::{ApiError, Problem, SessionRejections, UavId};
 use super::sessions::{HistoryEntry, Session};
+use crate::dynamic::hybrid::Detour;
+use crate::dynamic::mission::{Mission, MissionEvent, MissionOutcome, MissionReport, simulate};
 use crate::error::PlanError;
-use crate::export::{feature_collection, qgc_plan};
-use crate::frame::{GeoFrame, Positions};
-use crate::hybrid::Detour;
-use crate::mission::{Mission, MissionEvent, MissionOutcome, MissionReport, simulate};
+use crate::export::formats::{feature_collection, qgc_plan};
+use crate::export::svg::render;
+use crate::model::frame::{GeoFrame, Positions};
+use crate::model::route::measure;
+use crate::model::world::World;
 use crate::planner::Algorithm;
-use crate::route::measure;
-use crate::svg::render;
-use crate::world::World;
 use axum::Extension;
 use axum::extract::{Query, State};
 use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
@@ -203,7 +203,7 @@ pub async fn session_plan_file(
         ));
     }
     let session = state.visible_session(caller, &uav_id).await?;
-    if session.request.frame != crate::frame::Frame::Wgs84 {
+    if session.request.frame != crate::model::frame::Frame::Wgs84 {
         return Err(no_geographic_frame("a QGroundControl plan"));
     }
     let (_, geo) = session.request.localised()?;
@@ -244,7 +244,7 @@ pub async fn session_svg(
 /// and the drawing.
 ///
 /// # Errors
-/// As [`crate::mission::simulate`].
+/// As [`crate::dynamic::mission::simulate`].
 pub fn simulate_figure(mission: &Mission) -> Result<(MissionReport, String), PlanError> {
     let (local, geo) = mission.localised()?;
     let report = simulate(&local)?;

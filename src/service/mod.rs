@@ -12,9 +12,9 @@ pub mod server;
 pub mod sessions;
 pub mod viewer;
 
+use crate::model::route::{Route, RouteMetrics};
 use crate::planner::PlanRequest;
-use crate::route::{Route, RouteMetrics};
-use crate::search::SearchLimits;
+use crate::search::bounded::SearchLimits;
 use axum::Router;
 use axum::extract::{DefaultBodyLimit, MatchedPath, Request};
 use axum::http::StatusCode;

@@ -2,9 +2,9 @@
 //! [`SessionStore`] trait so that other stores can plug in; [`MemoryStore`] keeps them in
 //! process with a bound on their number and an idle expiry.
 
-use crate::hybrid::{Detour, PoseReport};
+use crate::dynamic::hybrid::{Detour, PoseReport};
+use crate::model::route::Route;
 use crate::planner::PlanRequest;
-use crate::route::Route;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 use std::sync::Mutex;

@@ -151,7 +151,7 @@ pub fn test_redis(db: u8) -> Option<String> {
 /// bounds the longitude-latitude box around the scaled map, 2% wider on each side.
 pub fn geographic_scenario(n: u32, centre: [f64; 2], scale: f64) -> Value {
     use uav_planner::Point;
-    use uav_planner::frame::GeoFrame;
+    use uav_planner::model::frame::GeoFrame;
     let mut mission = scenario(n);
     let frame = GeoFrame::new("origin", Point::new(centre[0], centre[1])).unwrap();
     let min = &mission["bounds"]["min"];

@@ -5,7 +5,7 @@
 use proptest::prelude::*;
 use proptest::strategy::ValueTree;
 use proptest::test_runner::TestRunner;
-use uav_planner::mission::Mission;
+use uav_planner::dynamic::mission::Mission;
 use uav_planner::{Point, Threat};
 
 /// The (step_m, min_turn_radius_m) settings the hybrid must detour with the field at.

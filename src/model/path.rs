@@ -3,9 +3,9 @@
 //! gate, the simulator and the exports need from it: clearance from circles, first entry into
 //! a circle, bounds, splitting, and the corners of its lines.
 
-use crate::geometry::{Point, direction, fillet_tangent, turn_between, unit, wrap_angle};
-use crate::route::{Departure, FlyabilityViolation, check_flyable};
-use crate::world::Bounds;
+use crate::model::geometry::{Point, direction, fillet_tangent, turn_between, unit, wrap_angle};
+use crate::model::route::{Departure, FlyabilityViolation, check_flyable};
+use crate::model::world::Bounds;
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
@@ -182,7 +182,7 @@ impl PathElement {
     pub fn distance_to(&self, c: &Point) -> f64 {
         match *self {
             PathElement::Line { start, end } => {
-                crate::geometry::segment_point_distance(&start, &end, c)
+                crate::model::geometry::segment_point_distance(&start, &end, c)
             }
             PathElement::Arc {
                 start,
@@ -252,7 +252,7 @@ impl PathElement {
         }
         match *self {
             PathElement::Line { start, end } => {
-                crate::geometry::segment_disk_interval(&start, &end, c, r)
+                crate::model::geometry::segment_disk_interval(&start, &end, c, r)
                     .map(|(t0, _)| t0 * (end - start).norm())
             }
             PathElement::Arc {

@@ -11,10 +11,10 @@
 //! `circulation` the push is turned 45° one way, to carry a flight round a threat head-on.
 
 use crate::error::{ApfFailure, PlanError};
-use crate::geometry::{Point, direction, fillet_tangent, turn_onto, unit, wrap_angle};
-use crate::route::Departure;
-use crate::search::SearchLimits;
-use crate::world::{Bounds, Threat, Vehicle, Zone, non_negative, positive};
+use crate::model::geometry::{Point, direction, fillet_tangent, turn_onto, unit, wrap_angle};
+use crate::model::route::Departure;
+use crate::model::world::{Bounds, Threat, Vehicle, Zone, non_negative, positive};
+use crate::search::bounded::SearchLimits;
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::TAU;
@@ -441,7 +441,7 @@ impl Flight {
 /// Whether segment `a`–`b` keeps `extra` metres beyond every zone's keep-out circle.
 fn clear(zones: &[Zone], a: &Point, b: &Point, extra: f64) -> bool {
     zones.iter().all(|z| {
-        crate::geometry::segment_point_distance(a, b, &z.center) >= z.keep_out_radius + extra
+        crate::model::geometry::segment_point_distance(a, b, &z.center) >= z.keep_out_radius + extra
     })
 }
 

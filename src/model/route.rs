@@ -1,9 +1,9 @@
 //! Routes as waypoint polylines, their metrics, and the flyability check every returned route
 //! passes: at each corner the fillet of radius `R_min` must fit on the legs either side of it.
 
-use crate::geometry::{Point, direction, fillet_tangent, turn_between, turn_onto, unit};
-use crate::path::{PathElement, densified, flown_path, path_length};
-use crate::world::World;
+use crate::model::geometry::{Point, direction, fillet_tangent, turn_between, turn_onto, unit};
+use crate::model::path::{PathElement, densified, flown_path, path_length};
+use crate::model::world::World;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 

@@ -2,10 +2,10 @@
 //! flyability where a shortcut broke it, and a tightening pass that pulls and cuts corners
 //! while the route stays lethal-free and flyable and its cost (length plus exposure) falls.
 
-use crate::geometry::{Point, closest_on_segment};
-use crate::path::corner_arc;
-use crate::route::{Departure, FlyabilityViolation, check_flyable, check_leg};
-use crate::world::World;
+use crate::model::geometry::{Point, closest_on_segment};
+use crate::model::path::corner_arc;
+use crate::model::route::{Departure, FlyabilityViolation, check_flyable, check_leg};
+use crate::model::world::World;
 
 /// Stops tightening once a full pass lowers the cost by less than this, metres.
 const TIGHTEN_TOLERANCE_M: f64 = 0.1;
@@ -289,10 +289,10 @@ fn kept(path: &[Point], keep: &[bool]) -> (Vec<Point>, Vec<usize>) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geometry::polyline_length;
-    use crate::route::{Route, measure};
-    use crate::world::tests::paper_vehicle;
-    use crate::world::{Bounds, Threat};
+    use crate::model::geometry::polyline_length;
+    use crate::model::route::{Route, measure};
+    use crate::model::world::tests::paper_vehicle;
+    use crate::model::world::{Bounds, Threat};
 
     fn world_with_one_threat() -> World {
         let bounds = Bounds {

@@ -4,10 +4,10 @@
 //! longitude and latitude through [`Positions`].
 
 use crate::error::PlanError;
-use crate::geometry::Point;
-use crate::path::PathElement;
-use crate::route::Route;
-use crate::world::{Bounds, Threat};
+use crate::model::geometry::Point;
+use crate::model::path::PathElement;
+use crate::model::route::Route;
+use crate::model::world::{Bounds, Threat};
 use map_3d::{Ellipsoid, enu2geodetic, geodetic2enu};
 use serde::{Deserialize, Serialize};
 

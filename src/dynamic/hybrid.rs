@@ -3,19 +3,19 @@
 //! threat with a goal-relieved potential field, splice that detour in, and fall back to the
 //! improved A* where the field fails or its detour cannot be flown.
 
-use crate::apf::{ApfParams, Field, Flight, FlightEnd};
-use crate::astar::turn_and_shoot;
+use crate::dynamic::apf::{ApfParams, Field, Flight, FlightEnd};
 use crate::error::{ApfFailure, PlanError};
-use crate::frame::Positions;
-use crate::geometry::{
+use crate::model::frame::Positions;
+use crate::model::geometry::{
     Point, direction, fillet_tangent, heading_deg_to_angle, polyline_length,
     segment_point_distance, split_along, unit, wrap_angle,
 };
-use crate::path::{PathElement, corners, flown_path, rest_from};
+use crate::model::path::{PathElement, corners, flown_path, rest_from};
+use crate::model::route::{Departure, Route, RouteMetrics, measure, with_lead_in};
+use crate::model::world::{MAX_LATTICE_CELLS, Threat, Vehicle, World};
 use crate::planner::{Plan, PlanRequest, Problem, SearchAlgorithm, plan_in};
-use crate::route::{Departure, Route, RouteMetrics, measure, with_lead_in};
-use crate::search::SearchLimits;
-use crate::world::{MAX_LATTICE_CELLS, Threat, Vehicle, World};
+use crate::search::astar::turn_and_shoot;
+use crate::search::bounded::SearchLimits;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::FRAC_PI_2;
 use std::time::Instant;
@@ -124,7 +124,7 @@ pub struct Replan {
 }
 
 /// How far along the old route past a point a join onto it is sought, in turn radii (see
-/// [`crate::world::Vehicle::step_turn_radius`]): turning onto a line from any heading,
+/// [`crate::model::world::Vehicle::step_turn_radius`]): turning onto a line from any heading,
 /// reversal included, takes at most about three turn radii along it, and the rest leaves
 /// room to pass obstacles on the way.
 const REJOIN_REACH_TURN_RADII: f64 = 6.0;
@@ -706,7 +706,7 @@ impl Positions for Detour {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::world::tests::{bounds, paper_vehicle, threat};
+    use crate::model::world::tests::{bounds, paper_vehicle, threat};
 
     /// A 100 km square, the paper's vehicle, and `threats`.
     fn world(threats: Vec<Threat>) -> World {

@@ -3,8 +3,8 @@
 //! (the test oracle for route quality), and its distances to the goal give the improved A*
 //! an obstacle-aware admissible heuristic.
 
-use crate::geometry::{Point, direction, segment_point_distance, unit, wrap_angle};
-use crate::world::World;
+use crate::model::geometry::{Point, direction, segment_point_distance, unit, wrap_angle};
+use crate::model::world::World;
 use ordered_float::OrderedFloat;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;

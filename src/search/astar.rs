@@ -3,16 +3,16 @@
 //! closes on the goal, the tangent-graph heuristic steers around known threats, and the raw
 //! path is shortcut and tightened into a short flyable route.
 
-use crate::geometry::{
+use crate::model::geometry::{
     Point, direction, fillet_tangent, polyline_length, turn_onto, turn_then_straight_length, unit,
     wrap_angle,
 };
+use crate::model::route::Departure;
+use crate::model::world::World;
 use crate::planner::Problem;
-use crate::route::Departure;
-use crate::search::{Found, SearchFailure, SearchLimits, astar};
-use crate::smoothing::Smoother;
-use crate::tangent::TangentHeuristic;
-use crate::world::World;
+use crate::search::bounded::{Found, SearchFailure, SearchLimits, astar};
+use crate::search::smoothing::Smoother;
+use crate::search::tangent::TangentHeuristic;
 use std::f64::consts::TAU;
 
 /// Successors on each side of the current heading (`n` in the paper): `2n + 1` per node.
@@ -176,7 +176,7 @@ struct Lattice<'w> {
     bins_per_turn: i64,
     exposure_weight: f64,
     /// Extra distance legs keep from the lethal circles for the arcs at their corners
-    /// ([`crate::world::Vehicle::step_arc_allowance`]).
+    /// ([`crate::model::world::Vehicle::step_arc_allowance`]).
     allowance: f64,
     min_turn_radius: f64,
 }

@@ -2,8 +2,8 @@
 //! circle covers entirely. It only ever says "unreachable" when that is certain, so a goal
 //! walled off by threats is refused in well under a millisecond instead of by a full search.
 
-use crate::geometry::Point;
-use crate::world::World;
+use crate::model::geometry::Point;
+use crate::model::world::World;
 
 /// Cells per side of the coarse grid, at most.
 const CELLS_PER_SIDE: usize = 128;

@@ -131,7 +131,7 @@ const CLOCK_EVERY: usize = 256;
 /// nodes with one key are one node: the cheaper one is kept).
 ///
 /// ```
-/// use uav_planner::search::{SearchLimits, astar};
+/// use uav_planner::search::bounded::{SearchLimits, astar};
 /// // Walk the integers from 1 to 10 in steps of +1 or +3.
 /// let found = astar(
 ///     1i32,

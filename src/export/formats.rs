@@ -3,13 +3,13 @@
 //! `.plan` file of a route. Both need a geographic frame; drawings are made on the local
 //! plane and placed with [`GeoFrame::to_geographic`].
 
-use crate::frame::GeoFrame;
-use crate::geometry::Point;
-use crate::mission::{Mission, MissionEvent, MissionReport};
-use crate::path::densified;
+use crate::dynamic::mission::{Mission, MissionEvent, MissionReport};
+use crate::model::frame::GeoFrame;
+use crate::model::geometry::Point;
+use crate::model::path::densified;
+use crate::model::route::Route;
+use crate::model::world::{Bounds, Threat};
 use crate::planner::PlanRequest;
-use crate::route::Route;
-use crate::world::{Bounds, Threat};
 use geojson::{Feature, FeatureCollection, Geometry, JsonObject};
 use serde_json::{Value, json};
 

@@ -3,7 +3,7 @@
 //! crosses: a world of 1000 threats costs about as much per query as one of 10.
 
 use super::{Bounds, Zone};
-use crate::geometry::Point;
+use crate::model::geometry::Point;
 
 /// Buckets per side are capped so the index stays small on huge maps with few threats.
 const MAX_BUCKETS_PER_SIDE: usize = 256;
@@ -179,7 +179,7 @@ fn clamp_cell(origin: Point, cell: f64, nx: usize, ny: usize, x: f64, y: f64) ->
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geometry::segment_point_distance;
+    use crate::model::geometry::segment_point_distance;
 
     #[test]
     fn a_segment_meets_every_zone_it_crosses() {

@@ -2,11 +2,11 @@
 //! with a Euclidean heuristic and no heading state, for comparison with the improved A*.
 //! Its path gets line-of-sight shortcuts only; a result that is not flyable is refused.
 
-use crate::geometry::Point;
+use crate::model::geometry::Point;
+use crate::model::world::World;
 use crate::planner::Problem;
-use crate::search::{Found, SearchFailure, astar};
-use crate::smoothing::Smoother;
-use crate::world::World;
+use crate::search::bounded::{Found, SearchFailure, astar};
+use crate::search::smoothing::Smoother;
 
 /// A lattice node, or one of the two off-lattice endpoints.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

@@ -5,8 +5,8 @@
 mod index;
 
 use crate::error::PlanError;
-use crate::geometry::{Point, segment_disk_interval, segment_point_distance};
-use crate::path::PathElement;
+use crate::model::geometry::{Point, segment_disk_interval, segment_point_distance};
+use crate::model::path::PathElement;
 use index::ThreatIndex;
 use serde::{Deserialize, Serialize};
 
@@ -161,7 +161,7 @@ impl Vehicle {
 }
 
 /// Smallest heading change per planning step, degrees: with it a free start expands at most
-/// [`crate::astar::MAX_START_HEADINGS`] headings and a turn-and-shoot manoeuvre at most 3600
+/// [`crate::search::astar::MAX_START_HEADINGS`] headings and a turn-and-shoot manoeuvre at most 3600
 /// steps; `R_min / step_m` up to about 1100 passes.
 pub const MIN_TURN_PER_STEP_DEG: f64 = 0.05;
 

@@ -2,17 +2,17 @@
 //! within `Ru + r_max_m`, replan with the hybrid, and report what was flown. With algorithm
 //! `apf` the pure potential field is flown instead, sensing the same way, for comparison.
 
-use crate::apf::{Field, Flight, FlightEnd};
+use crate::dynamic::apf::{Field, Flight, FlightEnd};
+use crate::dynamic::hybrid::{Detour, Pose, ReplanSettings, replan};
 use crate::error::ApfFailure;
 use crate::error::PlanError;
-use crate::frame::{GeoFrame, Positions};
-use crate::geometry::Point;
-use crate::hybrid::{Detour, Pose, ReplanSettings, replan};
-use crate::path::{PathElement, corners, flown_path};
+use crate::model::frame::{GeoFrame, Positions};
+use crate::model::geometry::Point;
+use crate::model::path::{PathElement, corners, flown_path};
+use crate::model::route::{Departure, Route, RouteMetrics, measure};
+use crate::model::world::{Threat, World};
 use crate::planner::{Algorithm, PlanRequest, plan};
-use crate::route::{Departure, Route, RouteMetrics, measure};
-use crate::search::SearchLimits;
-use crate::world::{Threat, World};
+use crate::search::bounded::SearchLimits;
 use serde::{Deserialize, Serialize};
 use std::borrow::Cow;
 use std::time::Instant;

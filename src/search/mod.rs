@@ -1,0 +1,10 @@
+//! The static stage: searches that find a flyable lethal-free route for a planning problem
+//! (the paper's improved A* and the grid baseline, on one bounded generic A*), the exact
+//! tangent-graph oracle and heuristic, coarse reachability, and the smoother. Uses the model.
+
+pub mod astar;
+pub mod bounded;
+pub mod connectivity;
+pub mod grid_astar;
+pub mod smoothing;
+pub mod tangent;
