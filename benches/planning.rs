@@ -7,7 +7,7 @@ use criterion::{BenchmarkId, Criterion};
 use pathfinding::prelude::astar;
 use std::hint::black_box;
 use std::path::Path;
-use uav_planner::dynamic::hybrid::{Pose, ReplanSettings, replan};
+use uav_planner::dynamic::hybrid::{Pose, ReplanSettings, replan_route};
 use uav_planner::model::geometry::{direction, split_along};
 use uav_planner::search::grid_astar::NEIGHBOURS;
 use uav_planner::{PlanRequest, Point, Threat, World, plan};
@@ -169,11 +169,11 @@ fn bench_replan(c: &mut Criterion) {
             exposure_weight: request.exposure_weight,
             limits: request.limits,
         };
-        let once = replan(&world, &route, &pose, &sensed, &settings).unwrap();
+        let once = replan_route(&world, &route, &pose, &sensed, &settings).unwrap();
         let method = once.detour.map(|d| format!("{:?}", d.method));
         println!("replan {name}: detour {method:?}");
         group.bench_function(BenchmarkId::new("hybrid", &name), |b| {
-            b.iter(|| replan(&world, &route, black_box(&pose), &sensed, &settings).unwrap());
+            b.iter(|| replan_route(&world, &route, black_box(&pose), &sensed, &settings).unwrap());
         });
     }
     group.finish();

@@ -8,8 +8,9 @@ mod scales;
 
 use std::collections::BTreeMap;
 use std::time::Instant;
-use uav_planner::dynamic::mission::{MissionEvent, MissionOutcome, simulate};
+use uav_planner::dynamic::mission::{MissionEvent, MissionOutcome};
 use uav_planner::model::path::path_length;
+use uav_planner::simulate;
 
 fn main() {
     let count: usize = std::env::args()

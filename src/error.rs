@@ -1,6 +1,7 @@
 //! The planning core's error type: every way a plan request can be refused, as a value with a
 //! stable machine-readable code. It knows nothing of HTTP; the service maps codes to statuses.
 
+use crate::model::flyability::FlyabilityViolation;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -120,7 +121,7 @@ pub enum PlanError {
     #[error("no route: {reason}")]
     NoRoute {
         /// Why the planner concluded that.
-        reason: String,
+        reason: NoRouteReason,
     },
     /// The search hit a bound before it found a route.
     #[error(
@@ -142,6 +143,66 @@ pub enum PlanError {
         /// The trajectory flown up to the failure.
         partial_route: Vec<crate::model::geometry::Point>,
     },
+}
+
+/// Why a planner answered `no_route`.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum NoRouteReason {
+    /// The coarse reachability check found the goal walled off by lethal circles.
+    #[error("lethal circles wall the goal off from the start")]
+    WalledOff,
+    /// The search expanded its whole space at this step length without a route.
+    #[error("no flyable lethal-free route at this step length ({expanded_nodes} nodes expanded)")]
+    Exhausted {
+        /// Nodes expanded.
+        expanded_nodes: usize,
+    },
+    /// The route a planner found failed the safety gate.
+    #[error("the {planner} route is refused by the safety gate: {why}")]
+    Refused {
+        /// The planner's name (`astar`, `grid_astar`, `apf`).
+        planner: &'static str,
+        /// What the gate found.
+        why: Unsafe,
+    },
+    /// A replan: nothing that passes the safety gate can be flown from the pose.
+    #[error("nothing safe can be flown from the pose: {0}")]
+    NothingSafeFromPose(Unsafe),
+}
+
+/// Why a route failed the safety gate.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Unsafe {
+    /// Its corners cannot be flown at the minimum turn radius.
+    Unflyable(FlyabilityViolation),
+    /// Its flown path comes closer to a lethal circle than the safety margin.
+    EntersThreat {
+        /// The threat's id.
+        threat_id: String,
+        /// The path's clearance from its lethal circle, metres (negative inside).
+        clearance_m: f64,
+    },
+    /// Part of its flown path leaves the bounds.
+    LeavesBounds,
+    /// It does not end at the goal.
+    MissesGoal,
+}
+
+impl std::fmt::Display for Unsafe {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Unsafe::Unflyable(violation) => write!(f, "not flyable: {violation}"),
+            Unsafe::EntersThreat {
+                threat_id,
+                clearance_m,
+            } => write!(
+                f,
+                "its flown path comes {clearance_m:.1} m from the lethal circle of threat {threat_id}, inside the safety margin"
+            ),
+            Unsafe::LeavesBounds => f.write_str("its flown path leaves the bounds"),
+            Unsafe::MissesGoal => f.write_str("it does not end at the goal"),
+        }
+    }
 }
 
 /// A cell count as a whole number, or in words when it overflowed.

@@ -4,7 +4,7 @@
 //! geometry ([`model`]), the static searches ([`search`]: the paper's improved A*, the grid
 //! baseline, the exact tangent-graph oracle), the dynamic stage ([`dynamic`]: the potential
 //! field, the hybrid replanner, mission simulation), and the request bodies a station sends
-//! ([`planner`]), converted once into the core's problem; [`export`] writes GeoJSON,
+//! ([`request`]), converted once into the core's problem; [`export`] writes GeoJSON,
 //! QGroundControl plans and SVG figures. None of it knows about HTTP: the service (`service`,
 //! with its stores) is the default `service` feature, and `--no-default-features` builds the
 //! core alone, without axum, tokio, redis, redb or utoipa.
@@ -36,15 +36,19 @@ pub mod dynamic;
 pub mod error;
 pub mod export;
 pub mod model;
-pub mod planner;
+pub mod request;
 pub mod search;
 #[cfg(feature = "service")]
 pub mod service;
 
 pub use error::PlanError;
+pub use model::flyability::{Departure, check_flyable};
 pub use model::geometry::Point;
-pub use model::route::{Departure, Route, RouteMetrics, check_flyable};
+pub use model::route::{Route, RouteMetrics};
 pub use model::world::{Bounds, Threat, Vehicle, World};
-pub use planner::{Algorithm, Plan, PlanRequest, plan};
+pub use request::mission::{Mission, simulate};
+pub use request::replan::{PoseReport, replan};
+pub use request::{PlanRequest, plan};
 pub use search::bounded::SearchLimits;
+pub use search::problem::{Algorithm, Plan, Problem};
 pub use search::tangent::shortest_lethal_free_length;

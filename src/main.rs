@@ -7,7 +7,6 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::Arc;
 use std::time::Duration;
-use uav_planner::dynamic::mission::{Mission, simulate};
 use uav_planner::service::auth::Tokens;
 use uav_planner::service::embedded::EmbeddedStore;
 use uav_planner::service::maps::simulate_figure;
@@ -15,7 +14,7 @@ use uav_planner::service::redis_store::RedisStore;
 use uav_planner::service::server::{self, ConnectionLimits};
 use uav_planner::service::sessions::{MemoryStore, SessionStore};
 use uav_planner::service::{self, AppState, ServiceConfig};
-use uav_planner::{Algorithm, PlanError, PlanRequest, plan};
+use uav_planner::{Algorithm, Mission, PlanError, PlanRequest, plan, simulate};
 
 #[derive(Parser)]
 #[command(

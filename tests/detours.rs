@@ -4,9 +4,10 @@
 //! and a replan is refused only when the static planner from the same pose refuses too.
 
 use proptest::prelude::*;
-use uav_planner::dynamic::hybrid::{DetourMethod, Pose, ReplanSettings, replan};
-use uav_planner::dynamic::mission::{Mission, MissionEvent, MissionOutcome, simulate};
+use uav_planner::dynamic::hybrid::{DetourMethod, Pose, ReplanSettings, replan_route};
+use uav_planner::dynamic::mission::{MissionEvent, MissionOutcome};
 use uav_planner::model::geometry::angle_to_heading_deg;
+use uav_planner::{Mission, simulate};
 use uav_planner::{World, plan};
 
 mod checker;
@@ -108,7 +109,7 @@ proptest! {
             heading: Some(heading),
             turn_remaining_m: 0.0,
         };
-        let replanned = replan(
+        let replanned = replan_route(
             &known,
             &planned.route.waypoints,
             &pose,

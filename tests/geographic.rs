@@ -8,7 +8,8 @@ mod common;
 
 use common::{geographic_scenario, scenario};
 use geographiclib_rs::{Geodesic, InverseGeodesic};
-use uav_planner::dynamic::mission::{Mission, MissionOutcome, simulate};
+use uav_planner::dynamic::mission::MissionOutcome;
+use uav_planner::{Mission, simulate};
 use uav_planner::{PlanRequest, Point, plan};
 
 fn geodesic_m(a: &Point, b: &Point) -> f64 {

@@ -3,11 +3,8 @@
 //! succeeds, and random missions either reach the goal safely or fail with a code.
 
 use proptest::prelude::*;
-use uav_planner::dynamic::hybrid::{PoseReport, replan_mission};
-use uav_planner::dynamic::mission::{
-    Mission, MissionEvent, MissionOutcome, MissionReport, simulate,
-};
-use uav_planner::{Algorithm, Point, Threat, plan};
+use uav_planner::dynamic::mission::{MissionEvent, MissionOutcome, MissionReport};
+use uav_planner::{Algorithm, Mission, Point, PoseReport, Threat, plan, replan, simulate};
 
 mod checker;
 
@@ -303,7 +300,7 @@ proptest! {
             heading_deg: Some(heading),
             turn_remaining_m: turn.map(|t| t * std::f64::consts::PI * v.min_turn_radius_m),
         };
-        let answer = replan_mission(plan, &planned.route.waypoints, &pose, &[])
+        let answer = replan(plan, &planned.route.waypoints, &pose, &[])
             .unwrap_or_else(|e| panic!("replan from {position} heading {heading}: {e}"));
         let mut expect = truth(&mission);
         expect.lethal.truncate(plan.threats.len());

@@ -4,7 +4,8 @@
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
-use uav_planner::dynamic::mission::{Mission, MissionOutcome, simulate};
+use uav_planner::dynamic::mission::MissionOutcome;
+use uav_planner::{Mission, simulate};
 use uav_planner::{Algorithm, Point, Threat};
 
 fn coordinate(b: &[u8]) -> f64 {

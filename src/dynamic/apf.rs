@@ -10,11 +10,13 @@
 //! at 1) and gains the matching pull towards the goal, so it vanishes at the goal; with
 //! `circulation` the push is turned 45° one way, to carry a flight round a threat head-on.
 
-use crate::error::{ApfFailure, PlanError};
+use crate::error::{ApfFailure, NoRouteReason, PlanError, Unsafe};
+use crate::model::flyability::Departure;
 use crate::model::geometry::{Point, direction, fillet_tangent, turn_onto, unit, wrap_angle};
-use crate::model::route::Departure;
-use crate::model::world::{Bounds, Threat, Vehicle, Zone, non_negative, positive};
+use crate::model::route::{Route, measure};
+use crate::model::world::{Bounds, Threat, Vehicle, World, Zone, non_negative, positive};
 use crate::search::bounded::SearchLimits;
+use crate::search::problem::{Algorithm, Plan, Problem};
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::TAU;
@@ -435,6 +437,72 @@ impl Flight {
                 return end;
             }
         }
+    }
+}
+
+/// Flies the pure potential field from start to goal over the known threats: the paper's
+/// pure APF, for comparison with the hybrid.
+///
+/// # Errors
+/// [`PlanError::Apf`] with the trajectory flown when the field fails.
+pub fn plan_field(
+    world: &World,
+    problem: &Problem,
+    params: &ApfParams,
+    began: Instant,
+) -> Result<Plan, PlanError> {
+    let field = Field::new(
+        world.zones.clone(),
+        problem.goal,
+        *params,
+        &world.vehicle,
+        false,
+    );
+    let mut flight = Flight::new(
+        problem.start,
+        problem.departure,
+        &world.vehicle,
+        world.bounds,
+        &problem.goal,
+    )
+    .within(&problem.limits);
+    match flight.run(&field) {
+        FlightEnd::Arrived => {
+            let steps = flight.trajectory.len() - 1;
+            let route = Route::gated(
+                world,
+                flight.trajectory.clone(),
+                problem.departure.angle,
+                &problem.goal,
+            )
+            .map_err(|unsafe_route| match unsafe_route {
+                Unsafe::EntersThreat { .. } => PlanError::Apf {
+                    failure: ApfFailure::LethalEntry,
+                    partial_route: flight.trajectory.clone(),
+                },
+                Unsafe::LeavesBounds => PlanError::Apf {
+                    failure: ApfFailure::LeftBounds,
+                    partial_route: flight.trajectory.clone(),
+                },
+                why => PlanError::NoRoute {
+                    reason: NoRouteReason::Refused {
+                        planner: Algorithm::Apf.name(),
+                        why,
+                    },
+                },
+            })?;
+            let planning_ms = began.elapsed().as_secs_f64() * 1000.0;
+            let metrics = measure(world, &route, problem.departure.angle, steps, planning_ms);
+            Ok(Plan {
+                algorithm: Algorithm::Apf,
+                route,
+                metrics,
+            })
+        }
+        FlightEnd::Failed(failure) => Err(PlanError::Apf {
+            failure,
+            partial_route: flight.trajectory,
+        }),
     }
 }
 

@@ -4,18 +4,20 @@
 //! improved A* where the field fails or its detour cannot be flown.
 
 use crate::dynamic::apf::{ApfParams, Field, Flight, FlightEnd};
-use crate::error::{ApfFailure, PlanError};
+use crate::error::{ApfFailure, NoRouteReason, PlanError};
+use crate::model::flyability::{Departure, with_lead_in};
 use crate::model::frame::Positions;
 use crate::model::geometry::{
-    Point, direction, fillet_tangent, heading_deg_to_angle, polyline_length,
-    segment_point_distance, split_along, unit, wrap_angle,
+    Point, direction, fillet_tangent, polyline_length, segment_point_distance, split_along, unit,
+    wrap_angle,
 };
 use crate::model::path::{PathElement, corners, flown_path, rest_from};
-use crate::model::route::{Departure, Route, RouteMetrics, measure, with_lead_in};
+use crate::model::route::Route;
 use crate::model::world::{MAX_LATTICE_CELLS, Threat, Vehicle, World};
-use crate::planner::{Plan, PlanRequest, Problem, SearchAlgorithm, plan_in};
-use crate::search::astar::turn_and_shoot;
+use crate::search::astar::{ImprovedAstar, turn_and_shoot};
 use crate::search::bounded::SearchLimits;
+use crate::search::plan::plan_route;
+use crate::search::problem::{Plan, Problem};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::FRAC_PI_2;
 use std::time::Instant;
@@ -178,119 +180,6 @@ const SAME_POINT_M: f64 = 1e-6;
 /// A new path that stays within this of the old one is the old route, metres.
 const SAME_ROUTE_M: f64 = 1.0;
 
-/// The aircraft's pose as it reports it with a replan (and as a session keeps it), in its
-/// mission's frame: the one wire pose (the core replans from its local form, `Pose`).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
-pub struct PoseReport {
-    /// Position: `[x, y]` metres, or `[lon, lat]` degrees in a `wgs84` mission.
-    #[cfg_attr(feature = "service", schema(value_type = Vec<f64>, min_items = 2, max_items = 2))]
-    pub position: Point,
-    /// True heading, degrees clockwise from north.
-    #[serde(default)]
-    pub heading_deg: Option<f64>,
-    /// Arc at `min_turn_radius_m` the aircraft will still fly before it can change its turn,
-    /// metres, signed (+ left, − right; needs `heading_deg`, less than a full turn). Absent:
-    /// the path may begin a new turn at once.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub turn_remaining_m: Option<f64>,
-}
-
-/// A replan of a planned mission, in the mission's frame.
-#[derive(Debug, Clone)]
-pub struct MissionReplan {
-    /// The whole remaining route, from the pose to the goal.
-    pub route: Route,
-    /// The detour, when new threats made one.
-    pub detour: Option<Detour>,
-    /// Whether the route changed (see [`Replan::changed`]).
-    pub changed: bool,
-    /// The mission's threats with the new detections merged in, as the request gave them.
-    pub threats: Vec<Threat>,
-    /// Ids of the detected threats that were new.
-    pub new_threat_ids: Vec<String>,
-    /// Metrics of the remaining route.
-    pub metrics: RouteMetrics,
-}
-
-/// Replans `request`'s route `route` (both in the request's frame, local or `wgs84`) from
-/// `pose` around `detected` threats.
-///
-/// # Errors
-/// Positions that cannot be placed in the frame, and [`replan`]'s errors.
-pub fn replan_mission(
-    request: &PlanRequest,
-    route: &[Point],
-    pose: &PoseReport,
-    detected: &[Threat],
-) -> Result<MissionReplan, PlanError> {
-    let (local, geo) = request.localised()?;
-    let known = World::new(local.bounds, local.vehicle, local.threats.clone())?;
-    let (position, local_route, local_detected) = match &geo {
-        Some(geo) => (
-            geo.to_local("pose.position", pose.position)?,
-            route.iter().map(|p| geo.project(*p)).collect(),
-            geo.local_threats("detected_threats", detected)?,
-        ),
-        None => (pose.position, route.to_vec(), detected.to_vec()),
-    };
-    let heading_deg = match &geo {
-        Some(geo) => pose.heading_deg.map(|h| geo.heading_to_local(position, h)),
-        None => pose.heading_deg,
-    };
-    let local_pose = Pose {
-        position,
-        heading: heading_deg.map(heading_deg_to_angle),
-        turn_remaining_m: pose.turn_remaining_m.unwrap_or(0.0),
-    };
-    let settings = ReplanSettings {
-        apf: local.apf,
-        exposure_weight: local.exposure_weight,
-        limits: local.limits,
-    };
-    let r = replan(
-        &known,
-        &local_route,
-        &local_pose,
-        &local_detected,
-        &settings,
-    )?;
-    let metrics = measure(
-        &r.world,
-        &r.route,
-        local_pose.heading,
-        r.expanded_nodes,
-        0.0,
-    );
-    // Threats are kept as the request gave them, so that a re-reported one compares equal.
-    let mut threats: Vec<Threat> = request
-        .threats
-        .iter()
-        .filter(|t| !r.new_threat_ids.contains(&t.id))
-        .cloned()
-        .collect();
-    threats.extend(
-        detected
-            .iter()
-            .filter(|t| r.new_threat_ids.contains(&t.id))
-            .cloned(),
-    );
-    let (mut route, mut detour) = (r.route, r.detour);
-    if let Some(geo) = &geo {
-        let to_geographic = |p| geo.to_geographic(p);
-        route.map_positions(&to_geographic);
-        detour.map_positions(&to_geographic);
-    }
-    Ok(MissionReplan {
-        route,
-        detour,
-        changed: r.changed,
-        threats,
-        new_threat_ids: r.new_threat_ids,
-        metrics,
-    })
-}
-
 /// Replans `route` (from the pose onward) for `detected` threats. The answer leaves the pose
 /// along its heading (after the turn still being flown) and passes the safety gate: the old
 /// route's rest when that is safe from the pose, else a turn-limited join onto it, a detour
@@ -299,7 +188,7 @@ pub fn replan_mission(
 /// # Errors
 /// Validation of the new threats, `pose_in_threat`, and the fallback search's failure when
 /// nothing safe can be flown from the pose.
-pub fn replan(
+pub fn replan_route(
     known: &World,
     route: &[Point],
     pose: &Pose,
@@ -376,7 +265,7 @@ pub fn replan(
     whole.dedup_by(|a, b| (*a - *b).norm() <= SAME_POINT_M);
     let route_now = Route::gated(&world, whole, pose.heading, &goal).map_err(|unsafe_route| {
         PlanError::NoRoute {
-            reason: format!("nothing safe can be flown from the pose: {unsafe_route}"),
+            reason: NoRouteReason::NothingSafeFromPose(unsafe_route),
         }
     })?;
     let changed = !old_path.is_some_and(|old| follows(&route_now.path, &old));
@@ -461,7 +350,7 @@ fn search_from(
         exposure_weight: settings.exposure_weight,
         limits: settings.limits,
     };
-    plan_in(world, &problem, SearchAlgorithm::Astar, began)
+    plan_route(world, &problem, &ImprovedAstar, began)
 }
 
 /// Splices `detour` (from the pose, leaving as `departure`) into the old route `tail`: right
@@ -837,14 +726,14 @@ mod tests {
             k_rep: 0.0,
             ..ApfParams::default()
         };
-        let r = replan(&w, &ROUTE, &east(30_000.0), &new, &settings(no_push)).unwrap();
+        let r = replan_route(&w, &ROUTE, &east(30_000.0), &new, &settings(no_push)).unwrap();
         let detour = r.detour.expect("a detour");
         assert_eq!(detour.method, DetourMethod::Astar);
         assert_eq!(detour.field_failure, Some(ApfFailure::LethalEntry));
         assert!(r.expanded_nodes > 0);
         assert!(r.changed);
         // With the paper's gains the field itself goes round.
-        let r = replan(
+        let r = replan_route(
             &w,
             &ROUTE,
             &east(30_000.0),
@@ -880,7 +769,7 @@ mod tests {
     fn a_threat_away_from_the_route_keeps_it() {
         let w = world(Vec::new());
         let far = [threat("far", 50_000.0, 90_000.0)];
-        let r = replan(
+        let r = replan_route(
             &w,
             &ROUTE,
             &east(30_000.0),

@@ -2,33 +2,19 @@
 //! within `Ru + r_max_m`, replan with the hybrid, and report what was flown. With algorithm
 //! `apf` the pure potential field is flown instead, sensing the same way, for comparison.
 
-use crate::dynamic::apf::{Field, Flight, FlightEnd};
-use crate::dynamic::hybrid::{Detour, Pose, ReplanSettings, replan};
-use crate::error::ApfFailure;
-use crate::error::PlanError;
-use crate::model::frame::{GeoFrame, Positions};
+use crate::dynamic::apf::{ApfParams, Field, Flight, FlightEnd};
+use crate::dynamic::hybrid::{Detour, Pose, ReplanSettings, replan_route};
+use crate::error::{ApfFailure, PlanError};
+use crate::model::frame::Positions;
 use crate::model::geometry::Point;
 use crate::model::path::{PathElement, corners, flown_path};
-use crate::model::route::{Departure, Route, RouteMetrics, measure};
+use crate::model::route::{Route, RouteMetrics, measure};
 use crate::model::world::{Threat, World};
-use crate::planner::{Algorithm, PlanRequest, plan};
 use crate::search::bounded::SearchLimits;
+use crate::search::plan::{plan_route, route_search};
+use crate::search::problem::{Algorithm, Problem};
 use serde::{Deserialize, Serialize};
-use std::borrow::Cow;
 use std::time::Instant;
-
-/// A mission: a plan request plus the threats the aircraft does not know about yet. The
-/// scenario files' descriptive fields are ignored.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
-pub struct Mission {
-    /// The plan fields: bounds, start, goal, vehicle, known threats, algorithm, …
-    #[serde(flatten)]
-    pub plan: PlanRequest,
-    /// Threats revealed only when the aircraft comes within `Ru + r_max_m` of them.
-    #[serde(default)]
-    pub unknown_threats: Vec<Threat>,
-}
 
 /// Something that happened in flight.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -159,88 +145,89 @@ impl From<&PlanError> for MissionOutcome {
     }
 }
 
-impl Mission {
-    /// The mission on the local plane, with the geographic frame it was given in (`None`
-    /// for `local`).
-    ///
-    /// # Errors
-    /// As [`PlanRequest::localised`], naming unknown threats' centres too.
-    pub fn localised(&self) -> Result<(Cow<'_, Mission>, Option<GeoFrame>), PlanError> {
-        let (plan, Some(geo)) = self.plan.localised()? else {
-            return Ok((Cow::Borrowed(self), None));
-        };
-        let local = Mission {
-            plan: plan.into_owned(),
-            unknown_threats: geo.local_threats("unknown_threats", &self.unknown_threats)?,
-        };
-        Ok((Cow::Owned(local), Some(geo)))
-    }
+/// What a simulation flies: the known world and the problem in it, the threats the aircraft
+/// does not know yet (each revealed within `Ru + r_max_m`), and the planner.
+#[derive(Debug, Clone)]
+pub struct Sortie {
+    /// The world of the known threats.
+    pub known: World,
+    /// Where from, where to, and the search bounds.
+    pub problem: Problem,
+    /// Threats revealed only in flight (validated like the known ones).
+    pub unknown: Vec<Threat>,
+    /// The static planner, or `apf` to fly the pure field instead of the hybrid.
+    pub algorithm: Algorithm,
+    /// The field's gains, for detours and for the pure field.
+    pub apf: ApfParams,
 }
 
-/// Simulates a mission; a `wgs84` one answers in longitude and latitude.
+/// Flies a sortie: plans the static route, flies its path, senses unknown threats at the
+/// exact point their sensing circle is entered, replans with the hybrid from there, and judges
+/// the flown path against every threat, known and unknown. `began` is when the caller's clock
+/// started.
 ///
 /// # Errors
-/// Validation errors of the request or of the unknown threats, and a static route that cannot
-/// be planned. Failures in flight are reported in [`MissionReport::outcome`] instead.
-pub fn simulate(mission: &Mission) -> Result<MissionReport, PlanError> {
-    let (local, geo) = mission.localised()?;
-    GeoFrame::answer(geo.as_ref(), simulate_local(&local))
-}
-
-fn simulate_local(mission: &Mission) -> Result<MissionReport, PlanError> {
-    let began = Instant::now();
-    let request = &mission.plan;
-    let (known, problem) = request.validate()?;
-    // Unknown threats are validated on their own so that errors name their own index.
-    World::new(
-        request.bounds,
-        request.vehicle,
-        mission.unknown_threats.clone(),
-    )
-    .map_err(|e| match e {
-        PlanError::InvalidInput { field, reason } => PlanError::InvalidInput {
-            field: format!("unknown_{field}"),
-            reason,
-        },
-        other => other,
-    })?;
-    let mut all = request.threats.clone();
-    all.extend(mission.unknown_threats.iter().cloned());
-    let truth = World::new(request.bounds, request.vehicle, all)?;
+/// A static route that cannot be planned. Failures in flight are reported in
+/// [`MissionReport::outcome`] instead.
+pub fn fly(sortie: &Sortie, began: Instant) -> Result<MissionReport, PlanError> {
+    let Sortie {
+        known,
+        problem,
+        unknown,
+        algorithm,
+        apf,
+    } = sortie;
+    let mut all = known.threats.clone();
+    all.extend(unknown.iter().cloned());
+    let truth = World::new(known.bounds, known.vehicle, all)?;
     let mut flyer = Flyer {
-        unknown: mission.unknown_threats.clone(),
+        unknown: unknown.clone(),
         events: Vec::new(),
-        sensing: request.vehicle.radar_range_m,
+        sensing: known.vehicle.radar_range_m,
     };
-    let (outcome, static_route, flown, expanded, detours) = if request.algorithm == Algorithm::Apf {
-        let (outcome, trajectory) =
-            flyer.fly_field(&known, request, problem.departure, &problem.limits);
-        // The field's steps as flown: their corners turned at the minimum turn radius.
-        let r_min = known.vehicle.min_turn_radius_m;
-        let flown = flown_path(&trajectory, problem.departure.angle, r_min).unwrap_or_else(|_| {
-            trajectory
-                .windows(2)
-                .map(|w| PathElement::Line {
-                    start: w[0],
-                    end: w[1],
-                })
-                .collect()
-        });
-        (outcome, None, flown, 0, 0)
-    } else {
-        let first = plan(request)?;
-        let (outcome, flown, expanded, detours) = flyer.fly_route(known, request, &first.route);
-        (
-            outcome,
-            Some(first.route),
-            flown,
-            expanded + first.metrics.expanded_nodes,
-            detours,
-        )
+    let (outcome, static_route, flown, expanded, detours) = match route_search(*algorithm) {
+        None => {
+            let (outcome, trajectory) = flyer.fly_field(known, problem, apf);
+            // The field's steps as flown: their corners turned at the minimum turn radius.
+            let r_min = known.vehicle.min_turn_radius_m;
+            let flown =
+                flown_path(&trajectory, problem.departure.angle, r_min).unwrap_or_else(|_| {
+                    trajectory
+                        .windows(2)
+                        .map(|w| PathElement::Line {
+                            start: w[0],
+                            end: w[1],
+                        })
+                        .collect()
+                });
+            (outcome, None, flown, 0, 0)
+        }
+        Some(search) => {
+            let first = plan_route(known, problem, search, began)?;
+            let settings = ReplanSettings {
+                apf: *apf,
+                exposure_weight: problem.exposure_weight,
+                // Each replan in flight gets the request's budget afresh, as a replan
+                // request would.
+                limits: SearchLimits {
+                    deadline: None,
+                    ..problem.limits
+                },
+            };
+            let (outcome, flown, expanded, detours) =
+                flyer.fly_route(known.clone(), &settings, &first.route);
+            (
+                outcome,
+                Some(first.route),
+                flown,
+                expanded + first.metrics.expanded_nodes,
+                detours,
+            )
+        }
     };
     let flown_route = Route {
         waypoints: if flown.is_empty() {
-            vec![request.start]
+            vec![problem.start]
         } else {
             corners(&flown)
         },
@@ -266,7 +253,7 @@ fn simulate_local(mission: &Mission) -> Result<MissionReport, PlanError> {
     );
     Ok(MissionReport {
         outcome,
-        algorithm: request.algorithm,
+        algorithm: *algorithm,
         static_route,
         flown_route,
         events: flyer.events,
@@ -317,26 +304,25 @@ impl Flyer {
     fn fly_field(
         &mut self,
         known: &World,
-        request: &PlanRequest,
-        departure: Departure,
-        limits: &SearchLimits,
+        problem: &Problem,
+        apf: &ApfParams,
     ) -> (MissionOutcome, Vec<Point>) {
         let mut field = Field::new(
             known.zones.clone(),
-            request.goal,
-            request.apf,
+            problem.goal,
+            *apf,
             &known.vehicle,
             false,
         );
         let vehicle = &known.vehicle;
         let mut flight = Flight::new(
-            request.start,
-            departure,
+            problem.start,
+            problem.departure,
             vehicle,
             known.bounds,
-            &request.goal,
+            &problem.goal,
         )
-        .within(limits);
+        .within(&problem.limits);
         loop {
             for t in self.sense(&flight.position()) {
                 if let Ok(w) = World::new(known.bounds, *vehicle, vec![t]) {
@@ -360,14 +346,9 @@ impl Flyer {
     fn fly_route(
         &mut self,
         mut world: World,
-        request: &PlanRequest,
+        settings: &ReplanSettings,
         route: &Route,
     ) -> (MissionOutcome, Vec<PathElement>, usize, usize) {
-        let settings = ReplanSettings {
-            apf: request.apf,
-            exposure_weight: request.exposure_weight,
-            limits: request.limits,
-        };
         let mut ahead: Vec<PathElement> = route.path.clone();
         let mut flown = Vec::new();
         let (mut expanded, mut detours) = (0, 0);
@@ -402,7 +383,7 @@ impl Flyer {
                 heading: Some(heading),
                 turn_remaining_m: 0.0,
             };
-            match replan(&world, &remaining, &pose, &sensed, &settings) {
+            match replan_route(&world, &remaining, &pose, &sensed, settings) {
                 Ok(r) => {
                     expanded += r.expanded_nodes;
                     world = r.world;

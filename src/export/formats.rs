@@ -3,13 +3,14 @@
 //! `.plan` file of a route. Both need a geographic frame; drawings are made on the local
 //! plane and placed with [`GeoFrame::to_geographic`].
 
-use crate::dynamic::mission::{Mission, MissionEvent, MissionReport};
+use crate::dynamic::mission::{MissionEvent, MissionReport};
 use crate::model::frame::GeoFrame;
 use crate::model::geometry::Point;
 use crate::model::path::densified;
 use crate::model::route::Route;
 use crate::model::world::{Bounds, Threat};
-use crate::planner::PlanRequest;
+use crate::request::PlanRequest;
+use crate::request::mission::Mission;
 use geojson::{Feature, FeatureCollection, Geometry, JsonObject};
 use serde_json::{Value, json};
 

@@ -2,11 +2,12 @@
 //! and exposure circles (unknown threats dashed), static and flown routes, numbered detour
 //! entry and exit points, start and goal, and the pure APF run with where it failed.
 
-use crate::dynamic::mission::{Mission, MissionEvent, MissionOutcome, MissionReport};
+use crate::dynamic::mission::{MissionEvent, MissionOutcome, MissionReport};
 use crate::export::formats::ARC_STEP;
 use crate::model::geometry::Point;
 use crate::model::path::densified;
 use crate::model::world::Threat;
+use crate::request::mission::Mission;
 use std::fmt::Write;
 
 /// Drawing width of the map, pixels.

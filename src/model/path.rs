@@ -3,10 +3,8 @@
 //! gate, the simulator and the exports need from it: clearance from circles, first entry into
 //! a circle, bounds, splitting, and the corners of its lines.
 
+use crate::model::flyability::{Departure, FlyabilityViolation, check_flyable};
 use crate::model::geometry::{Point, direction, fillet_tangent, turn_between, unit, wrap_angle};
-use crate::model::route::{Departure, FlyabilityViolation, check_flyable};
-use crate::model::world::Bounds;
-use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
@@ -205,7 +203,7 @@ impl PathElement {
     }
 
     /// Whether the arc passes through the direction `angle` seen from its centre.
-    fn covers_angle(&self, angle: f64) -> bool {
+    pub(crate) fn covers_angle(&self, angle: f64) -> bool {
         match *self {
             PathElement::Line { .. } => false,
             PathElement::Arc { .. } => self.turned_to(angle) <= self.sweep(),
@@ -275,27 +273,6 @@ impl PathElement {
                     .map(|turned| turned * radius_m)
                     .reduce(f64::min)
             }
-        }
-    }
-
-    /// Whether every point of the element lies in `bounds` (edges included, with 1 mm slack).
-    #[must_use]
-    pub fn within(&self, bounds: &Bounds) -> bool {
-        let slack = Bounds {
-            min: bounds.min - Vector2::new(1e-3, 1e-3),
-            max: bounds.max + Vector2::new(1e-3, 1e-3),
-        };
-        if !slack.contains(&self.start()) || !slack.contains(&self.end()) {
-            return false;
-        }
-        match *self {
-            PathElement::Line { .. } => true,
-            PathElement::Arc {
-                center, radius_m, ..
-            } => [0.0, FRAC_PI_2, PI, -FRAC_PI_2]
-                .into_iter()
-                .filter(|a| self.covers_angle(*a))
-                .all(|a| slack.contains(&(center + unit(a) * radius_m))),
         }
     }
 
@@ -582,14 +559,6 @@ mod tests {
         let (at, _) = arc.pose_at(s);
         assert!(((at - probe).norm() - 100.0 * 2f64.sqrt() * (PI / 8.0).sin()).abs() < 1e-6);
         assert!(arc.first_entry(&Point::new(0.0, -100.0), 50.0).is_none());
-        assert!(arc.within(&Bounds {
-            min: Point::new(0.0, 0.0),
-            max: Point::new(100.0, 100.0)
-        }));
-        assert!(!arc.within(&Bounds {
-            min: Point::new(0.0, 0.0),
-            max: Point::new(80.0, 100.0)
-        }));
     }
 
     #[test]

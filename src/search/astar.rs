@@ -3,14 +3,14 @@
 //! closes on the goal, the tangent-graph heuristic steers around known threats, and the raw
 //! path is shortcut and tightened into a short flyable route.
 
+use crate::model::flyability::Departure;
 use crate::model::geometry::{
     Point, direction, fillet_tangent, polyline_length, turn_onto, turn_then_straight_length, unit,
     wrap_angle,
 };
-use crate::model::route::Departure;
 use crate::model::world::World;
-use crate::planner::Problem;
 use crate::search::bounded::{Found, SearchFailure, SearchLimits, astar};
+use crate::search::problem::{Algorithm, Problem, RouteSearch};
 use crate::search::smoothing::Smoother;
 use crate::search::tangent::TangentHeuristic;
 use std::f64::consts::TAU;
@@ -283,10 +283,28 @@ impl Lattice<'_> {
     }
 }
 
+/// The paper's improved A* as a route search.
+#[derive(Debug, Clone, Copy)]
+pub struct ImprovedAstar;
+
+impl RouteSearch for ImprovedAstar {
+    fn algorithm(&self) -> Algorithm {
+        Algorithm::Astar
+    }
+
+    fn search(
+        &self,
+        world: &World,
+        problem: &Problem,
+    ) -> Result<(Vec<Point>, usize), SearchFailure> {
+        search_improved(world, problem)
+    }
+}
+
 /// Runs the improved A* and post-processes its path. Returns the route's waypoints and the
 /// number of nodes expanded.
 ///
-/// Shortest routes (`exposure_weight` 0): see `plan_shortest`. With exposure costed the
+/// Shortest routes (`exposure_weight` 0): see `search_shortest`. With exposure costed the
 /// heuristic cannot see the exposure still to pay, so one inflated search alone settles for
 /// routes through the bands; three candidates are planned and the cheapest kept: the
 /// cost-aware search, the shortest lethal-free route, and the shortest route that stays out
@@ -294,13 +312,10 @@ impl Lattice<'_> {
 ///
 /// # Errors
 /// The cost-aware search's failure (exhausted or over budget).
-pub fn plan_improved(
-    world: &World,
-    problem: &Problem,
-) -> Result<(Vec<Point>, usize), SearchFailure> {
+fn search_improved(world: &World, problem: &Problem) -> Result<(Vec<Point>, usize), SearchFailure> {
     let tangent = TangentHeuristic::new(world, &problem.start, &problem.goal);
     if problem.exposure_weight <= 0.0 {
-        return plan_shortest(world, problem, tangent.as_ref(), true);
+        return search_shortest(world, problem, tangent.as_ref(), true);
     }
     let smoother = Smoother {
         world,
@@ -332,7 +347,7 @@ pub fn plan_improved(
             TangentHeuristic::new(candidate_world, &problem.start, &problem.goal)
         };
         let heuristic = candidate_tangent.as_ref().or(tangent.as_ref());
-        match plan_shortest(candidate_world, &left, heuristic, false) {
+        match search_shortest(candidate_world, &left, heuristic, false) {
             Ok((route, more)) => {
                 expanded += more;
                 candidates.push(smoother.tighten(route));
@@ -374,7 +389,7 @@ pub fn plan_improved(
 /// `careful` and its smoothed route is more than [`RETRY_ABOVE_EXACT`] longer than the exact
 /// shortest length (known from the tangent graph in small worlds), the search runs again with
 /// the mild [`LENGTH_INFLATION`] and the shorter route is kept.
-fn plan_shortest(
+fn search_shortest(
     world: &World,
     problem: &Problem,
     tangent: Option<&TangentHeuristic>,

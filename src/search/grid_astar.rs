@@ -4,8 +4,8 @@
 
 use crate::model::geometry::Point;
 use crate::model::world::World;
-use crate::planner::Problem;
 use crate::search::bounded::{Found, SearchFailure, astar};
+use crate::search::problem::{Algorithm, Problem, RouteSearch};
 use crate::search::smoothing::Smoother;
 
 /// A lattice node, or one of the two off-lattice endpoints.
@@ -28,12 +28,30 @@ pub const NEIGHBOURS: [(i64, i64); 8] = [
     (1, -1),
 ];
 
+/// The grid baseline as a route search.
+#[derive(Debug, Clone, Copy)]
+pub struct GridAstar;
+
+impl RouteSearch for GridAstar {
+    fn algorithm(&self) -> Algorithm {
+        Algorithm::GridAstar
+    }
+
+    fn search(
+        &self,
+        world: &World,
+        problem: &Problem,
+    ) -> Result<(Vec<Point>, usize), SearchFailure> {
+        search_grid(world, problem)
+    }
+}
+
 /// Runs the grid A* and shortcuts its path. Returns the waypoints (not yet checked for
 /// flyability) and the nodes expanded.
 ///
 /// # Errors
 /// The search's failure (exhausted or over budget).
-pub fn plan_grid(world: &World, problem: &Problem) -> Result<(Vec<Point>, usize), SearchFailure> {
+fn search_grid(world: &World, problem: &Problem) -> Result<(Vec<Point>, usize), SearchFailure> {
     let step = world.vehicle.step_m;
     let origin = world.bounds.min;
     let (width, height) = world.bounds.size();

@@ -2,9 +2,9 @@
 //! flyability where a shortcut broke it, and a tightening pass that pulls and cuts corners
 //! while the route stays lethal-free and flyable and its cost (length plus exposure) falls.
 
+use crate::model::flyability::{Departure, FlyabilityViolation, check_flyable, check_leg};
 use crate::model::geometry::{Point, closest_on_segment};
 use crate::model::path::corner_arc;
-use crate::model::route::{Departure, FlyabilityViolation, check_flyable, check_leg};
 use crate::model::world::World;
 
 /// Stops tightening once a full pass lowers the cost by less than this, metres.

@@ -13,11 +13,14 @@ use super::error::{
 use super::maps::simulate_figure;
 use super::maps::{Answer, SVG, geojson_answer, typed};
 use super::sessions::{HistoryEntry, Session, SessionSummary, StoreError, now_ms};
-use crate::dynamic::hybrid::{Detour, PoseReport, replan_mission};
-use crate::dynamic::mission::{Mission, MissionReport, simulate};
+use crate::dynamic::hybrid::Detour;
+use crate::dynamic::mission::MissionReport;
 use crate::model::route::{Route, RouteMetrics};
 use crate::model::world::Threat;
-use crate::planner::{Algorithm, PlanRequest, plan};
+use crate::request::mission::{Mission, simulate};
+use crate::request::replan::{PoseReport, replan};
+use crate::request::{PlanRequest, plan};
+use crate::search::problem::Algorithm;
 use axum::Extension;
 use axum::Json;
 use axum::extract::rejection::QueryRejection;
@@ -196,7 +199,7 @@ pub async fn replan_route(
     let report = *pose;
     let r = state
         .pool
-        .run(move || replan_mission(&request, &route, &report, &detected))
+        .run(move || replan(&request, &route, &report, &detected))
         .await??;
     state.check_route_length(r.route.waypoints.len())?;
     let metrics = r.metrics;

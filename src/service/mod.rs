@@ -13,7 +13,7 @@ pub mod sessions;
 pub mod viewer;
 
 use crate::model::route::{Route, RouteMetrics};
-use crate::planner::PlanRequest;
+use crate::request::PlanRequest;
 use crate::search::bounded::SearchLimits;
 use axum::Router;
 use axum::extract::{DefaultBodyLimit, MatchedPath, Request};

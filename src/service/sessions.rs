@@ -2,9 +2,10 @@
 //! [`SessionStore`] trait so that other stores can plug in; [`MemoryStore`] keeps them in
 //! process with a bound on their number and an idle expiry.
 
-use crate::dynamic::hybrid::{Detour, PoseReport};
+use crate::dynamic::hybrid::Detour;
 use crate::model::route::Route;
-use crate::planner::PlanRequest;
+use crate::request::PlanRequest;
+use crate::request::replan::PoseReport;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 use std::sync::Mutex;

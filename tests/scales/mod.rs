@@ -5,8 +5,7 @@
 use proptest::prelude::*;
 use proptest::strategy::ValueTree;
 use proptest::test_runner::TestRunner;
-use uav_planner::dynamic::mission::Mission;
-use uav_planner::{Point, Threat};
+use uav_planner::{Mission, Point, Threat};
 
 /// The (step_m, min_turn_radius_m) settings the hybrid must detour with the field at.
 pub const SETTINGS: [(f64, f64); 6] = [

@@ -5,10 +5,12 @@
 mod index;
 
 use crate::error::PlanError;
-use crate::model::geometry::{Point, segment_disk_interval, segment_point_distance};
+use crate::model::geometry::{Point, segment_disk_interval, segment_point_distance, unit};
 use crate::model::path::PathElement;
 use index::ThreatIndex;
+use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
+use std::f64::consts::{FRAC_PI_2, PI};
 
 /// Axis-aligned map rectangle, metres.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -34,6 +36,28 @@ impl Bounds {
     #[must_use]
     pub fn size(&self) -> (f64, f64) {
         (self.max.x - self.min.x, self.max.y - self.min.y)
+    }
+
+    /// Whether every point of a flown path element lies inside (edges included, with 1 mm
+    /// slack).
+    #[must_use]
+    pub fn holds(&self, element: &PathElement) -> bool {
+        let slack = Bounds {
+            min: self.min - Vector2::new(1e-3, 1e-3),
+            max: self.max + Vector2::new(1e-3, 1e-3),
+        };
+        if !slack.contains(&element.start()) || !slack.contains(&element.end()) {
+            return false;
+        }
+        match *element {
+            PathElement::Line { .. } => true,
+            PathElement::Arc {
+                center, radius_m, ..
+            } => [0.0, FRAC_PI_2, PI, -FRAC_PI_2]
+                .into_iter()
+                .filter(|a| element.covers_angle(*a))
+                .all(|a| slack.contains(&(center + unit(a) * radius_m))),
+        }
     }
 }
 
@@ -554,5 +578,28 @@ pub(crate) mod tests {
         assert!((w.exposure_length(&a, &b) - (2000.0 + 2.0 * half)).abs() < 1e-6);
         assert!(w.segment_is_clear(&a, &b, 0.0));
         assert!(!w.segment_is_clear(&Point::new(0.0, 50e3), &Point::new(100e3, 50e3), 0.0));
+    }
+
+    #[test]
+    fn bounds_hold_an_arc_only_when_its_bulge_is_inside() {
+        use crate::model::path::TurnDirection;
+        // A quarter circle round the origin from (100, 0) to (0, 100), counter-clockwise.
+        let arc = PathElement::Arc {
+            start: Point::new(100.0, 0.0),
+            end: Point::new(0.0, 100.0),
+            center: Point::origin(),
+            radius_m: 100.0,
+            direction: TurnDirection::Left,
+        };
+        let square = Bounds {
+            min: Point::new(0.0, 0.0),
+            max: Point::new(100.0, 100.0),
+        };
+        assert!(square.holds(&arc));
+        let narrow = Bounds {
+            min: Point::new(0.0, 0.0),
+            max: Point::new(80.0, 100.0),
+        };
+        assert!(!narrow.holds(&arc));
     }
 }

@@ -1,0 +1,84 @@
+//! A mission as a station (or a scenario file) sends it: a plan request plus the threats the
+//! aircraft does not know about yet, in the request's frame; validated and converted here
+//! into the core's sortie, and its report mapped back.
+
+use crate::dynamic::mission::{MissionReport, Sortie, fly};
+use crate::error::PlanError;
+use crate::model::frame::GeoFrame;
+use crate::model::world::{Threat, World};
+use crate::request::PlanRequest;
+use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
+use std::time::Instant;
+
+/// A mission: a plan request plus the threats the aircraft does not know about yet. The
+/// scenario files' descriptive fields are ignored.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
+pub struct Mission {
+    /// The plan fields: bounds, start, goal, vehicle, known threats, algorithm, …
+    #[serde(flatten)]
+    pub plan: PlanRequest,
+    /// Threats revealed only when the aircraft comes within `Ru + r_max_m` of them.
+    #[serde(default)]
+    pub unknown_threats: Vec<Threat>,
+}
+
+impl Mission {
+    /// The mission on the local plane, with the geographic frame it was given in (`None`
+    /// for `local`).
+    ///
+    /// # Errors
+    /// As [`PlanRequest::localised`], naming unknown threats' centres too.
+    pub fn localised(&self) -> Result<(Cow<'_, Mission>, Option<GeoFrame>), PlanError> {
+        let (plan, Some(geo)) = self.plan.localised()? else {
+            return Ok((Cow::Borrowed(self), None));
+        };
+        let local = Mission {
+            plan: plan.into_owned(),
+            unknown_threats: geo.local_threats("unknown_threats", &self.unknown_threats)?,
+        };
+        Ok((Cow::Owned(local), Some(geo)))
+    }
+
+    /// Validates a local mission into the core's sortie.
+    ///
+    /// # Errors
+    /// As [`PlanRequest::validate`], and unknown threats' errors naming `unknown_threats[i]`.
+    pub fn validate(&self) -> Result<Sortie, PlanError> {
+        let request = &self.plan;
+        let (known, problem) = request.validate()?;
+        // Unknown threats are validated on their own so that errors name their own index.
+        World::new(
+            request.bounds,
+            request.vehicle,
+            self.unknown_threats.clone(),
+        )
+        .map_err(|e| match e {
+            PlanError::InvalidInput { field, reason } => PlanError::InvalidInput {
+                field: format!("unknown_{field}"),
+                reason,
+            },
+            other => other,
+        })?;
+        Ok(Sortie {
+            known,
+            problem,
+            unknown: self.unknown_threats.clone(),
+            algorithm: request.algorithm,
+            apf: request.apf,
+        })
+    }
+}
+
+/// Simulates a mission; a `wgs84` one answers in longitude and latitude.
+///
+/// # Errors
+/// Validation errors of the request or of the unknown threats, and a static route that cannot
+/// be planned. Failures in flight are reported in [`MissionReport::outcome`] instead.
+pub fn simulate(mission: &Mission) -> Result<MissionReport, PlanError> {
+    let began = Instant::now();
+    let (local, geo) = mission.localised()?;
+    let flown = local.validate().and_then(|sortie| fly(&sortie, began));
+    GeoFrame::answer(geo.as_ref(), flown)
+}

@@ -1,0 +1,200 @@
+//! The front door of the planning core: the bodies a station sends (a plan request, a mission,
+//! a replan's pose), with their frames, limits and algorithm choice, validated and converted
+//! here, once, into the core's world and problem; and the three entry points [`plan`],
+//! [`replan::replan`] and [`mission::simulate`], which answer in the station's frame. Uses
+//! every core layer; knows nothing of HTTP.
+
+pub mod mission;
+pub mod replan;
+
+use crate::dynamic::apf::{ApfParams, plan_field};
+use crate::error::PlanError;
+use crate::model::flyability::Departure;
+use crate::model::frame::{Frame, GeoFrame};
+use crate::model::geometry::{Point, heading_deg_to_angle};
+use crate::model::world::{Bounds, MAX_LATTICE_CELLS, Threat, Vehicle, World};
+use crate::search::bounded::SearchLimits;
+use crate::search::plan::{plan_route, route_search};
+use crate::search::problem::{Algorithm, Plan, Problem};
+use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
+use std::time::Instant;
+
+fn default_exposure_weight() -> f64 {
+    1.0
+}
+
+/// A request for a static route. Extra fields (as in the scenario files) are ignored.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
+pub struct PlanRequest {
+    /// Map rectangle.
+    pub bounds: Bounds,
+    /// Start position: `[x, y]` metres, or `[lon, lat]` degrees with `wgs84`.
+    #[cfg_attr(feature = "service", schema(value_type = Vec<f64>, min_items = 2, max_items = 2))]
+    pub start: Point,
+    /// Heading at the start, degrees clockwise from (true) north; free when absent.
+    #[serde(default)]
+    pub start_heading_deg: Option<f64>,
+    /// Goal position: `[x, y]` metres, or `[lon, lat]` degrees with `wgs84`.
+    #[cfg_attr(feature = "service", schema(value_type = Vec<f64>, min_items = 2, max_items = 2))]
+    pub goal: Point,
+    /// Vehicle limits.
+    pub vehicle: Vehicle,
+    /// Known threats.
+    #[serde(default)]
+    pub threats: Vec<Threat>,
+    /// Planner to run.
+    #[serde(default)]
+    pub algorithm: Algorithm,
+    /// Extra cost per metre flown inside exposure bands (0: shortest lethal-free route).
+    #[serde(default = "default_exposure_weight")]
+    #[cfg_attr(feature = "service", schema(minimum = 0.0, default = 1.0))]
+    pub exposure_weight: f64,
+    /// Search bounds.
+    #[serde(default)]
+    pub limits: SearchLimits,
+    /// Potential-field gains (pure APF runs and replanning detours).
+    #[serde(default)]
+    pub apf: ApfParams,
+    /// How positions are given: `local` `[x, y]` metres, or `wgs84` `[lon, lat]` degrees
+    /// (answers come back in the same frame).
+    #[serde(default)]
+    pub frame: Frame,
+    /// With `wgs84`: the tangent plane's origin `[lon, lat]`; the start when absent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "service", schema(value_type = Option<Vec<f64>>, min_items = 2, max_items = 2))]
+    pub origin: Option<Point>,
+}
+
+impl PlanRequest {
+    /// The request on the local plane, with the geographic frame it was given in (`None`
+    /// for `local`): every planner works on the former.
+    ///
+    /// # Errors
+    /// `invalid_input` naming a position that is not a longitude and latitude within range
+    /// of the origin, or an `origin` given with the `local` frame.
+    pub fn localised(&self) -> Result<(Cow<'_, PlanRequest>, Option<GeoFrame>), PlanError> {
+        let Some(geo) = self.geo_frame()? else {
+            return Ok((Cow::Borrowed(self), None));
+        };
+        let start = geo.to_local("start", self.start)?;
+        let start_heading_deg = self.start_heading_deg.map(|h| {
+            if h.is_finite() {
+                geo.heading_to_local(start, h)
+            } else {
+                h
+            }
+        });
+        let local = PlanRequest {
+            bounds: geo.local_bounds(&self.bounds)?,
+            start,
+            start_heading_deg,
+            goal: geo.to_local("goal", self.goal)?,
+            threats: geo.local_threats("threats", &self.threats)?,
+            frame: Frame::Local,
+            origin: None,
+            ..self.clone()
+        };
+        Ok((Cow::Owned(local), Some(geo)))
+    }
+
+    /// The bounds the planners work in: as given in the `local` frame, the largest east-north
+    /// rectangle inside the longitude-latitude box in `wgs84`.
+    ///
+    /// # Errors
+    /// As [`PlanRequest::localised`], for the origin and the bounds.
+    pub fn planning_bounds(&self) -> Result<Bounds, PlanError> {
+        match self.geo_frame()? {
+            Some(geo) => geo.local_bounds(&self.bounds),
+            None => Ok(self.bounds),
+        }
+    }
+
+    /// The tangent plane of a `wgs84` request, at its origin (the start when absent).
+    fn geo_frame(&self) -> Result<Option<GeoFrame>, PlanError> {
+        match (self.frame, self.origin) {
+            (Frame::Local, None) => Ok(None),
+            (Frame::Local, Some(_)) => Err(PlanError::invalid(
+                "origin",
+                "applies only with `frame: \"wgs84\"`",
+            )),
+            (Frame::Wgs84, Some(origin)) => GeoFrame::new("origin", origin).map(Some),
+            (Frame::Wgs84, None) => GeoFrame::new("start", self.start).map(Some),
+        }
+    }
+
+    /// Validates the request into a world and a problem.
+    ///
+    /// # Errors
+    /// The first validation failure, naming the field.
+    pub fn validate(&self) -> Result<(World, Problem), PlanError> {
+        let world = World::new(self.bounds, self.vehicle, self.threats.clone())?;
+        world.vehicle.check_work(&world.bounds, MAX_LATTICE_CELLS)?;
+        let max_start_turn = world.vehicle.max_turn_per_step();
+        world.check_endpoint("start", &self.start)?;
+        world.check_endpoint("goal", &self.goal)?;
+        if self.start == self.goal {
+            return Err(PlanError::invalid("goal", "must differ from the start"));
+        }
+        let start_angle = match self.start_heading_deg {
+            Some(h) if !h.is_finite() => {
+                return Err(PlanError::invalid(
+                    "start_heading_deg",
+                    "must be a finite number",
+                ));
+            }
+            Some(h) => Some(heading_deg_to_angle(h)),
+            None => None,
+        };
+        if !self.exposure_weight.is_finite() || self.exposure_weight < 0.0 {
+            return Err(PlanError::invalid(
+                "exposure_weight",
+                "must be a finite number >= 0",
+            ));
+        }
+        if self.limits.max_expansions == 0 {
+            return Err(PlanError::invalid(
+                "limits.max_expansions",
+                "must be at least 1",
+            ));
+        }
+        self.apf.validate()?;
+        if self.limits.timeout_ms == 0 {
+            return Err(PlanError::invalid(
+                "limits.timeout_ms",
+                "must be at least 1",
+            ));
+        }
+        Ok((
+            world,
+            Problem {
+                start: self.start,
+                // The path begins at the start; its first step may turn one step's worth.
+                departure: Departure::at_start(start_angle, max_start_turn),
+                goal: self.goal,
+                exposure_weight: self.exposure_weight,
+                limits: self.limits.from_now(),
+            },
+        ))
+    }
+}
+
+/// Plans a static route.
+///
+/// # Errors
+/// Validation errors, `no_route` (proved unreachable, or the search space exhausted),
+/// `search_budget_exceeded`.
+pub fn plan(request: &PlanRequest) -> Result<Plan, PlanError> {
+    let (local, geo) = request.localised()?;
+    GeoFrame::answer(geo.as_ref(), plan_local(&local))
+}
+
+fn plan_local(request: &PlanRequest) -> Result<Plan, PlanError> {
+    let began = Instant::now();
+    let (world, problem) = request.validate()?;
+    match route_search(request.algorithm) {
+        Some(search) => plan_route(&world, &problem, search, began),
+        None => plan_field(&world, &problem, &request.apf, began),
+    }
+}

@@ -1,0 +1,125 @@
+//! A replan as a station asks for it: the aircraft's reported pose and the threats its radar
+//! detected, in the frame of the request that planned the route; converted here into the
+//! hybrid's local problem, and its answer mapped back.
+
+use crate::dynamic::hybrid::{self, Detour, Pose, ReplanSettings};
+use crate::error::PlanError;
+use crate::model::frame::Positions;
+use crate::model::geometry::{Point, heading_deg_to_angle};
+use crate::model::route::{Route, RouteMetrics, measure};
+use crate::model::world::{Threat, World};
+use crate::request::PlanRequest;
+use serde::{Deserialize, Serialize};
+
+/// The aircraft's pose as it reports it with a replan (and as a session keeps it), in its
+/// mission's frame: the one wire pose (the core replans from its local form, `Pose`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
+pub struct PoseReport {
+    /// Position: `[x, y]` metres, or `[lon, lat]` degrees in a `wgs84` mission.
+    #[cfg_attr(feature = "service", schema(value_type = Vec<f64>, min_items = 2, max_items = 2))]
+    pub position: Point,
+    /// True heading, degrees clockwise from north.
+    #[serde(default)]
+    pub heading_deg: Option<f64>,
+    /// Arc at `min_turn_radius_m` the aircraft will still fly before it can change its turn,
+    /// metres, signed (+ left, − right; needs `heading_deg`, less than a full turn). Absent:
+    /// the path may begin a new turn at once.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub turn_remaining_m: Option<f64>,
+}
+
+/// A replan's answer, in the frame of the request it replans.
+#[derive(Debug, Clone)]
+pub struct ReplanAnswer {
+    /// The whole remaining route, from the pose to the goal.
+    pub route: Route,
+    /// The detour, when new threats made one.
+    pub detour: Option<Detour>,
+    /// Whether the route changed (see [`hybrid::Replan::changed`]).
+    pub changed: bool,
+    /// The mission's threats with the new detections merged in, as the request gave them.
+    pub threats: Vec<Threat>,
+    /// Ids of the detected threats that were new.
+    pub new_threat_ids: Vec<String>,
+    /// Metrics of the remaining route.
+    pub metrics: RouteMetrics,
+}
+
+/// Replans `request`'s route `route` (both in the request's frame, local or `wgs84`) from
+/// `pose` around `detected` threats.
+///
+/// # Errors
+/// Positions that cannot be placed in the frame, and [`hybrid::replan_route`]'s errors.
+pub fn replan(
+    request: &PlanRequest,
+    route: &[Point],
+    pose: &PoseReport,
+    detected: &[Threat],
+) -> Result<ReplanAnswer, PlanError> {
+    let (local, geo) = request.localised()?;
+    let known = World::new(local.bounds, local.vehicle, local.threats.clone())?;
+    let (position, local_route, local_detected) = match &geo {
+        Some(geo) => (
+            geo.to_local("pose.position", pose.position)?,
+            route.iter().map(|p| geo.project(*p)).collect(),
+            geo.local_threats("detected_threats", detected)?,
+        ),
+        None => (pose.position, route.to_vec(), detected.to_vec()),
+    };
+    let heading_deg = match &geo {
+        Some(geo) => pose.heading_deg.map(|h| geo.heading_to_local(position, h)),
+        None => pose.heading_deg,
+    };
+    let local_pose = Pose {
+        position,
+        heading: heading_deg.map(heading_deg_to_angle),
+        turn_remaining_m: pose.turn_remaining_m.unwrap_or(0.0),
+    };
+    let settings = ReplanSettings {
+        apf: local.apf,
+        exposure_weight: local.exposure_weight,
+        limits: local.limits,
+    };
+    let r = hybrid::replan_route(
+        &known,
+        &local_route,
+        &local_pose,
+        &local_detected,
+        &settings,
+    )?;
+    let metrics = measure(
+        &r.world,
+        &r.route,
+        local_pose.heading,
+        r.expanded_nodes,
+        0.0,
+    );
+    // Threats are kept as the request gave them, so that a re-reported one compares equal.
+    let mut threats: Vec<Threat> = request
+        .threats
+        .iter()
+        .filter(|t| !r.new_threat_ids.contains(&t.id))
+        .cloned()
+        .collect();
+    threats.extend(
+        detected
+            .iter()
+            .filter(|t| r.new_threat_ids.contains(&t.id))
+            .cloned(),
+    );
+    let (mut route, mut detour) = (r.route, r.detour);
+    if let Some(geo) = &geo {
+        let to_geographic = |p| geo.to_geographic(p);
+        route.map_positions(&to_geographic);
+        detour.map_positions(&to_geographic);
+    }
+    Ok(ReplanAnswer {
+        route,
+        detour,
+        changed: r.changed,
+        threats,
+        new_threat_ids: r.new_threat_ids,
+        metrics,
+    })
+}

@@ -1,0 +1,103 @@
+//! Static planning with a route search: one deadline and expansion budget for the whole
+//! request, a short first attempt, the reachability check only when that is not enough, then
+//! the safety gate and the metrics on the flown path.
+
+use crate::error::{Budget, NoRouteReason, PlanError};
+use crate::model::route::{Route, measure};
+use crate::model::world::World;
+use crate::search::astar::ImprovedAstar;
+use crate::search::bounded::{SearchFailure, SearchLimits};
+use crate::search::connectivity::may_reach;
+use crate::search::grid_astar::GridAstar;
+use crate::search::problem::{Algorithm, Plan, Problem, RouteSearch};
+use std::time::Instant;
+
+/// Expansions of the first, short search attempt (see [`plan_route`]).
+const QUICK_EXPANSIONS: usize = 4096;
+
+/// The route search of a lattice planner; `None` for the potential field, which flies
+/// instead of searching (`crate::dynamic::apf::plan_field`).
+#[must_use]
+pub fn route_search(algorithm: Algorithm) -> Option<&'static dyn RouteSearch> {
+    match algorithm {
+        Algorithm::Astar => Some(&ImprovedAstar),
+        Algorithm::GridAstar => Some(&GridAstar),
+        Algorithm::Apf => None,
+    }
+}
+
+/// Plans with `search` in an already validated world; `began` is when the caller's clock
+/// started (the answer's `planning_ms` and a budget refusal's `elapsed_ms` count from it).
+///
+/// # Errors
+/// `no_route` (walled off, the search space exhausted, or the route refused by the safety
+/// gate) and `search_budget_exceeded`.
+pub fn plan_route(
+    world: &World,
+    problem: &Problem,
+    search: &dyn RouteSearch,
+    began: Instant,
+) -> Result<Plan, PlanError> {
+    // One deadline and one expansion budget for every search this plan runs.
+    let limits = problem.limits.from_now();
+    let run = |limits: SearchLimits| search.search(world, &Problem { limits, ..*problem });
+    // Easy problems finish within a short first search; only a search that runs long pays
+    // for the reachability check, which then refuses a walled-off goal before the budget burns.
+    let first = SearchLimits {
+        max_expansions: limits.max_expansions.min(QUICK_EXPANSIONS),
+        ..limits
+    };
+    let searched = match run(first) {
+        Err(SearchFailure::OverBudget {
+            limit: Budget::Expansions,
+            expanded,
+            ..
+        }) if first.max_expansions < limits.max_expansions => {
+            if !may_reach(world, &problem.start, &problem.goal) {
+                return Err(PlanError::NoRoute {
+                    reason: NoRouteReason::WalledOff,
+                });
+            }
+            run(limits.less(expanded)).map(|(route, more)| (route, more + expanded))
+        }
+        other => other,
+    };
+    let (waypoints, expanded) = searched.map_err(|failure| match failure {
+        SearchFailure::Exhausted { expanded } => PlanError::NoRoute {
+            reason: NoRouteReason::Exhausted {
+                expanded_nodes: expanded,
+            },
+        },
+        SearchFailure::OverBudget {
+            limit, expanded, ..
+        } => PlanError::SearchBudgetExceeded {
+            limit,
+            expanded_nodes: expanded,
+            // The request's time, not the last search's.
+            elapsed_ms: began.elapsed().as_secs_f64() * 1000.0,
+        },
+    })?;
+    let algorithm = search.algorithm();
+    let route =
+        Route::gated(world, waypoints, problem.departure.angle, &problem.goal).map_err(|why| {
+            PlanError::NoRoute {
+                reason: NoRouteReason::Refused {
+                    planner: algorithm.name(),
+                    why,
+                },
+            }
+        })?;
+    let planning_ms = began.elapsed().as_secs_f64() * 1000.0;
+    let metrics = measure(
+        world,
+        &route,
+        problem.departure.angle,
+        expanded,
+        planning_ms,
+    );
+    Ok(Plan {
+        algorithm,
+        route,
+        metrics,
+    })
+}
