@@ -318,6 +318,14 @@ async fn invalid_input_and_domain_refusals_name_their_field_and_code() {
             json!([1.0]),
             "unknown_threats[0].center",
         ),
+        // One id for two threats in one list, or for a known threat and a different unknown.
+        ("/v1/plan", "/threats/1/id", json!("known-1"), "threats[1].id"),
+        (
+            "/v1/simulate",
+            "/unknown_threats/1/id",
+            json!("known-2"),
+            "unknown_threats[1].id",
+        ),
     ];
     for (path, pointer, value, field) in cases {
         let mut bad = scenario(1);

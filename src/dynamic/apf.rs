@@ -95,11 +95,11 @@ impl ApfParams {
     }
 }
 
-/// A potential field towards `goal` over a set of threat zones.
+/// A potential field towards `goal` over a world's threat zones.
 #[derive(Debug, Clone)]
-pub struct Field {
-    /// Zones the field repels from.
-    pub zones: Vec<Zone>,
+pub struct Field<'w> {
+    /// The world whose zones the field repels from (and whose index clears its steps).
+    pub world: &'w World,
     /// Where the field pulls.
     pub goal: Point,
     /// Gains.
@@ -115,21 +115,15 @@ pub struct Field {
     pub circulation: f64,
 }
 
-impl Field {
-    /// The field of `params` for `vehicle` towards `goal` over `zones`.
+impl<'w> Field<'w> {
+    /// The field of `params` towards `goal` over `world`'s zones, at its vehicle's scale.
     #[must_use]
-    pub fn new(
-        zones: Vec<Zone>,
-        goal: Point,
-        params: ApfParams,
-        vehicle: &Vehicle,
-        goal_relief: bool,
-    ) -> Self {
+    pub fn new(world: &'w World, goal: Point, params: ApfParams, goal_relief: bool) -> Self {
         Field {
-            zones,
+            world,
             goal,
             params,
-            influence_margin_m: params.influence_margin(vehicle),
+            influence_margin_m: params.influence_margin(&world.vehicle),
             goal_relief,
             circulation: 0.0,
         }
@@ -141,7 +135,8 @@ impl Field {
 
     /// Attraction normalisation length: the widest influence band.
     fn scale(&self) -> f64 {
-        self.zones
+        self.world
+            .zones
             .iter()
             .map(|z| self.band(z))
             .fold(self.influence_margin_m, f64::max)
@@ -160,7 +155,7 @@ impl Field {
         };
         let mut force = toward_goal * self.params.k_att * (goal_distance / scale).min(1.0);
         let rho_g = (goal_distance / scale).min(1.0);
-        for z in &self.zones {
+        for z in &self.world.zones {
             let band = self.band(z);
             let away = x - z.center;
             let rho = away.norm() - z.lethal_radius;
@@ -309,12 +304,12 @@ impl Flight {
         legs.push((from, to));
         if !legs
             .iter()
-            .all(|(a, b)| clear(&field.zones, a, b, self.arc_allowance))
+            .all(|(a, b)| field.world.segment_is_clear(a, b, self.arc_allowance))
         {
             return false;
         }
         for (a, b) in legs {
-            let flown = self.flown_m.last().copied().unwrap_or(0.0) + (b - a).norm();
+            let flown = self.flown() + (b - a).norm();
             self.trajectory.push(b);
             self.flown_m.push(flown);
         }
@@ -451,13 +446,7 @@ pub fn plan_field(
     params: &ApfParams,
     began: Instant,
 ) -> Result<Plan, PlanError> {
-    let field = Field::new(
-        world.zones.clone(),
-        problem.goal,
-        *params,
-        &world.vehicle,
-        false,
-    );
+    let field = Field::new(world, problem.goal, *params, false);
     let mut flight = Flight::new(
         problem.start,
         problem.departure,
@@ -506,36 +495,31 @@ pub fn plan_field(
     }
 }
 
-/// Whether segment `a`–`b` keeps `extra` metres beyond every zone's keep-out circle.
-fn clear(zones: &[Zone], a: &Point, b: &Point, extra: f64) -> bool {
-    zones.iter().all(|z| {
-        crate::model::geometry::segment_point_distance(a, b, &z.center) >= z.keep_out_radius + extra
-    })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::world::tests::{paper_vehicle, threat};
 
-    fn zone(x: f64, y: f64) -> Zone {
-        Zone {
-            center: Point::new(x, y),
-            lethal_radius: 6000.0,
-            exposure_radius: 9000.0,
-            keep_out_radius: 6000.0,
+    /// One paper-sized threat (lethal 6 km, exposure 9 km with the radar range) at `(x, y)`.
+    fn world_with_threat_at(x: f64, y: f64) -> World {
+        let bounds = Bounds {
+            min: Point::new(-100_000.0, -100_000.0),
+            max: Point::new(200_000.0, 100_000.0),
+        };
+        World::new(bounds, paper_vehicle(), vec![threat("t", x, y)]).unwrap()
+    }
+
+    fn field(world: &World, goal: Point) -> Field<'_> {
+        Field {
+            influence_margin_m: 4000.0,
+            ..Field::new(world, goal, ApfParams::default(), false)
         }
     }
 
     #[test]
     fn repulsion_is_comparable_to_attraction_at_map_scale() {
-        let field = Field {
-            zones: vec![zone(50_000.0, 0.0)],
-            goal: Point::new(100_000.0, 0.0),
-            params: ApfParams::default(),
-            influence_margin_m: 4000.0,
-            goal_relief: false,
-            circulation: 0.0,
-        };
+        let world = world_with_threat_at(50_000.0, 0.0);
+        let field = field(&world, Point::new(100_000.0, 0.0));
         // Halfway into the influence band in front of the threat the push outweighs the pull.
         let f = field.force(&Point::new(50_000.0 - 6000.0 - 3500.0, 0.0));
         assert!(f.x < 0.0, "{f}");
@@ -546,14 +530,8 @@ mod tests {
 
     #[test]
     fn goal_relief_silences_repulsion_at_the_goal() {
-        let mut field = Field {
-            zones: vec![zone(0.0, 9000.0)],
-            goal: Point::new(0.0, 0.0),
-            params: ApfParams::default(),
-            influence_margin_m: 4000.0,
-            goal_relief: false,
-            circulation: 0.0,
-        };
+        let world = world_with_threat_at(0.0, 9000.0);
+        let mut field = field(&world, Point::new(0.0, 0.0));
         let near = Point::new(0.0, -10.0);
         assert!(field.force(&near).y < 0.0, "pushed off the goal");
         field.goal_relief = true;

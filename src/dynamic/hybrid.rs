@@ -553,14 +553,10 @@ fn field_detours(
         ..departure
     };
     let fly = |circulation: f64| {
-        let mut field = Field::new(
-            world.zones.clone(),
-            *exit,
-            settings.apf,
-            &world.vehicle,
-            true,
-        );
-        field.circulation = circulation;
+        let field = Field {
+            circulation,
+            ..Field::new(world, *exit, settings.apf, true)
+        };
         let mut flight = Flight::new(from, departure, &world.vehicle, world.bounds, exit)
             .within(&settings.limits);
         match flight.run(&field) {

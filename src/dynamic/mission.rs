@@ -178,7 +178,12 @@ pub fn fly(sortie: &Sortie, began: Instant) -> Result<MissionReport, PlanError> 
         apf,
     } = sortie;
     let mut all = known.threats.clone();
-    all.extend(unknown.iter().cloned());
+    all.extend(
+        unknown
+            .iter()
+            .filter(|t| !known.threats.contains(t))
+            .cloned(),
+    );
     let truth = World::new(known.bounds, known.vehicle, all)?;
     let mut flyer = Flyer {
         unknown: unknown.clone(),
@@ -307,13 +312,6 @@ impl Flyer {
         problem: &Problem,
         apf: &ApfParams,
     ) -> (MissionOutcome, Vec<Point>) {
-        let mut field = Field::new(
-            known.zones.clone(),
-            problem.goal,
-            *apf,
-            &known.vehicle,
-            false,
-        );
         let vehicle = &known.vehicle;
         let mut flight = Flight::new(
             problem.start,
@@ -323,12 +321,22 @@ impl Flyer {
             &problem.goal,
         )
         .within(&problem.limits);
+        // The field's world: the known threats and those sensed so far.
+        let mut sensed = known.clone();
         loop {
-            for t in self.sense(&flight.position()) {
-                if let Ok(w) = World::new(known.bounds, *vehicle, vec![t]) {
-                    field.zones.extend(w.zones);
+            let now_sensed = self.sense(&flight.position());
+            if !now_sensed.is_empty() {
+                let mut threats = sensed.threats.clone();
+                threats.extend(
+                    now_sensed
+                        .into_iter()
+                        .filter(|t| !sensed.threats.contains(t)),
+                );
+                if let Ok(w) = World::new(known.bounds, *vehicle, threats) {
+                    sensed = w;
                 }
             }
+            let field = Field::new(&sensed, problem.goal, *apf, false);
             match flight.step(&field) {
                 None => {}
                 Some(FlightEnd::Arrived) => {

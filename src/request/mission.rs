@@ -5,7 +5,7 @@
 use crate::dynamic::mission::{MissionReport, Sortie, fly};
 use crate::error::PlanError;
 use crate::model::frame::GeoFrame;
-use crate::model::world::{Threat, World};
+use crate::model::world::{Threat, check_threats};
 use crate::request::PlanRequest;
 use serde::{Deserialize, Serialize};
 use std::borrow::Cow;
@@ -44,23 +44,25 @@ impl Mission {
     /// Validates a local mission into the core's sortie.
     ///
     /// # Errors
-    /// As [`PlanRequest::validate`], and unknown threats' errors naming `unknown_threats[i]`.
+    /// As [`PlanRequest::validate`], and unknown threats' errors naming `unknown_threats[i]`
+    /// (an id may repeat a known threat's only for that same threat).
     pub fn validate(&self) -> Result<Sortie, PlanError> {
         let request = &self.plan;
         let (known, problem) = request.validate()?;
         // Unknown threats are validated on their own so that errors name their own index.
-        World::new(
-            request.bounds,
-            request.vehicle,
-            self.unknown_threats.clone(),
-        )
-        .map_err(|e| match e {
-            PlanError::InvalidInput { field, reason } => PlanError::InvalidInput {
-                field: format!("unknown_{field}"),
-                reason,
-            },
-            other => other,
-        })?;
+        check_threats("unknown_threats", &self.unknown_threats)?;
+        if let Some((i, t)) = self
+            .unknown_threats
+            .iter()
+            .enumerate()
+            .find(|(_, t)| known.threats.iter().any(|k| k.id == t.id && k != *t))
+        {
+            // The same threat again is a re-report; another one under a known id is not.
+            return Err(PlanError::invalid(
+                format!("unknown_threats[{i}].id"),
+                format!("repeats the id of a different known threat ({})", t.id),
+            ));
+        }
         Ok(Sortie {
             known,
             problem,

@@ -7,7 +7,7 @@ use crate::error::PlanError;
 use crate::model::frame::Positions;
 use crate::model::geometry::{Point, heading_deg_to_angle};
 use crate::model::route::{Route, RouteMetrics, measure};
-use crate::model::world::{Threat, World};
+use crate::model::world::{Threat, World, check_threats};
 use crate::request::PlanRequest;
 use serde::{Deserialize, Serialize};
 
@@ -67,6 +67,9 @@ pub fn replan(
         ),
         None => (pose.position, route.to_vec(), detected.to_vec()),
     };
+    // Detections are checked as a list of their own, so that errors name their index; an id
+    // may repeat a known threat's (a re-report, or the threat seen elsewhere).
+    check_threats("detected_threats", &local_detected)?;
     let heading_deg = match &geo {
         Some(geo) => pose.heading_deg.map(|h| geo.heading_to_local(position, h)),
         None => pose.heading_deg,

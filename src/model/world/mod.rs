@@ -9,6 +9,7 @@ use crate::model::geometry::{Point, segment_disk_interval, segment_point_distanc
 use crate::model::path::PathElement;
 use index::ThreatIndex;
 use nalgebra::Vector2;
+use rustc_hash::FxHashMap;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::{FRAC_PI_2, PI};
 
@@ -244,6 +245,34 @@ pub(crate) fn non_negative(field: &str, value: f64) -> Result<f64, PlanError> {
     }
 }
 
+/// Validates a list of threats as given in the request field `list` (`threats`,
+/// `unknown_threats`, `detected_threats`): finite centres, `0 < r_min_m <= r_max_m`, and ids
+/// unique within the list.
+///
+/// # Errors
+/// [`PlanError::InvalidInput`] naming the first offending field, e.g. `threats[2].r_min_m`.
+pub fn check_threats(list: &str, threats: &[Threat]) -> Result<(), PlanError> {
+    let mut first_with_id: FxHashMap<&str, usize> = FxHashMap::default();
+    for (i, t) in threats.iter().enumerate() {
+        finite_point(&format!("{list}[{i}].center"), &t.center)?;
+        let r_min = positive(&format!("{list}[{i}].r_min_m"), t.r_min_m)?;
+        let r_max = finite(&format!("{list}[{i}].r_max_m"), t.r_max_m)?;
+        if r_min > r_max {
+            return Err(PlanError::invalid(
+                format!("{list}[{i}].r_min_m"),
+                "must not exceed r_max_m",
+            ));
+        }
+        if let Some(j) = first_with_id.insert(&t.id, i) {
+            return Err(PlanError::invalid(
+                format!("{list}[{i}].id"),
+                format!("repeats the id of {list}[{j}]"),
+            ));
+        }
+    }
+    Ok(())
+}
+
 fn finite_point(field: &str, p: &Point) -> Result<(), PlanError> {
     finite(&format!("{field}[0]"), p.x)?;
     finite(&format!("{field}[1]"), p.y)?;
@@ -283,25 +312,19 @@ impl World {
                 "must not exceed the larger side of the bounds",
             ));
         }
-        let mut zones = Vec::with_capacity(threats.len());
-        for (i, t) in threats.iter().enumerate() {
-            finite_point(&format!("threats[{i}].center"), &t.center)?;
-            let r_min = positive(&format!("threats[{i}].r_min_m"), t.r_min_m)?;
-            let r_max = finite(&format!("threats[{i}].r_max_m"), t.r_max_m)?;
-            if r_min > r_max {
-                return Err(PlanError::invalid(
-                    format!("threats[{i}].r_min_m"),
-                    "must not exceed r_max_m",
-                ));
-            }
-            let lethal_radius = t.lethal_radius(vehicle.radar_range_m);
-            zones.push(Zone {
-                center: t.center,
-                lethal_radius,
-                exposure_radius: t.exposure_radius(vehicle.radar_range_m),
-                keep_out_radius: lethal_radius + vehicle.safety_margin_m,
-            });
-        }
+        check_threats("threats", &threats)?;
+        let zones: Vec<Zone> = threats
+            .iter()
+            .map(|t| {
+                let lethal_radius = t.lethal_radius(vehicle.radar_range_m);
+                Zone {
+                    center: t.center,
+                    lethal_radius,
+                    exposure_radius: t.exposure_radius(vehicle.radar_range_m),
+                    keep_out_radius: lethal_radius + vehicle.safety_margin_m,
+                }
+            })
+            .collect();
         let index = ThreatIndex::new(&bounds, &zones, vehicle.step_arc_allowance());
         Ok(World {
             bounds,
@@ -601,5 +624,22 @@ pub(crate) mod tests {
             max: Point::new(80.0, 100.0),
         };
         assert!(!narrow.holds(&arc));
+    }
+
+    #[test]
+    fn a_threat_list_refuses_a_repeated_id_and_names_it() {
+        let threats = vec![
+            threat("a", 10_000.0, 10_000.0),
+            threat("b", 50_000.0, 10_000.0),
+            threat("a", 90_000.0, 10_000.0),
+        ];
+        match check_threats("detected_threats", &threats) {
+            Err(PlanError::InvalidInput { field, reason }) => {
+                assert_eq!(field, "detected_threats[2].id");
+                assert!(reason.contains("detected_threats[0]"), "{reason}");
+            }
+            other => panic!("{other:?}"),
+        }
+        assert!(check_threats("threats", &threats[..2]).is_ok());
     }
 }
