@@ -319,7 +319,12 @@ async fn invalid_input_and_domain_refusals_name_their_field_and_code() {
             "unknown_threats[0].center",
         ),
         // One id for two threats in one list, or for a known threat and a different unknown.
-        ("/v1/plan", "/threats/1/id", json!("known-1"), "threats[1].id"),
+        (
+            "/v1/plan",
+            "/threats/1/id",
+            json!("known-1"),
+            "threats[1].id",
+        ),
         (
             "/v1/simulate",
             "/unknown_threats/1/id",
@@ -343,7 +348,11 @@ async fn invalid_input_and_domain_refusals_name_their_field_and_code() {
         );
         assert_eq!(body["field"], field, "{body}");
     }
-    // Domain refusals.
+}
+
+#[tokio::test]
+async fn domain_refusals_and_unknown_sessions_carry_their_code() {
+    let base = start().await;
     let cases: [(&str, Value); 3] = [
         ("out_of_bounds", json!([140_000.0, 1.0])),
         ("goal_in_threat", json!([96_000.0, 99_000.0])),
