@@ -245,7 +245,7 @@ pub async fn session_svg(
 /// and the drawing.
 ///
 /// # Errors
-/// As [`crate::dynamic::mission::simulate`].
+/// As [`crate::request::mission::simulate`].
 pub fn simulate_figure(mission: &Mission) -> Result<(MissionReport, String), PlanError> {
     let (local, geo) = mission.localised()?;
     let report = simulate(&local)?;
