@@ -1,8 +1,8 @@
-//! Uniform-bucket spatial index over threat zones, so that a collision or cost query along a
-//! segment only looks at the threats whose exposure circle can touch the buckets the segment
-//! crosses: a world of 1000 threats costs about as much per query as one of 10.
+//! Uniform-bucket spatial index over the boxes that hold the world's zones, so that a
+//! collision or cost query along a segment only looks at the zones whose box touches the
+//! buckets the segment crosses: a world of 1000 threats costs about as much per query as one
+//! of 10. It knows boxes, not shapes: the world decides what each box must hold.
 
-use super::{Bounds, Zone};
 use crate::model::geometry::Point;
 
 /// Buckets per side are capped so the index stays small on huge maps with few threats.
@@ -20,45 +20,42 @@ pub struct ThreatIndex {
 }
 
 impl ThreatIndex {
-    /// Buckets every zone into each cell its bounding square touches; the square holds its
-    /// exposure circle and its keep-out circle grown by `extra_reach`, the most a query adds
-    /// to it.
+    /// Buckets every box `(min, max)` (its index is its zone's id) into each cell it touches,
+    /// on a grid over the area from `area_min` to `area_max`.
     ///
     /// # Panics
-    /// With 2³² threats or more.
+    /// With 2³² boxes or more.
     #[must_use]
-    pub fn new(bounds: &Bounds, zones: &[Zone], extra_reach: f64) -> Self {
-        let (width, height) = bounds.size();
+    pub fn new(area_min: Point, area_max: Point, boxes: &[(Point, Point)]) -> Self {
+        let (width, height) = (area_max.x - area_min.x, area_max.y - area_min.y);
         let span = width.max(height);
-        // About one exposure diameter per bucket: a query then meets few buckets and each
-        // bucket few threats.
+        // About one box per bucket: a query then meets few buckets and each bucket few zones.
         #[allow(clippy::cast_precision_loss)]
-        let mean_diameter = if zones.is_empty() {
+        let mean_side = if boxes.is_empty() {
             span
         } else {
-            2.0 * zones.iter().map(|z| z.exposure_radius).sum::<f64>() / zones.len() as f64
+            boxes
+                .iter()
+                .map(|(lo, hi)| (hi.x - lo.x).max(hi.y - lo.y))
+                .sum::<f64>()
+                / boxes.len() as f64
         };
         #[allow(clippy::cast_precision_loss)]
         let min_cell = span / MAX_BUCKETS_PER_SIDE as f64;
-        let cell = mean_diameter.clamp(min_cell, span);
+        let cell = mean_side.clamp(min_cell, span);
         let nx = cells_for(width, cell);
         let ny = cells_for(height, cell);
         let mut buckets: Vec<Vec<u32>> = vec![Vec::new(); nx * ny];
-        let origin = bounds.min;
-        for (id, z) in zones.iter().enumerate() {
-            let r = z.exposure_radius.max(z.keep_out_radius + extra_reach);
-            if z.center.x + r < bounds.min.x
-                || z.center.x - r > bounds.max.x
-                || z.center.y + r < bounds.min.y
-                || z.center.y - r > bounds.max.y
-            {
+        let origin = area_min;
+        for (id, (lo, hi)) in boxes.iter().enumerate() {
+            if hi.x < area_min.x || lo.x > area_max.x || hi.y < area_min.y || lo.y > area_max.y {
                 continue;
             }
-            let (x0, y0) = clamp_cell(origin, cell, nx, ny, z.center.x - r, z.center.y - r);
-            let (x1, y1) = clamp_cell(origin, cell, nx, ny, z.center.x + r, z.center.y + r);
+            let (x0, y0) = clamp_cell(origin, cell, nx, ny, lo.x, lo.y);
+            let (x1, y1) = clamp_cell(origin, cell, nx, ny, hi.x, hi.y);
             for cy in y0..=y1 {
                 for cx in x0..=x1 {
-                    buckets[cy * nx + cx].push(u32::try_from(id).expect("fewer than 2^32 threats"));
+                    buckets[cy * nx + cx].push(u32::try_from(id).expect("fewer than 2^32 boxes"));
                 }
             }
         }
@@ -183,35 +180,32 @@ mod tests {
 
     #[test]
     fn a_segment_meets_every_zone_it_crosses() {
-        let bounds = Bounds {
-            min: Point::new(0.0, 0.0),
-            max: Point::new(1000.0, 1000.0),
-        };
-        let zones: Vec<Zone> = (0..100)
-            .map(|i| Zone {
-                center: Point::new(
+        // Discs of radius 8 on a 10 × 10 grid.
+        let centres: Vec<Point> = (0..100)
+            .map(|i| {
+                Point::new(
                     f64::from(i % 10) * 100.0 + 37.0,
                     f64::from(i / 10) * 100.0 + 11.0,
-                ),
-                lethal_radius: 5.0,
-                exposure_radius: 8.0,
-                keep_out_radius: 5.0,
+                )
             })
             .collect();
-        let index = ThreatIndex::new(&bounds, &zones, 0.0);
+        let radius = 8.0;
+        let reach = nalgebra::Vector2::new(radius, radius);
+        let boxes: Vec<(Point, Point)> = centres.iter().map(|c| (c - reach, c + reach)).collect();
+        let index = ThreatIndex::new(Point::new(0.0, 0.0), Point::new(1000.0, 1000.0), &boxes);
         for (a, b) in [
             (Point::new(1.0, 2.0), Point::new(998.0, 971.0)),
             (Point::new(900.0, 10.0), Point::new(20.0, 990.0)),
             (Point::new(500.0, 0.0), Point::new(500.0, 1000.0)),
             (Point::new(3.0, 3.0), Point::new(3.0, 3.0)),
         ] {
-            let mut seen = vec![false; zones.len()];
+            let mut seen = vec![false; centres.len()];
             index.for_each_near(&a, &b, |i| {
                 seen[i] = true;
                 true
             });
-            for (i, z) in zones.iter().enumerate() {
-                if segment_point_distance(&a, &b, &z.center) < z.exposure_radius {
+            for (i, c) in centres.iter().enumerate() {
+                if segment_point_distance(&a, &b, c) < radius {
                     assert!(seen[i], "zone {i} missed for {a} -> {b}");
                 }
             }

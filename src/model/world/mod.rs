@@ -325,7 +325,17 @@ impl World {
                 }
             })
             .collect();
-        let index = ThreatIndex::new(&bounds, &zones, vehicle.step_arc_allowance());
+        // A zone's box holds its exposure circle and its keep-out circle grown by the most a
+        // clearance query adds to it (the lattice's arc allowance).
+        let extra_reach = vehicle.step_arc_allowance();
+        let boxes: Vec<(Point, Point)> = zones
+            .iter()
+            .map(|z| {
+                let r = z.exposure_radius.max(z.keep_out_radius + extra_reach);
+                (z.center - Vector2::new(r, r), z.center + Vector2::new(r, r))
+            })
+            .collect();
+        let index = ThreatIndex::new(bounds.min, bounds.max, &boxes);
         Ok(World {
             bounds,
             vehicle,
