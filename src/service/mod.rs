@@ -1,6 +1,8 @@
 //! The HTTP service: `app` builds the axum router (routes registered through utoipa so the
 //! OpenAPI document cannot drift from them), with its middleware, worker pool and session
-//! store. Handlers stay thin; the planning core does the work off the async runtime.
+//! store. Handlers stay thin: they check and admit a request, hand it to the request layer
+//! off the async runtime, and store the answer. The top layer: it may use every layer below,
+//! and nothing below uses it.
 
 pub mod auth;
 pub mod embedded;
