@@ -147,6 +147,13 @@ fn a_walled_off_goal_is_refused_quickly_as_no_route() {
 #[test]
 fn a_tight_budget_is_reported_with_what_was_explored() {
     let mut request = scenario(3);
+    // More threats than the guide takes (small ones, out of the way): the lattice searches.
+    request.threats.extend((0..50).map(|k| Threat {
+        id: format!("far-{k}"),
+        center: Point::new(1000.0 + 1000.0 * f64::from(k), 125_000.0),
+        r_min_m: 100.0,
+        r_max_m: 100.0,
+    }));
     request.limits.max_expansions = 10;
     match plan(&request).unwrap_err() {
         PlanError::SearchBudgetExceeded { expanded_nodes, .. } => assert_eq!(expanded_nodes, 10),

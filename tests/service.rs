@@ -378,6 +378,11 @@ async fn domain_refusals_and_unknown_sessions_carry_their_code() {
     let (status, body) = post(&base, "/v1/plan", &walled).await;
     assert_problem(status, &body, StatusCode::UNPROCESSABLE_ENTITY, "no_route");
     let mut tight = scenario(3);
+    // More threats than the guide takes (small ones, out of the way): the lattice searches.
+    for k in 0..50 {
+        tight["threats"].as_array_mut().unwrap().push(json!({"id": format!("far-{k}"),
+            "center": [1000.0 + 1000.0 * f64::from(k), 125_000.0], "r_min_m": 100.0, "r_max_m": 100.0}));
+    }
     tight["limits"] = json!({"max_expansions": 5, "timeout_ms": 1000});
     let (status, body) = post(&base, "/v1/plan", &tight).await;
     assert_problem(

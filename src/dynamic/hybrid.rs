@@ -5,11 +5,10 @@
 
 use crate::dynamic::apf::{ApfParams, Field, Flight, FlightEnd};
 use crate::error::{ApfFailure, NoRouteReason, PlanError};
-use crate::model::flyability::{Departure, with_lead_in};
+use crate::model::flyability::{Departure, arc_corners, with_lead_in};
 use crate::model::frame::Positions;
 use crate::model::geometry::{
-    Point, direction, fillet_tangent, polyline_length, segment_point_distance, split_along, unit,
-    wrap_angle,
+    Point, direction, polyline_length, segment_point_distance, split_along, wrap_angle,
 };
 use crate::model::path::{PathElement, corners, flown_path, rest_from};
 use crate::model::route::Route;
@@ -19,7 +18,6 @@ use crate::search::bounded::SearchLimits;
 use crate::search::plan::plan_route;
 use crate::search::problem::{Plan, Problem};
 use serde::{Deserialize, Serialize};
-use std::f64::consts::FRAC_PI_2;
 use std::time::Instant;
 
 /// The aircraft's state when it asks for a replan.
@@ -46,23 +44,11 @@ impl Pose {
     /// quarter turn as several), and the pose where it ends.
     #[must_use]
     pub fn after_turn(&self, min_turn_radius: f64) -> (Vec<Point>, Pose) {
-        let Some(mut heading) = self.heading.filter(|_| self.turn_remaining_m != 0.0) else {
+        let Some(heading) = self.heading.filter(|_| self.turn_remaining_m != 0.0) else {
             return (Vec::new(), *self);
         };
-        let arc = self.turn_remaining_m.abs() / min_turn_radius;
-        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
-        let pieces = (arc / FRAC_PI_2).ceil().max(1.0) as usize;
-        #[allow(clippy::cast_precision_loss)]
-        let piece = arc / pieces as f64;
-        let tangent = fillet_tangent(min_turn_radius, piece);
-        let mut at = self.position;
-        let mut corners = Vec::with_capacity(pieces);
-        for _ in 0..pieces {
-            let corner = at + unit(heading) * tangent;
-            heading += piece * self.turn_remaining_m.signum();
-            at = corner + unit(heading) * tangent;
-            corners.push(corner);
-        }
+        let turn = self.turn_remaining_m / min_turn_radius;
+        let (corners, at, heading) = arc_corners(self.position, heading, turn, min_turn_radius);
         let end = Pose {
             position: at,
             heading: Some(wrap_angle(heading)),

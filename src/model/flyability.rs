@@ -3,7 +3,7 @@
 //! and the fillet check at every corner. Uses only geometry.
 
 use crate::model::geometry::{Point, direction, fillet_tangent, turn_between, turn_onto, unit};
-use std::f64::consts::PI;
+use std::f64::consts::{FRAC_PI_2, PI};
 
 /// How a route may leave its start.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -83,6 +83,30 @@ pub fn with_lead_in(
         out.insert(1, corner);
     }
     out
+}
+
+/// The corners of an arc of `turn` radians (+ left, − right) at `radius` flown from `from`
+/// heading `angle`: one corner per piece of at most a quarter turn, each corner's fillet being
+/// that piece of the arc; with the point and heading where the arc ends.
+#[must_use]
+pub fn arc_corners(from: Point, angle: f64, turn: f64, radius: f64) -> (Vec<Point>, Point, f64) {
+    if turn == 0.0 {
+        return (Vec::new(), from, angle);
+    }
+    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+    let pieces = (turn.abs() / FRAC_PI_2).ceil().max(1.0) as usize;
+    #[allow(clippy::cast_precision_loss)]
+    let piece = turn / pieces as f64;
+    let tangent = fillet_tangent(radius, piece.abs());
+    let (mut at, mut heading) = (from, angle);
+    let mut corners = Vec::with_capacity(pieces);
+    for _ in 0..pieces {
+        let corner = at + unit(heading) * tangent;
+        heading += piece;
+        at = corner + unit(heading) * tangent;
+        corners.push(corner);
+    }
+    (corners, at, heading)
 }
 
 /// Why a polyline cannot be flown.

@@ -10,6 +10,7 @@ use crate::model::geometry::{
 };
 use crate::model::world::World;
 use crate::search::bounded::{Found, SearchFailure, SearchLimits, astar};
+use crate::search::guide::Guide;
 use crate::search::problem::{Algorithm, Problem, RouteSearch};
 use crate::search::smoothing::Smoother;
 use crate::search::tangent::TangentHeuristic;
@@ -315,7 +316,8 @@ impl RouteSearch for ImprovedAstar {
 fn search_improved(world: &World, problem: &Problem) -> Result<(Vec<Point>, usize), SearchFailure> {
     let tangent = TangentHeuristic::new(world, &problem.start, &problem.goal);
     if problem.exposure_weight <= 0.0 {
-        return search_shortest(world, problem, tangent.as_ref(), true);
+        return search_shortest(world, problem, tangent.as_ref(), true)
+            .map(|shortest| (shortest.route, shortest.expanded));
     }
     let smoother = Smoother {
         world,
@@ -332,6 +334,7 @@ fn search_improved(world: &World, problem: &Problem) -> Result<(Vec<Point>, usiz
     let mut candidates = Vec::new();
     let mut expanded = 0;
     let mut first_failure = None;
+    let mut guided = 0;
     let banded = world.with_exposure_as_lethal().filter(|banded| {
         banded.lethal_zone_at(&problem.start).is_none()
             && banded.lethal_zone_at(&problem.goal).is_none()
@@ -348,15 +351,31 @@ fn search_improved(world: &World, problem: &Problem) -> Result<(Vec<Point>, usiz
         };
         let heuristic = candidate_tangent.as_ref().or(tangent.as_ref());
         match search_shortest(candidate_world, &left, heuristic, false) {
-            Ok((route, more)) => {
-                expanded += more;
-                candidates.push(smoother.tighten(route));
+            Ok(shortest) => {
+                expanded += shortest.expanded;
+                guided += usize::from(shortest.guided);
+                // A guide already follows its circles; a searched route is pulled tight.
+                candidates.push(if shortest.guided {
+                    shortest.route
+                } else {
+                    smoother.tighten(shortest.route)
+                });
             }
             Err(failure) => {
                 expanded += failure.expanded();
                 first_failure.get_or_insert(failure);
             }
         }
+    }
+    // When every candidate flew its guide, the cost-aware search is skipped: it costs a
+    // lattice search at the step length, and the guides are the two ways round the threats
+    // it would mix (trade-off measured in docs/benchmarks.md).
+    if guided > 0 && guided == candidates.len() {
+        return candidates
+            .into_iter()
+            .min_by(|a, b| cost(a).total_cmp(&cost(b)))
+            .map(|best| (best, expanded))
+            .ok_or(SearchFailure::Exhausted { expanded });
     }
     // The cost-aware search may mix the two; it gets a few times their effort when they
     // found something, since it can wander far before it pays off.
@@ -385,34 +404,81 @@ fn search_improved(world: &World, problem: &Problem) -> Result<(Vec<Point>, usiz
         .ok_or(SearchFailure::Exhausted { expanded })
 }
 
-/// Shortest routes: a first search with the heuristic inflated by 20%, which is fast; if
-/// `careful` and its smoothed route is more than [`RETRY_ABOVE_EXACT`] longer than the exact
-/// shortest length (known from the tangent graph in small worlds), the search runs again with
-/// the mild [`LENGTH_INFLATION`] and the shorter route is kept.
+/// A shortest route found, and how.
+struct Shortest {
+    route: Vec<Point>,
+    expanded: usize,
+    /// Whether it is the guide's (the root's analytic expansion), not a lattice search's.
+    guided: bool,
+}
+
+/// Shortest routes: first the root's analytic expansion along the guide, taken when its
+/// route is within [`RETRY_ABOVE_EXACT`] of the exact shortest length (known from the tangent
+/// graph in small worlds); else a search with the heuristic inflated by 20%, which is fast;
+/// if `careful` and its smoothed route is still further off, the search runs again with the
+/// mild [`LENGTH_INFLATION`]. The shortest route found is kept.
 fn search_shortest(
     world: &World,
     problem: &Problem,
     tangent: Option<&TangentHeuristic>,
     careful: bool,
-) -> Result<(Vec<Point>, usize), SearchFailure> {
-    let (fast, fast_expanded) = search_and_smooth(world, problem, tangent, FAST_LENGTH_INFLATION)?;
+) -> Result<Shortest, SearchFailure> {
     let exact = tangent.and_then(TangentHeuristic::shortest_from_start);
-    let fast_length = polyline_length(&fast);
-    if !careful || exact.is_none_or(|e| fast_length <= e * (1.0 + RETRY_ABOVE_EXACT)) {
-        return Ok((fast, fast_expanded));
+    let close_enough = |length: f64| exact.is_none_or(|e| length <= e * (1.0 + RETRY_ABOVE_EXACT));
+    let guided = Guide::new(world, &problem.start, &problem.goal)
+        .and_then(|guide| guide.route(world, &problem.departure));
+    let with_guide = |route: Vec<Point>, expanded: usize| Shortest {
+        route,
+        expanded: expanded + 1,
+        guided: true,
+    };
+    if let Some(route) = guided.clone()
+        && close_enough(polyline_length(&route))
+    {
+        return Ok(with_guide(route, 0));
+    }
+    let (fast, fast_expanded) =
+        match search_and_smooth(world, problem, tangent, FAST_LENGTH_INFLATION) {
+            Ok(found) => found,
+            // A guide longer than the bound still beats no route at all.
+            Err(failure) => {
+                return guided
+                    .map(|route| with_guide(route, failure.expanded()))
+                    .ok_or(failure);
+            }
+        };
+    let shortest = |searched: Vec<Point>, expanded: usize| match &guided {
+        Some(route) if polyline_length(route) < polyline_length(&searched) => {
+            with_guide(route.clone(), expanded)
+        }
+        _ => Shortest {
+            route: searched,
+            expanded,
+            guided: false,
+        },
+    };
+    let fast = shortest(fast, fast_expanded);
+    if !careful || close_enough(polyline_length(&fast.route)) {
+        return Ok(fast);
     }
     let left = Problem {
-        limits: problem.limits.less(fast_expanded),
+        limits: problem.limits.less(fast.expanded),
         ..*problem
     };
     // The careful search only improves on a route already found: out of budget, keep that.
     Ok(
         match search_and_smooth(world, &left, tangent, LENGTH_INFLATION) {
-            Ok((careful, more)) if polyline_length(&careful) < fast_length => {
-                (careful, fast_expanded + more)
+            Ok((careful, more)) if polyline_length(&careful) < polyline_length(&fast.route) => {
+                shortest(careful, fast.expanded + more)
             }
-            Ok((_, more)) => (fast, fast_expanded + more),
-            Err(failure) => (fast, fast_expanded + failure.expanded()),
+            Ok((_, more)) => Shortest {
+                expanded: fast.expanded + more,
+                ..fast
+            },
+            Err(failure) => Shortest {
+                expanded: fast.expanded + failure.expanded(),
+                ..fast
+            },
         },
     )
 }

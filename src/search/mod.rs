@@ -7,6 +7,7 @@ pub mod astar;
 pub mod bounded;
 pub mod connectivity;
 pub mod grid_astar;
+pub mod guide;
 pub mod plan;
 pub mod problem;
 pub mod smoothing;

@@ -13,20 +13,22 @@ use std::f64::consts::{PI, TAU};
 /// Tolerance, metres, for a tangent that grazes the circles it is tangent to.
 const GRAZE_EPS: f64 = 1e-6;
 
-#[derive(Clone, Copy)]
-struct Circle {
-    center: Point,
-    radius: f64,
+/// A circle the graph goes round.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Circle {
+    pub(crate) center: Point,
+    pub(crate) radius: f64,
 }
 
 /// A node: a point, on a circle (with its angle there) or free (an endpoint).
-struct Node {
-    point: Point,
-    on: Option<(usize, f64)>,
+pub(crate) struct Node {
+    pub(crate) point: Point,
+    pub(crate) on: Option<(usize, f64)>,
 }
 
-struct Graph {
-    nodes: Vec<Node>,
+/// Nodes and their edges: tangent segments, and arcs between nodes on one circle.
+pub(crate) struct Graph {
+    pub(crate) nodes: Vec<Node>,
     adjacency: Vec<Vec<(usize, f64)>>,
 }
 
@@ -44,7 +46,14 @@ impl Graph {
 
     /// Shortest distances from `source` to every node.
     fn dijkstra(&self, source: usize) -> Vec<f64> {
+        self.shortest_tree(source).0
+    }
+
+    /// Shortest distances from `source` to every node, and each node's next node on its
+    /// shortest way to `source`.
+    pub(crate) fn shortest_tree(&self, source: usize) -> (Vec<f64>, Vec<Option<usize>>) {
         let mut dist = vec![f64::INFINITY; self.nodes.len()];
+        let mut next = vec![None; self.nodes.len()];
         let mut heap = BinaryHeap::new();
         dist[source] = 0.0;
         heap.push(Reverse((OrderedFloat(0.0), source)));
@@ -56,11 +65,12 @@ impl Graph {
                 let nd = d + w;
                 if nd < dist[v] {
                     dist[v] = nd;
+                    next[v] = Some(u);
                     heap.push(Reverse((OrderedFloat(nd), v)));
                 }
             }
         }
-        dist
+        (dist, next)
     }
 }
 
@@ -128,7 +138,7 @@ fn blocked_arcs(circles: &[Circle], i: usize) -> Vec<(f64, f64)> {
 }
 
 /// Builds the tangent graph over `circles` with `endpoints` as free nodes (indices 0..).
-fn build(circles: &[Circle], endpoints: &[Point]) -> Graph {
+pub(crate) fn build(circles: &[Circle], endpoints: &[Point]) -> Graph {
     let mut g = Graph {
         nodes: Vec::new(),
         adjacency: Vec::new(),

@@ -103,8 +103,9 @@ pub fn scenario(n: u32) -> Value {
     mission
 }
 
-/// A plan that fills a cup of 19 threats between the start and the goal at 100 m steps until
-/// its budget runs out (the worst search the service admits, at 500 000 expansions).
+/// A plan that fills a cup of 60 threats between the start and the goal at 100 m steps until
+/// its budget runs out (the worst search the service admits, at 500 000 expansions): more
+/// threats than the guide takes (`MAX_GUIDE_THREATS`), so the lattice searches it.
 pub fn cup_of_threats(max_expansions: usize, timeout_ms: u64) -> Value {
     use serde_json::json;
     let mut request = scenario(1);
@@ -114,9 +115,9 @@ pub fn cup_of_threats(max_expansions: usize, timeout_ms: u64) -> Value {
     request["vehicle"]["step_m"] = json!(100.0);
     request["exposure_weight"] = json!(0.0);
     request["limits"] = json!({"max_expansions": max_expansions, "timeout_ms": timeout_ms});
-    request["threats"] = (0..19)
+    request["threats"] = (0..60)
         .map(|k| {
-            let a = f64::from(k * 10).to_radians();
+            let a = f64::from(k * 3).to_radians();
             json!({"id": format!("c{k}"), "r_min_m": 2500.0, "r_max_m": 2600.0,
                    "center": [100_000.0 + 20_000.0 * a.cos(), 100_000.0 + 20_000.0 * a.sin()]})
         })

@@ -1,0 +1,250 @@
+//! The guide: the tangent graph of the keep-out circles, each grown to a radius the aircraft
+//! can fly round (never below the minimum turn radius), and its shortest way from the start
+//! to the goal, flown as straight legs and arcs (drawn as circumscribed polygons whose
+//! fillets are the arcs). It is the improved A*'s analytic expansion at the root: when its
+//! flown path is flyable and clear, the search ends after one expansion at any step length.
+
+use crate::model::flyability::{Departure, arc_corners, check_flyable};
+use crate::model::geometry::{Point, direction, turn_between, turn_onto, unit, wrap_angle};
+use crate::model::path::flown_path;
+use crate::model::world::World;
+use crate::search::tangent::{Circle, Graph, build};
+use std::f64::consts::{FRAC_PI_2, TAU};
+
+/// Worlds with more threats than this get no guide: the graph's construction is cubic.
+pub const MAX_GUIDE_THREATS: usize = 48;
+
+/// Largest turn of one corner of an arc's polygon, radians (5°).
+const ARC_PIECE: f64 = 0.087;
+
+/// A waypoint turning less than this is dropped, radians (as the flown path ignores it).
+const STRAIGHT_ON: f64 = 1e-9;
+
+/// Growth of a keep-out circle beyond its radius, as a fraction of it: the guide's tangent
+/// legs then pass the circle instead of grazing it at rounding distance.
+const GROWTH: f64 = 1e-4;
+
+/// The shortest way round the grown circles from a start to a goal.
+pub struct Guide {
+    circles: Vec<Circle>,
+    graph: Graph,
+    /// Each node's next node towards the goal (node 0); the start is node 1.
+    next: Vec<Option<usize>>,
+    /// Each node's distance to the goal along the graph.
+    to_goal: Vec<f64>,
+}
+
+impl Guide {
+    /// The guide from `start` to `goal` in `world`, or `None` when the world has more than
+    /// [`MAX_GUIDE_THREATS`] threats or the grown circles separate the two.
+    #[must_use]
+    pub fn new(world: &World, start: &Point, goal: &Point) -> Option<Self> {
+        if world.zones.len() > MAX_GUIDE_THREATS {
+            return None;
+        }
+        let r_min = world.vehicle.min_turn_radius_m;
+        let circles: Vec<Circle> = world
+            .zones
+            .iter()
+            .map(|z| Circle {
+                center: z.center,
+                radius: (z.keep_out_radius * (1.0 + GROWTH) + 1e-3).max(r_min),
+            })
+            .collect();
+        let graph = build(&circles, &[*goal, *start]);
+        let (to_goal, next) = graph.shortest_tree(0);
+        to_goal[1].is_finite().then_some(Guide {
+            circles,
+            graph,
+            next,
+            to_goal,
+        })
+    }
+
+    /// The guide's waypoints from the start leaving along `departure`, if their flown path
+    /// at the minimum turn radius is flyable, in the bounds and clear of every keep-out
+    /// circle.
+    #[must_use]
+    pub fn route(&self, world: &World, departure: &Departure) -> Option<Vec<Point>> {
+        let r_min = world.vehicle.min_turn_radius_m;
+        let waypoints = self.waypoints(departure, r_min)?;
+        check_flyable(&waypoints, departure, r_min).ok()?;
+        let path = flown_path(&waypoints, departure.angle, r_min).ok()?;
+        path.iter()
+            .all(|e| world.bounds.holds(e) && world.element_is_clear(e))
+            .then_some(waypoints)
+    }
+
+    /// The nodes from the start (1) to the goal (0).
+    fn nodes_to_goal(&self) -> Vec<usize> {
+        let mut nodes = vec![1];
+        while let Some(n) = nodes.last().and_then(|&n| self.next[n]) {
+            nodes.push(n);
+        }
+        nodes
+    }
+
+    fn waypoints(&self, departure: &Departure, r_min: f64) -> Option<Vec<Point>> {
+        let nodes = self.nodes_to_goal();
+        let point = |n: usize| self.graph.nodes[n].point;
+        let start = point(1);
+        let mut out = vec![start];
+        // Where the way reaches its first node: that node, or, after a turn off the start's
+        // heading, the tangent point from the end of that turn in the same sense round the
+        // node's circle.
+        let mut first = point(nodes[1]);
+        if let (Some(angle), true) = (departure.angle, departure.path_begins) {
+            let arc_sense = self
+                .arc(&nodes, 1)
+                .map(|(circle, _, sense)| (circle, sense));
+            let mut corners = Vec::new();
+            for _ in 0..3 {
+                let turn = turn_onto(&start, angle, &first, r_min)?;
+                let (turned, end, _) = arc_corners(start, angle, turn, r_min);
+                corners = turned;
+                match arc_sense {
+                    Some((circle, sense)) => first = self.tangent_point(&end, circle, sense)?,
+                    None => break,
+                }
+            }
+            out.extend(corners);
+        }
+        let mut k = 1;
+        while k < nodes.len() {
+            let at = if k == 1 { first } else { point(nodes[k]) };
+            out.push(at);
+            let Some((circle, mut end_angle, sense)) = self.arc(&nodes, k) else {
+                k += 1;
+                continue;
+            };
+            // Consecutive arcs round one circle, past the nodes of other tangents, are one.
+            k += 1;
+            while let Some((next_circle, next_end, next_sense)) = self.arc(&nodes, k) {
+                if next_circle != circle || (next_sense > 0.0) != (sense > 0.0) {
+                    break;
+                }
+                end_angle = next_end;
+                k += 1;
+            }
+            let c = self.circles[circle];
+            let from_angle = direction(&c.center, &at);
+            let sweep = if sense > 0.0 {
+                (end_angle - from_angle).rem_euclid(TAU)
+            } else {
+                -(from_angle - end_angle).rem_euclid(TAU)
+            };
+            out.extend(polygon(c, from_angle, sweep));
+        }
+        out.dedup_by(|a, b| (*a - *b).norm() < 1e-6);
+        // A tangent point between a line and its arc's polygon is no corner of the path.
+        let mut k = 1;
+        while k + 1 < out.len() {
+            if turn_between(
+                direction(&out[k - 1], &out[k]),
+                direction(&out[k], &out[k + 1]),
+            ) < STRAIGHT_ON
+            {
+                out.remove(k);
+            } else {
+                k += 1;
+            }
+        }
+        Some(out)
+    }
+
+    /// The arc leaving the `k`-th node of `nodes` when the way goes round a circle there:
+    /// the circle, the angle where the arc ends, and its sense (+1 anticlockwise).
+    fn arc(&self, nodes: &[usize], k: usize) -> Option<(usize, f64, f64)> {
+        let (u, v) = (nodes[k], *nodes.get(k + 1)?);
+        let ((cu, au), (cv, av)) = (self.graph.nodes[u].on?, self.graph.nodes[v].on?);
+        if cu != cv {
+            return None;
+        }
+        let radius = self.circles[cu].radius;
+        let length = self.to_goal[u] - self.to_goal[v];
+        let anticlockwise = (av - au).rem_euclid(TAU);
+        let sense = if (anticlockwise * radius - length).abs()
+            <= ((TAU - anticlockwise) * radius - length).abs()
+        {
+            1.0
+        } else {
+            -1.0
+        };
+        Some((cu, av, sense))
+    }
+
+    /// The point where a line from `from` touches `circle` so that it goes on round it in
+    /// `sense`.
+    fn tangent_point(&self, from: &Point, circle: usize, sense: f64) -> Option<Point> {
+        let c = self.circles[circle];
+        let d = (from - c.center).norm();
+        if d <= c.radius {
+            return None;
+        }
+        let base = direction(&c.center, from);
+        let alpha = (c.radius / d).acos();
+        [base + alpha, base - alpha]
+            .into_iter()
+            .map(|a| (a, c.center + unit(a) * c.radius))
+            .find(|(a, t)| (t - from).dot(&unit(a + sense * FRAC_PI_2)) > 0.0)
+            .map(|(_, t)| t)
+    }
+}
+
+/// The corners of a circumscribed polygon that flies `sweep` radians round `c` from the point
+/// at `from_angle`: each leg is tangent to the circle, so at radius `c.radius` or less each
+/// corner's fillet stays outside it.
+fn polygon(c: Circle, from_angle: f64, sweep: f64) -> Vec<Point> {
+    if sweep.abs() < 1e-9 {
+        return Vec::new();
+    }
+    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+    let pieces = (sweep.abs() / ARC_PIECE).ceil().max(1.0) as usize;
+    #[allow(clippy::cast_precision_loss)]
+    let piece = sweep / pieces as f64;
+    let reach = c.radius / (piece / 2.0).cos();
+    (0..pieces)
+        .map(|k| {
+            #[allow(clippy::cast_precision_loss)]
+            let a = from_angle + (k as f64 + 0.5) * piece;
+            c.center + unit(wrap_angle(a)) * reach
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::path::path_length;
+    use crate::model::world::tests::{bounds, paper_vehicle, threat};
+    use crate::search::tangent::shortest_lethal_free_length;
+
+    #[test]
+    fn the_guide_flies_round_a_threat_close_to_the_exact_length() {
+        let world = World::new(
+            bounds(),
+            paper_vehicle(),
+            vec![threat("t", 50_000.0, 50_000.0)],
+        )
+        .unwrap();
+        let (start, goal) = (
+            Point::new(10_000.0, 50_000.0),
+            Point::new(90_000.0, 50_000.0),
+        );
+        let guide = Guide::new(&world, &start, &goal).unwrap();
+        let exact = shortest_lethal_free_length(&world, &start, &goal).unwrap();
+        let phi = world.vehicle.max_turn_per_step();
+        // Heading along the way; then 30° off it, whose turn costs a little more.
+        for (heading, within) in [(0.0, 1.001), (0.5, 1.01)] {
+            let departure = Departure::at_start(Some(heading), phi);
+            let route = guide
+                .route(&world, &departure)
+                .expect("a flyable, clear guide");
+            let flown = flown_path(&route, departure.angle, 2000.0).unwrap();
+            let length = path_length(&flown);
+            assert!(length < exact * within, "{length} vs {exact}");
+            assert!(world.nearest_lethal(&flown).unwrap().1 >= 0.0);
+            assert!((route.last().unwrap() - goal).norm() < 1e-6);
+        }
+    }
+}
