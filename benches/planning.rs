@@ -1,50 +1,130 @@
-//! Planning speed. Static: the improved A* against the `pathfinding` crate's 8-neighbour A*
-//! on the same world and resolution, on the paper scenarios at 1 km and 100 m steps and on a
-//! 1000 km world with 300 threats; prints the peer/ours time ratio per case at the end.
-//! Dynamic: one replan (new threat sensed 8.5 km ahead, detour, splice) on the same worlds.
+//! Planning speed and memory against the `pathfinding` crate's 8-neighbour A* (octile
+//! heuristic, nodes in lethal circles blocked) on the same lattice: the four paper scenarios
+//! and 20 seeded cluttered worlds (5–40 threats, R_min 0.5–2× the lethal radius) at 1000,
+//! 250, 100 and 25 m steps, end to end (`plan`: validation, search, smoothing, the gate), with
+//! exposure not costed and costed; two large worlds at 100 m; one replan. Prints, after the
+//! timings, the ratio table, each planner's successes against `grid_astar`, and peak heap.
 
 use criterion::{BenchmarkId, Criterion};
 use pathfinding::prelude::astar;
+use std::alloc::{GlobalAlloc, Layout, System};
 use std::hint::black_box;
 use std::path::Path;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Duration;
 use uav_planner::dynamic::hybrid::{Pose, ReplanSettings, replan_route};
 use uav_planner::model::geometry::{direction, split_along};
 use uav_planner::search::grid_astar::NEIGHBOURS;
-use uav_planner::{PlanRequest, Point, Threat, World, plan};
+use uav_planner::{Algorithm, PlanRequest, Point, Threat, World, plan};
 
-fn scenario(n: u32, step: f64) -> PlanRequest {
+/// The system allocator, counting the bytes live and their peak.
+struct Counting;
+
+static LIVE: AtomicUsize = AtomicUsize::new(0);
+static PEAK: AtomicUsize = AtomicUsize::new(0);
+
+// SAFETY: every call is passed on to the system allocator unchanged; only counters move.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        let live = LIVE.fetch_add(layout.size(), Ordering::Relaxed) + layout.size();
+        PEAK.fetch_max(live, Ordering::Relaxed);
+        // SAFETY: the caller's layout is passed on as it came.
+        unsafe { System.alloc(layout) }
+    }
+
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        LIVE.fetch_sub(layout.size(), Ordering::Relaxed);
+        // SAFETY: `ptr` came from `alloc` with this layout.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static ALLOCATOR: Counting = Counting;
+
+/// Peak heap bytes above what was live before `f` ran.
+fn peak_heap<T>(f: impl FnOnce() -> T) -> usize {
+    let before = LIVE.load(Ordering::Relaxed);
+    PEAK.store(before, Ordering::Relaxed);
+    drop(f());
+    PEAK.load(Ordering::Relaxed) - before
+}
+
+const STEPS: [f64; 4] = [1000.0, 250.0, 100.0, 25.0];
+
+fn scenario(n: u32) -> PlanRequest {
     let path = format!(
         "{}/examples/scenarios/paper-{n}.json",
         env!("CARGO_MANIFEST_DIR")
     );
     let mut request: PlanRequest =
         serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
-    request.vehicle.step_m = step;
     request.exposure_weight = 0.0;
     request
 }
 
-/// 300 threats scattered by a fixed linear congruential generator over 1000 km × 1000 km.
-fn large_world() -> PlanRequest {
-    let mut request = scenario(1, 1000.0);
-    request.bounds.max = Point::new(1_000_000.0, 1_000_000.0);
-    request.start = Point::new(10_000.0, 10_000.0);
-    request.goal = Point::new(990_000.0, 990_000.0);
-    let mut state: u64 = 0x2545_f491_4f6c_dd1d;
-    let mut next = || {
+/// A fixed linear congruential generator's numbers in `[0, 1)`.
+fn uniform(seed: u64) -> impl FnMut() -> f64 {
+    let mut state = seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) ^ 0x2545_f491_4f6c_dd1d;
+    move || {
         state = state
             .wrapping_mul(6_364_136_223_846_793_005)
-            .wrapping_add(1);
+            .wrapping_add(1_442_695_040_888_963_407);
         #[allow(clippy::cast_precision_loss)]
         let unit = (state >> 11) as f64 / (1u64 << 53) as f64;
         unit
-    };
-    request.threats = (0..300)
+    }
+}
+
+/// World `seed` of the cluttered set: 80 km square, corner to corner, 5–40 threats of 2–4 km
+/// lethal radius (with the radar range), R_min from 0.5× to 2× the mean lethal radius.
+fn cluttered(seed: u64) -> PlanRequest {
+    let mut next = uniform(seed);
+    let mut request = scenario(1);
+    request.bounds.max = Point::new(80_000.0, 80_000.0);
+    request.start = Point::new(3000.0, 3000.0);
+    request.goal = Point::new(77_000.0, 77_000.0);
+    request.vehicle.radar_range_m = 1000.0;
+    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+    let count = 5 + (next() * 36.0) as usize;
+    let mut threats = Vec::new();
+    while threats.len() < count {
+        let r_min = 1000.0 + 2000.0 * next();
+        let center = Point::new(80_000.0 * next(), 80_000.0 * next());
+        let keep_clear = r_min + 1000.0 + 2000.0;
+        if (center - request.start).norm() > keep_clear
+            && (center - request.goal).norm() > keep_clear
+        {
+            threats.push(Threat {
+                id: format!("t{}", threats.len()),
+                center,
+                r_min_m: r_min,
+                r_max_m: r_min + 1000.0 + 2000.0 * next(),
+            });
+        }
+    }
+    request.threats = threats;
+    // Mean lethal radius 3 km with the radar range.
+    request.vehicle.min_turn_radius_m = 3000.0 * (0.5 + 1.5 * next());
+    request
+}
+
+/// `count` threats scattered over a `side` metre square, corner to corner.
+fn large(side: f64, count: usize) -> PlanRequest {
+    let mut next = uniform(7);
+    let mut request = scenario(1);
+    request.bounds.max = Point::new(side, side);
+    request.start = Point::new(10_000.0, 10_000.0);
+    request.goal = Point::new(side - 10_000.0, side - 10_000.0);
+    request.threats = (0..count)
         .map(|i| {
             let r_min = 2000.0 + 6000.0 * next();
             Threat {
                 id: format!("t{i}"),
-                center: Point::new(40_000.0 + 920_000.0 * next(), 40_000.0 + 920_000.0 * next()),
+                center: Point::new(
+                    40_000.0 + (side - 80_000.0) * next(),
+                    40_000.0 + (side - 80_000.0) * next(),
+                ),
                 r_min_m: r_min,
                 r_max_m: r_min + 3000.0,
             }
@@ -108,30 +188,79 @@ fn peer(world: &World, request: &PlanRequest) -> Option<u64> {
     result.map(|(_, cost)| cost)
 }
 
-fn cases() -> Vec<(String, PlanRequest)> {
-    let mut out = Vec::new();
-    for step in [1000.0, 100.0] {
-        for n in 1..=4 {
-            out.push((format!("paper-{n}@{step}m"), scenario(n, step)));
-        }
-    }
-    out.push(("large-300@1000m".to_owned(), large_world()));
+/// The paper scenarios and the cluttered worlds, as planned at 1 km.
+fn worlds() -> Vec<(String, PlanRequest)> {
+    let mut out: Vec<(String, PlanRequest)> = (1..=4)
+        .map(|n| (format!("paper-{n}"), scenario(n)))
+        .collect();
+    out.extend((0..20).map(|seed| (format!("clutter-{seed:02}"), cluttered(seed))));
     out
 }
 
-fn bench(c: &mut Criterion) {
+fn at_step(request: &PlanRequest, step: f64, exposure_weight: f64) -> PlanRequest {
+    let mut request = request.clone();
+    request.vehicle.step_m = step;
+    request.exposure_weight = exposure_weight;
+    request
+}
+
+/// The cases every planner finds a route for, by name.
+fn benched(name: &str, request: &PlanRequest) -> bool {
+    let ok = plan(request).is_ok();
+    if !ok {
+        println!("{name}: no route from the improved A*; not timed");
+    }
+    ok
+}
+
+fn bench_static(c: &mut Criterion) {
     let mut group = c.benchmark_group("plan");
-    group.sample_size(20);
-    for (name, request) in cases() {
-        let (world, _) = request.validate().unwrap();
-        assert!(plan(&request).is_ok(), "{name}: our planner fails");
-        assert!(peer(&world, &request).is_some(), "{name}: the peer fails");
-        group.bench_with_input(BenchmarkId::new("astar", &name), &request, |b, r| {
-            b.iter(|| plan(black_box(r)).unwrap());
-        });
-        group.bench_with_input(BenchmarkId::new("pathfinding", &name), &request, |b, r| {
-            b.iter(|| peer(&world, black_box(r)).unwrap());
-        });
+    for step in STEPS {
+        for (name, base) in worlds() {
+            let request = at_step(&base, step, 0.0);
+            let id = format!("{name}@{step}m");
+            if !benched(&id, &request) {
+                continue;
+            }
+            let (world, _) = request.validate().unwrap();
+            group.bench_with_input(BenchmarkId::new("astar", &id), &request, |b, r| {
+                b.iter(|| plan(black_box(r)));
+            });
+            if peer(&world, &request).is_some() {
+                group.bench_with_input(BenchmarkId::new("pathfinding", &id), &request, |b, r| {
+                    b.iter(|| peer(&world, black_box(r)));
+                });
+            }
+            let costed = at_step(&base, step, 1.0);
+            group.bench_with_input(BenchmarkId::new("astar-costed", &id), &costed, |b, r| {
+                b.iter(|| plan(black_box(r)));
+            });
+        }
+    }
+    group.finish();
+}
+
+fn bench_large(c: &mut Criterion) {
+    let mut group = c.benchmark_group("large");
+    for (name, request) in [
+        (
+            "1000km-300@100m",
+            at_step(&large(1_000_000.0, 300), 100.0, 0.0),
+        ),
+        (
+            "2000km-1000@100m",
+            at_step(&large(2_000_000.0, 1000), 100.0, 0.0),
+        ),
+    ] {
+        match plan(&request) {
+            Ok(_) => group.bench_with_input(BenchmarkId::new("astar", name), &request, |b, r| {
+                b.iter(|| plan(black_box(r)));
+            }),
+            Err(e) => {
+                println!("large {name}: {} ({e})", e.code());
+                continue;
+            }
+        };
     }
     group.finish();
 }
@@ -161,8 +290,10 @@ fn sensing_event(request: &PlanRequest) -> (World, Vec<Point>, Pose, Vec<Threat>
 
 fn bench_replan(c: &mut Criterion) {
     let mut group = c.benchmark_group("replan");
-    group.sample_size(30);
-    for (name, request) in cases().into_iter().filter(|(n, _)| n.ends_with("@1000m")) {
+    let cases = (1..=4)
+        .map(|n| (format!("paper-{n}@1000m"), scenario(n)))
+        .chain([("large-300@1000m".to_owned(), large(1_000_000.0, 300))]);
+    for (name, request) in cases {
         let (world, route, pose, sensed) = sensing_event(&request);
         let settings = ReplanSettings {
             apf: request.apf,
@@ -180,37 +311,95 @@ fn bench_replan(c: &mut Criterion) {
 }
 
 /// Mean time of a finished benchmark, nanoseconds, from criterion's saved estimates.
-fn mean_ns(dir: &Path) -> Option<f64> {
+fn mean_ns(group: &str, planner: &str, case: &str) -> Option<f64> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("target/criterion")
+        .join(group)
+        .join(planner)
+        .join(case);
     let text = std::fs::read_to_string(dir.join("new/estimates.json")).ok()?;
     let json: serde_json::Value = serde_json::from_str(&text).ok()?;
     json["mean"]["point_estimate"].as_f64()
 }
 
 fn report() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("target/criterion/plan");
     println!(
-        "\n{:<20} {:>12} {:>14} {:>8}",
-        "case", "astar", "pathfinding", "ratio"
+        "\n{:<24} {:>11} {:>11} {:>8} {:>11} {:>8}",
+        "case", "astar", "pathfinding", "ratio", "costed", "c/w0"
     );
-    for (name, _) in cases() {
-        if let (Some(ours), Some(theirs)) = (
-            mean_ns(&root.join("astar").join(&name)),
-            mean_ns(&root.join("pathfinding").join(&name)),
-        ) {
+    for step in STEPS {
+        for (name, _) in worlds() {
+            let id = format!("{name}@{step}m");
+            let ours = mean_ns("plan", "astar", &id);
+            let theirs = mean_ns("plan", "pathfinding", &id);
+            let costed = mean_ns("plan", "astar-costed", &id);
+            let ms = |t: Option<f64>| t.map_or("-".to_owned(), |t| format!("{:.3}ms", t / 1e6));
+            let ratio = |a: Option<f64>, b: Option<f64>| match (a, b) {
+                (Some(a), Some(b)) => format!("{:.1}x", a / b),
+                _ => "-".to_owned(),
+            };
             println!(
-                "{name:<20} {:>10.3}ms {:>12.3}ms {:>7.1}x",
-                ours / 1e6,
-                theirs / 1e6,
-                theirs / ours
+                "{id:<24} {:>11} {:>11} {:>8} {:>11} {:>8}",
+                ms(ours),
+                ms(theirs),
+                ratio(theirs, ours),
+                ms(costed),
+                ratio(costed, ours)
             );
+        }
+    }
+    for name in ["1000km-300@100m", "2000km-1000@100m"] {
+        if let Some(t) = mean_ns("large", "astar", name) {
+            println!("{name:<24} {:>9.3}ms", t / 1e6);
         }
     }
 }
 
+/// Routes found by the improved A* and by the grid baseline over every world and step (a
+/// world where the grid's route passes the gate and ours fails is named), and the peak heap
+/// of one plan at 100 m against the peer's.
+fn successes_and_memory() {
+    let (mut ours, mut grid, mut missed) = (0, 0, Vec::new());
+    let mut heap = Vec::new();
+    for step in STEPS {
+        for (name, base) in worlds() {
+            let request = at_step(&base, step, 0.0);
+            let mine = plan(&request).is_ok();
+            let baseline = plan(&PlanRequest {
+                algorithm: Algorithm::GridAstar,
+                ..request.clone()
+            })
+            .is_ok();
+            ours += usize::from(mine);
+            grid += usize::from(baseline);
+            if baseline && !mine {
+                missed.push(format!("{name}@{step}m"));
+            }
+            if (step - 100.0).abs() < 1e-9 {
+                let (world, _) = request.validate().unwrap();
+                let mine = peak_heap(|| plan(&request));
+                let theirs = peak_heap(|| peer(&world, &request));
+                heap.push((name, mine, theirs));
+            }
+        }
+    }
+    println!("\nroutes: improved A* {ours}, grid_astar {grid}; grid only: {missed:?}");
+    println!("\npeak heap per plan at 100 m (KiB): case, improved A*, pathfinding");
+    for (name, mine, theirs) in heap {
+        println!("{name:<24} {:>9} {:>9}", mine / 1024, theirs / 1024);
+    }
+}
+
 fn main() {
-    let mut criterion = Criterion::default().configure_from_args();
-    bench(&mut criterion);
+    let mut criterion = Criterion::default()
+        .sample_size(10)
+        .warm_up_time(Duration::from_millis(300))
+        .measurement_time(Duration::from_secs(1))
+        .configure_from_args();
+    bench_static(&mut criterion);
+    bench_large(&mut criterion);
     bench_replan(&mut criterion);
     criterion.final_summary();
     report();
+    successes_and_memory();
 }

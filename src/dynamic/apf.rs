@@ -14,7 +14,9 @@ use crate::error::{ApfFailure, NoRouteReason, PlanError, Unsafe};
 use crate::model::flyability::Departure;
 use crate::model::geometry::{Point, direction, fillet_tangent, turn_onto, unit, wrap_angle};
 use crate::model::route::{Route, measure};
-use crate::model::world::{Bounds, Threat, Vehicle, World, Zone, non_negative, positive};
+use crate::model::world::{
+    Bounds, Threat, Vehicle, World, Zone, ZoneReach, non_negative, positive,
+};
 use crate::search::bounded::SearchLimits;
 use crate::search::problem::{Algorithm, Plan, Problem};
 use nalgebra::Vector2;
@@ -99,13 +101,17 @@ impl ApfParams {
 #[derive(Debug, Clone)]
 pub struct Field<'w> {
     /// The world whose zones the field repels from (and whose index clears its steps).
-    pub world: &'w World,
+    world: &'w World,
     /// Where the field pulls.
-    pub goal: Point,
+    goal: Point,
     /// Gains.
-    pub params: ApfParams,
+    params: ApfParams,
     /// Influence distance beyond the exposure circles, metres.
-    pub influence_margin_m: f64,
+    influence_margin_m: f64,
+    /// Attraction normalisation length: the widest influence band.
+    scale: f64,
+    /// The zones whose influence may reach a point, so that a force sums only those.
+    near: ZoneReach,
     /// Whether the repulsion fades near the goal (Ge & Cui).
     pub goal_relief: bool,
     /// Sense of the circulation added to the repulsion: `+1` turns its push 45°
@@ -119,11 +125,19 @@ impl<'w> Field<'w> {
     /// The field of `params` towards `goal` over `world`'s zones, at its vehicle's scale.
     #[must_use]
     pub fn new(world: &'w World, goal: Point, params: ApfParams, goal_relief: bool) -> Self {
+        let influence_margin_m = params.influence_margin(&world.vehicle);
+        let scale = world
+            .zones
+            .iter()
+            .map(|z| z.exposure_radius - z.lethal_radius + influence_margin_m)
+            .fold(influence_margin_m, f64::max);
         Field {
             world,
             goal,
             params,
-            influence_margin_m: params.influence_margin(&world.vehicle),
+            influence_margin_m,
+            scale,
+            near: world.zone_reach(influence_margin_m),
             goal_relief,
             circulation: 0.0,
         }
@@ -133,19 +147,10 @@ impl<'w> Field<'w> {
         z.exposure_radius - z.lethal_radius + self.influence_margin_m
     }
 
-    /// Attraction normalisation length: the widest influence band.
-    fn scale(&self) -> f64 {
-        self.world
-            .zones
-            .iter()
-            .map(|z| self.band(z))
-            .fold(self.influence_margin_m, f64::max)
-    }
-
     /// The total force at `x` (dimensionless, O(gains)).
     #[must_use]
     pub fn force(&self, x: &Point) -> Vector2<f64> {
-        let scale = self.scale();
+        let scale = self.scale;
         let to_goal = self.goal - x;
         let goal_distance = to_goal.norm();
         let toward_goal = if goal_distance > 0.0 {
@@ -155,12 +160,13 @@ impl<'w> Field<'w> {
         };
         let mut force = toward_goal * self.params.k_att * (goal_distance / scale).min(1.0);
         let rho_g = (goal_distance / scale).min(1.0);
-        for z in &self.world.zones {
+        self.near.for_each_at(x, |i| {
+            let z = &self.world.zones[i];
             let band = self.band(z);
             let away = x - z.center;
             let rho = away.norm() - z.lethal_radius;
             if rho >= band {
-                continue;
+                return;
             }
             let rho_hat = (rho / band).max(1e-3);
             let radial = if away.norm() > 0.0 {
@@ -176,7 +182,7 @@ impl<'w> Field<'w> {
             } else {
                 force += away_and_round * push;
             }
-        }
+        });
         force
     }
 }
@@ -418,7 +424,7 @@ impl Flight {
     /// A stall near the goal is the goal being unreachable (GNRON); elsewhere it is a local
     /// minimum of the field.
     fn stall_kind(&self, field: &Field) -> ApfFailure {
-        if (field.goal - self.position()).norm() <= 2.0 * field.scale() {
+        if (field.goal - self.position()).norm() <= 2.0 * field.scale {
             ApfFailure::GoalUnreachable
         } else {
             ApfFailure::LocalMinimum
@@ -510,10 +516,11 @@ mod tests {
     }
 
     fn field(world: &World, goal: Point) -> Field<'_> {
-        Field {
-            influence_margin_m: 4000.0,
-            ..Field::new(world, goal, ApfParams::default(), false)
-        }
+        let params = ApfParams {
+            influence_margin_m: Some(4000.0),
+            ..ApfParams::default()
+        };
+        Field::new(world, goal, params, false)
     }
 
     #[test]

@@ -539,10 +539,8 @@ fn field_detours(
         ..departure
     };
     let fly = |circulation: f64| {
-        let field = Field {
-            circulation,
-            ..Field::new(world, *exit, settings.apf, true)
-        };
+        let mut field = Field::new(world, *exit, settings.apf, true);
+        field.circulation = circulation;
         let mut flight = Flight::new(from, departure, &world.vehicle, world.bounds, exit)
             .within(&settings.limits);
         match flight.run(&field) {

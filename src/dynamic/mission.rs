@@ -323,6 +323,7 @@ impl Flyer {
         .within(&problem.limits);
         // The field's world: the known threats and those sensed so far.
         let mut sensed = known.clone();
+        let mut field = Field::new(&sensed, problem.goal, *apf, false);
         loop {
             let now_sensed = self.sense(&flight.position());
             if !now_sensed.is_empty() {
@@ -334,9 +335,9 @@ impl Flyer {
                 );
                 if let Ok(w) = World::new(known.bounds, *vehicle, threats) {
                     sensed = w;
+                    field = Field::new(&sensed, problem.goal, *apf, false);
                 }
             }
-            let field = Field::new(&sensed, problem.goal, *apf, false);
             match flight.step(&field) {
                 None => {}
                 Some(FlightEnd::Arrived) => {

@@ -75,15 +75,26 @@ impl Graph {
 }
 
 fn inside_any(circles: &[Circle], p: &Point, skip: &[usize]) -> bool {
-    circles
-        .iter()
-        .enumerate()
-        .any(|(i, c)| !skip.contains(&i) && (p - c.center).norm() < c.radius - GRAZE_EPS)
+    circles.iter().enumerate().any(|(i, c)| {
+        let r = c.radius - GRAZE_EPS;
+        (p.x - c.center.x).abs() < r
+            && (p.y - c.center.y).abs() < r
+            && !skip.contains(&i)
+            && (p - c.center).norm() < r
+    })
 }
 
 fn segment_free(circles: &[Circle], a: &Point, b: &Point, skip: &[usize]) -> bool {
+    let (lo, hi) = (a.inf(b), a.sup(b));
     circles.iter().enumerate().all(|(i, c)| {
-        skip.contains(&i) || segment_point_distance(a, b, &c.center) >= c.radius - GRAZE_EPS
+        // A circle clear of the segment's box is clear of the segment: most are, cheaply.
+        let r = c.radius - GRAZE_EPS;
+        c.center.x + r <= lo.x
+            || c.center.x - r >= hi.x
+            || c.center.y + r <= lo.y
+            || c.center.y - r >= hi.y
+            || skip.contains(&i)
+            || segment_point_distance(a, b, &c.center) >= r
     })
 }
 

@@ -13,6 +13,25 @@ use rustc_hash::FxHashMap;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::{FRAC_PI_2, PI};
 
+/// The zones whose exposure circle grown by a reach may hold a point (see
+/// [`World::zone_reach`]).
+#[derive(Debug, Clone)]
+pub struct ZoneReach {
+    index: ThreatIndex,
+}
+
+impl ZoneReach {
+    /// Calls `visit` once with the index of every zone whose grown circle's box holds `p`
+    /// (and perhaps a few more near it).
+    pub fn for_each_at(&self, p: &Point, mut visit: impl FnMut(usize)) {
+        // One bucket holds each zone once.
+        self.index.for_each_in_box(p, p, |i| {
+            visit(i);
+            true
+        });
+    }
+}
+
 /// Axis-aligned map rectangle, metres.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
@@ -399,6 +418,23 @@ impl World {
             }
         });
         hit
+    }
+
+    /// The zones bucketed by their exposure circles grown by `reach`, for point queries
+    /// (a potential field's influence).
+    #[must_use]
+    pub fn zone_reach(&self, reach: f64) -> ZoneReach {
+        let boxes: Vec<(Point, Point)> = self
+            .zones
+            .iter()
+            .map(|z| {
+                let r = z.exposure_radius + reach;
+                (z.center - Vector2::new(r, r), z.center + Vector2::new(r, r))
+            })
+            .collect();
+        ZoneReach {
+            index: ThreatIndex::new(self.bounds.min, self.bounds.max, &boxes),
+        }
     }
 
     /// Whether segment `a`–`b` keeps the safety margin and `extra` metres more from every
