@@ -123,8 +123,9 @@ struct ServeArgs {
         default_value_t = 20_000
     )]
     max_route_waypoints: usize,
-    /// Most search cells (bounds area / step²) in one request.
-    #[arg(long, env = "UAV_PLANNER_MAX_SEARCH_CELLS", default_value_t = 4.0e6)]
+    /// Most search cells (bounds area / step²) in one request (default the core's 10¹⁰: a
+    /// request's work is bounded by its expansions and time, not by the lattice's area).
+    #[arg(long, env = "UAV_PLANNER_MAX_SEARCH_CELLS", default_value_t = 1.0e10)]
     max_search_cells: f64,
     /// Tokens file (one `NAME TOKEN` or `TOKEN` per line): when set, every /v1 route needs
     /// `Authorization: Bearer TOKEN`, and sessions belong to the token that created them.

@@ -147,13 +147,16 @@ fn a_walled_off_goal_is_refused_quickly_as_no_route() {
 #[test]
 fn a_tight_budget_is_reported_with_what_was_explored() {
     let mut request = scenario(3);
-    // More threats than the guide takes (small ones, out of the way): the lattice searches.
-    request.threats.extend((0..50).map(|k| Threat {
-        id: format!("far-{k}"),
-        center: Point::new(1000.0 + 1000.0 * f64::from(k), 125_000.0),
-        r_min_m: 100.0,
-        r_max_m: 100.0,
-    }));
+    // A threat just above the straight line near the southern edge: the guide's shorter way
+    // round it, below, leaves the bounds, so the lattice searches the way above.
+    request.start = Point::new(10_000.0, 3000.0);
+    request.goal = Point::new(90_000.0, 3000.0);
+    request.threats = vec![Threat {
+        id: "edge".into(),
+        center: Point::new(50_000.0, 4000.0),
+        r_min_m: 4000.0,
+        r_max_m: 7000.0,
+    }];
     request.limits.max_expansions = 10;
     match plan(&request).unwrap_err() {
         PlanError::SearchBudgetExceeded { expanded_nodes, .. } => assert_eq!(expanded_nodes, 10),

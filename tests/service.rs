@@ -378,11 +378,12 @@ async fn domain_refusals_and_unknown_sessions_carry_their_code() {
     let (status, body) = post(&base, "/v1/plan", &walled).await;
     assert_problem(status, &body, StatusCode::UNPROCESSABLE_ENTITY, "no_route");
     let mut tight = scenario(3);
-    // More threats than the guide takes (small ones, out of the way): the lattice searches.
-    for k in 0..50 {
-        tight["threats"].as_array_mut().unwrap().push(json!({"id": format!("far-{k}"),
-            "center": [1000.0 + 1000.0 * f64::from(k), 125_000.0], "r_min_m": 100.0, "r_max_m": 100.0}));
-    }
+    // A threat just above the straight line near the southern edge: the guide's shorter way
+    // round it, below, leaves the bounds, so the lattice searches the way above.
+    tight["start"] = json!([10_000.0, 3000.0]);
+    tight["goal"] = json!([90_000.0, 3000.0]);
+    tight["threats"] =
+        json!([{"id": "edge", "center": [50_000.0, 4000.0], "r_min_m": 4000.0, "r_max_m": 7000.0}]);
     tight["limits"] = json!({"max_expansions": 5, "timeout_ms": 1000});
     let (status, body) = post(&base, "/v1/plan", &tight).await;
     assert_problem(

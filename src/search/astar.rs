@@ -10,7 +10,7 @@ use crate::model::geometry::{
 };
 use crate::model::world::World;
 use crate::search::bounded::{Found, SearchFailure, SearchLimits, astar};
-use crate::search::guide::Guide;
+use crate::search::guide::guided_route;
 use crate::search::problem::{Algorithm, Problem, RouteSearch};
 use crate::search::smoothing::Smoother;
 use crate::search::tangent::TangentHeuristic;
@@ -425,8 +425,7 @@ fn search_shortest(
 ) -> Result<Shortest, SearchFailure> {
     let exact = tangent.and_then(TangentHeuristic::shortest_from_start);
     let close_enough = |length: f64| exact.is_none_or(|e| length <= e * (1.0 + RETRY_ABOVE_EXACT));
-    let guided = Guide::new(world, &problem.start, &problem.goal)
-        .and_then(|guide| guide.route(world, &problem.departure));
+    let guided = guided_route(world, &problem.start, &problem.goal, &problem.departure);
     let with_guide = |route: Vec<Point>, expanded: usize| Shortest {
         route,
         expanded: expanded + 1,

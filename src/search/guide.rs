@@ -11,8 +11,11 @@ use crate::model::world::World;
 use crate::search::tangent::{Circle, Graph, build};
 use std::f64::consts::{FRAC_PI_2, TAU};
 
-/// Worlds with more threats than this get no guide: the graph's construction is cubic.
+/// Most threats a guide goes round: its graph's construction is cubic in them.
 pub const MAX_GUIDE_THREATS: usize = 48;
+
+/// Rounds of adding the threats a guide's route entered before it is given up.
+const GUIDE_ROUNDS: usize = 12;
 
 /// Largest turn of one corner of an arc's polygon, radians (5°).
 const ARC_PIECE: f64 = 0.087;
@@ -34,21 +37,69 @@ pub struct Guide {
     to_goal: Vec<f64>,
 }
 
-impl Guide {
-    /// The guide from `start` to `goal` in `world`, or `None` when the world has more than
-    /// [`MAX_GUIDE_THREATS`] threats or the grown circles separate the two.
-    #[must_use]
-    pub fn new(world: &World, start: &Point, goal: &Point) -> Option<Self> {
-        if world.zones.len() > MAX_GUIDE_THREATS {
+/// The guide's route from `start` to `goal` leaving along `departure`, if one is flyable, in
+/// the bounds and clear of every keep-out circle. The guide goes round only the threats that
+/// matter: those on the straight line first, then, round by round, those its route entered.
+/// A route clear of every threat that is shortest round a subset of them is shortest round
+/// all, so the answer does not depend on how many threats lie elsewhere.
+#[must_use]
+pub fn guided_route(
+    world: &World,
+    start: &Point,
+    goal: &Point,
+    departure: &Departure,
+) -> Option<Vec<Point>> {
+    let mut round: Vec<usize> = Vec::new();
+    world.for_each_zone_entered(start, goal, |i| round.push(i));
+    for _ in 0..GUIDE_ROUNDS {
+        round.sort_unstable();
+        round.dedup();
+        if round.len() > MAX_GUIDE_THREATS {
             return None;
         }
+        let guide = Guide::new(world, &round, start, goal)?;
         let r_min = world.vehicle.min_turn_radius_m;
-        let circles: Vec<Circle> = world
-            .zones
+        let waypoints = guide.waypoints(departure, r_min)?;
+        check_flyable(&waypoints, departure, r_min).ok()?;
+        let path = flown_path(&waypoints, departure.angle, r_min).ok()?;
+        if !path.iter().all(|e| world.bounds.holds(e)) {
+            return None;
+        }
+        let mut entered = Vec::new();
+        for element in &path {
+            world.for_each_zone_entered_by(element, |i| entered.push(i));
+        }
+        if entered.is_empty() {
+            return Some(waypoints);
+        }
+        // A zone the guide went round and still entered will not be missed next round.
+        let before = round.len();
+        round.extend(
+            entered
+                .into_iter()
+                .filter(|i| !round.contains(i))
+                .collect::<Vec<_>>(),
+        );
+        if round.len() == before {
+            return None;
+        }
+    }
+    None
+}
+
+impl Guide {
+    /// The guide round the zones `zones` of `world` from `start` to `goal`, or `None` when
+    /// their grown circles separate the two.
+    fn new(world: &World, zones: &[usize], start: &Point, goal: &Point) -> Option<Self> {
+        let r_min = world.vehicle.min_turn_radius_m;
+        let circles: Vec<Circle> = zones
             .iter()
-            .map(|z| Circle {
-                center: z.center,
-                radius: (z.keep_out_radius * (1.0 + GROWTH) + 1e-3).max(r_min),
+            .map(|&i| {
+                let z = &world.zones[i];
+                Circle {
+                    center: z.center,
+                    radius: (z.keep_out_radius * (1.0 + GROWTH) + 1e-3).max(r_min),
+                }
             })
             .collect();
         let graph = build(&circles, &[*goal, *start]);
@@ -59,20 +110,6 @@ impl Guide {
             next,
             to_goal,
         })
-    }
-
-    /// The guide's waypoints from the start leaving along `departure`, if their flown path
-    /// at the minimum turn radius is flyable, in the bounds and clear of every keep-out
-    /// circle.
-    #[must_use]
-    pub fn route(&self, world: &World, departure: &Departure) -> Option<Vec<Point>> {
-        let r_min = world.vehicle.min_turn_radius_m;
-        let waypoints = self.waypoints(departure, r_min)?;
-        check_flyable(&waypoints, departure, r_min).ok()?;
-        let path = flown_path(&waypoints, departure.angle, r_min).ok()?;
-        path.iter()
-            .all(|e| world.bounds.holds(e) && world.element_is_clear(e))
-            .then_some(waypoints)
     }
 
     /// The nodes from the start (1) to the goal (0).
@@ -231,20 +268,48 @@ mod tests {
             Point::new(10_000.0, 50_000.0),
             Point::new(90_000.0, 50_000.0),
         );
-        let guide = Guide::new(&world, &start, &goal).unwrap();
         let exact = shortest_lethal_free_length(&world, &start, &goal).unwrap();
         let phi = world.vehicle.max_turn_per_step();
         // Heading along the way; then 30° off it, whose turn costs a little more.
         for (heading, within) in [(0.0, 1.001), (0.5, 1.01)] {
             let departure = Departure::at_start(Some(heading), phi);
-            let route = guide
-                .route(&world, &departure)
-                .expect("a flyable, clear guide");
+            let route =
+                guided_route(&world, &start, &goal, &departure).expect("a flyable, clear guide");
             let flown = flown_path(&route, departure.angle, 2000.0).unwrap();
             let length = path_length(&flown);
             assert!(length < exact * within, "{length} vs {exact}");
             assert!(world.nearest_lethal(&flown).unwrap().1 >= 0.0);
             assert!((route.last().unwrap() - goal).norm() < 1e-6);
         }
+    }
+
+    #[test]
+    fn threats_off_the_way_do_not_count_against_the_guide() {
+        // Two hundred threats far from the way, one on it: the guide goes round that one.
+        let mut threats = vec![threat("on", 50_000.0, 50_000.0)];
+        threats.extend((0..200).map(|k| {
+            let (x, y) = (f64::from(k % 20), f64::from(k / 20));
+            threat(
+                &format!("off-{k}"),
+                5000.0 + 4500.0 * x,
+                85_000.0 + 1000.0 * y,
+            )
+        }));
+        let world = World::new(bounds(), paper_vehicle(), threats).unwrap();
+        let (start, goal) = (
+            Point::new(10_000.0, 50_000.0),
+            Point::new(90_000.0, 50_000.0),
+        );
+        let departure = Departure::at_start(Some(0.0), world.vehicle.max_turn_per_step());
+        let route = guided_route(&world, &start, &goal, &departure).expect("a guide");
+        let flown = flown_path(&route, departure.angle, 2000.0).unwrap();
+        assert!(world.nearest_lethal(&flown).unwrap().1 >= 0.0);
+        let one = World::new(
+            bounds(),
+            paper_vehicle(),
+            vec![threat("on", 50_000.0, 50_000.0)],
+        );
+        let exact = shortest_lethal_free_length(&one.unwrap(), &start, &goal).unwrap();
+        assert!(path_length(&flown) < exact * 1.001);
     }
 }

@@ -15,6 +15,7 @@ pub mod sessions;
 pub mod viewer;
 
 use crate::model::route::{Route, RouteMetrics};
+use crate::model::world::MAX_LATTICE_CELLS;
 use crate::request::PlanRequest;
 use crate::search::bounded::SearchLimits;
 use axum::Router;
@@ -78,8 +79,9 @@ impl Default for ServiceConfig {
             max_queued_plans: 256,
             history_len: 50,
             max_threats: 2000,
-            // A 1300 km square at 1 km steps, or the paper's 130 km map at 100 m.
-            max_search_cells: 4.0e6,
+            // The core's own limit: expansions and time bound a request's work and memory
+            // (the guide plans long routes in one expansion at any step length).
+            max_search_cells: MAX_LATTICE_CELLS,
             cors_origins: Vec::new(),
             max_route_waypoints: 20_000,
             // A megabyte over a 300 kbit/s link, with room to spare.

@@ -104,8 +104,8 @@ pub fn scenario(n: u32) -> Value {
 }
 
 /// A plan that fills a cup of 60 threats between the start and the goal at 100 m steps until
-/// its budget runs out (the worst search the service admits, at 500 000 expansions): more
-/// threats than the guide takes (`MAX_GUIDE_THREATS`), so the lattice searches it.
+/// its budget runs out (the worst search the service admits, at 500 000 expansions): a wall
+/// of more threats than the guide goes round (`MAX_GUIDE_THREATS`), so the lattice searches.
 pub fn cup_of_threats(max_expansions: usize, timeout_ms: u64) -> Value {
     use serde_json::json;
     let mut request = scenario(1);

@@ -447,6 +447,31 @@ impl World {
         })
     }
 
+    /// Calls `visit` with each zone whose keep-out circle segment `a`–`b` enters (a zone
+    /// may come more than once).
+    pub fn for_each_zone_entered(&self, a: &Point, b: &Point, mut visit: impl FnMut(usize)) {
+        self.index.for_each_near(a, b, |i| {
+            let z = &self.zones[i];
+            if segment_point_distance(a, b, &z.center) < z.keep_out_radius {
+                visit(i);
+            }
+            true
+        });
+    }
+
+    /// Calls `visit` with each zone whose keep-out circle a flown path element enters (a
+    /// zone may come more than once).
+    pub fn for_each_zone_entered_by(&self, element: &PathElement, mut visit: impl FnMut(usize)) {
+        let (min, max) = element.bounding_box();
+        self.index.for_each_in_box(&min, &max, |i| {
+            let z = &self.zones[i];
+            if element.distance_to(&z.center) < z.keep_out_radius {
+                visit(i);
+            }
+            true
+        });
+    }
+
     /// Whether a flown path element keeps the safety margin from every lethal circle.
     #[must_use]
     pub fn element_is_clear(&self, element: &PathElement) -> bool {
