@@ -273,14 +273,15 @@ pub(crate) fn non_negative(field: &str, value: f64) -> Result<f64, PlanError> {
 pub fn check_threats(list: &str, threats: &[Threat]) -> Result<(), PlanError> {
     let mut first_with_id: FxHashMap<&str, usize> = FxHashMap::default();
     for (i, t) in threats.iter().enumerate() {
-        finite_point(&format!("{list}[{i}].center"), &t.center)?;
-        let r_min = positive(&format!("{list}[{i}].r_min_m"), t.r_min_m)?;
-        let r_max = finite(&format!("{list}[{i}].r_max_m"), t.r_max_m)?;
-        if r_min > r_max {
-            return Err(PlanError::invalid(
-                format!("{list}[{i}].r_min_m"),
-                "must not exceed r_max_m",
-            ));
+        // Field names are only spelt out for a threat that is refused.
+        let fine = t.center.x.is_finite()
+            && t.center.y.is_finite()
+            && t.r_min_m.is_finite()
+            && t.r_min_m > 0.0
+            && t.r_max_m.is_finite()
+            && t.r_min_m <= t.r_max_m;
+        if !fine {
+            refuse_threat(list, i, t)?;
         }
         if let Some(j) = first_with_id.insert(&t.id, i) {
             return Err(PlanError::invalid(
@@ -288,6 +289,20 @@ pub fn check_threats(list: &str, threats: &[Threat]) -> Result<(), PlanError> {
                 format!("repeats the id of {list}[{j}]"),
             ));
         }
+    }
+    Ok(())
+}
+
+/// The error naming what is wrong with threat `i` of `list`.
+fn refuse_threat(list: &str, i: usize, t: &Threat) -> Result<(), PlanError> {
+    finite_point(&format!("{list}[{i}].center"), &t.center)?;
+    let r_min = positive(&format!("{list}[{i}].r_min_m"), t.r_min_m)?;
+    let r_max = finite(&format!("{list}[{i}].r_max_m"), t.r_max_m)?;
+    if r_min > r_max {
+        return Err(PlanError::invalid(
+            format!("{list}[{i}].r_min_m"),
+            "must not exceed r_max_m",
+        ));
     }
     Ok(())
 }
@@ -488,7 +503,17 @@ impl World {
     pub fn nearest_lethal(&self, path: &[PathElement]) -> Option<(usize, f64)> {
         let mut nearest: Option<(usize, f64)> = None;
         for element in path {
+            let (min, max) = element.bounding_box();
             for (i, z) in self.zones.iter().enumerate() {
+                // The distance to the element's box bounds the distance to the element from
+                // below: most circles are ruled out without the exact (arc) distance.
+                let outside = Vector2::new(
+                    (min.x - z.center.x).max(z.center.x - max.x).max(0.0),
+                    (min.y - z.center.y).max(z.center.y - max.y).max(0.0),
+                );
+                if nearest.is_some_and(|(_, c)| outside.norm() - z.lethal_radius >= c) {
+                    continue;
+                }
                 let clearance = element.distance_to(&z.center) - z.lethal_radius;
                 if nearest.is_none_or(|(_, c)| clearance < c) {
                     nearest = Some((i, clearance));
