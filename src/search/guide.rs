@@ -1,6 +1,6 @@
-//! The guide: the tangent graph of the keep-out circles, each grown to a radius the aircraft
-//! can fly round (never below the minimum turn radius), and its shortest way from the start
-//! to the goal, flown as straight legs and arcs (drawn as circumscribed polygons whose
+//! The guide: the tangent graph of the keep-out circles on the way, each grown as much as the
+//! corners flown round it at the minimum turn radius need, and its shortest way from the
+//! start to the goal, flown as straight legs and arcs (drawn as circumscribed polygons whose
 //! fillets are the arcs). It is the improved A*'s analytic expansion at the root: when its
 //! flown path is flyable and clear, the search ends after one expansion at any step length.
 
@@ -14,8 +14,8 @@ use std::f64::consts::{FRAC_PI_2, TAU};
 /// Most threats a guide goes round: its graph's construction is cubic in them.
 pub const MAX_GUIDE_THREATS: usize = 48;
 
-/// Rounds of adding the threats a guide's route entered before it is given up.
-const GUIDE_ROUNDS: usize = 12;
+/// Rounds of adding (or growing) the threats a guide's route entered before it is given up.
+const GUIDE_ROUNDS: usize = 16;
 
 /// Largest turn of one corner of an arc's polygon, radians (5°).
 const ARC_PIECE: f64 = 0.087;
@@ -26,6 +26,9 @@ const STRAIGHT_ON: f64 = 1e-9;
 /// Growth of a keep-out circle beyond its radius, as a fraction of it: the guide's tangent
 /// legs then pass the circle instead of grazing it at rounding distance.
 const GROWTH: f64 = 1e-4;
+
+/// Each arc of a guide's route: its circle and its sweep, radians (+ anticlockwise).
+type ArcSweeps = Vec<(usize, f64)>;
 
 /// The shortest way round the grown circles from a start to a goal.
 pub struct Guide {
@@ -49,19 +52,38 @@ pub fn guided_route(
     goal: &Point,
     departure: &Departure,
 ) -> Option<Vec<Point>> {
-    let mut round: Vec<usize> = Vec::new();
-    world.for_each_zone_entered(start, goal, |i| round.push(i));
+    let r_min = world.vehicle.min_turn_radius_m;
+    let base = |i: usize| world.zones[i].keep_out_radius * (1.0 + GROWTH) + 1e-3;
+    // The zones gone round, each with the radius its circle has grown to.
+    let mut round: Vec<(usize, f64)> = Vec::new();
+    let add = |round: &mut Vec<(usize, f64)>, i: usize| {
+        if !round.iter().any(|(j, _)| *j == i) {
+            round.push((i, base(i)));
+        }
+    };
+    world.for_each_zone_entered(start, goal, |i| add(&mut round, i));
     for _ in 0..GUIDE_ROUNDS {
-        round.sort_unstable();
-        round.dedup();
         if round.len() > MAX_GUIDE_THREATS {
             return None;
         }
         let guide = Guide::new(world, &round, start, goal)?;
-        let r_min = world.vehicle.min_turn_radius_m;
-        let waypoints = guide.waypoints(departure, r_min)?;
-        check_flyable(&waypoints, departure, r_min).ok()?;
-        let path = flown_path(&waypoints, departure.angle, r_min).ok()?;
+        let (waypoints, sweeps) = guide.waypoints(departure, r_min)?;
+        let grown_before: Vec<f64> = round.iter().map(|(_, r)| *r).collect();
+        let flown = check_flyable(&waypoints, departure, r_min)
+            .ok()
+            .and_then(|()| flown_path(&waypoints, departure.angle, r_min).ok());
+        let Some(path) = flown else {
+            // Corners round a circle tighter than R_min do not fit: those circles grow to it.
+            for (k, sweep) in sweeps {
+                if sweep.abs() > FRAC_PI_2 {
+                    round[k].1 = round[k].1.max(r_min);
+                }
+            }
+            if round.iter().map(|(_, r)| *r).eq(grown_before) {
+                return None;
+            }
+            continue;
+        };
         if !path.iter().all(|e| world.bounds.holds(e)) {
             return None;
         }
@@ -72,15 +94,26 @@ pub fn guided_route(
         if entered.is_empty() {
             return Some(waypoints);
         }
-        // A zone the guide went round and still entered will not be missed next round.
-        let before = round.len();
-        round.extend(
-            entered
-                .into_iter()
-                .filter(|i| !round.contains(i))
-                .collect::<Vec<_>>(),
-        );
-        if round.len() == before {
+        let known = round.len();
+        for i in entered {
+            match round.iter().position(|(j, _)| *j == i) {
+                None => add(&mut round, i),
+                // A corner at R_min turning θ round a circle stays outside its keep-out
+                // radius ρ when its legs touch the circle of ρ·cos(θ/2) + R_min·(1 − cos(θ/2)).
+                Some(k) => {
+                    let theta = sweeps
+                        .iter()
+                        .filter(|(c, _)| *c == k)
+                        .map(|(_, s)| s.abs())
+                        .fold(0.0, f64::max);
+                    let half = (theta / 2.0).cos();
+                    let needed = world.zones[i].keep_out_radius * half + r_min * (1.0 - half);
+                    let grown = (needed * (1.0 + GROWTH) + 1e-3).max(round[k].1 * (1.0 + GROWTH));
+                    round[k].1 = grown.min(r_min.max(base(i)));
+                }
+            }
+        }
+        if round.len() == known && round.iter().map(|(_, r)| *r).eq(grown_before) {
             return None;
         }
     }
@@ -88,18 +121,14 @@ pub fn guided_route(
 }
 
 impl Guide {
-    /// The guide round the zones `zones` of `world` from `start` to `goal`, or `None` when
-    /// their grown circles separate the two.
-    fn new(world: &World, zones: &[usize], start: &Point, goal: &Point) -> Option<Self> {
-        let r_min = world.vehicle.min_turn_radius_m;
+    /// The guide round the zones `zones` of `world` (each with its circle's radius) from
+    /// `start` to `goal`, or `None` when those circles separate the two.
+    fn new(world: &World, zones: &[(usize, f64)], start: &Point, goal: &Point) -> Option<Self> {
         let circles: Vec<Circle> = zones
             .iter()
-            .map(|&i| {
-                let z = &world.zones[i];
-                Circle {
-                    center: z.center,
-                    radius: (z.keep_out_radius * (1.0 + GROWTH) + 1e-3).max(r_min),
-                }
+            .map(|&(i, radius)| Circle {
+                center: world.zones[i].center,
+                radius,
             })
             .collect();
         let graph = build(&circles, &[*goal, *start]);
@@ -121,11 +150,13 @@ impl Guide {
         nodes
     }
 
-    fn waypoints(&self, departure: &Departure, r_min: f64) -> Option<Vec<Point>> {
+    /// The waypoints, and the sweep of the arc round each circle they go round.
+    fn waypoints(&self, departure: &Departure, r_min: f64) -> Option<(Vec<Point>, ArcSweeps)> {
         let nodes = self.nodes_to_goal();
         let point = |n: usize| self.graph.nodes[n].point;
         let start = point(1);
         let mut out = vec![start];
+        let mut sweeps = Vec::new();
         // Where the way reaches its first node: that node, or, after a turn off the start's
         // heading, the tangent point from the end of that turn in the same sense round the
         // node's circle.
@@ -170,7 +201,8 @@ impl Guide {
             } else {
                 -(from_angle - end_angle).rem_euclid(TAU)
             };
-            out.extend(polygon(c, from_angle, sweep));
+            out.extend(polygon(c, from_angle, sweep, r_min));
+            sweeps.push((circle, sweep));
         }
         out.dedup_by(|a, b| (*a - *b).norm() < 1e-6);
         // A tangent point between a line and its arc's polygon is no corner of the path.
@@ -186,7 +218,7 @@ impl Guide {
                 k += 1;
             }
         }
-        Some(out)
+        Some((out, sweeps))
     }
 
     /// The arc leaving the `k`-th node of `nodes` when the way goes round a circle there:
@@ -229,14 +261,21 @@ impl Guide {
 }
 
 /// The corners of a circumscribed polygon that flies `sweep` radians round `c` from the point
-/// at `from_angle`: each leg is tangent to the circle, so at radius `c.radius` or less each
-/// corner's fillet stays outside it.
-fn polygon(c: Circle, from_angle: f64, sweep: f64) -> Vec<Point> {
+/// at `from_angle`: each leg is tangent to the circle, so at a radius of at least `r_min`
+/// each corner's fillet stays outside it (5° corners). Round a tighter circle the fillets
+/// would not fit on such short legs: quarter turns at most, one corner each, whose fillets
+/// cut inside by `(r_min − radius)(1/cos(θ/2) − 1)` until the circle grows enough.
+fn polygon(c: Circle, from_angle: f64, sweep: f64, r_min: f64) -> Vec<Point> {
     if sweep.abs() < 1e-9 {
         return Vec::new();
     }
+    let most = if c.radius >= r_min {
+        ARC_PIECE
+    } else {
+        FRAC_PI_2
+    };
     #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
-    let pieces = (sweep.abs() / ARC_PIECE).ceil().max(1.0) as usize;
+    let pieces = (sweep.abs() / most).ceil().max(1.0) as usize;
     #[allow(clippy::cast_precision_loss)]
     let piece = sweep / pieces as f64;
     let reach = c.radius / (piece / 2.0).cos();
