@@ -484,8 +484,19 @@ pub fn densified(path: &[PathElement], max_turn: f64) -> Vec<Point> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
+
+    /// A quarter circle round the origin from (100, 0) to (0, 100), anticlockwise.
+    pub(crate) fn quarter_arc() -> PathElement {
+        PathElement::Arc {
+            start: Point::new(100.0, 0.0),
+            end: Point::new(0.0, 100.0),
+            center: Point::origin(),
+            radius_m: 100.0,
+            direction: TurnDirection::Left,
+        }
+    }
 
     fn pts(v: &[(f64, f64)]) -> Vec<Point> {
         v.iter().map(|&(x, y)| Point::new(x, y)).collect()
@@ -543,14 +554,7 @@ mod tests {
         };
         let s = line.first_entry(&Point::new(50.0, 0.0), 10.0).unwrap();
         assert!((s - 40.0).abs() < 1e-9);
-        // A quarter circle round the origin from (100, 0) to (0, 100), counter-clockwise.
-        let arc = PathElement::Arc {
-            start: Point::new(100.0, 0.0),
-            end: Point::new(0.0, 100.0),
-            center: Point::origin(),
-            radius_m: 100.0,
-            direction: TurnDirection::Left,
-        };
+        let arc = quarter_arc();
         let probe = Point::new(0.0, 100.0);
         let s = arc
             .first_entry(&probe, 100.0 * 2f64.sqrt() * (PI / 8.0).sin() * 2.0 * 0.5)

@@ -31,7 +31,7 @@ const GROWTH: f64 = 1e-4;
 type ArcSweeps = Vec<(usize, f64)>;
 
 /// The shortest way round the grown circles from a start to a goal.
-pub struct Guide {
+struct Guide {
     circles: Vec<Circle>,
     graph: Graph,
     /// Each node's next node towards the goal (node 0); the start is node 1.

@@ -701,15 +701,7 @@ pub(crate) mod tests {
 
     #[test]
     fn bounds_hold_an_arc_only_when_its_bulge_is_inside() {
-        use crate::model::path::TurnDirection;
-        // A quarter circle round the origin from (100, 0) to (0, 100), counter-clockwise.
-        let arc = PathElement::Arc {
-            start: Point::new(100.0, 0.0),
-            end: Point::new(0.0, 100.0),
-            center: Point::origin(),
-            radius_m: 100.0,
-            direction: TurnDirection::Left,
-        };
+        let arc = crate::model::path::tests::quarter_arc();
         let square = Bounds {
             min: Point::new(0.0, 0.0),
             max: Point::new(100.0, 100.0),
