@@ -137,23 +137,40 @@ async fn health_checks_are_answered_while_hundreds_of_sockets_idle() {
             idle.push(s);
         }
     }
-    // The regular connections are all held by idle sockets; the overflow lane still serves
-    // one quick request per connection and cuts idle ones after a second.
-    let mut answered = false;
-    for _ in 0..20 {
+    // The regular connections are all held by idle sockets; the overflow lane cuts its oldest
+    // silent socket for each newcomer, so every health check is answered at the first try.
+    for probe in 0..10 {
         let mut stream = TcpStream::connect(addr).await.unwrap();
-        let _ = stream
+        stream
             .write_all(b"GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n")
-            .await;
+            .await
+            .unwrap();
         let (answer, _) = read_until_closed(&mut stream, Duration::from_secs(2)).await;
-        if answer.starts_with("HTTP/1.1 200") {
-            answered = true;
-            break;
-        }
-        tokio::time::sleep(Duration::from_millis(250)).await;
+        assert!(
+            answer.starts_with("HTTP/1.1 200"),
+            "probe {probe} behind 300 idle sockets: {answer:?}"
+        );
     }
-    assert!(answered, "/healthz went unanswered behind 300 idle sockets");
     drop(idle);
+}
+
+#[tokio::test]
+async fn oversized_header_sections_get_a_problem_document() {
+    let addr = start(quick(), short_bodies()).await;
+    let many = "X-Field: 1\r\n".repeat(150);
+    let long = format!("X-Long: {}\r\n", "a".repeat(40 * 1024));
+    for extra in [many, long] {
+        let mut stream = TcpStream::connect(addr).await.unwrap();
+        let head = format!("GET /healthz HTTP/1.1\r\nHost: x\r\n{extra}\r\n");
+        stream.write_all(head.as_bytes()).await.unwrap();
+        let (answer, _) = read_until_closed(&mut stream, Duration::from_secs(2)).await;
+        assert!(answer.starts_with("HTTP/1.1 431"), "{answer}");
+        assert!(
+            answer.contains("application/problem+json")
+                && answer.contains(r#""code":"headers_too_large""#),
+            "{answer}"
+        );
+    }
 }
 
 #[tokio::test]

@@ -22,7 +22,7 @@ use axum::Router;
 use axum::extract::{DefaultBodyLimit, MatchedPath, Request};
 use axum::http::StatusCode;
 use axum::middleware::{self, Next};
-use axum::response::Response;
+use axum::response::{IntoResponse, Response};
 use error::ApiError;
 use metrics_exporter_prometheus::{PrometheusBuilder, PrometheusHandle};
 use sessions::{HistoryEntry, Session, SessionStore, StoreError, now_ms};
@@ -427,6 +427,7 @@ pub fn app(state: AppState) -> Router {
         .layer(middleware::from_fn(record_request))
         .layer(DefaultBodyLimit::max(limit))
         .layer(axum::Extension(error::BodyReadTimeout(body_read_timeout)))
+        .layer(middleware::from_fn(limit_headers))
         .layer(PropagateRequestIdLayer::x_request_id())
         .layer(TraceLayer::new_for_http())
         .layer(SetRequestIdLayer::x_request_id(MakeRequestUuid))
@@ -463,6 +464,36 @@ async fn method_not_allowed() -> ApiError {
         "method_not_allowed",
         "this resource does not accept that method",
     )
+}
+
+/// Header fields a request may carry: a ground station sends about ten.
+pub const MAX_HEADER_FIELDS: usize = 100;
+
+/// Bytes of header names and values a request may carry (browsers send 1–4 KiB).
+pub const MAX_HEADER_BYTES: usize = 32 * 1024;
+
+/// Refuses an oversized header section with a 431 `headers_too_large` problem document.
+/// The server lets hyper parse more than this (see `server`), so that ordinary oversized
+/// requests get a problem body here rather than hyper's bodiless 431.
+async fn limit_headers(request: Request, next: Next) -> Response {
+    let headers = request.headers();
+    let bytes: usize = headers
+        .iter()
+        .map(|(name, value)| name.as_str().len() + value.len())
+        .sum();
+    if headers.len() > MAX_HEADER_FIELDS || bytes > MAX_HEADER_BYTES {
+        return ApiError::new(
+            StatusCode::REQUEST_HEADER_FIELDS_TOO_LARGE,
+            "headers_too_large",
+            format!(
+                "the request has {} header fields of {bytes} bytes; at most \
+                 {MAX_HEADER_FIELDS} fields and {MAX_HEADER_BYTES} bytes are accepted",
+                headers.len()
+            ),
+        )
+        .into_response();
+    }
+    next.run(request).await
 }
 
 /// Counts requests and their latencies by route and status.

@@ -1,18 +1,22 @@
 //! The HTTP/1.1 server loop: hyper with a header-read timeout that also closes idle
 //! keep-alive connections, a cap on concurrent connections below the process's file limit,
 //! an overflow lane that still answers quick requests (health checks) when the cap is
-//! reached, and graceful shutdown.
+//! reached (cutting its oldest silent socket to make room), and graceful shutdown.
 
 use axum::Router;
 use hyper::server::conn::http1;
 use hyper_util::rt::{TokioIo, TokioTimer};
 use hyper_util::server::graceful::GracefulShutdown;
 use hyper_util::service::TowerToHyperService;
+use std::collections::VecDeque;
 use std::future::Future;
 use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 use tokio::net::TcpListener;
 use tokio::sync::Semaphore;
+use tokio::task::AbortHandle;
+use tower::ServiceExt;
 
 /// How the server treats connections.
 #[derive(Debug, Clone, Copy)]
@@ -44,6 +48,38 @@ const OVERFLOW_CONNECTIONS: usize = 32;
 /// Time an overflow connection has to send its one request.
 const OVERFLOW_HEADER_READ: Duration = Duration::from_millis(500);
 
+/// Header fields hyper parses before refusing with its own bodiless 431; above the
+/// router's limit (`MAX_HEADER_FIELDS`) so that oversized requests get a problem document.
+const PARSED_HEADER_FIELDS: usize = 4 * super::MAX_HEADER_FIELDS;
+
+/// The overflow lane's connections, oldest first. When it is full, the oldest one that has
+/// not sent a request yet is cut for the newcomer: idle sockets cannot starve a health check,
+/// and a request being answered is never cut.
+struct OverflowLane {
+    open: VecDeque<(AbortHandle, Arc<AtomicBool>)>,
+    capacity: usize,
+}
+
+impl OverflowLane {
+    /// Makes room for one more connection; false when every one is busy with a request.
+    fn make_room(&mut self) -> bool {
+        self.open.retain(|(task, _)| !task.is_finished());
+        if self.open.len() < self.capacity {
+            return true;
+        }
+        let silent = self
+            .open
+            .iter()
+            .position(|(_, requested)| !requested.load(Ordering::Relaxed));
+        let Some((task, _)) = silent.and_then(|i| self.open.remove(i)) else {
+            return false;
+        };
+        task.abort();
+        metrics::counter!("uav_planner_evicted_connections_total").increment(1);
+        true
+    }
+}
+
 /// The soft limit on open files, from `/proc/self/limits` where there is one.
 fn open_file_limit() -> Option<usize> {
     let limits = std::fs::read_to_string("/proc/self/limits").ok()?;
@@ -71,7 +107,10 @@ pub async fn serve(
     let (regular, overflow) = limits.caps();
     tracing::info!(regular, overflow, "connection caps");
     let regular = Arc::new(Semaphore::new(regular));
-    let overflow = Arc::new(Semaphore::new(overflow));
+    let mut overflow = OverflowLane {
+        open: VecDeque::with_capacity(overflow),
+        capacity: overflow,
+    };
     let graceful = GracefulShutdown::new();
     tokio::pin!(shutdown);
     loop {
@@ -87,28 +126,43 @@ pub async fn serve(
             },
             () = &mut shutdown => break,
         };
-        let (permit, header_read, keep_alive) = if let Ok(p) = regular.clone().try_acquire_owned() {
-            (p, limits.header_read, true)
-        } else if let Ok(p) = overflow.clone().try_acquire_owned() {
-            metrics::counter!("uav_planner_overflow_connections_total").increment(1);
-            (p, OVERFLOW_HEADER_READ, false)
-        } else {
+        let permit = regular.clone().try_acquire_owned().ok();
+        if permit.is_none() && !overflow.make_room() {
             metrics::counter!("uav_planner_refused_connections_total").increment(1);
             continue;
-        };
-        let service = TowerToHyperService::new(app.clone());
+        }
+        let in_overflow = permit.is_none();
+        if in_overflow {
+            metrics::counter!("uav_planner_overflow_connections_total").increment(1);
+        }
+        let requested = Arc::new(AtomicBool::new(false));
+        let mark = requested.clone();
+        let service = TowerToHyperService::new(app.clone().map_request(
+            move |request: hyper::Request<hyper::body::Incoming>| {
+                mark.store(true, Ordering::Relaxed);
+                request
+            },
+        ));
         let connection = http1::Builder::new()
             .timer(TokioTimer::new())
-            .header_read_timeout(header_read)
-            .keep_alive(keep_alive)
+            .header_read_timeout(if in_overflow {
+                OVERFLOW_HEADER_READ
+            } else {
+                limits.header_read
+            })
+            .keep_alive(!in_overflow)
+            .max_headers(PARSED_HEADER_FIELDS)
             .serve_connection(TokioIo::new(stream), service);
         let connection = graceful.watch(connection);
-        tokio::spawn(async move {
+        let task = tokio::spawn(async move {
             if let Err(e) = connection.await {
                 tracing::debug!(error = %e, "connection closed");
             }
             drop(permit);
         });
+        if in_overflow {
+            overflow.open.push_back((task.abort_handle(), requested));
+        }
     }
     graceful.shutdown().await;
 }
