@@ -279,28 +279,27 @@ impl PathElement {
     /// Corners of the box holding the element (for spatial queries).
     #[must_use]
     pub fn bounding_box(&self) -> (Point, Point) {
-        let mut points = vec![self.start(), self.end()];
+        let (start, end) = (self.start(), self.end());
+        let mut min = Point::new(start.x.min(end.x), start.y.min(end.y));
+        let mut max = Point::new(start.x.max(end.x), start.y.max(end.y));
         if let PathElement::Arc {
-            center, radius_m, ..
+            center,
+            radius_m,
+            direction: way,
+            ..
         } = *self
         {
-            points.extend(
-                [0.0, FRAC_PI_2, PI, -FRAC_PI_2]
-                    .into_iter()
-                    .filter(|a| self.covers_angle(*a))
-                    .map(|a| center + unit(a) * radius_m),
-            );
+            // The circle's extreme points the arc passes through (start angle and sweep read
+            // once: this runs for every element of every gated path).
+            let (from, sweep) = (direction(&center, &start), self.sweep());
+            for angle in [0.0, FRAC_PI_2, PI, -FRAC_PI_2] {
+                if (way.sign() * (angle - from)).rem_euclid(TAU) <= sweep {
+                    let p = center + unit(angle) * radius_m;
+                    min = Point::new(min.x.min(p.x), min.y.min(p.y));
+                    max = Point::new(max.x.max(p.x), max.y.max(p.y));
+                }
+            }
         }
-        let min = points
-            .iter()
-            .fold(Point::new(f64::INFINITY, f64::INFINITY), |m, p| {
-                Point::new(m.x.min(p.x), m.y.min(p.y))
-            });
-        let max = points
-            .iter()
-            .fold(Point::new(f64::NEG_INFINITY, f64::NEG_INFINITY), |m, p| {
-                Point::new(m.x.max(p.x), m.y.max(p.y))
-            });
         (min, max)
     }
 

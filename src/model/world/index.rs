@@ -21,7 +21,8 @@ pub struct ThreatIndex {
 
 impl ThreatIndex {
     /// Buckets every box `(min, max)` (its index is its zone's id) into each cell it touches,
-    /// on a grid over the area from `area_min` to `area_max`.
+    /// on a grid over the area from `area_min` to `area_max`; a box outside the area goes
+    /// into the edge cells nearest it, so that a box query finds every zone whose box it meets.
     ///
     /// # Panics
     /// With 2³² boxes or more.
@@ -45,26 +46,31 @@ impl ThreatIndex {
         let cell = mean_side.clamp(min_cell, span);
         let nx = cells_for(width, cell);
         let ny = cells_for(height, cell);
-        let mut buckets: Vec<Vec<u32>> = vec![Vec::new(); nx * ny];
         let origin = area_min;
-        for (id, (lo, hi)) in boxes.iter().enumerate() {
-            if hi.x < area_min.x || lo.x > area_max.x || hi.y < area_min.y || lo.y > area_max.y {
-                continue;
-            }
+        // Counting sort into compressed rows: one pass counts each bucket's boxes, a second
+        // files them, with no per-bucket allocation (worlds are rebuilt on every replan).
+        let covered = |lo: &Point, hi: &Point| {
             let (x0, y0) = clamp_cell(origin, cell, nx, ny, lo.x, lo.y);
             let (x1, y1) = clamp_cell(origin, cell, nx, ny, hi.x, hi.y);
-            for cy in y0..=y1 {
-                for cx in x0..=x1 {
-                    buckets[cy * nx + cx].push(u32::try_from(id).expect("fewer than 2^32 boxes"));
-                }
+            (y0..=y1).flat_map(move |cy| (x0..=x1).map(move |cx| cy * nx + cx))
+        };
+        let mut offsets = vec![0u32; nx * ny + 1];
+        for (lo, hi) in boxes {
+            for k in covered(lo, hi) {
+                offsets[k + 1] += 1;
             }
         }
-        let mut offsets = Vec::with_capacity(buckets.len() + 1);
-        let mut ids = Vec::new();
-        offsets.push(0);
-        for b in buckets {
-            ids.extend(b);
-            offsets.push(u32::try_from(ids.len()).expect("index fits in u32"));
+        for k in 0..nx * ny {
+            offsets[k + 1] += offsets[k];
+        }
+        let mut filled = offsets.clone();
+        let mut ids = vec![0u32; offsets[nx * ny] as usize];
+        for (id, (lo, hi)) in boxes.iter().enumerate() {
+            let id = u32::try_from(id).expect("fewer than 2^32 boxes");
+            for k in covered(lo, hi) {
+                ids[filled[k] as usize] = id;
+                filled[k] += 1;
+            }
         }
         ThreatIndex {
             origin,

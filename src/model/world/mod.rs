@@ -5,13 +5,12 @@
 mod index;
 
 use crate::error::PlanError;
-use crate::model::geometry::{Point, segment_disk_interval, segment_point_distance, unit};
+use crate::model::geometry::{Point, segment_disk_interval, segment_point_distance};
 use crate::model::path::PathElement;
 use index::ThreatIndex;
 use nalgebra::Vector2;
 use rustc_hash::FxHashMap;
 use serde::{Deserialize, Serialize};
-use std::f64::consts::{FRAC_PI_2, PI};
 
 /// The zones whose exposure circle grown by a reach may hold a point (see
 /// [`World::zone_reach`]).
@@ -66,18 +65,8 @@ impl Bounds {
             min: self.min - Vector2::new(1e-3, 1e-3),
             max: self.max + Vector2::new(1e-3, 1e-3),
         };
-        if !slack.contains(&element.start()) || !slack.contains(&element.end()) {
-            return false;
-        }
-        match *element {
-            PathElement::Line { .. } => true,
-            PathElement::Arc {
-                center, radius_m, ..
-            } => [0.0, FRAC_PI_2, PI, -FRAC_PI_2]
-                .into_iter()
-                .filter(|a| element.covers_angle(*a))
-                .all(|a| slack.contains(&(center + unit(a) * radius_m))),
-        }
+        let (min, max) = element.bounding_box();
+        slack.contains(&min) && slack.contains(&max)
     }
 }
 
@@ -501,10 +490,21 @@ impl World {
     /// metres (negative inside); `None` without threats or path.
     #[must_use]
     pub fn nearest_lethal(&self, path: &[PathElement]) -> Option<(usize, f64)> {
+        let widest = self
+            .zones
+            .iter()
+            .map(|z| z.lethal_radius)
+            .fold(0.0, f64::max);
+        let span = (self.bounds.max - self.bounds.min).norm();
         let mut nearest: Option<(usize, f64)> = None;
         for element in path {
             let (min, max) = element.bounding_box();
-            for (i, z) in self.zones.iter().enumerate() {
+            // A circle nearer than the nearest so far has its centre within that clearance
+            // plus the widest lethal radius of the element's box: only the index's buckets
+            // there are read, unless that box spans most of the map.
+            let reach = nearest.map_or(f64::INFINITY, |(_, c)| (c + widest).max(0.0));
+            let mut consider = |i: usize| {
+                let z = &self.zones[i];
                 // The distance to the element's box bounds the distance to the element from
                 // below: most circles are ruled out without the exact (arc) distance.
                 let outside = Vector2::new(
@@ -512,12 +512,22 @@ impl World {
                     (min.y - z.center.y).max(z.center.y - max.y).max(0.0),
                 );
                 if nearest.is_some_and(|(_, c)| outside.norm() - z.lethal_radius >= c) {
-                    continue;
+                    return true;
                 }
                 let clearance = element.distance_to(&z.center) - z.lethal_radius;
                 if nearest.is_none_or(|(_, c)| clearance < c) {
                     nearest = Some((i, clearance));
                 }
+                true
+            };
+            if reach < span / 4.0 {
+                let grow = Vector2::new(reach, reach);
+                self.index
+                    .for_each_in_box(&(min - grow), &(max + grow), consider);
+            } else {
+                (0..self.zones.len()).for_each(|i| {
+                    consider(i);
+                });
             }
         }
         nearest
@@ -697,6 +707,34 @@ pub(crate) mod tests {
         assert!((w.exposure_length(&a, &b) - (2000.0 + 2.0 * half)).abs() < 1e-6);
         assert!(w.segment_is_clear(&a, &b, 0.0));
         assert!(!w.segment_is_clear(&Point::new(0.0, 50e3), &Point::new(100e3, 50e3), 0.0));
+    }
+
+    proptest::proptest! {
+        /// The index-pruned nearest circle is the one a scan of every circle and element
+        /// finds, threats outside the bounds included.
+        #[test]
+        fn nearest_lethal_is_the_exhaustive_minimum(
+            centres in proptest::collection::vec((-20e3..120e3f64, -20e3..120e3f64, 500.0..9000.0f64), 1..60),
+            corners in proptest::collection::vec((5e3..95e3f64, 5e3..95e3f64), 2..8),
+        ) {
+            let threats = centres
+                .iter()
+                .enumerate()
+                .map(|(i, &(x, y, r))| Threat { id: format!("t{i}"), center: Point::new(x, y), r_min_m: r, r_max_m: r * 1.5 })
+                .collect();
+            let w = World::new(bounds(), paper_vehicle(), threats).unwrap();
+            let mut waypoints: Vec<Point> = corners.iter().map(|&(x, y)| Point::new(x, y)).collect();
+            waypoints.dedup_by(|a, b| (*a - *b).norm() < 1.0);
+            let Ok(path) = crate::model::path::flown_path(&waypoints, None, 300.0) else {
+                return Ok(());
+            };
+            let exhaustive = path
+                .iter()
+                .flat_map(|e| w.zones.iter().map(move |z| e.distance_to(&z.center) - z.lethal_radius))
+                .fold(f64::INFINITY, f64::min);
+            let (_, found) = w.nearest_lethal(&path).unwrap();
+            proptest::prop_assert!((found - exhaustive).abs() < 1e-9, "{found} vs {exhaustive}");
+        }
     }
 
     #[test]
