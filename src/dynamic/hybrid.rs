@@ -18,6 +18,7 @@ use crate::search::bounded::SearchLimits;
 use crate::search::plan::plan_route;
 use crate::search::problem::{Plan, Problem};
 use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
 use std::time::Instant;
 
 /// The aircraft's state when it asks for a replan.
@@ -225,7 +226,7 @@ pub fn replan_route(
         // The planning step is the lattice's resolution; a threat sensed closer than a few
         // steps can leave no room at that resolution although the aircraft can turn away, so
         // a refused replan is tried again at finer steps before it is given up.
-        let mut fine = world.clone();
+        let mut fine = Cow::Borrowed(&world);
         let mut refinements = 0;
         loop {
             let tried = if affecting.is_empty() {
@@ -238,7 +239,7 @@ pub fn replan_route(
                 Err(refusal @ PlanError::NoRoute { .. })
                     if refinements < STEP_REFINEMENTS && !settings.limits.past_deadline() =>
                 {
-                    fine = finer(&fine).ok_or(refusal)?;
+                    fine = Cow::Owned(finer(&fine).ok_or(refusal)?);
                     refinements += 1;
                 }
                 other => break other?,
