@@ -3,7 +3,7 @@
 //! (the test oracle for route quality), and its distances to the goal give the improved A*
 //! an obstacle-aware admissible heuristic.
 
-use crate::model::geometry::{Point, direction, segment_point_distance, unit, wrap_angle};
+use crate::model::geometry::{Point, direction, segment_point_distance, wrap_angle};
 use crate::model::world::World;
 use ordered_float::OrderedFloat;
 use std::cmp::Reverse;
@@ -74,55 +74,101 @@ impl Graph {
     }
 }
 
-fn inside_any(circles: &[Circle], p: &Point, skip: &[usize]) -> bool {
-    circles.iter().enumerate().any(|(i, c)| {
+fn inside_any(circles: &[Circle], p: &Point) -> bool {
+    circles.iter().any(|c| {
         let r = c.radius - GRAZE_EPS;
-        (p.x - c.center.x).abs() < r
-            && (p.y - c.center.y).abs() < r
-            && !skip.contains(&i)
-            && (p - c.center).norm() < r
+        (p.x - c.center.x).abs() < r && (p.y - c.center.y).abs() < r && (p - c.center).norm() < r
     })
 }
 
-fn segment_free(circles: &[Circle], a: &Point, b: &Point, skip: &[usize]) -> bool {
+fn segment_free(circles: &[Circle], a: &Point, b: &Point) -> bool {
     let (lo, hi) = (a.inf(b), a.sup(b));
-    circles.iter().enumerate().all(|(i, c)| {
+    circles.iter().all(|c| {
         // A circle clear of the segment's box is clear of the segment: most are, cheaply.
         let r = c.radius - GRAZE_EPS;
         c.center.x + r <= lo.x
             || c.center.x - r >= hi.x
             || c.center.y + r <= lo.y
             || c.center.y - r >= hi.y
-            || skip.contains(&i)
             || segment_point_distance(a, b, &c.center) >= r
     })
 }
 
-/// Angles on circle `i` of its tangent points seen from `p` (none when `p` is inside it).
-fn tangent_angles_from_point(c: &Circle, p: &Point) -> Option<[f64; 2]> {
+/// Into `out`, the circles but those in `skip` that reach into the box from `lo` to `hi`:
+/// all that can block a tangent drawn inside that box, so that each of a pair's tangents is
+/// tested against these few instead of every circle.
+fn reaching(circles: &[Circle], lo: Point, hi: Point, skip: &[usize], out: &mut Vec<Circle>) {
+    out.clear();
+    out.extend(circles.iter().enumerate().filter_map(|(i, c)| {
+        let reaches = c.center.x + c.radius > lo.x
+            && c.center.x - c.radius < hi.x
+            && c.center.y + c.radius > lo.y
+            && c.center.y - c.radius < hi.y;
+        (reaches && !skip.contains(&i)).then_some(*c)
+    }));
+}
+
+/// The box holding circle `c`.
+fn circle_box(c: &Circle) -> (Point, Point) {
+    let r = nalgebra::Vector2::new(c.radius, c.radius);
+    (c.center - r, c.center + r)
+}
+
+/// The direction `along` turned by the angle whose cosine is `cos`, both ways: the unit
+/// vectors at `θ + β` and `θ − β` for `along` at `θ`, without trigonometry.
+fn turned_both_ways(along: nalgebra::Vector2<f64>, cos: f64) -> [nalgebra::Vector2<f64>; 2] {
+    let sin = (1.0 - cos * cos).max(0.0).sqrt();
+    let across = nalgebra::Vector2::new(-along.y, along.x);
+    [along * cos + across * sin, along * cos - across * sin]
+}
+
+/// Tangent points on `c` seen from `p`, with their angles (none when `p` is inside it).
+fn tangents_from_point(c: &Circle, p: &Point) -> Option<[(Point, f64); 2]> {
     let d = (p - c.center).norm();
     if d <= c.radius {
         return None;
     }
-    let base = direction(&c.center, p);
-    let alpha = (c.radius / d).acos();
-    Some([base + alpha, base - alpha])
+    let (base, alpha) = (direction(&c.center, p), (c.radius / d).acos());
+    let [plus, minus] = turned_both_ways((p - c.center) / d, c.radius / d);
+    Some([
+        (c.center + plus * c.radius, base + alpha),
+        (c.center + minus * c.radius, base - alpha),
+    ])
 }
 
-/// Pairs of angles (on `a`, on `b`) of the outer and inner common tangents.
-fn bitangent_angles(a: &Circle, b: &Circle) -> Vec<(f64, f64)> {
+/// The outer and inner common tangents of `a` and `b`: tangent points with their angles,
+/// on `a` then on `b`.
+fn bitangents(a: &Circle, b: &Circle) -> Vec<((Point, f64), (Point, f64))> {
     let d = (b.center - a.center).norm();
-    let theta = direction(&a.center, &b.center);
     let mut out = Vec::with_capacity(4);
-    if d > (a.radius - b.radius).abs() {
-        let beta = ((a.radius - b.radius) / d).acos();
-        out.push((theta + beta, theta + beta));
-        out.push((theta - beta, theta - beta));
+    if d <= (a.radius - b.radius).abs() {
+        return out;
+    }
+    let theta = direction(&a.center, &b.center);
+    let along = (b.center - a.center) / d;
+    let outer = (a.radius - b.radius) / d;
+    let beta = outer.acos();
+    for (v, angle) in turned_both_ways(along, outer)
+        .into_iter()
+        .zip([theta + beta, theta - beta])
+    {
+        out.push((
+            (a.center + v * a.radius, angle),
+            (b.center + v * b.radius, angle),
+        ));
     }
     if d > a.radius + b.radius {
-        let beta = ((a.radius + b.radius) / d).acos();
-        out.push((theta + beta, theta + beta + PI));
-        out.push((theta - beta, theta - beta + PI));
+        let inner = (a.radius + b.radius) / d;
+        let beta = inner.acos();
+        for (v, angle) in turned_both_ways(along, inner)
+            .into_iter()
+            .zip([theta + beta, theta - beta])
+        {
+            out.push((
+                (a.center + v * a.radius, angle),
+                (b.center - v * b.radius, angle + PI),
+            ));
+        }
     }
     out
 }
@@ -157,31 +203,38 @@ pub(crate) fn build(circles: &[Circle], endpoints: &[Point]) -> Graph {
     for p in endpoints {
         g.add_node(*p, None);
     }
+    let mut near = Vec::new();
     for (i, a) in endpoints.iter().enumerate() {
         for (j, b) in endpoints.iter().enumerate().skip(i + 1) {
-            if segment_free(circles, a, b, &[]) {
+            if segment_free(circles, a, b) {
                 g.add_edge(i, j, (b - a).norm());
             }
         }
     }
     for (ci, c) in circles.iter().enumerate() {
+        let (c_lo, c_hi) = circle_box(c);
         for (ei, p) in endpoints.iter().enumerate() {
-            for angle in tangent_angles_from_point(c, p).into_iter().flatten() {
-                let t = c.center + unit(angle) * c.radius;
-                if !inside_any(circles, &t, &[ci]) && segment_free(circles, p, &t, &[ci]) {
+            reaching(circles, c_lo.inf(p), c_hi.sup(p), &[ci], &mut near);
+            for (t, angle) in tangents_from_point(c, p).into_iter().flatten() {
+                if !inside_any(&near, &t) && segment_free(&near, p, &t) {
                     let n = g.add_node(t, Some((ci, angle)));
                     g.add_edge(ei, n, (t - p).norm());
                 }
             }
         }
         for (cj, d) in circles.iter().enumerate().skip(ci + 1) {
-            for (ai, aj) in bitangent_angles(c, d) {
-                let ti = c.center + unit(ai) * c.radius;
-                let tj = d.center + unit(aj) * d.radius;
-                let skip = [ci, cj];
-                if !inside_any(circles, &ti, &skip)
-                    && !inside_any(circles, &tj, &skip)
-                    && segment_free(circles, &ti, &tj, &skip)
+            let (d_lo, d_hi) = circle_box(d);
+            reaching(
+                circles,
+                c_lo.inf(&d_lo),
+                c_hi.sup(&d_hi),
+                &[ci, cj],
+                &mut near,
+            );
+            for ((ti, ai), (tj, aj)) in bitangents(c, d) {
+                if !inside_any(&near, &ti)
+                    && !inside_any(&near, &tj)
+                    && segment_free(&near, &ti, &tj)
                 {
                     let ni = g.add_node(ti, Some((ci, ai)));
                     let nj = g.add_node(tj, Some((cj, aj)));
