@@ -146,24 +146,21 @@ fn bitangents(a: &Circle, b: &Circle) -> Vec<((Point, f64), (Point, f64))> {
     }
     let theta = direction(&a.center, &b.center);
     let along = (b.center - a.center) / d;
-    let outer = (a.radius - b.radius) / d;
-    let beta = outer.acos();
-    for (v, angle) in turned_both_ways(along, outer)
-        .into_iter()
-        .zip([theta + beta, theta - beta])
-    {
+    // The tangents' directions from the centre line, with their angles on `a`.
+    let both_ways = |cos: f64| {
+        let beta = cos.acos();
+        turned_both_ways(along, cos)
+            .into_iter()
+            .zip([theta + beta, theta - beta])
+    };
+    for (v, angle) in both_ways((a.radius - b.radius) / d) {
         out.push((
             (a.center + v * a.radius, angle),
             (b.center + v * b.radius, angle),
         ));
     }
     if d > a.radius + b.radius {
-        let inner = (a.radius + b.radius) / d;
-        let beta = inner.acos();
-        for (v, angle) in turned_both_ways(along, inner)
-            .into_iter()
-            .zip([theta + beta, theta - beta])
-        {
+        for (v, angle) in both_ways((a.radius + b.radius) / d) {
             out.push((
                 (a.center + v * a.radius, angle),
                 (b.center - v * b.radius, angle + PI),
