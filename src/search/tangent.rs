@@ -26,22 +26,47 @@ pub(crate) struct Node {
     pub(crate) on: Option<(usize, f64)>,
 }
 
-/// Nodes and their edges: tangent segments, and arcs between nodes on one circle.
+/// Nodes and their edges: tangent segments, and arcs between nodes on one circle. Edges are
+/// collected as a list while the graph is built, then laid out by node (compressed rows):
+/// two allocations instead of one per node.
 pub(crate) struct Graph {
     pub(crate) nodes: Vec<Node>,
-    adjacency: Vec<Vec<(usize, f64)>>,
+    edges: Vec<(usize, usize, f64)>,
+    /// Where each node's neighbours begin in `neighbours` (one more entry than nodes).
+    offsets: Vec<usize>,
+    neighbours: Vec<(usize, f64)>,
 }
 
 impl Graph {
     fn add_node(&mut self, point: Point, on: Option<(usize, f64)>) -> usize {
         self.nodes.push(Node { point, on });
-        self.adjacency.push(Vec::new());
         self.nodes.len() - 1
     }
 
     fn add_edge(&mut self, a: usize, b: usize, length: f64) {
-        self.adjacency[a].push((b, length));
-        self.adjacency[b].push((a, length));
+        self.edges.push((a, b, length));
+    }
+
+    /// Lays the edges out by node, both ways.
+    fn finish(&mut self) {
+        let mut offsets = vec![0; self.nodes.len() + 1];
+        for &(a, b, _) in &self.edges {
+            offsets[a + 1] += 1;
+            offsets[b + 1] += 1;
+        }
+        for k in 0..self.nodes.len() {
+            offsets[k + 1] += offsets[k];
+        }
+        let mut filled = offsets.clone();
+        let mut neighbours = vec![(0, 0.0); 2 * self.edges.len()];
+        for &(a, b, length) in &self.edges {
+            neighbours[filled[a]] = (b, length);
+            filled[a] += 1;
+            neighbours[filled[b]] = (a, length);
+            filled[b] += 1;
+        }
+        self.offsets = offsets;
+        self.neighbours = neighbours;
     }
 
     /// Shortest distances from `source` to every node.
@@ -61,7 +86,7 @@ impl Graph {
             if d > dist[u] {
                 continue;
             }
-            for &(v, w) in &self.adjacency[u] {
+            for &(v, w) in &self.neighbours[self.offsets[u]..self.offsets[u + 1]] {
                 let nd = d + w;
                 if nd < dist[v] {
                     dist[v] = nd;
@@ -195,7 +220,9 @@ fn blocked_arcs(circles: &[Circle], i: usize) -> Vec<(f64, f64)> {
 pub(crate) fn build(circles: &[Circle], endpoints: &[Point]) -> Graph {
     let mut g = Graph {
         nodes: Vec::new(),
-        adjacency: Vec::new(),
+        edges: Vec::new(),
+        offsets: Vec::new(),
+        neighbours: Vec::new(),
     };
     for p in endpoints {
         g.add_node(*p, None);
@@ -241,6 +268,7 @@ pub(crate) fn build(circles: &[Circle], endpoints: &[Point]) -> Graph {
         }
     }
     add_arcs(&mut g, circles);
+    g.finish();
     g
 }
 
