@@ -59,6 +59,13 @@ pub fn turn_between(from: f64, to: f64) -> f64 {
     wrap_angle(to - from).abs()
 }
 
+/// The corners (lowest, highest) of the square holding the circle of `radius` round `center`.
+#[must_use]
+pub fn circle_box(center: &Point, radius: f64) -> (Point, Point) {
+    let r = Vector2::new(radius, radius);
+    (center - r, center + r)
+}
+
 /// Distance from `c` to the closest point of segment `a`–`b`.
 #[must_use]
 pub fn segment_point_distance(a: &Point, b: &Point, c: &Point) -> f64 {

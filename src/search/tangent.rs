@@ -3,7 +3,7 @@
 //! (the test oracle for route quality), and its distances to the goal give the improved A*
 //! an obstacle-aware admissible heuristic.
 
-use crate::model::geometry::{Point, direction, segment_point_distance, wrap_angle};
+use crate::model::geometry::{Point, circle_box, direction, segment_point_distance, wrap_angle};
 use crate::model::world::World;
 use ordered_float::OrderedFloat;
 use std::cmp::Reverse;
@@ -133,12 +133,6 @@ fn reaching(circles: &[Circle], lo: Point, hi: Point, skip: &[usize], out: &mut 
     }));
 }
 
-/// The box holding circle `c`.
-fn circle_box(c: &Circle) -> (Point, Point) {
-    let r = nalgebra::Vector2::new(c.radius, c.radius);
-    (c.center - r, c.center + r)
-}
-
 /// The direction `along` turned by the angle whose cosine is `cos`, both ways: the unit
 /// vectors at `θ + β` and `θ − β` for `along` at `θ`, without trigonometry.
 fn turned_both_ways(along: nalgebra::Vector2<f64>, cos: f64) -> [nalgebra::Vector2<f64>; 2] {
@@ -236,7 +230,7 @@ pub(crate) fn build(circles: &[Circle], endpoints: &[Point]) -> Graph {
         }
     }
     for (ci, c) in circles.iter().enumerate() {
-        let (c_lo, c_hi) = circle_box(c);
+        let (c_lo, c_hi) = circle_box(&c.center, c.radius);
         for (ei, p) in endpoints.iter().enumerate() {
             reaching(circles, c_lo.inf(p), c_hi.sup(p), &[ci], &mut near);
             for (t, angle) in tangents_from_point(c, p).into_iter().flatten() {
@@ -247,7 +241,7 @@ pub(crate) fn build(circles: &[Circle], endpoints: &[Point]) -> Graph {
             }
         }
         for (cj, d) in circles.iter().enumerate().skip(ci + 1) {
-            let (d_lo, d_hi) = circle_box(d);
+            let (d_lo, d_hi) = circle_box(&d.center, d.radius);
             reaching(
                 circles,
                 c_lo.inf(&d_lo),

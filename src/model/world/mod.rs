@@ -5,7 +5,7 @@
 mod index;
 
 use crate::error::PlanError;
-use crate::model::geometry::{Point, segment_disk_interval, segment_point_distance};
+use crate::model::geometry::{Point, circle_box, segment_disk_interval, segment_point_distance};
 use crate::model::path::PathElement;
 use index::ThreatIndex;
 use nalgebra::Vector2;
@@ -355,7 +355,7 @@ impl World {
             .iter()
             .map(|z| {
                 let r = z.exposure_radius.max(z.keep_out_radius + extra_reach);
-                (z.center - Vector2::new(r, r), z.center + Vector2::new(r, r))
+                circle_box(&z.center, r)
             })
             .collect();
         let index = ThreatIndex::new(bounds.min, bounds.max, &boxes);
@@ -433,7 +433,7 @@ impl World {
             .iter()
             .map(|z| {
                 let r = z.exposure_radius + reach;
-                (z.center - Vector2::new(r, r), z.center + Vector2::new(r, r))
+                circle_box(&z.center, r)
             })
             .collect();
         ZoneReach {
