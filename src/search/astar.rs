@@ -13,7 +13,8 @@ use crate::search::bounded::{Found, SearchFailure, SearchLimits, astar};
 use crate::search::guide::guided_route;
 use crate::search::problem::{Algorithm, Problem, RouteSearch};
 use crate::search::smoothing::Smoother;
-use crate::search::tangent::TangentHeuristic;
+use crate::search::tangent::{TangentHeuristic, shortest_round};
+use std::cell::OnceCell;
 use std::f64::consts::TAU;
 
 /// Successors on each side of the current heading (`n` in the paper): `2n + 1` per node.
@@ -314,9 +315,9 @@ impl RouteSearch for ImprovedAstar {
 /// # Errors
 /// The cost-aware search's failure (exhausted or over budget).
 fn search_improved(world: &World, problem: &Problem) -> Result<(Vec<Point>, usize), SearchFailure> {
-    let tangent = TangentHeuristic::new(world, &problem.start, &problem.goal);
+    let tangent = LazyHeuristic::new(world, problem);
     if problem.exposure_weight <= 0.0 {
-        return search_shortest(world, problem, tangent.as_ref(), true)
+        return search_shortest(world, problem, &|| tangent.get(), true)
             .map(|shortest| (shortest.route, shortest.expanded));
     }
     let smoother = Smoother {
@@ -344,13 +345,16 @@ fn search_improved(world: &World, problem: &Problem) -> Result<(Vec<Point>, usiz
             limits: problem.limits.less(expanded),
             ..lengths_only
         };
-        let candidate_tangent = if std::ptr::eq(candidate_world, world) {
-            None
-        } else {
-            TangentHeuristic::new(candidate_world, &problem.start, &problem.goal)
+        let candidate_tangent = LazyHeuristic::new(candidate_world, problem);
+        // The lethal circles' heuristic also bounds the way round the larger bands.
+        let heuristic = || {
+            if std::ptr::eq(candidate_world, world) {
+                tangent.get()
+            } else {
+                candidate_tangent.get().or_else(|| tangent.get())
+            }
         };
-        let heuristic = candidate_tangent.as_ref().or(tangent.as_ref());
-        match search_shortest(candidate_world, &left, heuristic, false) {
+        match search_shortest(candidate_world, &left, &heuristic, false) {
             Ok(shortest) => {
                 expanded += shortest.expanded;
                 guided += usize::from(shortest.guided);
@@ -389,7 +393,7 @@ fn search_improved(world: &World, problem: &Problem) -> Result<(Vec<Point>, usiz
         }
     };
     let aware = Problem { limits, ..*problem };
-    match search_and_smooth(world, &aware, tangent.as_ref(), EXPOSURE_INFLATION) {
+    match search_and_smooth(world, &aware, tangent.get(), EXPOSURE_INFLATION) {
         Ok((route, more)) => {
             expanded += more;
             candidates.push(route);
@@ -404,6 +408,32 @@ fn search_improved(world: &World, problem: &Problem) -> Result<(Vec<Point>, usiz
         .ok_or(SearchFailure::Exhausted { expanded })
 }
 
+/// A world's tangent heuristic, built when first asked for: it costs most of a plan that its
+/// guide flies, and a guide close enough to the bound round its own circles never needs it.
+struct LazyHeuristic<'w> {
+    world: &'w World,
+    start: Point,
+    goal: Point,
+    built: OnceCell<Option<TangentHeuristic>>,
+}
+
+impl<'w> LazyHeuristic<'w> {
+    fn new(world: &'w World, problem: &Problem) -> Self {
+        LazyHeuristic {
+            world,
+            start: problem.start,
+            goal: problem.goal,
+            built: OnceCell::new(),
+        }
+    }
+
+    fn get(&self) -> Option<&TangentHeuristic> {
+        self.built
+            .get_or_init(|| TangentHeuristic::new(self.world, &self.start, &self.goal))
+            .as_ref()
+    }
+}
+
 /// A shortest route found, and how.
 struct Shortest {
     route: Vec<Point>,
@@ -414,30 +444,46 @@ struct Shortest {
 
 /// Shortest routes: first the root's analytic expansion along the guide, taken when its
 /// route is within [`RETRY_ABOVE_EXACT`] of the exact shortest length (known from the tangent
-/// graph in small worlds); else a search with the heuristic inflated by 20%, which is fast;
+/// graph in small worlds; first compared with the bound round the guide's own circles, which
+/// is below it and far cheaper); else a search with the heuristic inflated by 20%, which is fast;
 /// if `careful` and its smoothed route is still further off, the search runs again with the
 /// mild [`LENGTH_INFLATION`]. The shortest route found is kept.
-fn search_shortest(
+fn search_shortest<'h>(
     world: &World,
     problem: &Problem,
-    tangent: Option<&TangentHeuristic>,
+    tangent: &dyn Fn() -> Option<&'h TangentHeuristic>,
     careful: bool,
 ) -> Result<Shortest, SearchFailure> {
-    let exact = tangent.and_then(TangentHeuristic::shortest_from_start);
-    let close_enough = |length: f64| exact.is_none_or(|e| length <= e * (1.0 + RETRY_ABOVE_EXACT));
+    let within = |length: f64, bound: f64| length <= bound * (1.0 + RETRY_ABOVE_EXACT);
+    let close_enough = |length: f64| {
+        tangent()
+            .and_then(TangentHeuristic::shortest_from_start)
+            .is_none_or(|exact| within(length, exact))
+    };
     let guided = guided_route(world, &problem.start, &problem.goal, &problem.departure);
     let with_guide = |route: Vec<Point>, expanded: usize| Shortest {
         route,
         expanded: expanded + 1,
         guided: true,
     };
-    if let Some(route) = guided.clone()
-        && close_enough(polyline_length(&route))
-    {
-        return Ok(with_guide(route, 0));
+    if let Some(guide) = &guided {
+        let length = polyline_length(&guide.waypoints);
+        let own_bound = || {
+            shortest_round(
+                world,
+                guide.zones.iter().copied(),
+                &problem.start,
+                &problem.goal,
+            )
+            .is_some_and(|bound| within(length, bound))
+        };
+        if !TangentHeuristic::applies(world) || own_bound() || close_enough(length) {
+            return Ok(with_guide(guide.waypoints.clone(), 0));
+        }
     }
+    let guided = guided.map(|guide| guide.waypoints);
     let (fast, fast_expanded) =
-        match search_and_smooth(world, problem, tangent, FAST_LENGTH_INFLATION) {
+        match search_and_smooth(world, problem, tangent(), FAST_LENGTH_INFLATION) {
             Ok(found) => found,
             // A guide longer than the bound still beats no route at all.
             Err(failure) => {
@@ -466,7 +512,7 @@ fn search_shortest(
     };
     // The careful search only improves on a route already found: out of budget, keep that.
     Ok(
-        match search_and_smooth(world, &left, tangent, LENGTH_INFLATION) {
+        match search_and_smooth(world, &left, tangent(), LENGTH_INFLATION) {
             Ok((careful, more)) if polyline_length(&careful) < polyline_length(&fast.route) => {
                 shortest(careful, fast.expanded + more)
             }

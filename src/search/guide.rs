@@ -40,6 +40,14 @@ struct Guide {
     to_goal: Vec<f64>,
 }
 
+/// A guide's route, and the zones it went round: the only ones that shaped it.
+pub struct Guided {
+    /// The route's waypoints, from the start to the goal.
+    pub waypoints: Vec<Point>,
+    /// Indices into the world's zones of the circles the guide went round.
+    pub zones: Vec<usize>,
+}
+
 /// The guide's route from `start` to `goal` leaving along `departure`, if one is flyable, in
 /// the bounds and clear of every keep-out circle. The guide goes round only the threats that
 /// matter: those on the straight line first, then, round by round, those its route entered.
@@ -51,7 +59,7 @@ pub fn guided_route(
     start: &Point,
     goal: &Point,
     departure: &Departure,
-) -> Option<Vec<Point>> {
+) -> Option<Guided> {
     let r_min = world.vehicle.min_turn_radius_m;
     let base = |i: usize| world.zones[i].keep_out_radius * (1.0 + GROWTH) + 1e-3;
     // The zones gone round, each with the radius its circle has grown to.
@@ -92,7 +100,10 @@ pub fn guided_route(
             world.for_each_zone_entered_by(element, |i| entered.push(i));
         }
         if entered.is_empty() {
-            return Some(waypoints);
+            return Some(Guided {
+                waypoints,
+                zones: round.iter().map(|(i, _)| *i).collect(),
+            });
         }
         let known = round.len();
         for i in entered {
@@ -312,8 +323,10 @@ mod tests {
         // Heading along the way; then 30° off it, whose turn costs a little more.
         for (heading, within) in [(0.0, 1.001), (0.5, 1.01)] {
             let departure = Departure::at_start(Some(heading), phi);
-            let route =
+            let guided =
                 guided_route(&world, &start, &goal, &departure).expect("a flyable, clear guide");
+            assert_eq!(guided.zones, [0]);
+            let route = guided.waypoints;
             let flown = flown_path(&route, departure.angle, 2000.0).unwrap();
             let length = path_length(&flown);
             assert!(length < exact * within, "{length} vs {exact}");
@@ -340,8 +353,13 @@ mod tests {
             Point::new(90_000.0, 50_000.0),
         );
         let departure = Departure::at_start(Some(0.0), world.vehicle.max_turn_per_step());
-        let route = guided_route(&world, &start, &goal, &departure).expect("a guide");
-        let flown = flown_path(&route, departure.angle, 2000.0).unwrap();
+        let guided = guided_route(&world, &start, &goal, &departure).expect("a guide");
+        assert_eq!(
+            guided.zones,
+            [0],
+            "only the threat on the way is gone round"
+        );
+        let flown = flown_path(&guided.waypoints, departure.angle, 2000.0).unwrap();
         assert!(world.nearest_lethal(&flown).unwrap().1 >= 0.0);
         let one = World::new(
             bounds(),

@@ -296,13 +296,12 @@ fn add_arcs(g: &mut Graph, circles: &[Circle]) {
     }
 }
 
-fn lethal_circles(world: &World) -> Vec<Circle> {
-    world
-        .zones
-        .iter()
-        .map(|z| Circle {
-            center: z.center,
-            radius: z.lethal_radius,
+fn lethal_circles(world: &World, zones: impl IntoIterator<Item = usize>) -> Vec<Circle> {
+    zones
+        .into_iter()
+        .map(|i| Circle {
+            center: world.zones[i].center,
+            radius: world.zones[i].lethal_radius,
         })
         .collect()
 }
@@ -324,7 +323,20 @@ fn lethal_circles(world: &World) -> Vec<Circle> {
 /// ```
 #[must_use]
 pub fn shortest_lethal_free_length(world: &World, a: &Point, b: &Point) -> Option<f64> {
-    let g = build(&lethal_circles(world), &[*a, *b]);
+    shortest_round(world, 0..world.zones.len(), a, b)
+}
+
+/// Length of the exact shortest path from `a` to `b` round the lethal circles of `zones`
+/// only. With fewer circles in the way it is never longer than round all of them: a lower
+/// bound on [`shortest_lethal_free_length`] that costs only as much as those few circles.
+#[must_use]
+pub fn shortest_round(
+    world: &World,
+    zones: impl IntoIterator<Item = usize>,
+    a: &Point,
+    b: &Point,
+) -> Option<f64> {
+    let g = build(&lethal_circles(world, zones), &[*a, *b]);
     let d = g.dijkstra(0)[1];
     d.is_finite().then_some(d)
 }
@@ -364,14 +376,21 @@ impl TangentHeuristic {
         self.shortest_from_start
     }
 
+    /// Whether the heuristic (and with it the exact length) is built for `world`: it has
+    /// threats, and no more than [`MAX_HEURISTIC_THREATS`].
+    #[must_use]
+    pub fn applies(world: &World) -> bool {
+        (1..=MAX_HEURISTIC_THREATS).contains(&world.zones.len())
+    }
+
     /// Builds the heuristic towards `goal` (also solving exactly from `start`), or `None`
-    /// when the world has too many threats.
+    /// when it does not [apply](Self::applies).
     #[must_use]
     pub fn new(world: &World, start: &Point, goal: &Point) -> Option<Self> {
-        if world.zones.len() > MAX_HEURISTIC_THREATS || world.zones.is_empty() {
+        if !Self::applies(world) {
             return None;
         }
-        let circles = lethal_circles(world);
+        let circles = lethal_circles(world, 0..world.zones.len());
         let g = build(&circles, &[*goal, *start]);
         let dist = g.dijkstra(0);
         let shortest_from_start = Some(dist[1]).filter(|d| d.is_finite());
@@ -485,5 +504,27 @@ mod tests {
         let len = shortest(&cs, Point::new(0.0, -3.0), Point::new(0.0, 3.0)).unwrap();
         let single = shortest(&cs[..1], Point::new(-0.5, -3.0), Point::new(-0.5, 3.0)).unwrap();
         assert!(len > single, "{len} <= {single}");
+    }
+
+    #[test]
+    fn the_way_round_some_circles_bounds_the_way_round_all() {
+        use crate::model::world::tests::{bounds, paper_vehicle, threat};
+        // Three lethal circles of 6 km across the line, one on it and two beside it.
+        let threats = vec![
+            threat("a", 30_000.0, 53_000.0),
+            threat("b", 55_000.0, 50_000.0),
+            threat("c", 80_000.0, 47_000.0),
+        ];
+        let world = World::new(bounds(), paper_vehicle(), threats).unwrap();
+        let (a, b) = (
+            Point::new(5_000.0, 50_000.0),
+            Point::new(95_000.0, 50_000.0),
+        );
+        let all = shortest_lethal_free_length(&world, &a, &b).unwrap();
+        assert_eq!(shortest_round(&world, 0..3, &a, &b), Some(all));
+        let middle = shortest_round(&world, [1], &a, &b).unwrap();
+        let none = shortest_round(&world, [], &a, &b).unwrap();
+        assert!((none - 90_000.0).abs() < 1e-9);
+        assert!(none < middle && middle < all, "{none} < {middle} < {all}");
     }
 }
