@@ -80,6 +80,19 @@ pub enum PlanError {
         /// North coordinate, metres (the latitude for a `wgs84` request).
         y: f64,
     },
+    /// The start or goal lies outside the operating area, or nearer its edge than the
+    /// safety margin.
+    #[error(
+        "{field} ({x}, {y}) is outside the operating area or within the safety margin of its edge"
+    )]
+    OutOfOperatingArea {
+        /// `start` or `goal`.
+        field: &'static str,
+        /// East coordinate, metres (the longitude for a `wgs84` request).
+        x: f64,
+        /// North coordinate, metres (the latitude for a `wgs84` request).
+        y: f64,
+    },
     /// The start lies inside a threat's lethal circle.
     #[error("start is inside the lethal circle of threat {threat_id}")]
     StartInThreat {
@@ -182,7 +195,7 @@ pub enum Unsafe {
         /// The path's clearance from its lethal circle, metres (negative inside).
         clearance_m: f64,
     },
-    /// Part of its flown path leaves the bounds.
+    /// Its flown path leaves the bounds (their true shape) or the operating area.
     LeavesBounds,
     /// It does not end at the goal.
     MissesGoal,
@@ -199,7 +212,9 @@ impl std::fmt::Display for Unsafe {
                 f,
                 "its flown path comes {clearance_m:.1} m from the lethal circle of threat {threat_id}, inside the safety margin"
             ),
-            Unsafe::LeavesBounds => f.write_str("its flown path leaves the bounds"),
+            Unsafe::LeavesBounds => {
+                f.write_str("its flown path leaves the bounds or the operating area")
+            }
             Unsafe::MissesGoal => f.write_str("it does not end at the goal"),
         }
     }
@@ -222,6 +237,7 @@ impl PlanError {
         match self {
             PlanError::InvalidInput { .. } => "invalid_input",
             PlanError::OutOfBounds { .. } => "out_of_bounds",
+            PlanError::OutOfOperatingArea { .. } => "out_of_operating_area",
             PlanError::StartInThreat { .. } => "start_in_threat",
             PlanError::GoalInThreat { .. } => "goal_in_threat",
             PlanError::PoseInThreat { .. } => "pose_in_threat",

@@ -317,6 +317,7 @@ fn is_bad_input(e: &PlanError) -> bool {
         e,
         PlanError::InvalidInput { .. }
             | PlanError::OutOfBounds { .. }
+            | PlanError::OutOfOperatingArea { .. }
             | PlanError::StartInThreat { .. }
             | PlanError::GoalInThreat { .. }
             | PlanError::PoseInThreat { .. }

@@ -66,6 +66,10 @@ fn check_rfc7946(collection: &Value, near: [f64; 2]) -> Vec<Value> {
                 (p[0] - near[0]).abs() < 3.0 && (p[1] - near[1]).abs() < 3.0,
                 "{p:?} is not [lon, lat] near {near:?}"
             );
+            for d in p {
+                let decimals = d.to_string().split('.').nth(1).map_or(0, str::len);
+                assert!(decimals <= 7, "{d} has more than 7 decimals");
+            }
         };
         match geometry["type"].as_str().unwrap() {
             "Point" => close_to_mission(position(coordinates)),
@@ -111,10 +115,12 @@ fn metres_apart(a: [f64; 2], b: [f64; 2]) -> f64 {
     Geodesic::wgs84().inverse(a[1], a[0], b[1], b[0])
 }
 
-/// Checks a QGroundControl plan's required fields: the file, the mission with its planned
-/// home at `home` and `MAV_CMD_NAV_WAYPOINT` items at 120 m ending at `goal`, `fences`
-/// exclusion circles and the rally points.
-fn check_qgc_plan(qgc: &Value, home_at: [f64; 2], goal: [f64; 2], fences: usize) {
+/// Checks what QGroundControl's loader requires of a plan file (`_loadJsonMissionFileV2`,
+/// `MissionItem::load`, `SimpleMissionItem::load`, the geofence and rally loaders): the file
+/// and mission keys with their types, a planned home with an altitude, every item's type,
+/// frame, command, seven parameters (the first four numbers or null) and `autoContinue`,
+/// all three altitude keys or none, unique `doJumpId`s. Returns the mission's items.
+fn check_qgc_loads(qgc: &Value) -> Vec<Value> {
     assert_eq!(qgc["fileType"], "Plan");
     assert_eq!(qgc["version"], 1);
     assert!(qgc["groundStation"].is_string());
@@ -130,34 +136,158 @@ fn check_qgc_plan(qgc: &Value, home_at: [f64; 2], goal: [f64; 2], fences: usize)
         assert!(m[field].is_number(), "mission.{field}");
     }
     let home = m["plannedHomePosition"].as_array().unwrap();
-    assert_eq!(home.len(), 3);
-    let home = [home[1].as_f64().unwrap(), home[0].as_f64().unwrap()];
-    assert!(
-        metres_apart(home, home_at) < 0.01,
-        "home is where the current route starts"
-    );
-    let items = m["items"].as_array().unwrap();
-    assert!(items.len() >= 2);
-    for (i, item) in items.iter().enumerate() {
+    assert_eq!(home.len(), 3, "the planned home carries an altitude");
+    assert!(home.iter().all(Value::is_number));
+    let items = m["items"].as_array().unwrap().clone();
+    let mut jump_ids = std::collections::HashSet::new();
+    for item in &items {
         assert_eq!(item["type"], "SimpleItem");
-        assert_eq!(item["command"], 16, "MAV_CMD_NAV_WAYPOINT");
-        assert_eq!(item["frame"], 3, "MAV_FRAME_GLOBAL_RELATIVE_ALT");
-        assert_eq!(item["autoContinue"], true);
-        assert_eq!(item["doJumpId"], i + 1);
+        assert!(item["frame"].is_u64() && item["command"].is_u64(), "{item}");
+        assert!(item["autoContinue"].is_boolean());
         let params = item["params"].as_array().unwrap();
         assert_eq!(params.len(), 7);
-        assert_eq!(params[6], 120.0);
+        assert!(params[..4].iter().all(|p| p.is_number() || p.is_null()));
+        assert!(params[4..].iter().all(Value::is_number));
+        let altitude_keys = ["AltitudeMode", "Altitude", "AMSLAltAboveTerrain"];
+        let present = altitude_keys
+            .iter()
+            .filter(|k| item.get(**k).is_some())
+            .count();
+        assert!(
+            present == 0 || present == 3,
+            "all altitude keys or none: {item}"
+        );
+        assert!(jump_ids.insert(item["doJumpId"].as_u64().unwrap()));
+    }
+    assert_eq!(qgc["geoFence"]["version"], 2);
+    for circle in qgc["geoFence"]["circles"].as_array().unwrap() {
+        assert!(circle["inclusion"].is_boolean() && circle["circle"]["radius"].is_number());
+        assert_eq!(circle["circle"]["center"].as_array().unwrap().len(), 2);
+    }
+    for polygon in qgc["geoFence"]["polygons"].as_array().unwrap() {
+        assert!(polygon["inclusion"].is_boolean());
+        assert!(polygon["polygon"].as_array().unwrap().len() >= 3);
+    }
+    assert_eq!(qgc["rallyPoints"]["version"], 2);
+    items
+}
+
+/// The `[lon, lat]` of an item (its params 6 and 5).
+fn item_position(item: &Value) -> [f64; 2] {
+    [
+        item["params"][5].as_f64().unwrap(),
+        item["params"][4].as_f64().unwrap(),
+    ]
+}
+
+/// Checks an exported plan of a route flown from the launch point `launch` (home, at
+/// `home_altitude` above sea level) to `goal` at 120 m with `fences` exclusion circles, for
+/// `firmware`: every item a `MAV_CMD_NAV_WAYPOINT` unless `finish` (MAVLink command) ends it.
+fn check_qgc_plan(qgc: &Value, launch: [f64; 2], goal: [f64; 2], fences: usize, expect: Export) {
+    let items = check_qgc_loads(qgc);
+    let m = &qgc["mission"];
+    assert_eq!(m["firmwareType"], expect.firmware);
+    let home = m["plannedHomePosition"].as_array().unwrap();
+    let home_at = [home[1].as_f64().unwrap(), home[0].as_f64().unwrap()];
+    assert!(
+        metres_apart(home_at, launch) < 0.01,
+        "home is the launch point"
+    );
+    assert_eq!(
+        home[2], expect.home_altitude,
+        "home carries the ground elevation"
+    );
+    assert!(items.len() >= 2);
+    let (last, route) = items.split_last().unwrap();
+    for item in route {
+        assert_eq!(item["command"], 16, "MAV_CMD_NAV_WAYPOINT");
+        assert_eq!(item["frame"], 3, "MAV_FRAME_GLOBAL_RELATIVE_ALT");
+        assert_eq!(item["params"][6], 120.0);
         assert_eq!(item["Altitude"], 120.0);
     }
-    let last = &items.last().unwrap()["params"];
-    let last = [last[5].as_f64().unwrap(), last[4].as_f64().unwrap()];
-    assert!(
-        metres_apart(last, goal) < 0.01,
-        "the last waypoint is the goal"
-    );
-    assert_eq!(qgc["geoFence"]["version"], 2);
+    assert_eq!(last["command"], expect.finish);
+    match expect.finish {
+        // Return to launch has no position; the goal is the waypoint before it.
+        20 => {
+            assert_eq!(last["frame"], 2, "MAV_FRAME_MISSION");
+            assert!(metres_apart(item_position(route.last().unwrap()), goal) < 0.01);
+        }
+        // A landing is at the goal, on the ground.
+        21 => {
+            assert!(metres_apart(item_position(last), goal) < 0.01);
+            assert_eq!(last["params"][6], 0.0);
+        }
+        _ => assert!(
+            metres_apart(item_position(last), goal) < 0.01,
+            "ends at the goal"
+        ),
+    }
     assert_eq!(qgc["geoFence"]["circles"].as_array().unwrap().len(), fences);
-    assert_eq!(qgc["rallyPoints"]["version"], 2);
+}
+
+/// What an export was asked for: `firmwareType`, the home's altitude, the last command.
+#[derive(Clone, Copy)]
+struct Export {
+    firmware: u64,
+    home_altitude: f64,
+    finish: u64,
+}
+
+const PX4_PLAIN: Export = Export {
+    firmware: 12,
+    home_altitude: 0.0,
+    finish: 16,
+};
+
+/// The replanned session `geo-1`'s QGroundControl exports: home at the `launch` point, the
+/// items flying on from the replan's `entry` to the `goal`, each option as asked, and a
+/// takeoff refused now that the route starts in flight.
+async fn check_qgc_exports(base: &str, launch: [f64; 2], entry: [f64; 2], goal: [f64; 2]) {
+    let (status, media, text) = fetch(base, "/v1/sessions/geo-1/mission.plan?altitude_m=120").await;
+    assert_eq!(status, StatusCode::OK, "{text}");
+    assert_eq!(media, "application/json");
+    let qgc: Value = serde_json::from_str(&text).unwrap();
+    check_qgc_plan(&qgc, launch, goal, 3, PX4_PLAIN);
+    let first = item_position(&qgc["mission"]["items"][0]);
+    assert!(
+        metres_apart(first, entry) < 2000.0,
+        "after the replan the items fly on from the pose"
+    );
+    for (query, expect) in [
+        (
+            "firmware=ardupilot&finish=land&home_altitude_amsl_m=432.5",
+            Export {
+                firmware: 3,
+                home_altitude: 432.5,
+                finish: 21,
+            },
+        ),
+        (
+            "finish=rtl",
+            Export {
+                finish: 20,
+                ..PX4_PLAIN
+            },
+        ),
+    ] {
+        let path = format!("/v1/sessions/geo-1/mission.plan?altitude_m=120&{query}");
+        let (status, _, text) = fetch(base, &path).await;
+        assert_eq!(status, StatusCode::OK, "{text}");
+        check_qgc_plan(
+            &serde_json::from_str(&text).unwrap(),
+            launch,
+            goal,
+            3,
+            expect,
+        );
+    }
+    // A takeoff needs the route to start at the launch point: not after a replan in flight.
+    let (status, _, text) = fetch(base, "/v1/sessions/geo-1/mission.plan?takeoff=true").await;
+    assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY);
+    assert_eq!(
+        serde_json::from_str::<Value>(&text).unwrap()["field"],
+        "takeoff"
+    );
 }
 
 const CENTRE: [f64; 2] = [-122.3, 37.6];
@@ -185,6 +315,19 @@ async fn a_wgs84_mission_flown_by_a_station_exports_as_geojson_qgc_and_svg() {
     assert!(metres_apart(position(&route[0]), position(&mission["start"])) < 0.01);
     let goal = position(&mission["goal"]);
     assert!(metres_apart(position(route.last().unwrap()), goal) < 0.01);
+    // Before any replan the route starts at the launch point: a takeoff there may lead it.
+    let (status, _, text) = fetch(
+        &base,
+        "/v1/sessions/geo-1/mission.plan?altitude_m=120&takeoff=true",
+    )
+    .await;
+    assert_eq!(status, StatusCode::OK, "{text}");
+    let qgc: Value = serde_json::from_str(&text).unwrap();
+    let items = check_qgc_loads(&qgc);
+    assert_eq!(items[0]["command"], 22, "MAV_CMD_NAV_TAKEOFF");
+    assert_eq!(items[0]["params"][6], 120.0);
+    assert!(metres_apart(item_position(&items[0]), position(&mission["start"])) < 0.01);
+    assert!(items[1..].iter().all(|item| item["command"] == 16));
     let threat = mission["unknown_threats"]
         .as_array()
         .unwrap()
@@ -234,11 +377,7 @@ async fn a_wgs84_mission_flown_by_a_station_exports_as_geojson_qgc_and_svg() {
             .any(|f| f["properties"]["threat_id"] == sensed["threat_id"])
     );
 
-    let (status, media, text) =
-        fetch(&base, "/v1/sessions/geo-1/mission.plan?altitude_m=120").await;
-    assert_eq!(status, StatusCode::OK, "{text}");
-    assert_eq!(media, "application/json");
-    check_qgc_plan(&serde_json::from_str(&text).unwrap(), entry, goal, 3);
+    check_qgc_exports(&base, position(&mission["start"]), entry, goal).await;
 
     let (status, media, text) = fetch(&base, "/v1/sessions/geo-1/map.svg").await;
     assert_eq!(status, StatusCode::OK);

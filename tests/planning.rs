@@ -230,6 +230,8 @@ proptest! {
     ) {
         let request = PlanRequest {
             bounds: bounds(),
+            operating_area: None,
+            bounds_shape: None,
             start: Point::new(start.0, start.1),
             start_heading_deg: heading,
             goal: Point::new(goal.0, goal.1),
@@ -281,6 +283,8 @@ proptest! {
     ) {
         let mut request = PlanRequest {
             bounds: bounds(),
+            operating_area: None,
+            bounds_shape: None,
             start: Point::new(start.0, start.1),
             start_heading_deg: None,
             goal: Point::new(goal.0, goal.1),
@@ -349,6 +353,8 @@ fn feasible_world(
             min: Point::new(0.0, 0.0),
             max: Point::new(goal_x + start_x, height),
         },
+        operating_area: None,
+        bounds_shape: None,
         start: Point::new(start_x, y),
         start_heading_deg: heading,
         goal: Point::new(goal_x, y),
@@ -456,5 +462,243 @@ fn refusals_speak_words_not_rust() {
             !detail.contains('{') && !detail.contains("Violation"),
             "{detail}"
         );
+    }
+}
+
+/// A 100 km square with a notch 10 km wide cut from its north edge down to y = 30 km, across
+/// the straight line from the start to the goal.
+fn notched_area() -> Vec<Point> {
+    [
+        (0.0, 0.0),
+        (100e3, 0.0),
+        (100e3, 100e3),
+        (55e3, 100e3),
+        (55e3, 30e3),
+        (45e3, 30e3),
+        (45e3, 100e3),
+        (0.0, 100e3),
+    ]
+    .into_iter()
+    .map(|(x, y)| Point::new(x, y))
+    .collect()
+}
+
+#[test]
+fn routes_go_round_a_notch_in_the_operating_area_and_keep_the_margin() {
+    for (algorithm, step, weight) in [
+        (Algorithm::Astar, 1000.0, 0.0),
+        (Algorithm::Astar, 1000.0, 1.0),
+        (Algorithm::Astar, 250.0, 0.0),
+        (Algorithm::GridAstar, 1000.0, 0.0),
+    ] {
+        let mut request = scenario(1);
+        request.bounds = bounds();
+        request.start = Point::new(10e3, 60e3);
+        request.goal = Point::new(90e3, 60e3);
+        request.threats.clear();
+        request.vehicle.step_m = step;
+        request.vehicle.safety_margin_m = 500.0;
+        request.algorithm = algorithm;
+        request.exposure_weight = weight;
+        request.operating_area = Some(notched_area());
+        let result = plan(&request).unwrap_or_else(|e| panic!("{algorithm:?} @ {step}: {e}"));
+        assert_valid_route(&request, &result);
+        // Round the notch's foot (its corners at 46 km as the crow flies each way), not
+        // across it (80 km).
+        assert!(
+            result.metrics.length_m > 102e3,
+            "{}",
+            result.metrics.length_m
+        );
+    }
+}
+
+#[test]
+fn endpoints_outside_the_operating_area_or_in_its_margin_are_refused() {
+    let mut request = scenario(1);
+    request.bounds = bounds();
+    request.threats.clear();
+    request.operating_area = Some(notched_area());
+    request.vehicle.safety_margin_m = 500.0;
+    request.start = Point::new(10e3, 60e3);
+    request.goal = Point::new(50e3, 60e3);
+    assert_eq!(plan(&request).unwrap_err().code(), "out_of_operating_area");
+    request.goal = Point::new(44.8e3, 60e3);
+    assert_eq!(plan(&request).unwrap_err().code(), "out_of_operating_area");
+    request.goal = Point::new(44e3, 60e3);
+    assert!(plan(&request).is_ok());
+    // A bow tie is no polygon; an area reaching out of the bounds is refused too.
+    request.operating_area = Some(vec![
+        Point::new(0.0, 0.0),
+        Point::new(1e3, 1e3),
+        Point::new(1e3, 0.0),
+        Point::new(0.0, 1e3),
+    ]);
+    let e = plan(&request).unwrap_err();
+    assert!(
+        matches!(&e, PlanError::InvalidInput { field, .. } if field == "operating_area"),
+        "{e}"
+    );
+    request.operating_area = Some(vec![
+        Point::new(0.0, 0.0),
+        Point::new(200e3, 0.0),
+        Point::new(0.0, 100e3),
+    ]);
+    assert_eq!(plan(&request).unwrap_err().code(), "invalid_input");
+}
+
+/// Paper mission 1 on the globe as a station gives it: a longitude-latitude box whose
+/// south-west corner is the start (the paper's missions start on the map's corner).
+fn paper_mission_on_its_box_corner() -> uav_planner::Mission {
+    use uav_planner::model::frame::GeoFrame;
+    let path = format!(
+        "{}/examples/scenarios/paper-1.json",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let mut mission: uav_planner::Mission =
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    assert_eq!(
+        mission.plan.start,
+        Point::origin(),
+        "paper-1 starts on its corner"
+    );
+    let corner = Point::new(8.0, 46.0);
+    let frame = GeoFrame::new("origin", corner).unwrap();
+    let place = |p: Point| frame.to_geographic(p);
+    mission.plan.frame = Frame::Wgs84;
+    mission.plan.start = corner;
+    mission.plan.goal = place(mission.plan.goal);
+    for t in mission
+        .plan
+        .threats
+        .iter_mut()
+        .chain(&mut mission.unknown_threats)
+    {
+        t.center = place(t.center);
+    }
+    // The box reaches the local square's far corners.
+    let far = [
+        place(Point::new(130e3, 0.0)),
+        place(Point::new(130e3, 130e3)),
+        place(Point::new(0.0, 130e3)),
+    ];
+    mission.plan.bounds = Bounds {
+        min: corner,
+        max: Point::new(
+            far.iter().map(|p| p.x).fold(f64::MIN, f64::max),
+            far.iter().map(|p| p.y).fold(f64::MIN, f64::max),
+        ),
+    };
+    mission.plan.limits.timeout_ms = 600_000;
+    mission
+}
+
+#[test]
+fn a_wgs84_mission_starting_on_its_box_corner_is_planned_inside_the_box() {
+    use uav_planner::dynamic::mission::MissionOutcome;
+    use uav_planner::model::frame::{GeoFrame, Positions};
+    let mission = paper_mission_on_its_box_corner();
+    let request = &mission.plan;
+    let result = plan(request).unwrap_or_else(|e| panic!("{e}"));
+    let first = result.route.waypoints[0];
+    assert!(
+        (first - request.start).norm() < 1e-9,
+        "{first} is the corner"
+    );
+    // The flown path, sampled on the plane (1000 points per element) and placed back on the globe, stays
+    // in the box the station gave (to 1e-6°, ~10 cm; the box's edges are followed to 5 cm).
+    let frame = GeoFrame::new("origin", request.start).unwrap();
+    let mut local = result.route.clone();
+    local.map_positions(&|p| frame.project(p));
+    let (min, max) = (request.bounds.min, request.bounds.max);
+    for element in &local.path {
+        let pieces = 1000;
+        for i in 0..=pieces {
+            let g = frame.to_geographic(
+                element
+                    .pose_at(element.length() * f64::from(i) / f64::from(pieces))
+                    .0,
+            );
+            assert!(
+                g.x >= min.x - 1e-6
+                    && g.x <= max.x + 1e-6
+                    && g.y >= min.y - 1e-6
+                    && g.y <= max.y + 1e-6,
+                "{g} leaves the box"
+            );
+        }
+    }
+    // The whole mission too, as the paper has it: round both unknown threats to the goal.
+    let report = uav_planner::simulate(&mission).unwrap();
+    assert_eq!(
+        report.outcome,
+        MissionOutcome::ReachesGoal,
+        "{:?}",
+        report.events
+    );
+}
+
+/// A 100 km × 60 km corridor with `teeth` walls reaching in alternately from the south and
+/// the north edge (each 2–6 km thick, leaving a gap of at least 10 km), 15 km or more apart:
+/// a route must weave round every one.
+fn comb(teeth: &[(f64, f64, f64)]) -> Vec<Point> {
+    let (width, height) = (100e3, 60e3);
+    let mut south = vec![Point::new(0.0, 0.0)];
+    let mut north = vec![Point::new(width, height)];
+    for (k, &(x, thickness, reach)) in teeth.iter().enumerate() {
+        if k % 2 == 0 {
+            south.extend([
+                Point::new(x, 0.0),
+                Point::new(x, reach),
+                Point::new(x + thickness, reach),
+                Point::new(x + thickness, 0.0),
+            ]);
+        } else {
+            north.extend([
+                Point::new(x + thickness, height),
+                Point::new(x + thickness, height - reach),
+                Point::new(x, height - reach),
+                Point::new(x, height),
+            ]);
+        }
+    }
+    south.push(Point::new(width, 0.0));
+    north.reverse();
+    north.insert(0, Point::new(0.0, height));
+    // South edge west to east, then the north edge east to west.
+    south.extend(north.into_iter().rev());
+    south
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+    /// Routes through a comb-shaped operating area (built to be flyable: gaps far wider than
+    /// the turns need) are found at every step, and the checker finds their flown paths
+    /// inside the area with the margin kept.
+    #[test]
+    fn routes_weave_through_a_comb_shaped_operating_area(
+        teeth in prop::collection::vec((2e3..6e3f64, 30e3..50e3f64), 1..4),
+        step in prop::sample::select(vec![250.0, 500.0, 1000.0]),
+        margin in 0.0..500.0f64,
+        heading in prop::option::of(0.0..360.0f64),
+    ) {
+        let placed: Vec<(f64, f64, f64)> = teeth
+            .iter()
+            .zip([20e3, 42e3, 64e3])
+            .map(|(&(thickness, reach), x)| (x, thickness, reach))
+            .collect();
+        let mut request = scenario(1);
+        request.bounds = Bounds { min: Point::origin(), max: Point::new(100e3, 60e3) };
+        request.threats.clear();
+        request.start = Point::new(5e3, 30e3);
+        request.start_heading_deg = heading;
+        request.goal = Point::new(95e3, 30e3);
+        request.vehicle.step_m = step;
+        request.vehicle.min_turn_radius_m = 1000.0;
+        request.vehicle.safety_margin_m = margin;
+        request.exposure_weight = 0.0;
+        request.operating_area = Some(comb(&placed));
+        let result = plan(&request).map_err(|e| TestCaseError::fail(format!("{e}")))?;
+        assert_valid_route(&request, &result);
     }
 }

@@ -14,9 +14,7 @@ use crate::error::{ApfFailure, NoRouteReason, PlanError, Unsafe};
 use crate::model::flyability::Departure;
 use crate::model::geometry::{Point, direction, fillet_tangent, turn_onto, unit, wrap_angle};
 use crate::model::route::{Route, measure};
-use crate::model::world::{
-    Bounds, Threat, Vehicle, World, Zone, ZoneReach, non_negative, positive,
-};
+use crate::model::world::{Threat, Vehicle, World, Zone, ZoneReach, non_negative, positive};
 use crate::search::bounded::SearchLimits;
 use crate::search::problem::{Algorithm, Plan, Problem};
 use nalgebra::Vector2;
@@ -226,7 +224,6 @@ pub struct Flight {
     turn_radius: f64,
     /// Extra distance steps keep from the lethal circles for the arcs at their corners.
     arc_allowance: f64,
-    bounds: Bounds,
     /// Distance flown over which a stall is judged.
     stall_window_m: f64,
     /// Distance flown after which the flight is wandering.
@@ -239,13 +236,7 @@ pub struct Flight {
 impl Flight {
     /// A flight of `vehicle` from `start` towards `goal` leaving as `departure` allows.
     #[must_use]
-    pub fn new(
-        start: Point,
-        departure: Departure,
-        vehicle: &Vehicle,
-        bounds: Bounds,
-        goal: &Point,
-    ) -> Self {
+    pub fn new(start: Point, departure: Departure, vehicle: &Vehicle, goal: &Point) -> Self {
         let max_turn = vehicle.max_turn_per_step();
         let turn_radius = vehicle.step_turn_radius();
         let stall_window_m = STALL_WINDOW_ORBITS * TAU * turn_radius;
@@ -260,7 +251,6 @@ impl Flight {
             min_turn_radius: vehicle.min_turn_radius_m,
             turn_radius,
             arc_allowance: vehicle.step_arc_allowance(),
-            bounds,
             stall_window_m,
             max_flown_m: 20.0 * (goal - start).norm() + stall_window_m,
             budget_steps: usize::MAX,
@@ -380,7 +370,7 @@ impl Flight {
             .lead_in(&here, turn, self.min_turn_radius)
             .unwrap_or(here);
         let next = lead + unit(heading) * self.step;
-        if !self.bounds.contains(&lead) || !self.bounds.contains(&next) {
+        if !field.world.holds_leg(&here, &lead) || !field.world.holds_leg(&lead, &next) {
             return Some(FlightEnd::Failed(ApfFailure::LeftBounds));
         }
         if !self.fly_to(field, turn, next) {
@@ -457,7 +447,6 @@ pub fn plan_field(
         problem.start,
         problem.departure,
         &world.vehicle,
-        world.bounds,
         &problem.goal,
     )
     .within(&problem.limits);
@@ -504,6 +493,7 @@ pub fn plan_field(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::world::Bounds;
     use crate::model::world::tests::{paper_vehicle, threat};
 
     /// One paper-sized threat (lethal 6 km, exposure 9 km with the radar range) at `(x, y)`.

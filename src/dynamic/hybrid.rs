@@ -316,7 +316,7 @@ fn finer(world: &World) -> Option<World> {
     let mut vehicle = world.vehicle;
     vehicle.step_m /= 2.0;
     vehicle.check_work(&world.bounds, MAX_LATTICE_CELLS).ok()?;
-    World::new(world.bounds, vehicle, world.threats.clone()).ok()
+    world.rebuilt(vehicle, world.threats.clone()).ok()
 }
 
 /// Times a refused replan is tried again with the planning step halved.
@@ -475,7 +475,7 @@ fn merge_detections<'d>(
         .cloned()
         .collect();
     threats.extend(new.iter().map(|t| (*t).clone()));
-    Ok((World::new(known.bounds, known.vehicle, threats)?, new))
+    Ok((known.rebuilt(known.vehicle, threats)?, new))
 }
 
 /// Point B and the index of the remaining route's leg it lies on: walking the route in
@@ -542,8 +542,8 @@ fn field_detours(
     let fly = |circulation: f64| {
         let mut field = Field::new(world, *exit, settings.apf, true);
         field.circulation = circulation;
-        let mut flight = Flight::new(from, departure, &world.vehicle, world.bounds, exit)
-            .within(&settings.limits);
+        let mut flight =
+            Flight::new(from, departure, &world.vehicle, exit).within(&settings.limits);
         match flight.run(&field) {
             FlightEnd::Arrived => Ok(flight.trajectory),
             FlightEnd::Failed(failure) => Err(failure),

@@ -184,7 +184,7 @@ pub fn fly(sortie: &Sortie, began: Instant) -> Result<MissionReport, PlanError> 
             .filter(|t| !known.threats.contains(t))
             .cloned(),
     );
-    let truth = World::new(known.bounds, known.vehicle, all)?;
+    let truth = known.rebuilt(known.vehicle, all)?;
     let mut flyer = Flyer {
         unknown: unknown.clone(),
         events: Vec::new(),
@@ -313,14 +313,8 @@ impl Flyer {
         apf: &ApfParams,
     ) -> (MissionOutcome, Vec<Point>) {
         let vehicle = &known.vehicle;
-        let mut flight = Flight::new(
-            problem.start,
-            problem.departure,
-            vehicle,
-            known.bounds,
-            &problem.goal,
-        )
-        .within(&problem.limits);
+        let mut flight = Flight::new(problem.start, problem.departure, vehicle, &problem.goal)
+            .within(&problem.limits);
         // The field's world: the known threats and those sensed so far.
         let mut sensed = known.clone();
         let mut field = Field::new(&sensed, problem.goal, *apf, false);
@@ -333,7 +327,7 @@ impl Flyer {
                         .into_iter()
                         .filter(|t| !sensed.threats.contains(t)),
                 );
-                if let Ok(w) = World::new(known.bounds, *vehicle, threats) {
+                if let Ok(w) = known.rebuilt(*vehicle, threats) {
                     sensed = w;
                     field = Field::new(&sensed, problem.goal, *apf, false);
                 }

@@ -4,14 +4,16 @@
 //! plane and placed with [`GeoFrame::to_geographic`].
 
 use crate::dynamic::mission::{MissionEvent, MissionReport};
+use crate::error::PlanError;
 use crate::model::frame::GeoFrame;
 use crate::model::geometry::Point;
 use crate::model::path::densified;
 use crate::model::route::Route;
-use crate::model::world::{Bounds, Threat};
+use crate::model::world::Threat;
 use crate::request::PlanRequest;
 use crate::request::mission::Mission;
 use geojson::{Feature, FeatureCollection, Geometry, JsonObject};
+use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 
 /// Vertices of a circle's ring (every 5 degrees).
@@ -31,10 +33,14 @@ fn feature(geometry: Geometry, properties: Value) -> Feature {
     f
 }
 
-/// The `[lon, lat]` position of local `p`.
+/// Decimal places of GeoJSON coordinates: 1e-7° is about 1 cm, more than enough and no
+/// false precision (RFC 7946 §11.2).
+const COORDINATE_SCALE: f64 = 1e7;
+
+/// The `[lon, lat]` position of local `p`, rounded to [`COORDINATE_SCALE`].
 fn position(geo: &GeoFrame, p: Point) -> [f64; 2] {
     let g = geo.to_geographic(p);
-    [g.x, g.y]
+    [g.x, g.y].map(|d| (d * COORDINATE_SCALE).round() / COORDINATE_SCALE)
 }
 
 /// `[lon, lat]` positions of local `points`.
@@ -61,18 +67,39 @@ fn close(mut ring: Vec<[f64; 2]>) -> Vec<[f64; 2]> {
     ring
 }
 
-/// The rectangle `bounds`, counter-clockwise, densified so its edges follow the plane.
-fn area_ring(geo: &GeoFrame, bounds: &Bounds) -> Vec<[f64; 2]> {
-    let (min, max) = (bounds.min, bounds.max);
-    let corners = [min, Point::new(max.x, min.y), max, Point::new(min.x, max.y)];
+/// The ring of local `corners`, counter-clockwise, densified so its edges follow the plane.
+fn plane_ring(geo: &GeoFrame, corners: &[Point]) -> Vec<[f64; 2]> {
     let mut points = Vec::new();
-    for k in 0..4 {
-        let (a, b) = (corners[k], corners[(k + 1) % 4]);
+    for k in 0..corners.len() {
+        let (a, b) = (corners[k], corners[(k + 1) % corners.len()]);
         points.extend(
             (0..EDGE_VERTICES).map(|i| a + (b - a) * (f64::from(i) / f64::from(EDGE_VERTICES))),
         );
     }
+    let doubled_area: f64 = (0..points.len())
+        .map(|k| {
+            points[k]
+                .coords
+                .perp(&points[(k + 1) % points.len()].coords)
+        })
+        .sum();
+    if doubled_area < 0.0 {
+        points.reverse();
+    }
     close(positions(geo, &points))
+}
+
+/// The planning area: the true shape of a geographic box when the request has one, else
+/// the rectangle `bounds`.
+fn area_ring(geo: &GeoFrame, plan: &PlanRequest) -> Vec<[f64; 2]> {
+    if let Some(shape) = &plan.bounds_shape {
+        return close(positions(geo, shape));
+    }
+    let (min, max) = (plan.bounds.min, plan.bounds.max);
+    plane_ring(
+        geo,
+        &[min, Point::new(max.x, min.y), max, Point::new(min.x, max.y)],
+    )
 }
 
 fn threat_features(geo: &GeoFrame, t: &Threat, radar: f64, known: bool) -> [Feature; 2] {
@@ -93,8 +120,8 @@ fn threat_features(geo: &GeoFrame, t: &Threat, radar: f64, known: bool) -> [Feat
 
 /// The mission's map as GeoJSON: `mission` and `report` on the local plane of `geo`, the
 /// flown (or current) route named `flown_name`. Features carry a `kind` property:
-/// `planning_area`, `lethal`, `exposure` (a ring around the lethal circle), `route`, `start`,
-/// `goal`, `threat_sensed`, `detour`, `detour_entry`, `detour_exit`.
+/// `planning_area`, `operating_area`, `lethal`, `exposure` (a ring around the lethal circle),
+/// `route`, `start`, `goal`, `threat_sensed`, `detour`, `detour_entry`, `detour_exit`.
 #[must_use]
 pub fn feature_collection(
     geo: &GeoFrame,
@@ -105,9 +132,15 @@ pub fn feature_collection(
     let plan = &mission.plan;
     let radar = plan.vehicle.radar_range_m;
     let mut features = vec![feature(
-        Geometry::new_polygon([area_ring(geo, &plan.bounds)]),
+        Geometry::new_polygon([area_ring(geo, plan)]),
         json!({"kind": "planning_area"}),
     )];
+    if let Some(area) = &plan.operating_area {
+        features.push(feature(
+            Geometry::new_polygon([plane_ring(geo, area)]),
+            json!({"kind": "operating_area"}),
+        ));
+    }
     for t in &plan.threats {
         features.extend(threat_features(geo, t, radar, true));
     }
@@ -175,45 +208,162 @@ pub fn feature_collection(
 
 /// MAVLink `MAV_CMD_NAV_WAYPOINT`.
 const MAV_CMD_NAV_WAYPOINT: u16 = 16;
+/// MAVLink `MAV_CMD_NAV_RETURN_TO_LAUNCH`.
+const MAV_CMD_NAV_RETURN_TO_LAUNCH: u16 = 20;
+/// MAVLink `MAV_CMD_NAV_LAND`.
+const MAV_CMD_NAV_LAND: u16 = 21;
+/// MAVLink `MAV_CMD_NAV_TAKEOFF`.
+const MAV_CMD_NAV_TAKEOFF: u16 = 22;
+/// MAVLink `MAV_FRAME_MISSION`: a command without a position.
+const MAV_FRAME_MISSION: u8 = 2;
 /// MAVLink `MAV_FRAME_GLOBAL_RELATIVE_ALT`: altitudes above home.
 const MAV_FRAME_GLOBAL_RELATIVE_ALT: u8 = 3;
 /// MAVLink `MAV_TYPE_FIXED_WING`.
 const MAV_TYPE_FIXED_WING: u8 = 1;
-/// MAVLink `MAV_AUTOPILOT_PX4`.
-const MAV_AUTOPILOT_PX4: u8 = 12;
+/// How close the route's start must be to the launch point for a takeoff there, metres.
+const LAUNCH_TOLERANCE_M: f64 = 0.01;
+/// Climb-out pitch of a takeoff item, degrees: PX4's fixed-wing minimum pitch and
+/// ArduPilot Plane's takeoff pitch are both its first parameter.
+const TAKEOFF_PITCH_DEG: f64 = 15.0;
 
-/// A QGroundControl plan (`fileType: Plan`) flying `route` (on the local plane of `geo`) at
-/// `altitude_m` above home: home is the route's start, and its flown path follows as
-/// `MAV_CMD_NAV_WAYPOINT`s, every line's end and points at most 5° apart on every arc. Dense
-/// arc points rather than corner waypoints because an autopilot turns at a corner with its
-/// own radius and acceptance logic, which need not keep the planned clearance; flying
+/// The autopilot a QGroundControl plan is for: QGroundControl refuses to send a plan whose
+/// firmware type is not the connected vehicle's.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
+#[serde(rename_all = "lowercase")]
+pub enum Firmware {
+    /// PX4 (`MAV_AUTOPILOT_PX4`, 12).
+    #[default]
+    Px4,
+    /// ArduPilot (`MAV_AUTOPILOT_ARDUPILOTMEGA`, 3).
+    Ardupilot,
+}
+
+impl Firmware {
+    /// The `MAV_AUTOPILOT` value.
+    #[must_use]
+    pub fn mav_autopilot(self) -> u8 {
+        match self {
+            Firmware::Px4 => 12,
+            Firmware::Ardupilot => 3,
+        }
+    }
+}
+
+/// What a QGroundControl plan does at the goal.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
+#[serde(rename_all = "lowercase")]
+pub enum Finish {
+    /// Nothing: the autopilot does what it does at a mission's end.
+    #[default]
+    None,
+    /// The last waypoint becomes `MAV_CMD_NAV_LAND` at the goal, approached along the
+    /// route's last leg.
+    Land,
+    /// `MAV_CMD_NAV_RETURN_TO_LAUNCH` after the goal: the autopilot's own way home, which
+    /// the planner has not checked against the threats.
+    Rtl,
+}
+
+/// How a route is written as a QGroundControl plan.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlanFile {
+    /// Flight altitude above home, metres.
+    pub altitude_m: f64,
+    /// Ground elevation of the launch point above mean sea level, metres: the planned home
+    /// position's altitude (0 when unknown; the items' altitudes are relative to home).
+    pub home_altitude_amsl_m: f64,
+    /// The autopilot.
+    pub firmware: Firmware,
+    /// A `MAV_CMD_NAV_TAKEOFF` at the launch point first (the route must start there).
+    pub takeoff: bool,
+    /// What happens at the goal.
+    pub finish: Finish,
+}
+
+/// A positioned item (`MAV_FRAME_GLOBAL_RELATIVE_ALT`) with its first parameter.
+fn nav_item(command: u16, param1: f64, at: Point, altitude_m: f64) -> Value {
+    json!({
+        "type": "SimpleItem",
+        "autoContinue": true,
+        "command": command,
+        "frame": MAV_FRAME_GLOBAL_RELATIVE_ALT,
+        "params": [param1, 0, 0, null, at.y, at.x, altitude_m],
+        "Altitude": altitude_m,
+        "AltitudeMode": 1,
+        "AMSLAltAboveTerrain": null,
+    })
+}
+
+/// A QGroundControl plan (`fileType: Plan`) flying `route` (on the local plane of `geo`) as
+/// `file` says. The planned home is the launch point (`request.start`, also after replans
+/// have moved the route's start to the aircraft's pose); the flown path follows as
+/// `MAV_CMD_NAV_WAYPOINT`s, every line's end and points at most 5° apart on every arc.
+/// Dense arc points rather than corner waypoints because an autopilot turns at a corner with
+/// its own radius and acceptance logic, which need not keep the planned clearance; flying
 /// short legs along the planned arcs does. The threats' lethal circles are exclusion
 /// geofences and the operating area an inclusion one; `request` is in `wgs84`.
-#[must_use]
-pub fn qgc_plan(geo: &GeoFrame, request: &PlanRequest, route: &Route, altitude_m: f64) -> Value {
+///
+/// # Errors
+/// `invalid_input` naming `takeoff` when a takeoff is asked for but the route no longer
+/// starts at the launch point (it was replanned in flight).
+pub fn qgc_plan(
+    geo: &GeoFrame,
+    request: &PlanRequest,
+    route: &Route,
+    file: &PlanFile,
+) -> Result<Value, PlanError> {
+    let launch = request.start;
+    let starts_at_launch = route
+        .path
+        .first()
+        .is_some_and(|e| (e.start() - geo.project(launch)).norm() < LAUNCH_TOLERANCE_M);
+    if file.takeoff && !starts_at_launch {
+        return Err(PlanError::invalid(
+            "takeoff",
+            "the route was replanned in flight and starts at the aircraft's pose, not at the launch point",
+        ));
+    }
     let points: Vec<Point> = densified(&route.path, ARC_STEP)
         .into_iter()
         .map(|p| geo.to_geographic(p))
         .collect();
-    let home = points.first().copied().unwrap_or(request.start);
-    let items: Vec<Value> = points
-        .iter()
-        .skip(1)
-        .enumerate()
-        .map(|(i, p)| {
-            json!({
-                "type": "SimpleItem",
-                "autoContinue": true,
-                "command": MAV_CMD_NAV_WAYPOINT,
-                "doJumpId": i + 1,
-                "frame": MAV_FRAME_GLOBAL_RELATIVE_ALT,
-                "params": [0, 0, 0, null, p.y, p.x, altitude_m],
-                "Altitude": altitude_m,
-                "AltitudeMode": 1,
-                "AMSLAltAboveTerrain": null,
-            })
-        })
-        .collect();
+    let altitude = file.altitude_m;
+    let mut items = Vec::new();
+    if file.takeoff {
+        items.push(nav_item(
+            MAV_CMD_NAV_TAKEOFF,
+            TAKEOFF_PITCH_DEG,
+            launch,
+            altitude,
+        ));
+    }
+    // The aircraft is at the route's first point: the items fly from there.
+    items.extend(
+        points
+            .iter()
+            .skip(1)
+            .map(|p| nav_item(MAV_CMD_NAV_WAYPOINT, 0.0, *p, altitude)),
+    );
+    match file.finish {
+        Finish::None => {}
+        Finish::Land => {
+            if let (Some(last), Some(goal)) = (items.last_mut(), points.last()) {
+                *last = nav_item(MAV_CMD_NAV_LAND, 0.0, *goal, 0.0);
+            }
+        }
+        Finish::Rtl => items.push(json!({
+            "type": "SimpleItem",
+            "autoContinue": true,
+            "command": MAV_CMD_NAV_RETURN_TO_LAUNCH,
+            "frame": MAV_FRAME_MISSION,
+            "params": [0, 0, 0, 0, 0, 0, 0],
+        })),
+    }
+    for (i, item) in items.iter_mut().enumerate() {
+        item["doJumpId"] = json!(i + 1);
+    }
     let radar = request.vehicle.radar_range_m;
     let circles: Vec<Value> = request
         .threats
@@ -226,25 +376,30 @@ pub fn qgc_plan(geo: &GeoFrame, request: &PlanRequest, route: &Route, altitude_m
             })
         })
         .collect();
+    // A vehicle must be inside one of the inclusion fences: the operating area (which lies
+    // in the bounds) when there is one, else the bounds.
     let (min, max) = (request.bounds.min, request.bounds.max);
-    let area = [
-        [min.y, min.x],
-        [min.y, max.x],
-        [max.y, max.x],
-        [max.y, min.x],
-    ];
-    json!({
+    let area: Vec<[f64; 2]> = match &request.operating_area {
+        Some(ring) => ring.iter().map(|p| [p.y, p.x]).collect(),
+        None => vec![
+            [min.y, min.x],
+            [min.y, max.x],
+            [max.y, max.x],
+            [max.y, min.x],
+        ],
+    };
+    Ok(json!({
         "fileType": "Plan",
         "version": 1,
         "groundStation": "QGroundControl",
         "mission": {
             "version": 2,
-            "firmwareType": MAV_AUTOPILOT_PX4,
+            "firmwareType": file.firmware.mav_autopilot(),
             "vehicleType": MAV_TYPE_FIXED_WING,
             "cruiseSpeed": request.vehicle.speed_mps,
             "hoverSpeed": request.vehicle.speed_mps,
             "globalPlanAltitudeMode": 1,
-            "plannedHomePosition": [home.y, home.x, altitude_m],
+            "plannedHomePosition": [launch.y, launch.x, file.home_altitude_amsl_m],
             "items": items,
         },
         "geoFence": {
@@ -253,5 +408,5 @@ pub fn qgc_plan(geo: &GeoFrame, request: &PlanRequest, route: &Route, altitude_m
             "polygons": [{"polygon": area, "inclusion": true, "version": 1}],
         },
         "rallyPoints": {"version": 2, "points": []},
-    })
+    }))
 }

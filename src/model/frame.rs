@@ -27,8 +27,14 @@ pub enum Frame {
 /// within 0.1% of the geodesic ones (the scale error grows as `(d / R)² / 6`).
 pub const MAX_ORIGIN_DISTANCE_M: f64 = 500_000.0;
 
-/// Points sampled along each edge of a geographic rectangle to find its local box.
-const EDGE_SAMPLES: u32 = 32;
+/// Largest spacing of the vertices along each edge of a geographic rectangle's ring,
+/// metres: a chord of a parallel 1.5 km long strays from it by under 5 cm (its radius of
+/// curvature on the plane is thousands of kilometres).
+pub const BOX_EDGE_SPACING_M: f64 = 1500.0;
+
+/// Most pieces per edge of a geographic rectangle's ring (the ring stays within the
+/// polygon vertex limit); edges longer than 360 km get longer chords.
+const MAX_BOX_EDGE_PIECES: f64 = 240.0;
 
 /// The tangent plane at an origin on WGS84.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -176,13 +182,14 @@ impl GeoFrame {
                     partial_route,
                 })
             }
-            Err(PlanError::OutOfBounds { field, x, y }) => {
-                let at = geo.to_geographic(Point::new(x, y));
-                Err(PlanError::OutOfBounds {
-                    field,
-                    x: at.x,
-                    y: at.y,
-                })
+            Err(mut e @ (PlanError::OutOfBounds { .. } | PlanError::OutOfOperatingArea { .. })) => {
+                if let PlanError::OutOfBounds { x, y, .. }
+                | PlanError::OutOfOperatingArea { x, y, .. } = &mut e
+                {
+                    let at = geo.to_geographic(Point::new(*x, *y));
+                    (*x, *y) = (at.x, at.y);
+                }
+                Err(e)
             }
             Err(other) => Err(other),
         }
@@ -194,13 +201,16 @@ impl GeoFrame {
         (true_heading_deg + self.convergence_deg(local)).rem_euclid(360.0)
     }
 
-    /// The largest east-north rectangle inside the geographic rectangle `bounds`: routes
-    /// planned in it stay in the operating area the station gave.
+    /// The geographic rectangle `bounds` on the plane: its true shape (its meridians and
+    /// parallels, curves on the plane, as a ring through its four corners with a vertex at
+    /// least every [`BOX_EDGE_SPACING_M`]), and the east-north rectangle holding that ring.
+    /// Containment is judged against the ring, so positions on the box's edges and corners
+    /// stay inside it.
     ///
     /// # Errors
     /// `invalid_input` naming the corner that is not a longitude and latitude, too far from
     /// the origin, or not north-east of the other.
-    pub fn local_bounds(&self, bounds: &Bounds) -> Result<Bounds, PlanError> {
+    pub fn local_box(&self, bounds: &Bounds) -> Result<(Bounds, Vec<Point>), PlanError> {
         let (min, max) = (bounds.min, bounds.max);
         check_lon_lat("bounds.min", &min)?;
         check_lon_lat("bounds.max", &max)?;
@@ -210,29 +220,30 @@ impl GeoFrame {
                 "must be strictly north-east of bounds.min (a box across the antimeridian is not supported)",
             ));
         }
-        for (field, corner) in [
-            ("bounds.min", min),
-            ("bounds.max", max),
-            ("bounds.min", Point::new(max.x, min.y)),
-            ("bounds.max", Point::new(min.x, max.y)),
-        ] {
+        let (south_east, north_west) = (Point::new(max.x, min.y), Point::new(min.x, max.y));
+        let corners = [min, south_east, max, north_west];
+        for (field, corner) in ["bounds.min", "bounds.max", "bounds.max", "bounds.min"]
+            .into_iter()
+            .zip(corners)
+        {
             self.to_local(field, corner)?;
         }
-        let along = |from: Point, to: Point| {
-            (0..=EDGE_SAMPLES).map(move |i| {
-                let t = f64::from(i) / f64::from(EDGE_SAMPLES);
+        let mut ring = Vec::new();
+        for k in 0..4 {
+            let (from, to) = (corners[k], corners[(k + 1) % 4]);
+            let length = (self.project(to) - self.project(from)).norm();
+            #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+            let pieces = (length / BOX_EDGE_SPACING_M)
+                .ceil()
+                .clamp(1.0, MAX_BOX_EDGE_PIECES) as u32;
+            ring.extend((0..pieces).map(|i| {
+                let t = f64::from(i) / f64::from(pieces);
                 self.project(from + (to - from) * t)
-            })
-        };
-        let (south_east, north_west) = (Point::new(max.x, min.y), Point::new(min.x, max.y));
-        let west = along(min, north_west).map(|p| p.x).fold(f64::MIN, f64::max);
-        let east = along(south_east, max).map(|p| p.x).fold(f64::MAX, f64::min);
-        let south = along(min, south_east).map(|p| p.y).fold(f64::MIN, f64::max);
-        let north = along(north_west, max).map(|p| p.y).fold(f64::MAX, f64::min);
-        Ok(Bounds {
-            min: Point::new(west, south),
-            max: Point::new(east, north),
-        })
+            }));
+        }
+        let lo = ring.iter().fold(ring[0], |m, p| m.inf(p));
+        let hi = ring.iter().fold(ring[0], |m, p| m.sup(p));
+        Ok((Bounds { min: lo, max: hi }, ring))
     }
 
     /// `threats[i]` with their centres on the plane; `field` names the list in errors.
@@ -364,25 +375,39 @@ mod tests {
     }
 
     #[test]
-    fn the_local_box_lies_inside_the_geographic_one() {
+    fn a_geographic_box_keeps_its_corners_and_follows_its_edges() {
         let frame = GeoFrame::new("origin", Point::new(10.0, 45.0)).unwrap();
         let geographic = Bounds {
             min: Point::new(9.0, 44.0),
             max: Point::new(11.0, 46.0),
         };
-        let local = frame.local_bounds(&geographic).unwrap();
-        for corner in [
-            local.min,
-            local.max,
-            Point::new(local.min.x, local.max.y),
-            Point::new(local.max.x, local.min.y),
-        ] {
-            assert!(
-                geographic.contains(&frame.to_geographic(corner)),
-                "{corner}"
-            );
+        let (outer, ring) = frame.local_box(&geographic).unwrap();
+        let shape = crate::model::polygon::Polygon::new("bounds", &ring).unwrap();
+        let (min, max) = (geographic.min, geographic.max);
+        let corners = [min, Point::new(max.x, min.y), max, Point::new(min.x, max.y)];
+        for corner in corners {
+            let local = frame.project(corner);
+            assert!(ring.contains(&local), "{corner} is a vertex");
+            assert!(shape.contains(&local) && outer.contains(&local));
         }
-        let (width, height) = local.size();
+        // Every point of the box's true edges lies within 5 cm of the ring, and the ring's
+        // vertices lie on those edges.
+        for k in 0..4 {
+            let (from, to) = (corners[k], corners[(k + 1) % 4]);
+            for i in 0..=2000 {
+                let p = frame.project(from + (to - from) * (f64::from(i) / 2000.0));
+                assert!(shape.boundary_distance(&p) < 0.05, "{p}");
+            }
+        }
+        for v in &ring {
+            let g = frame.to_geographic(*v);
+            let off_edge = [g.x - min.x, max.x - g.x, g.y - min.y, max.y - g.y]
+                .into_iter()
+                .map(f64::abs)
+                .fold(f64::INFINITY, f64::min);
+            assert!(off_edge < 1e-9, "{g} is on an edge");
+        }
+        let (width, height) = outer.size();
         assert!(width > 150e3 && height > 220e3, "{width} x {height}");
     }
 

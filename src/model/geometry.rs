@@ -84,6 +84,65 @@ pub fn closest_on_segment(a: &Point, b: &Point, p: &Point) -> Point {
     a + ab * t
 }
 
+/// Twice the signed area of the triangle `a`, `b`, `c`: positive when `c` lies left of the
+/// line from `a` to `b`.
+#[must_use]
+pub fn cross(a: &Point, b: &Point, c: &Point) -> f64 {
+    (b - a).perp(&(c - a))
+}
+
+/// Whether segments `a`–`b` and `c`–`d` share a point (touching counts).
+#[must_use]
+pub fn segments_meet(a: &Point, b: &Point, c: &Point, d: &Point) -> bool {
+    let (d1, d2) = (cross(c, d, a), cross(c, d, b));
+    let (d3, d4) = (cross(a, b, c), cross(a, b, d));
+    if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0))
+        && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0))
+    {
+        return true;
+    }
+    // Collinear or touching: an end lies on the other segment.
+    let on = |p: &Point, q: &Point, r: &Point, side: f64| {
+        side == 0.0 && segment_point_distance(p, q, r) == 0.0
+    };
+    on(c, d, a, d1) || on(c, d, b, d2) || on(a, b, c, d3) || on(a, b, d, d4)
+}
+
+/// Distance between segments `a`–`b` and `c`–`d` (0 when they meet).
+#[must_use]
+pub fn segment_segment_distance(a: &Point, b: &Point, c: &Point, d: &Point) -> f64 {
+    if segments_meet(a, b, c, d) {
+        return 0.0;
+    }
+    segment_point_distance(c, d, a)
+        .min(segment_point_distance(c, d, b))
+        .min(segment_point_distance(a, b, c))
+        .min(segment_point_distance(a, b, d))
+}
+
+/// The points where segment `a`–`b` meets the circle of `radius` round `center` (none, one
+/// when it touches or one end is inside, or two).
+#[must_use]
+pub fn segment_circle_points(a: &Point, b: &Point, center: &Point, radius: f64) -> Vec<Point> {
+    let ab = b - a;
+    let length = ab.norm();
+    if length == 0.0 {
+        return Vec::new();
+    }
+    let along = ab / length;
+    let foot = (center - a).dot(&along);
+    let off = along.perp(&(center - a));
+    if off.abs() > radius {
+        return Vec::new();
+    }
+    let half = (radius * radius - off * off).max(0.0).sqrt();
+    [foot - half, foot + half]
+        .into_iter()
+        .filter(|t| (0.0..=length).contains(t))
+        .map(|t| a + along * t)
+        .collect()
+}
+
 /// How far before and after a corner turning by `turn` radians its fillet of `radius` starts
 /// and ends on the legs: `radius · tan(|turn| / 2)`.
 #[must_use]

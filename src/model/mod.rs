@@ -7,5 +7,6 @@ pub mod flyability;
 pub mod frame;
 pub mod geometry;
 pub mod path;
+pub mod polygon;
 pub mod route;
 pub mod world;

@@ -4,7 +4,11 @@
 //! a circle, bounds, splitting, and the corners of its lines.
 
 use crate::model::flyability::{Departure, FlyabilityViolation, check_flyable};
-use crate::model::geometry::{Point, direction, fillet_tangent, turn_between, unit, wrap_angle};
+use crate::model::geometry::{
+    Point, direction, fillet_tangent, segment_circle_points, segment_point_distance,
+    segment_segment_distance, turn_between, unit, wrap_angle,
+};
+use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
@@ -179,9 +183,7 @@ impl PathElement {
     #[must_use]
     pub fn distance_to(&self, c: &Point) -> f64 {
         match *self {
-            PathElement::Line { start, end } => {
-                crate::model::geometry::segment_point_distance(&start, &end, c)
-            }
+            PathElement::Line { start, end } => segment_point_distance(&start, &end, c),
             PathElement::Arc {
                 start,
                 end,
@@ -197,6 +199,85 @@ impl PathElement {
                     (from_center - radius_m).abs()
                 } else {
                     (c - start).norm().min((c - end).norm())
+                }
+            }
+        }
+    }
+
+    /// Distance from the element to the closest point of segment `a`–`b` (0 when they meet).
+    #[must_use]
+    pub fn distance_to_segment(&self, a: &Point, b: &Point) -> f64 {
+        match *self {
+            PathElement::Line { start, end } => segment_segment_distance(&start, &end, a, b),
+            PathElement::Arc {
+                start,
+                end,
+                center,
+                radius_m,
+                ..
+            } => {
+                let mut meetings = Vec::new();
+                self.meetings_with_segment(a, b, &mut meetings);
+                if !meetings.is_empty() {
+                    return 0.0;
+                }
+                // Apart, the closest pair has an end of one of them, or the arc's point
+                // nearest the segment's line (where its normal is the line's) over the segment.
+                let mut best = segment_point_distance(a, b, &start)
+                    .min(segment_point_distance(a, b, &end))
+                    .min(self.distance_to(a))
+                    .min(self.distance_to(b));
+                let ab = b - a;
+                let length = ab.norm();
+                if length > 0.0 {
+                    let along = ab / length;
+                    let normal = Vector2::new(-along.y, along.x);
+                    for n in [normal, -normal] {
+                        let q = center + n * radius_m;
+                        let t = (q - a).dot(&along);
+                        if (0.0..=length).contains(&t) && self.covers_angle(n.y.atan2(n.x)) {
+                            best = best.min(along.perp(&(q - a)).abs());
+                        }
+                    }
+                }
+                best
+            }
+        }
+    }
+
+    /// Pushes onto `out` the distances along the element of the points where it meets
+    /// segment `a`–`b` (both ends of an overlap when a line runs along it).
+    pub fn meetings_with_segment(&self, a: &Point, b: &Point, out: &mut Vec<f64>) {
+        match *self {
+            PathElement::Line { start, end } => {
+                let (d, e) = (end - start, b - a);
+                let length = d.norm();
+                let denominator = d.perp(&e);
+                if denominator == 0.0 {
+                    // Parallel: only a collinear overlap meets.
+                    if length > 0.0 && d.perp(&(a - start)) == 0.0 {
+                        let along = |p: &Point| ((p - start).dot(&d) / length).clamp(0.0, length);
+                        let (s0, s1) = (along(a), along(b));
+                        if s0 < s1 || segment_point_distance(a, b, &start) == 0.0 {
+                            out.extend([s0, s1]);
+                        }
+                    }
+                    return;
+                }
+                let t = (a - start).perp(&e) / denominator;
+                let u = (a - start).perp(&d) / denominator;
+                if (0.0..=1.0).contains(&t) && (0.0..=1.0).contains(&u) {
+                    out.push(t * length);
+                }
+            }
+            PathElement::Arc {
+                center, radius_m, ..
+            } => {
+                for p in segment_circle_points(a, b, &center, radius_m) {
+                    let turned = self.turned_to(direction(&center, &p));
+                    if turned <= self.sweep() {
+                        out.push(turned * radius_m);
+                    }
                 }
             }
         }
@@ -499,6 +580,53 @@ pub(crate) mod tests {
 
     fn pts(v: &[(f64, f64)]) -> Vec<Point> {
         v.iter().map(|&(x, y)| Point::new(x, y)).collect()
+    }
+
+    proptest::proptest! {
+        /// An element's exact distance to a segment agrees with both sampled densely (a
+        /// sampled minimum is never below it, and above it by at most the sampling gap), and
+        /// it is 0 exactly when meeting points are reported.
+        #[test]
+        fn distance_to_a_segment_is_the_sampled_minimum(
+            (cx, cy, radius) in (-50.0..50.0f64, -50.0..50.0f64, 5.0..60.0f64),
+            (from, sweep, left) in (-3.2..3.2f64, 0.05..6.2f64, proptest::bool::ANY),
+            (ax, ay, bx, by) in (-100.0..100.0f64, -100.0..100.0f64, -100.0..100.0f64, -100.0..100.0f64),
+            as_line in proptest::bool::ANY,
+        ) {
+            let center = Point::new(cx, cy);
+            let sense = if left { 1.0 } else { -1.0 };
+            let at = |angle: f64| center + unit(angle) * radius;
+            let element = if as_line {
+                PathElement::Line { start: at(from), end: at(from + sense * sweep) }
+            } else {
+                PathElement::Arc {
+                    start: at(from),
+                    end: at(from + sense * sweep),
+                    center,
+                    radius_m: radius,
+                    direction: if left { TurnDirection::Left } else { TurnDirection::Right },
+                }
+            };
+            let (a, b) = (Point::new(ax, ay), Point::new(bx, by));
+            let exact = element.distance_to_segment(&a, &b);
+            let samples = 2000;
+            let mut sampled = f64::INFINITY;
+            for i in 0..=samples {
+                let s = element.length() * f64::from(i) / f64::from(samples);
+                let p = element.pose_at(s).0;
+                sampled = sampled.min(segment_point_distance(&a, &b, &p));
+            }
+            let gap = element.length() / f64::from(samples);
+            proptest::prop_assert!(exact <= sampled + 1e-9, "{exact} > sampled {sampled}");
+            proptest::prop_assert!(sampled <= exact + gap, "{sampled} vs {exact} (gap {gap})");
+            let mut meetings = Vec::new();
+            element.meetings_with_segment(&a, &b, &mut meetings);
+            proptest::prop_assert_eq!(meetings.is_empty(), exact > 0.0, "{:?} at {}", meetings, exact);
+            for s in meetings {
+                let p = element.pose_at(s).0;
+                proptest::prop_assert!(segment_point_distance(&a, &b, &p) < 1e-6, "{s}");
+            }
+        }
     }
 
     #[test]

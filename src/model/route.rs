@@ -58,7 +58,7 @@ impl Route {
         }
         let path = flown_path(&waypoints, start_angle, world.vehicle.min_turn_radius_m)
             .map_err(Unsafe::Unflyable)?;
-        if !path.iter().all(|e| world.bounds.holds(e)) {
+        if !world.holds_path(&path) {
             return Err(Unsafe::LeavesBounds);
         }
         if let Some((i, clearance)) = world.nearest_lethal(&path)

@@ -12,6 +12,7 @@ use crate::error::PlanError;
 use crate::model::flyability::Departure;
 use crate::model::frame::{Frame, GeoFrame};
 use crate::model::geometry::{Point, heading_deg_to_angle};
+use crate::model::polygon::Polygon;
 use crate::model::world::{Bounds, MAX_LATTICE_CELLS, Threat, Vehicle, World};
 use crate::search::bounded::SearchLimits;
 use crate::search::plan::{plan_route, route_search};
@@ -28,8 +29,21 @@ fn default_exposure_weight() -> f64 {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct PlanRequest {
-    /// Map rectangle.
+    /// Map rectangle (with `wgs84`, a longitude-latitude box: paths stay inside its true
+    /// shape, edges and corners included).
     pub bounds: Bounds,
+    /// A polygon the whole flown path stays inside, `vehicle.safety_margin_m` from its
+    /// edges, besides the bounds: `[[x, y], ...]` metres, or `[[lon, lat], ...]` with
+    /// `wgs84` (edges straight on the tangent plane); simple, either orientation, closed or
+    /// open, at most 1000 vertices.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "service", schema(value_type = Option<Vec<Vec<f64>>>))]
+    pub operating_area: Option<Vec<Point>>,
+    /// The true shape of a `wgs84` box on the tangent plane, set when the request is
+    /// localised: never read from a body or written.
+    #[serde(skip)]
+    #[cfg_attr(feature = "service", schema(ignore))]
+    pub bounds_shape: Option<Vec<Point>>,
     /// Start position: `[x, y]` metres, or `[lon, lat]` degrees with `wgs84`.
     #[cfg_attr(feature = "service", schema(value_type = Vec<f64>, min_items = 2, max_items = 2))]
     pub start: Point,
@@ -86,8 +100,20 @@ impl PlanRequest {
                 h
             }
         });
+        let (bounds, shape) = geo.local_box(&self.bounds)?;
+        let operating_area = match &self.operating_area {
+            Some(ring) => Some(
+                ring.iter()
+                    .enumerate()
+                    .map(|(i, p)| geo.to_local(&format!("operating_area[{i}]"), *p))
+                    .collect::<Result<Vec<_>, _>>()?,
+            ),
+            None => None,
+        };
         let local = PlanRequest {
-            bounds: geo.local_bounds(&self.bounds)?,
+            bounds,
+            operating_area,
+            bounds_shape: Some(shape),
             start,
             start_heading_deg,
             goal: geo.to_local("goal", self.goal)?,
@@ -99,16 +125,33 @@ impl PlanRequest {
         Ok((Cow::Owned(local), Some(geo)))
     }
 
-    /// The bounds the planners work in: as given in the `local` frame, the largest east-north
-    /// rectangle inside the longitude-latitude box in `wgs84`.
+    /// The bounds the planners work in: as given in the `local` frame, the east-north
+    /// rectangle holding the longitude-latitude box in `wgs84`.
     ///
     /// # Errors
     /// As [`PlanRequest::localised`], for the origin and the bounds.
     pub fn planning_bounds(&self) -> Result<Bounds, PlanError> {
         match self.geo_frame()? {
-            Some(geo) => geo.local_bounds(&self.bounds),
+            Some(geo) => geo.local_box(&self.bounds).map(|(outer, _)| outer),
             None => Ok(self.bounds),
         }
+    }
+
+    /// The validated world of a localised request: bounds (with their true shape), the
+    /// operating area, the vehicle and the threats.
+    ///
+    /// # Errors
+    /// The first validation failure, naming the field.
+    pub fn world(&self) -> Result<World, PlanError> {
+        let polygon = |field: &str, ring: &Option<Vec<Point>>| {
+            ring.as_deref()
+                .map(|ring| Polygon::new(field, ring))
+                .transpose()
+        };
+        World::new(self.bounds, self.vehicle, self.threats.clone())?.with_areas(
+            polygon("bounds", &self.bounds_shape)?,
+            polygon("operating_area", &self.operating_area)?,
+        )
     }
 
     /// The tangent plane of a `wgs84` request, at its origin (the start when absent).
@@ -129,7 +172,7 @@ impl PlanRequest {
     /// # Errors
     /// The first validation failure, naming the field.
     pub fn validate(&self) -> Result<(World, Problem), PlanError> {
-        let world = World::new(self.bounds, self.vehicle, self.threats.clone())?;
+        let world = self.world()?;
         world.vehicle.check_work(&world.bounds, MAX_LATTICE_CELLS)?;
         let max_start_turn = world.vehicle.max_turn_per_step();
         world.check_endpoint("start", &self.start)?;

@@ -7,7 +7,7 @@ use crate::error::PlanError;
 use crate::model::frame::Positions;
 use crate::model::geometry::{Point, heading_deg_to_angle};
 use crate::model::route::{Route, RouteMetrics, measure};
-use crate::model::world::{Threat, World, check_threats};
+use crate::model::world::{Threat, check_threats};
 use crate::request::PlanRequest;
 use serde::{Deserialize, Serialize};
 
@@ -58,7 +58,7 @@ pub fn replan(
     detected: &[Threat],
 ) -> Result<ReplanAnswer, PlanError> {
     let (local, geo) = request.localised()?;
-    let known = World::new(local.bounds, local.vehicle, local.threats.clone())?;
+    let known = local.world()?;
     let (position, local_route, local_detected) = match &geo {
         Some(geo) => (
             geo.to_local("pose.position", pose.position)?,

@@ -477,7 +477,12 @@ fn search_shortest<'h>(
             )
             .is_some_and(|bound| within(length, bound))
         };
-        if !TangentHeuristic::applies(world) || own_bound() || close_enough(length) {
+        // Bent round the areas' corners, no exact length is known to compare it with.
+        if guide.round_area_corners
+            || !TangentHeuristic::applies(world)
+            || own_bound()
+            || close_enough(length)
+        {
             return Ok(with_guide(guide.waypoints.clone(), 0));
         }
     }

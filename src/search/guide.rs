@@ -6,9 +6,10 @@
 
 use crate::model::flyability::{Departure, arc_corners, check_flyable};
 use crate::model::geometry::{Point, direction, turn_between, turn_onto, unit, wrap_angle};
+use crate::model::path::PathElement;
 use crate::model::path::flown_path;
 use crate::model::world::World;
-use crate::search::tangent::{Circle, Graph, build};
+use crate::search::tangent::{Circle, Graph, Keep, build_within};
 use std::f64::consts::{FRAC_PI_2, TAU};
 
 /// Most threats a guide goes round: its graph's construction is cubic in them.
@@ -40,12 +41,15 @@ struct Guide {
     to_goal: Vec<f64>,
 }
 
-/// A guide's route, and the zones it went round: the only ones that shaped it.
+/// A guide's route, and what shaped it.
 pub struct Guided {
     /// The route's waypoints, from the start to the goal.
     pub waypoints: Vec<Point>,
     /// Indices into the world's zones of the circles the guide went round.
     pub zones: Vec<usize>,
+    /// Whether it also bends round corners of the true shape of the bounds or of the
+    /// operating area (which the exact tangent-graph length does not know).
+    pub round_area_corners: bool,
 }
 
 /// The guide's route from `start` to `goal` leaving along `departure`, if one is flyable, in
@@ -70,30 +74,67 @@ pub fn guided_route(
         }
     };
     world.for_each_zone_entered(start, goal, |i| add(&mut round, i));
+    // Corners of the areas the route must keep inside, each with its circle's radius; with
+    // any, the graph keeps only lines and arcs inside the areas.
+    let mut corners: Vec<(Point, f64)> = Vec::new();
+    let mut every_corner = false;
     for _ in 0..GUIDE_ROUNDS {
-        if round.len() > MAX_GUIDE_THREATS {
+        if round.len() + corners.len() > MAX_GUIDE_THREATS {
             return None;
         }
-        let guide = Guide::new(world, &round, start, goal)?;
+        let Some(guide) = Guide::new(world, &round, &corners, start, goal) else {
+            // The corners in the way of one route may not be enough to get round: then
+            // every corner of the areas, once.
+            if corners.is_empty() || every_corner {
+                return None;
+            }
+            every_corner = true;
+            for (corner, keep) in world.area_corners() {
+                if !corners.iter().any(|(c, _)| (*c - corner).norm() < 1e-9) {
+                    corners.push((corner, keep * (1.0 + GROWTH) + 1e-3));
+                }
+            }
+            continue;
+        };
         let (waypoints, sweeps) = guide.waypoints(departure, r_min)?;
         let grown_before: Vec<f64> = round.iter().map(|(_, r)| *r).collect();
         let flown = check_flyable(&waypoints, departure, r_min)
             .ok()
             .and_then(|()| flown_path(&waypoints, departure.angle, r_min).ok());
         let Some(path) = flown else {
-            // Corners round a circle tighter than R_min do not fit: those circles grow to it.
+            // Corners round a circle tighter than R_min do not fit: those circles grow to it
+            // (an area corner's whatever the turn: its circle is the margin, far tighter).
+            let corners_before = corners.clone();
             for (k, sweep) in sweeps {
-                if sweep.abs() > FRAC_PI_2 {
-                    round[k].1 = round[k].1.max(r_min);
+                match k.checked_sub(round.len()) {
+                    None if sweep.abs() > FRAC_PI_2 => round[k].1 = round[k].1.max(r_min),
+                    None => {}
+                    Some(c) => corners[c].1 = corners[c].1.max(r_min),
                 }
             }
-            if round.iter().map(|(_, r)| *r).eq(grown_before) {
+            if round.iter().map(|(_, r)| *r).eq(grown_before) && corners == corners_before {
                 return None;
             }
             continue;
         };
-        if !path.iter().all(|e| world.bounds.holds(e)) {
-            return None;
+        if !world.holds_path(&path) {
+            // Round the areas' corners in the way, at the margin they keep; round those
+            // already gone round (whose fillets cut in) at R_min, which the path flies.
+            let known = corners.clone();
+            for (corner, keep) in world.area_corners_in_the_way(&path) {
+                let radius = keep * (1.0 + GROWTH) + 1e-3;
+                match corners
+                    .iter_mut()
+                    .find(|(c, _)| (*c - corner).norm() < 1e-9)
+                {
+                    Some((_, r)) => *r = r.max(r_min.max(radius)),
+                    None => corners.push((corner, radius)),
+                }
+            }
+            if corners == known {
+                return None;
+            }
+            continue;
         }
         let mut entered = Vec::new();
         for element in &path {
@@ -103,6 +144,7 @@ pub fn guided_route(
             return Some(Guided {
                 waypoints,
                 zones: round.iter().map(|(i, _)| *i).collect(),
+                round_area_corners: !corners.is_empty(),
             });
         }
         let known = round.len();
@@ -132,17 +174,25 @@ pub fn guided_route(
 }
 
 impl Guide {
-    /// The guide round the zones `zones` of `world` (each with its circle's radius) from
-    /// `start` to `goal`, or `None` when those circles separate the two.
-    fn new(world: &World, zones: &[(usize, f64)], start: &Point, goal: &Point) -> Option<Self> {
+    /// The guide round the zones `zones` of `world` (each with its circle's radius) and the
+    /// area corners `corners` (with theirs) from `start` to `goal`, or `None` when those
+    /// circles (and, with corners, the areas) separate the two.
+    fn new(
+        world: &World,
+        zones: &[(usize, f64)],
+        corners: &[(Point, f64)],
+        start: &Point,
+        goal: &Point,
+    ) -> Option<Self> {
         let circles: Vec<Circle> = zones
             .iter()
-            .map(|&(i, radius)| Circle {
-                center: world.zones[i].center,
-                radius,
-            })
+            .map(|&(i, radius)| (world.zones[i].center, radius))
+            .chain(corners.iter().copied())
+            .map(|(center, radius)| Circle { center, radius })
             .collect();
-        let graph = build(&circles, &[*goal, *start]);
+        let inside = |element: &PathElement| world.holds_path(std::slice::from_ref(element));
+        let keep: Option<Keep> = (!corners.is_empty()).then_some(&inside);
+        let graph = build_within(&circles, &[*goal, *start], keep);
         let (to_goal, next) = graph.shortest_tree(0);
         to_goal[1].is_finite().then_some(Guide {
             circles,

@@ -4,6 +4,7 @@
 //! an obstacle-aware admissible heuristic.
 
 use crate::model::geometry::{Point, circle_box, direction, segment_point_distance, wrap_angle};
+use crate::model::path::{PathElement, TurnDirection};
 use crate::model::world::World;
 use ordered_float::OrderedFloat;
 use std::cmp::Reverse;
@@ -212,6 +213,18 @@ fn blocked_arcs(circles: &[Circle], i: usize) -> Vec<(f64, f64)> {
 
 /// Builds the tangent graph over `circles` with `endpoints` as free nodes (indices 0..).
 pub(crate) fn build(circles: &[Circle], endpoints: &[Point]) -> Graph {
+    build_within(circles, endpoints, None)
+}
+
+/// Whether a graph edge (a tangent line or an arc) may be flown: inside the areas a route
+/// must keep to.
+pub(crate) type Keep<'a> = &'a dyn Fn(&PathElement) -> bool;
+
+/// [`build`], with only the edges that `keep` admits when it is given.
+pub(crate) fn build_within(circles: &[Circle], endpoints: &[Point], keep: Option<Keep>) -> Graph {
+    let kept = |a: &Point, b: &Point| {
+        keep.is_none_or(|keep| keep(&PathElement::Line { start: *a, end: *b }))
+    };
     let mut g = Graph {
         nodes: Vec::new(),
         edges: Vec::new(),
@@ -224,7 +237,7 @@ pub(crate) fn build(circles: &[Circle], endpoints: &[Point]) -> Graph {
     let mut near = Vec::new();
     for (i, a) in endpoints.iter().enumerate() {
         for (j, b) in endpoints.iter().enumerate().skip(i + 1) {
-            if segment_free(circles, a, b) {
+            if segment_free(circles, a, b) && kept(a, b) {
                 g.add_edge(i, j, (b - a).norm());
             }
         }
@@ -234,7 +247,7 @@ pub(crate) fn build(circles: &[Circle], endpoints: &[Point]) -> Graph {
         for (ei, p) in endpoints.iter().enumerate() {
             reaching(circles, c_lo.inf(p), c_hi.sup(p), &[ci], &mut near);
             for (t, angle) in tangents_from_point(c, p).into_iter().flatten() {
-                if !inside_any(&near, &t) && segment_free(&near, p, &t) {
+                if !inside_any(&near, &t) && segment_free(&near, p, &t) && kept(p, &t) {
                     let n = g.add_node(t, Some((ci, angle)));
                     g.add_edge(ei, n, (t - p).norm());
                 }
@@ -253,6 +266,7 @@ pub(crate) fn build(circles: &[Circle], endpoints: &[Point]) -> Graph {
                 if !inside_any(&near, &ti)
                     && !inside_any(&near, &tj)
                     && segment_free(&near, &ti, &tj)
+                    && kept(&ti, &tj)
                 {
                     let ni = g.add_node(ti, Some((ci, ai)));
                     let nj = g.add_node(tj, Some((cj, aj)));
@@ -261,14 +275,14 @@ pub(crate) fn build(circles: &[Circle], endpoints: &[Point]) -> Graph {
             }
         }
     }
-    add_arcs(&mut g, circles);
+    add_arcs(&mut g, circles, keep);
     g.finish();
     g
 }
 
 /// Joins consecutive nodes on each circle by the arc between them, unless another circle
-/// covers part of that arc.
-fn add_arcs(g: &mut Graph, circles: &[Circle]) {
+/// covers part of that arc or `keep` refuses it.
+fn add_arcs(g: &mut Graph, circles: &[Circle], keep: Option<Keep>) {
     let mut on_circle: Vec<Vec<(f64, usize)>> = vec![Vec::new(); circles.len()];
     for (n, node) in g.nodes.iter().enumerate() {
         if let Some((c, angle)) = node.on {
@@ -289,7 +303,18 @@ fn add_arcs(g: &mut Graph, circles: &[Circle]) {
                 let u = (mid - a0).rem_euclid(TAU);
                 half >= PI || u < sweep + half || u > TAU - half
             });
-            if !covered && n0 != n1 {
+            let kept = || {
+                keep.is_none_or(|keep| {
+                    keep(&PathElement::Arc {
+                        start: g.nodes[n0].point,
+                        end: g.nodes[n1].point,
+                        center: circles[ci].center,
+                        radius_m: circles[ci].radius,
+                        direction: TurnDirection::Left,
+                    })
+                })
+            };
+            if !covered && n0 != n1 && kept() {
                 g.add_edge(n0, n1, sweep * circles[ci].radius);
             }
         }

@@ -13,11 +13,10 @@ use super::sessions::{HistoryEntry, Session};
 use crate::dynamic::hybrid::Detour;
 use crate::dynamic::mission::{MissionEvent, MissionOutcome, MissionReport};
 use crate::error::PlanError;
-use crate::export::formats::{feature_collection, qgc_plan};
+use crate::export::formats::{Finish, Firmware, PlanFile, feature_collection, qgc_plan};
 use crate::export::svg::render;
 use crate::model::frame::{GeoFrame, Positions};
 use crate::model::route::measure;
-use crate::model::world::World;
 use crate::request::mission::{Mission, simulate};
 use crate::search::problem::Algorithm;
 use axum::Extension;
@@ -130,7 +129,7 @@ fn session_map(session: &Session) -> Result<(Mission, MissionReport, Option<GeoF
         route.map_positions(&project);
         detours.map_positions(&project);
     }
-    let world = World::new(local.bounds, local.vehicle, local.threats.clone())?;
+    let world = local.world()?;
     let metrics = measure(&world, &route, None, 0, 0.0);
     let report = MissionReport {
         // A session is a route being flown, not a finished flight; the map's caption says
@@ -178,16 +177,59 @@ pub struct PlanFileOptions {
     /// Flight altitude above home, metres (default 100).
     #[param(minimum = 0.0, maximum = 20000.0)]
     pub altitude_m: Option<f64>,
+    /// Ground elevation of the launch point above mean sea level, metres: the planned home
+    /// position's altitude (default 0; the items' altitudes are relative to home either way).
+    #[param(minimum = -1000.0, maximum = 10000.0)]
+    pub home_altitude_amsl_m: Option<f64>,
+    /// The autopilot the plan is for (default `px4`).
+    #[param(inline)]
+    pub firmware: Option<Firmware>,
+    /// A takeoff at the launch point first (default false; refused once the route was
+    /// replanned in flight).
+    pub takeoff: Option<bool>,
+    /// What happens at the goal (default `none`): `land` there, or `rtl` (return to launch
+    /// by the autopilot's own way, which the planner has not checked).
+    #[param(inline)]
+    pub finish: Option<Finish>,
+}
+
+impl PlanFileOptions {
+    /// The options, checked, with their defaults.
+    fn plan_file(&self) -> Result<PlanFile, ApiError> {
+        let altitude_m = self.altitude_m.unwrap_or(100.0);
+        if !altitude_m.is_finite() || !(0.0..=20_000.0).contains(&altitude_m) {
+            return Err(ApiError::invalid(
+                "altitude_m",
+                "must be between 0 and 20000 metres",
+            ));
+        }
+        let home_altitude_amsl_m = self.home_altitude_amsl_m.unwrap_or(0.0);
+        if !home_altitude_amsl_m.is_finite()
+            || !(-1000.0..=10_000.0).contains(&home_altitude_amsl_m)
+        {
+            return Err(ApiError::invalid(
+                "home_altitude_amsl_m",
+                "must be between -1000 and 10000 metres",
+            ));
+        }
+        Ok(PlanFile {
+            altitude_m,
+            home_altitude_amsl_m,
+            firmware: self.firmware.unwrap_or_default(),
+            takeoff: self.takeoff.unwrap_or(false),
+            finish: self.finish.unwrap_or_default(),
+        })
+    }
 }
 
 /// A session's route as a QGroundControl `.plan` file.
 #[utoipa::path(get, path = "/v1/sessions/{uav_id}/mission.plan", security((), ("bearer" = [])), tag = "sessions",
     params(("uav_id" = String, Path, description = "The aircraft"), PlanFileOptions),
     responses(
-        (status = 200, description = "A QGroundControl plan: `MAV_CMD_NAV_WAYPOINT` items at the altitude, the planned home position, lethal circles as exclusion geofences", body = serde_json::Value, content_type = "application/json"),
+        (status = 200, description = "A QGroundControl plan: the planned home at the launch point, an optional takeoff, `MAV_CMD_NAV_WAYPOINT` items along the flown path at the altitude, an optional landing or return to launch, lethal circles as exclusion geofences and the bounds as the inclusion one", body = serde_json::Value, content_type = "application/json"),
         (status = 400, description = "The query string is malformed (`invalid_query`)", body = Problem, content_type = "application/problem+json"),
         SessionRejections,
-        (status = 422, description = "The session's mission is in the local frame (`no_geographic_frame`), or the altitude is refused (`invalid_input`)", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "The session's mission is in the local frame (`no_geographic_frame`), or an option is refused (`invalid_input` naming it: an altitude out of range, a takeoff on a route replanned in flight)", body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn session_plan_file(
     State(state): State<AppState>,
@@ -196,13 +238,7 @@ pub async fn session_plan_file(
     query: Result<Query<PlanFileOptions>, axum::extract::rejection::QueryRejection>,
 ) -> Result<Response, ApiError> {
     let Query(options) = query.map_err(|e| ApiError::invalid_query(e.body_text()))?;
-    let altitude_m = options.altitude_m.unwrap_or(100.0);
-    if !altitude_m.is_finite() || !(0.0..=20_000.0).contains(&altitude_m) {
-        return Err(ApiError::invalid(
-            "altitude_m",
-            "must be between 0 and 20000 metres",
-        ));
-    }
+    let file = options.plan_file()?;
     let session = state.visible_session(caller, &uav_id).await?;
     if session.request.frame != crate::model::frame::Frame::Wgs84 {
         return Err(no_geographic_frame("a QGroundControl plan"));
@@ -211,7 +247,7 @@ pub async fn session_plan_file(
     let geo = geo.ok_or_else(|| no_geographic_frame("a QGroundControl plan"))?;
     let mut route = session.route.clone();
     route.map_positions(&|p| geo.project(p));
-    let plan = qgc_plan(&geo, &session.request, &route, altitude_m);
+    let plan = qgc_plan(&geo, &session.request, &route, &file)?;
     let mut response = typed("application/json", plan.to_string());
     let disposition = format!("attachment; filename=\"{uav_id}.plan\"");
     if let Ok(value) = HeaderValue::from_str(&disposition) {

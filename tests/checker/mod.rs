@@ -1,7 +1,8 @@
 //! An independent checker of flown paths, written from the API contract and not from the
 //! planner's code: it reads a route's `path` as JSON, checks that its lines and arcs join up
 //! in position and heading, respect the turn radius, start and end where they must, stay in
-//! bounds, and, sampled every metre or so, keep the margin from every lethal circle.
+//! bounds and in the operating area, and, sampled every metre or so, keep the margin from
+//! every lethal circle and the operating area's edges.
 #![allow(dead_code, reason = "each test binary uses the part it needs")]
 #![allow(
     clippy::cast_precision_loss,
@@ -30,6 +31,37 @@ pub struct Expect {
     pub bounds: ((f64, f64), (f64, f64)),
     pub lethal: Vec<Circle>,
     pub margin: f64,
+    /// The operating area's vertices, when the path must stay inside it by the margin.
+    pub area: Option<Vec<(f64, f64)>>,
+}
+
+/// Whether `p` is inside the polygon `ring` (crossing number; the ring open or closed).
+fn inside_polygon(ring: &[(f64, f64)], p: (f64, f64)) -> bool {
+    let mut inside = false;
+    for k in 0..ring.len() {
+        let (a, b) = (ring[k], ring[(k + 1) % ring.len()]);
+        if (a.1 > p.1) != (b.1 > p.1) && p.0 < a.0 + (p.1 - a.1) * (b.0 - a.0) / (b.1 - a.1) {
+            inside = !inside;
+        }
+    }
+    inside
+}
+
+/// Distance from `p` to the nearest edge of `ring`.
+fn edge_distance(ring: &[(f64, f64)], p: (f64, f64)) -> f64 {
+    (0..ring.len())
+        .map(|k| {
+            let (a, b) = (ring[k], ring[(k + 1) % ring.len()]);
+            let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+            let len2 = dx * dx + dy * dy;
+            let t = if len2 == 0.0 {
+                0.0
+            } else {
+                (((p.0 - a.0) * dx + (p.1 - a.1) * dy) / len2).clamp(0.0, 1.0)
+            };
+            dist(p, (a.0 + t * dx, a.1 + t * dy))
+        })
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// Sampling tolerance on clearance, metres (samples at most ~1 m apart on circles of
@@ -188,6 +220,17 @@ pub fn check_route(route: &Value, expect: &Expect) -> Result<f64, String> {
             if p.0 < x0 - 1e-3 || p.0 > x1 + 1e-3 || p.1 < y0 - 1e-3 || p.1 > y1 + 1e-3 {
                 return Err(format!("element {k} leaves the bounds at {p:?}"));
             }
+            if let Some(ring) = &expect.area {
+                let edge = edge_distance(ring, p);
+                if !inside_polygon(ring, p) && edge > 1e-3 {
+                    return Err(format!("element {k} leaves the operating area at {p:?}"));
+                }
+                if edge < expect.margin - SAMPLE_SLACK {
+                    return Err(format!(
+                        "element {k} passes {edge:.3} m from the operating area's edge at {p:?}"
+                    ));
+                }
+            }
             for c in &expect.lethal {
                 let d = dist(p, (c.x, c.y)) - c.r;
                 clearance = clearance.min(d);
@@ -239,6 +282,9 @@ pub fn expect_for(request: &Value) -> Expect {
         ),
         lethal: lethal_circles(&request["threats"], radar),
         margin: v["safety_margin_m"].as_f64().unwrap_or(0.0),
+        area: request["operating_area"]
+            .as_array()
+            .map(|ring| ring.iter().map(point).collect()),
     }
 }
 

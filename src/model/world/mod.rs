@@ -7,6 +7,7 @@ mod index;
 use crate::error::PlanError;
 use crate::model::geometry::{Point, circle_box, segment_disk_interval, segment_point_distance};
 use crate::model::path::PathElement;
+use crate::model::polygon::Polygon;
 use index::ThreatIndex;
 use nalgebra::Vector2;
 use rustc_hash::FxHashMap;
@@ -215,11 +216,17 @@ pub struct Zone {
     pub keep_out_radius: f64,
 }
 
-/// A validated world: bounds, vehicle and indexed threat zones.
+/// A validated world: bounds, vehicle, indexed threat zones, and the polygons the flown path
+/// stays inside.
 #[derive(Debug, Clone)]
 pub struct World {
-    /// Map rectangle.
+    /// Map rectangle: every position the planners consider lies in it.
     pub bounds: Bounds,
+    /// The true shape of the bounds when it is not their rectangle (a `wgs84` box on the
+    /// tangent plane, inside `bounds`): paths stay inside it, edges included.
+    pub shape: Option<Polygon>,
+    /// The station's operating area: paths stay inside it, the safety margin from its edges.
+    pub operating_area: Option<Polygon>,
     /// Vehicle limits.
     pub vehicle: Vehicle,
     /// The threats as given.
@@ -361,10 +368,48 @@ impl World {
         let index = ThreatIndex::new(bounds.min, bounds.max, &boxes);
         Ok(World {
             bounds,
+            shape: None,
+            operating_area: None,
             vehicle,
             threats,
             zones,
             index,
+        })
+    }
+
+    /// The world with `shape` (the true shape of the bounds) and `operating_area`; each must
+    /// lie in the bounds (the request's `field`s `bounds` and `operating_area`).
+    ///
+    /// # Errors
+    /// `invalid_input` naming `operating_area` when it reaches out of the bounds.
+    pub fn with_areas(
+        mut self,
+        shape: Option<Polygon>,
+        operating_area: Option<Polygon>,
+    ) -> Result<Self, PlanError> {
+        if let Some(area) = &operating_area {
+            let (lo, hi) = area.bounding_box();
+            if !self.bounds.contains(&lo) || !self.bounds.contains(&hi) {
+                return Err(PlanError::invalid(
+                    "operating_area",
+                    "must lie inside the bounds",
+                ));
+            }
+        }
+        self.shape = shape;
+        self.operating_area = operating_area;
+        Ok(self)
+    }
+
+    /// The same bounds and areas with another vehicle and threats.
+    ///
+    /// # Errors
+    /// As [`World::new`], for the vehicle and the threats.
+    pub fn rebuilt(&self, vehicle: Vehicle, threats: Vec<Threat>) -> Result<World, PlanError> {
+        Ok(World {
+            shape: self.shape.clone(),
+            operating_area: self.operating_area.clone(),
+            ..World::new(self.bounds, vehicle, threats)?
         })
     }
 
@@ -380,18 +425,115 @@ impl World {
                 ..t.clone()
             })
             .collect();
-        World::new(self.bounds, self.vehicle, threats).ok()
+        self.rebuilt(self.vehicle, threats).ok()
     }
 
-    /// Checks that `p` (the request's `field`, `start` or `goal`) is in bounds and outside
-    /// every lethal circle.
+    /// Whether `p` is in the bounds (their true shape included) and in the operating area,
+    /// the safety margin from its edges.
+    #[must_use]
+    pub fn holds_point(&self, p: &Point) -> bool {
+        self.bounds.contains(p)
+            && self.shape.as_ref().is_none_or(|s| s.contains(p))
+            && self
+                .operating_area
+                .as_ref()
+                .is_none_or(|a| a.holds_point(p, self.vehicle.safety_margin_m))
+    }
+
+    /// Whether the whole of a continuous flown path is in the bounds (their true shape
+    /// included) and in the operating area, the safety margin from its edges.
+    #[must_use]
+    pub fn holds_path(&self, path: &[PathElement]) -> bool {
+        path.iter().all(|e| self.bounds.holds(e))
+            && self.shape.as_ref().is_none_or(|s| s.holds_path(path, 0.0))
+            && self
+                .operating_area
+                .as_ref()
+                .is_none_or(|a| a.holds_path(path, self.vehicle.safety_margin_m))
+    }
+
+    /// Every reflex corner of the true shape of the bounds and of the operating area, each
+    /// with the margin it keeps (0 from the bounds).
+    #[must_use]
+    pub fn area_corners(&self) -> Vec<(Point, f64)> {
+        let margin = self.vehicle.safety_margin_m;
+        [(&self.shape, 0.0), (&self.operating_area, margin)]
+            .into_iter()
+            .filter_map(|(area, keep)| area.as_ref().map(|p| (p, keep)))
+            .flat_map(|(polygon, keep)| {
+                polygon
+                    .reflex_vertices()
+                    .into_iter()
+                    .map(move |p| (p, keep))
+            })
+            .collect()
+    }
+
+    /// The reflex corners of the true shape of the bounds and of the operating area that a
+    /// flown path must go round where it leaves them or comes within the safety margin of
+    /// the operating area's edges, each with the margin it keeps (0 from the bounds).
+    #[must_use]
+    pub fn area_corners_in_the_way(&self, path: &[PathElement]) -> Vec<(Point, f64)> {
+        let margin = self.vehicle.safety_margin_m;
+        let mut corners: Vec<(Point, f64)> = Vec::new();
+        for (area, keep) in [(&self.shape, 0.0), (&self.operating_area, margin)] {
+            if let Some(polygon) = area {
+                corners.extend(
+                    polygon
+                        .corners_in_the_way(path, keep)
+                        .into_iter()
+                        .map(|p| (p, keep)),
+                );
+            }
+        }
+        corners
+    }
+
+    /// Whether `element`, starting inside the true shape of the bounds and the operating
+    /// area, stays inside both: the planners' legs start where earlier ones ended.
+    fn areas_keep(&self, element: &PathElement) -> bool {
+        self.shape
+            .as_ref()
+            .is_none_or(|s| s.keeps_inside(element, 0.0))
+            && self
+                .operating_area
+                .as_ref()
+                .is_none_or(|a| a.keeps_inside(element, self.vehicle.safety_margin_m))
+    }
+
+    /// Whether the leg `a`–`b` from a point held (see [`World::holds_point`]) ends in the
+    /// bounds and stays inside their true shape and the operating area.
+    #[must_use]
+    pub fn holds_leg(&self, a: &Point, b: &Point) -> bool {
+        self.bounds.contains(b) && self.areas_keep_leg(a, b)
+    }
+
+    /// Whether the leg `a`–`b` from a point inside the areas stays inside them (see
+    /// [`World::holds_path`]).
+    fn areas_keep_leg(&self, a: &Point, b: &Point) -> bool {
+        (self.shape.is_none() && self.operating_area.is_none())
+            || self.areas_keep(&PathElement::Line { start: *a, end: *b })
+    }
+
+    /// Checks that `p` (the request's `field`, `start` or `goal`) is in bounds, in the
+    /// operating area and outside every lethal circle.
     ///
     /// # Errors
-    /// `OutOfBounds`, `StartInThreat` or `GoalInThreat`.
+    /// `OutOfBounds`, `OutOfOperatingArea`, `StartInThreat` or `GoalInThreat`.
     pub fn check_endpoint(&self, field: &'static str, p: &Point) -> Result<(), PlanError> {
         finite_point(field, p)?;
-        if !self.bounds.contains(p) {
+        if !self.bounds.contains(p) || self.shape.as_ref().is_some_and(|s| !s.contains(p)) {
             return Err(PlanError::OutOfBounds {
+                field,
+                x: p.x,
+                y: p.y,
+            });
+        }
+        let margin = self.vehicle.safety_margin_m;
+        if let Some(area) = &self.operating_area
+            && !area.holds_point(p, margin)
+        {
+            return Err(PlanError::OutOfOperatingArea {
                 field,
                 x: p.x,
                 y: p.y,
@@ -442,13 +584,14 @@ impl World {
     }
 
     /// Whether segment `a`–`b` keeps the safety margin and `extra` metres more from every
-    /// lethal circle (`extra` at most [`Vehicle::step_arc_allowance`]).
+    /// lethal circle (`extra` at most [`Vehicle::step_arc_allowance`]) and, from a point
+    /// inside the true shape of the bounds and the operating area, stays inside them.
     #[must_use]
     pub fn segment_is_clear(&self, a: &Point, b: &Point, extra: f64) -> bool {
         self.index.for_each_near(a, b, |i| {
             let z = &self.zones[i];
             segment_point_distance(a, b, &z.center) >= z.keep_out_radius + extra
-        })
+        }) && self.areas_keep_leg(a, b)
     }
 
     /// Calls `visit` with each zone whose keep-out circle segment `a`–`b` enters (a zone
@@ -476,14 +619,15 @@ impl World {
         });
     }
 
-    /// Whether a flown path element keeps the safety margin from every lethal circle.
+    /// Whether a flown path element keeps the safety margin from every lethal circle and,
+    /// starting inside the true shape of the bounds and the operating area, stays inside them.
     #[must_use]
     pub fn element_is_clear(&self, element: &PathElement) -> bool {
         let (min, max) = element.bounding_box();
         self.index.for_each_in_box(&min, &max, |i| {
             let z = &self.zones[i];
             element.distance_to(&z.center) >= z.keep_out_radius
-        })
+        }) && self.areas_keep(element)
     }
 
     /// The lethal circle nearest to a flown path, and the path's signed clearance from it in
@@ -545,9 +689,13 @@ impl World {
     }
 
     /// The cost of a planning leg: its length plus `exposure_weight` per metre of exposure,
-    /// or `None` when it comes closer than the safety margin and `extra` to a lethal circle.
+    /// or `None` when it comes closer than the safety margin and `extra` to a lethal circle
+    /// or, from a point inside them, leaves the true shape of the bounds or the operating area.
     #[must_use]
     pub fn leg_cost(&self, a: &Point, b: &Point, extra: f64, exposure_weight: f64) -> Option<f64> {
+        if !self.areas_keep_leg(a, b) {
+            return None;
+        }
         self.lethal_free_exposure(a, b, extra)
             .map(|exposure| (b - a).norm() + exposure_weight * exposure)
     }

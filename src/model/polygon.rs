@@ -1,0 +1,514 @@
+//! Simple polygons on the plane: the area a flown path must stay inside (the operating area,
+//! and a `wgs84` box in its true shape on the tangent plane). Validated once (finite, three
+//! distinct vertices, no crossing edges, made counter-clockwise); then inclusive containment
+//! of points and exact tests of the path's lines and arcs against the edges.
+
+use crate::error::PlanError;
+use crate::model::geometry::{Point, cross, segment_point_distance, segments_meet};
+use crate::model::path::PathElement;
+
+/// Most vertices a polygon may have: validation compares every pair of edges.
+pub const MAX_POLYGON_VERTICES: usize = 1000;
+
+/// A point this close to the boundary is on it (inside), metres: rounding of positions
+/// converted between frames, far below any margin.
+const ON_BOUNDARY_M: f64 = 1e-6;
+
+/// Most cells on a side of a polygon's edge grid.
+const MAX_GRID_SIDE: usize = 64;
+
+/// A simple polygon, counter-clockwise, without a repeated closing vertex, with its edges
+/// bucketed on a grid over its box: a query near a few edges reads only those.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Polygon {
+    vertices: Vec<Point>,
+    lo: Point,
+    hi: Point,
+    /// Cells per side of the grid.
+    side: usize,
+    /// Where each cell's edges begin in `cell_edges` (one more entry than cells).
+    cell_offsets: Vec<usize>,
+    cell_edges: Vec<u32>,
+}
+
+/// Twice the signed area of a ring (positive when counter-clockwise).
+fn doubled_area(ring: &[Point]) -> f64 {
+    let origin = ring[0];
+    ring.windows(2).map(|w| cross(&origin, &w[0], &w[1])).sum()
+}
+
+impl Polygon {
+    /// The polygon with the vertices of `ring` (either orientation, closed or open), the
+    /// request's `field`.
+    ///
+    /// # Errors
+    /// `invalid_input` naming `field` (or the vertex) when a vertex is not finite, there are
+    /// fewer than three distinct vertices or more than [`MAX_POLYGON_VERTICES`], the ring
+    /// encloses no area, or two edges cross or fold back onto each other.
+    pub fn new(field: &str, ring: &[Point]) -> Result<Self, PlanError> {
+        if ring.len() > MAX_POLYGON_VERTICES + 1 {
+            return Err(PlanError::invalid(
+                field,
+                format!("has more than {MAX_POLYGON_VERTICES} vertices"),
+            ));
+        }
+        if let Some(i) = ring
+            .iter()
+            .position(|p| !p.x.is_finite() || !p.y.is_finite())
+        {
+            return Err(PlanError::invalid(
+                format!("{field}[{i}]"),
+                "must be finite numbers",
+            ));
+        }
+        let mut vertices = ring.to_vec();
+        vertices.dedup();
+        if vertices.len() > 1 && vertices.first() == vertices.last() {
+            vertices.pop();
+        }
+        if vertices.len() < 3 {
+            return Err(PlanError::invalid(
+                field,
+                "needs at least 3 distinct vertices",
+            ));
+        }
+        let area = doubled_area(&vertices);
+        if area == 0.0 {
+            return Err(PlanError::invalid(field, "encloses no area"));
+        }
+        let n = vertices.len();
+        let edge = |k: usize| (vertices[k], vertices[(k + 1) % n]);
+        for i in 0..n {
+            for j in i + 1..n {
+                let ((a, b), (c, d)) = (edge(i), edge(j));
+                let (far, shared, near) = if j == i + 1 {
+                    (a, b, d)
+                } else if i == 0 && j == n - 1 {
+                    (b, a, c)
+                } else {
+                    let apart = a.x.max(b.x) < c.x.min(d.x)
+                        || c.x.max(d.x) < a.x.min(b.x)
+                        || a.y.max(b.y) < c.y.min(d.y)
+                        || c.y.max(d.y) < a.y.min(b.y);
+                    if !apart && segments_meet(&a, &b, &c, &d) {
+                        return Err(PlanError::invalid(
+                            field,
+                            format!("edges {i} and {j} cross: the polygon must be simple"),
+                        ));
+                    }
+                    continue;
+                };
+                // Adjacent edges share a vertex; going straight back along the first folds.
+                if cross(&shared, &far, &near) == 0.0 && (far - shared).dot(&(near - shared)) > 0.0
+                {
+                    return Err(PlanError::invalid(
+                        field,
+                        format!("edges {i} and {j} fold back onto each other"),
+                    ));
+                }
+            }
+        }
+        if area < 0.0 {
+            vertices.reverse();
+        }
+        let lo = vertices.iter().fold(vertices[0], |m, p| m.inf(p));
+        let hi = vertices.iter().fold(vertices[0], |m, p| m.sup(p));
+        let side = vertices.len().isqrt().clamp(1, MAX_GRID_SIDE);
+        let mut polygon = Polygon {
+            vertices,
+            lo,
+            hi,
+            side,
+            cell_offsets: Vec::new(),
+            cell_edges: Vec::new(),
+        };
+        polygon.bucket_edges();
+        Ok(polygon)
+    }
+
+    /// The cells (column and row ranges, inclusive) that the box from `lo` to `hi` covers.
+    fn cells_of(&self, lo: &Point, hi: &Point) -> (usize, usize, usize, usize) {
+        let span = self.hi - self.lo;
+        #[allow(clippy::cast_precision_loss)]
+        let n = self.side as f64;
+        let cell = |v: f64, from: f64, width: f64| {
+            #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+            let k = if width > 0.0 {
+                ((v - from) / width * n).floor().clamp(0.0, n - 1.0) as usize
+            } else {
+                0
+            };
+            k
+        };
+        (
+            cell(lo.x, self.lo.x, span.x),
+            cell(hi.x, self.lo.x, span.x),
+            cell(lo.y, self.lo.y, span.y),
+            cell(hi.y, self.lo.y, span.y),
+        )
+    }
+
+    /// Files each edge in every cell its box covers (counting sort: two passes).
+    fn bucket_edges(&mut self) {
+        let n = self.vertices.len();
+        let boxes: Vec<_> = (0..n)
+            .map(|k| {
+                let (a, b) = (self.vertices[k], self.vertices[(k + 1) % n]);
+                self.cells_of(&a.inf(&b), &a.sup(&b))
+            })
+            .collect();
+        let mut offsets = vec![0; self.side * self.side + 1];
+        for &(x0, x1, y0, y1) in &boxes {
+            for y in y0..=y1 {
+                for x in x0..=x1 {
+                    offsets[y * self.side + x + 1] += 1;
+                }
+            }
+        }
+        for k in 0..self.side * self.side {
+            offsets[k + 1] += offsets[k];
+        }
+        let mut filled = offsets.clone();
+        let mut edges = vec![0; offsets[self.side * self.side]];
+        for (k, &(x0, x1, y0, y1)) in boxes.iter().enumerate() {
+            for y in y0..=y1 {
+                for x in x0..=x1 {
+                    let cell = y * self.side + x;
+                    #[allow(clippy::cast_possible_truncation)]
+                    let edge = k as u32;
+                    edges[filled[cell]] = edge;
+                    filled[cell] += 1;
+                }
+            }
+        }
+        self.cell_offsets = offsets;
+        self.cell_edges = edges;
+    }
+
+    /// Calls `visit` with every edge (perhaps more than once) whose cell meets the box from
+    /// `lo` to `hi`, until it answers `false`; answers whether it never did.
+    fn all_edges_near(
+        &self,
+        lo: &Point,
+        hi: &Point,
+        mut visit: impl FnMut(Point, Point) -> bool,
+    ) -> bool {
+        self.all_edge_indices_near(lo, hi, |k| {
+            visit(
+                self.vertices[k],
+                self.vertices[(k + 1) % self.vertices.len()],
+            )
+        })
+    }
+
+    /// As [`Polygon::all_edges_near`], with each edge's index (edge `k` runs from vertex `k`).
+    fn all_edge_indices_near(
+        &self,
+        lo: &Point,
+        hi: &Point,
+        mut visit: impl FnMut(usize) -> bool,
+    ) -> bool {
+        if hi.x < self.lo.x || hi.y < self.lo.y || lo.x > self.hi.x || lo.y > self.hi.y {
+            return true;
+        }
+        let (x0, x1, y0, y1) = self.cells_of(lo, hi);
+        for y in y0..=y1 {
+            for x in x0..=x1 {
+                let cell = y * self.side + x;
+                for &k in &self.cell_edges[self.cell_offsets[cell]..self.cell_offsets[cell + 1]] {
+                    if !visit(k as usize) {
+                        return false;
+                    }
+                }
+            }
+        }
+        true
+    }
+
+    /// Whether vertex `k` juts into the polygon (its interior angle exceeds a half turn):
+    /// the only corners a shortest path inside bends round.
+    fn is_reflex(&self, k: usize) -> bool {
+        let n = self.vertices.len();
+        let (prev, here, next) = (
+            self.vertices[(k + n - 1) % n],
+            self.vertices[k],
+            self.vertices[(k + 1) % n],
+        );
+        cross(&prev, &here, &next) < 0.0
+    }
+
+    /// Every reflex vertex.
+    #[must_use]
+    pub fn reflex_vertices(&self) -> Vec<Point> {
+        (0..self.vertices.len())
+            .filter(|&k| self.is_reflex(k))
+            .map(|k| self.vertices[k])
+            .collect()
+    }
+
+    /// The reflex vertices a continuous `path` must go round where it leaves the polygon
+    /// or comes within `margin` of an edge: for each stretch between two edges it meets,
+    /// those on the shorter run of boundary between them, and the reflex ends of edges it
+    /// comes too near.
+    #[must_use]
+    pub fn corners_in_the_way(&self, path: &[PathElement], margin: f64) -> Vec<Point> {
+        let n = self.vertices.len();
+        let mut met: Vec<(f64, usize)> = Vec::new();
+        let mut corners: Vec<usize> = Vec::new();
+        let mut along = 0.0;
+        let reach = nalgebra::Vector2::repeat(margin.max(0.0) + ON_BOUNDARY_M);
+        for element in path {
+            let (lo, hi) = element.bounding_box();
+            let mut meetings = Vec::new();
+            self.all_edge_indices_near(&(lo - reach), &(hi + reach), |k| {
+                let (a, b) = (self.vertices[k], self.vertices[(k + 1) % n]);
+                meetings.clear();
+                element.meetings_with_segment(&a, &b, &mut meetings);
+                met.extend(meetings.iter().map(|s| (along + s, k)));
+                if margin > 0.0 && element.distance_to_segment(&a, &b) < margin {
+                    corners.extend([k, (k + 1) % n]);
+                }
+                true
+            });
+            along += element.length();
+        }
+        met.sort_by(|a, b| a.0.total_cmp(&b.0));
+        met.dedup_by_key(|m| m.1);
+        for pair in met.windows(2) {
+            let (i, j) = (pair[0].1, pair[1].1);
+            let forward = (j + n - i) % n;
+            let run = if forward <= n - forward {
+                (1..=forward).map(|d| (i + d) % n).collect::<Vec<_>>()
+            } else {
+                (1..=n - forward).map(|d| (j + d) % n).collect()
+            };
+            corners.extend(run);
+        }
+        corners.sort_unstable();
+        corners.dedup();
+        corners
+            .into_iter()
+            .filter(|&k| self.is_reflex(k))
+            .map(|k| self.vertices[k])
+            .collect()
+    }
+
+    /// The vertices, counter-clockwise.
+    #[must_use]
+    pub fn vertices(&self) -> &[Point] {
+        &self.vertices
+    }
+
+    /// The corners (lowest, highest) of the box holding the polygon.
+    #[must_use]
+    pub fn bounding_box(&self) -> (Point, Point) {
+        (self.lo, self.hi)
+    }
+
+    fn edges(&self) -> impl Iterator<Item = (Point, Point)> + '_ {
+        let n = self.vertices.len();
+        (0..n).map(move |k| (self.vertices[k], self.vertices[(k + 1) % n]))
+    }
+
+    /// Whether `p` is inside or on the boundary.
+    #[must_use]
+    pub fn contains(&self, p: &Point) -> bool {
+        let slack = ON_BOUNDARY_M;
+        if p.x < self.lo.x - slack
+            || p.y < self.lo.y - slack
+            || p.x > self.hi.x + slack
+            || p.y > self.hi.y + slack
+        {
+            return false;
+        }
+        let mut inside = false;
+        for (a, b) in self.edges() {
+            if segment_point_distance(&a, &b, p) <= slack {
+                return true;
+            }
+            if (a.y > p.y) != (b.y > p.y) && p.x < a.x + (p.y - a.y) * (b.x - a.x) / (b.y - a.y) {
+                inside = !inside;
+            }
+        }
+        inside
+    }
+
+    /// Distance from `p` to the nearest edge.
+    #[must_use]
+    pub fn boundary_distance(&self, p: &Point) -> f64 {
+        self.edges()
+            .map(|(a, b)| segment_point_distance(&a, &b, p))
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Whether `p` is inside, at least `margin` from every edge when `margin` is positive.
+    #[must_use]
+    pub fn holds_point(&self, p: &Point, margin: f64) -> bool {
+        self.contains(p) && (margin <= 0.0 || self.boundary_distance(p) >= margin)
+    }
+
+    /// Whether the whole of `element` is inside (touching the boundary counts as inside)
+    /// and, when `margin` is positive, at least `margin` from every edge.
+    #[must_use]
+    pub fn holds(&self, element: &PathElement, margin: f64) -> bool {
+        self.holds_point(&element.start(), margin) && self.keeps_inside(element, margin)
+    }
+
+    /// Whether the whole of a continuous `path` is held (see [`Polygon::holds`]): each
+    /// element starts where the one before, held, ended.
+    #[must_use]
+    pub fn holds_path(&self, path: &[PathElement], margin: f64) -> bool {
+        path.first()
+            .is_none_or(|first| self.holds_point(&first.start(), margin))
+            && path.iter().all(|e| self.keeps_inside(e, margin))
+    }
+
+    /// Whether `element`, starting inside (and `margin` from the edges, when positive), stays
+    /// so all along.
+    #[must_use]
+    pub fn keeps_inside(&self, element: &PathElement, margin: f64) -> bool {
+        let (lo, hi) = element.bounding_box();
+        let reach = nalgebra::Vector2::repeat(margin.max(0.0) + ON_BOUNDARY_M);
+        let (lo, hi) = (lo - reach, hi + reach);
+        let near_box = |a: &Point, b: &Point| {
+            a.x.max(b.x) >= lo.x
+                && a.x.min(b.x) <= hi.x
+                && a.y.max(b.y) >= lo.y
+                && a.y.min(b.y) <= hi.y
+        };
+        if margin > 0.0 {
+            // Never nearer than the margin: never across, so inside as its start is.
+            return self.all_edges_near(&lo, &hi, |a, b| {
+                !near_box(&a, &b) || element.distance_to_segment(&a, &b) >= margin
+            });
+        }
+        // Between two points where it meets the boundary the element is wholly inside or
+        // wholly outside: its middle there says which.
+        let mut meetings = Vec::new();
+        self.all_edges_near(&lo, &hi, |a, b| {
+            if near_box(&a, &b) {
+                element.meetings_with_segment(&a, &b, &mut meetings);
+            }
+            true
+        });
+        if meetings.is_empty() {
+            return true;
+        }
+        meetings.sort_by(f64::total_cmp);
+        let length = element.length();
+        let mut from = 0.0;
+        for to in meetings.into_iter().chain(std::iter::once(length)) {
+            if to - from > ON_BOUNDARY_M
+                && !self.contains(&element.pose_at(f64::midpoint(from, to)).0)
+            {
+                return false;
+            }
+            from = to.max(from);
+        }
+        true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::path::TurnDirection;
+
+    fn pts(v: &[(f64, f64)]) -> Vec<Point> {
+        v.iter().map(|&(x, y)| Point::new(x, y)).collect()
+    }
+
+    /// An L: the unit square's quarter at the top right is cut out.
+    fn ell() -> Polygon {
+        Polygon::new(
+            "p",
+            &pts(&[
+                (0.0, 0.0),
+                (2.0, 0.0),
+                (2.0, 1.0),
+                (1.0, 1.0),
+                (1.0, 2.0),
+                (0.0, 2.0),
+            ]),
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn rings_are_validated_and_made_counter_clockwise() {
+        let clockwise = pts(&[(0.0, 0.0), (0.0, 1.0), (1.0, 1.0), (1.0, 0.0), (0.0, 0.0)]);
+        let p = Polygon::new("zone", &clockwise).unwrap();
+        assert_eq!(p.vertices().len(), 4, "the closing vertex is dropped");
+        assert!(doubled_area(p.vertices()) > 0.0);
+        let refusal = |ring: &[(f64, f64)]| Polygon::new("zone", &pts(ring)).unwrap_err();
+        let field = |e: PlanError| match e {
+            PlanError::InvalidInput { field, .. } => field,
+            other => panic!("{other:?}"),
+        };
+        assert_eq!(
+            field(refusal(&[(0.0, 0.0), (1.0, 0.0), (0.0, 0.0)])),
+            "zone"
+        );
+        assert_eq!(
+            field(refusal(&[(0.0, 0.0), (1.0, 0.0), (2.0, 0.0)])),
+            "zone"
+        );
+        assert_eq!(
+            field(refusal(&[(0.0, 0.0), (f64::NAN, 0.0), (0.0, 1.0)])),
+            "zone[1]"
+        );
+        // A bow tie crosses itself; a spike folds back along an edge.
+        let bow_tie = refusal(&[(0.0, 0.0), (2.0, 2.0), (2.0, 0.0), (0.0, 1.0)]);
+        assert!(bow_tie.to_string().contains("simple"), "{bow_tie}");
+        let spike = refusal(&[(0.0, 0.0), (2.0, 0.0), (1.0, 0.0), (1.0, 1.0)]);
+        assert_eq!(field(spike), "zone");
+    }
+
+    #[test]
+    fn containment_is_inclusive_and_sees_the_notch() {
+        let p = ell();
+        for (x, y) in [(0.5, 0.5), (0.0, 0.0), (2.0, 1.0), (1.0, 1.5), (0.5, 2.0)] {
+            assert!(p.contains(&Point::new(x, y)), "({x}, {y})");
+        }
+        for (x, y) in [
+            (1.5, 1.5),
+            (-0.1, 0.5),
+            (2.5, 0.5),
+            (1.0 + 1e-3, 1.0 + 1e-3),
+        ] {
+            assert!(!p.contains(&Point::new(x, y)), "({x}, {y})");
+        }
+    }
+
+    #[test]
+    fn lines_and_arcs_are_held_unless_they_cut_the_notch() {
+        let p = ell();
+        let line = |a: (f64, f64), b: (f64, f64)| PathElement::Line {
+            start: Point::new(a.0, a.1),
+            end: Point::new(b.0, b.1),
+        };
+        assert!(p.holds(&line((0.0, 0.0), (2.0, 0.0)), 0.0), "along an edge");
+        assert!(p.holds(&line((0.5, 0.5), (1.5, 0.5)), 0.0));
+        // Both ends inside, the middle across the notch.
+        assert!(!p.holds(&line((1.5, 0.9), (0.9, 1.5)), 0.0));
+        assert!(
+            !p.holds(&line((0.5, 0.5), (1.5, 0.5)), 0.6),
+            "within the margin"
+        );
+        assert!(p.holds(&line((0.5, 0.5), (0.5, 0.6)), 0.4));
+        // A quarter arc round (1, 1) from (1.8, 1) to (1, 1.8) lies in the notch; the
+        // three-quarter arc the other way round stays in the L.
+        let arc = |direction| PathElement::Arc {
+            start: Point::new(1.8, 1.0),
+            end: Point::new(1.0, 1.8),
+            center: Point::new(1.0, 1.0),
+            radius_m: 0.8,
+            direction,
+        };
+        assert!(!p.holds(&arc(TurnDirection::Left), 0.0));
+        // Clockwise it goes round through the L (down to y = 0.2): inside, its ends touching
+        // the notch's edges, so never a margin away from them.
+        assert!(p.holds(&arc(TurnDirection::Right), 0.0));
+        assert!(!p.holds(&arc(TurnDirection::Right), 0.1));
+    }
+}
