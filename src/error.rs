@@ -93,6 +93,18 @@ pub enum PlanError {
         /// North coordinate, metres (the latitude for a `wgs84` request).
         y: f64,
     },
+    /// The start lies inside a no-fly zone or within the safety margin of it.
+    #[error("start is inside no-fly zone {zone_id} or within the safety margin of it")]
+    StartInZone {
+        /// The zone's id.
+        zone_id: String,
+    },
+    /// The goal lies inside a no-fly zone or within the safety margin of it.
+    #[error("goal is inside no-fly zone {zone_id} or within the safety margin of it")]
+    GoalInZone {
+        /// The zone's id.
+        zone_id: String,
+    },
     /// The start lies inside a threat's lethal circle.
     #[error("start is inside the lethal circle of threat {threat_id}")]
     StartInThreat {
@@ -197,6 +209,11 @@ pub enum Unsafe {
     },
     /// Its flown path leaves the bounds (their true shape) or the operating area.
     LeavesBounds,
+    /// Its flown path enters a no-fly zone or comes nearer than the safety margin.
+    EntersZone {
+        /// The zone's id.
+        zone_id: String,
+    },
     /// It does not end at the goal.
     MissesGoal,
 }
@@ -215,6 +232,10 @@ impl std::fmt::Display for Unsafe {
             Unsafe::LeavesBounds => {
                 f.write_str("its flown path leaves the bounds or the operating area")
             }
+            Unsafe::EntersZone { zone_id } => write!(
+                f,
+                "its flown path enters no-fly zone {zone_id} or its safety margin"
+            ),
             Unsafe::MissesGoal => f.write_str("it does not end at the goal"),
         }
     }
@@ -238,6 +259,8 @@ impl PlanError {
             PlanError::InvalidInput { .. } => "invalid_input",
             PlanError::OutOfBounds { .. } => "out_of_bounds",
             PlanError::OutOfOperatingArea { .. } => "out_of_operating_area",
+            PlanError::StartInZone { .. } => "start_in_zone",
+            PlanError::GoalInZone { .. } => "goal_in_zone",
             PlanError::StartInThreat { .. } => "start_in_threat",
             PlanError::GoalInThreat { .. } => "goal_in_threat",
             PlanError::PoseInThreat { .. } => "pose_in_threat",

@@ -62,7 +62,7 @@
 //!
 //! let vehicle = Vehicle {
 //!     speed_mps: 50.0, min_turn_radius_m: 2000.0, max_turn_angle_deg: 30.0,
-//!     step_m: 1000.0, radar_range_m: 2000.0, safety_margin_m: 0.0,
+//!     step_m: 1000.0, radar_range_m: 2000.0, safety_margin_m: 0.0, cruise_altitude_m: None,
 //! };
 //! let bounds = Bounds { min: Point::new(0.0, 0.0), max: Point::new(60_000.0, 40_000.0) };
 //! let world = World::new(bounds, vehicle, Vec::new())?;

@@ -318,6 +318,8 @@ fn is_bad_input(e: &PlanError) -> bool {
         PlanError::InvalidInput { .. }
             | PlanError::OutOfBounds { .. }
             | PlanError::OutOfOperatingArea { .. }
+            | PlanError::StartInZone { .. }
+            | PlanError::GoalInZone { .. }
             | PlanError::StartInThreat { .. }
             | PlanError::GoalInThreat { .. }
             | PlanError::PoseInThreat { .. }

@@ -490,3 +490,63 @@ async fn the_viewer_is_served_from_the_binary_with_its_samples() {
     let (status, _, _) = fetch(&base, "/viewer/samples/paper-5.json").await;
     assert_eq!(status, StatusCode::NOT_FOUND);
 }
+
+#[tokio::test]
+async fn zones_and_the_operating_area_go_out_to_geojson_qgc_and_svg() {
+    let base = start().await;
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/wgs84-mission.json");
+    let mut plan: Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    plan["uav_id"] = json!("zoned");
+    plan["operating_area"] = json!([
+        [8.02, 46.82],
+        [9.38, 46.82],
+        [9.38, 47.68],
+        [8.02, 47.68],
+        [8.02, 46.82]
+    ]);
+    let zone = json!([[8.9, 47.0], [9.1, 47.0], [9.1, 47.3], [8.9, 47.3]]);
+    plan["no_fly_zones"] = json!([{"id": "tfr-1", "polygon": zone, "ceiling_m": 3000}]);
+    let (status, planned) = post(&base, "/v1/plan", &plan).await;
+    assert_eq!(status, StatusCode::OK, "{planned}");
+
+    let (status, _, text) = fetch(&base, "/v1/sessions/zoned/route.geojson").await;
+    assert_eq!(status, StatusCode::OK, "{text}");
+    let features = check_rfc7946(&serde_json::from_str(&text).unwrap(), [8.7, 47.25]);
+    let zones = of_kind(&features, "no_fly_zone");
+    assert_eq!(zones.len(), 1);
+    assert_eq!(zones[0]["properties"]["zone_id"], "tfr-1");
+    assert_eq!(zones[0]["properties"]["ceiling_m"], 3000.0);
+    assert_eq!(of_kind(&features, "operating_area").len(), 1);
+
+    let (status, _, text) = fetch(&base, "/v1/sessions/zoned/mission.plan").await;
+    assert_eq!(status, StatusCode::OK, "{text}");
+    let qgc: Value = serde_json::from_str(&text).unwrap();
+    check_qgc_loads(&qgc);
+    let polygons = qgc["geoFence"]["polygons"].as_array().unwrap();
+    let inclusion: Vec<_> = polygons.iter().filter(|p| p["inclusion"] == true).collect();
+    let exclusion: Vec<_> = polygons
+        .iter()
+        .filter(|p| p["inclusion"] == false)
+        .collect();
+    assert_eq!(
+        inclusion.len(),
+        1,
+        "the operating area alone, not also the bounds"
+    );
+    assert_eq!(
+        inclusion[0]["polygon"].as_array().unwrap().len(),
+        4,
+        "an open ring"
+    );
+    assert_eq!(
+        inclusion[0]["polygon"][0],
+        json!([46.82, 8.02]),
+        "[lat, lon]"
+    );
+    assert_eq!(exclusion.len(), 1);
+    assert_eq!(exclusion[0]["polygon"].as_array().unwrap().len(), 4);
+
+    let (status, _, text) = fetch(&base, "/v1/sessions/zoned/map.svg").await;
+    assert_eq!(status, StatusCode::OK);
+    assert_eq!(text.matches("<polygon").count(), 2, "the area and the zone");
+}

@@ -184,6 +184,7 @@ fn vehicle(step: f64, turn_radius: f64) -> Vehicle {
         step_m: step,
         radar_range_m: 1000.0,
         safety_margin_m: 0.0,
+        cruise_altitude_m: None,
     }
 }
 
@@ -232,6 +233,7 @@ proptest! {
             bounds: bounds(),
             operating_area: None,
             bounds_shape: None,
+            no_fly_zones: Vec::new(),
             start: Point::new(start.0, start.1),
             start_heading_deg: heading,
             goal: Point::new(goal.0, goal.1),
@@ -285,6 +287,7 @@ proptest! {
             bounds: bounds(),
             operating_area: None,
             bounds_shape: None,
+            no_fly_zones: Vec::new(),
             start: Point::new(start.0, start.1),
             start_heading_deg: None,
             goal: Point::new(goal.0, goal.1),
@@ -355,6 +358,7 @@ fn feasible_world(
         },
         operating_area: None,
         bounds_shape: None,
+        no_fly_zones: Vec::new(),
         start: Point::new(start_x, y),
         start_heading_deg: heading,
         goal: Point::new(goal_x, y),
@@ -365,6 +369,7 @@ fn feasible_world(
             step_m: step,
             radar_range_m: radar,
             safety_margin_m: 0.0,
+            cruise_altitude_m: None,
         },
         threats,
         algorithm: Algorithm::Astar,
@@ -701,4 +706,219 @@ proptest! {
         let result = plan(&request).map_err(|e| TestCaseError::fail(format!("{e}")))?;
         assert_valid_route(&request, &result);
     }
+}
+
+fn ring(v: &[(f64, f64)]) -> Vec<Point> {
+    v.iter().map(|&(x, y)| Point::new(x, y)).collect()
+}
+
+/// The corridor world: 100 km × 60 km, start west and goal east at mid-height, no threats.
+fn zone_request(zones: Vec<uav_planner::model::world::NoFlyZone>) -> PlanRequest {
+    let mut request = scenario(1);
+    request.bounds = Bounds {
+        min: Point::origin(),
+        max: Point::new(100e3, 60e3),
+    };
+    request.threats.clear();
+    request.start = Point::new(5e3, 30e3);
+    request.goal = Point::new(95e3, 30e3);
+    request.vehicle.min_turn_radius_m = 1000.0;
+    request.no_fly_zones = zones;
+    request
+}
+
+fn zone(id: &str, polygon: Vec<Point>) -> uav_planner::model::world::NoFlyZone {
+    uav_planner::model::world::NoFlyZone {
+        id: id.into(),
+        polygon,
+        floor_m: None,
+        ceiling_m: None,
+    }
+}
+
+/// An airport-like L across the straight line: a 30 km runway block with a 10 km terminal
+/// arm reaching north, its re-entrant corner facing the start.
+fn airport() -> Vec<Point> {
+    ring(&[
+        (40e3, 20e3),
+        (70e3, 20e3),
+        (70e3, 32e3),
+        (50e3, 32e3),
+        (50e3, 45e3),
+        (40e3, 45e3),
+    ])
+}
+
+#[test]
+fn routes_go_round_a_concave_no_fly_zone_with_every_planner() {
+    for (algorithm, step, weight, margin) in [
+        (Algorithm::Astar, 1000.0, 0.0, 0.0),
+        (Algorithm::Astar, 1000.0, 1.0, 300.0),
+        (Algorithm::Astar, 250.0, 0.0, 300.0),
+        (Algorithm::Astar, 100.0, 0.0, 0.0),
+        (Algorithm::GridAstar, 1000.0, 0.0, 300.0),
+    ] {
+        let mut request = zone_request(vec![zone("airport", airport())]);
+        request.algorithm = algorithm;
+        request.vehicle.step_m = step;
+        request.vehicle.safety_margin_m = margin;
+        request.exposure_weight = weight;
+        let result = plan(&request).unwrap_or_else(|e| panic!("{algorithm:?} @ {step}: {e}"));
+        assert_valid_route(&request, &result);
+        assert!(
+            result.metrics.length_m > 90e3,
+            "round the zone, not through it"
+        );
+    }
+}
+
+#[test]
+fn a_straight_corridor_between_two_zones_is_flown_straight() {
+    // Two blocks leave a 2 km corridor along the straight line: with a 500 m margin there is
+    // 1 km to fly in, and no turn is needed.
+    let south = ring(&[(30e3, 0.0), (70e3, 0.0), (70e3, 29e3), (30e3, 29e3)]);
+    let north = ring(&[(30e3, 31e3), (70e3, 31e3), (70e3, 60e3), (30e3, 60e3)]);
+    let mut request = zone_request(vec![zone("south", south), zone("north", north)]);
+    request.vehicle.safety_margin_m = 500.0;
+    request.exposure_weight = 0.0;
+    let result = plan(&request).unwrap();
+    assert_valid_route(&request, &result);
+    assert!(
+        (result.metrics.length_m - 90e3).abs() < 1.0,
+        "{}",
+        result.metrics.length_m
+    );
+    // Narrower than twice the margin, it is closed.
+    request.vehicle.safety_margin_m = 1100.0;
+    assert_eq!(plan(&request).unwrap_err().code(), "no_route");
+}
+
+#[test]
+fn zones_apply_by_altitude_and_endpoints_in_them_are_refused() {
+    let mut request = zone_request(vec![zone("airport", airport())]);
+    request.exposure_weight = 0.0;
+    let around = plan(&request).unwrap().metrics.length_m;
+    assert!(around > 90e3 + 1.0);
+    // Above the zone's ceiling the straight line is free.
+    request.no_fly_zones[0].ceiling_m = Some(1500.0);
+    request.vehicle.cruise_altitude_m = Some(2000.0);
+    let over = plan(&request).unwrap();
+    assert_valid_route(&request, &over);
+    assert!((over.metrics.length_m - 90e3).abs() < 1.0);
+    request.vehicle.cruise_altitude_m = Some(1000.0);
+    assert!((plan(&request).unwrap().metrics.length_m - around).abs() < 1.0);
+    request.goal = Point::new(45e3, 30e3);
+    assert_eq!(plan(&request).unwrap_err().code(), "goal_in_zone");
+    request.goal = Point::new(95e3, 30e3);
+    request.vehicle.safety_margin_m = 600.0;
+    request.start = Point::new(39.5e3, 30e3);
+    assert_eq!(plan(&request).unwrap_err().code(), "start_in_zone");
+}
+
+#[test]
+fn malformed_zones_are_refused_naming_their_field() {
+    let field_of = |zones| match plan(&zone_request(zones)).unwrap_err() {
+        PlanError::InvalidInput { field, .. } => field,
+        other => panic!("{other}"),
+    };
+    let bow_tie = ring(&[(40e3, 10e3), (60e3, 50e3), (60e3, 10e3), (40e3, 40e3)]);
+    assert_eq!(
+        field_of(vec![zone("z", bow_tie)]),
+        "no_fly_zones[0].polygon"
+    );
+    assert_eq!(
+        field_of(vec![zone("z", airport()), zone("z", airport())]),
+        "no_fly_zones[1].id"
+    );
+    let mut upside_down = zone("z", airport());
+    upside_down.floor_m = Some(500.0);
+    upside_down.ceiling_m = Some(100.0);
+    assert_eq!(field_of(vec![upside_down]), "no_fly_zones[0].floor_m");
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+    /// One to three zones (boxes or Ls, either way up) across the straight line, each
+    /// leaving 12 km or more free above or below and 15 km or more between them: built to be
+    /// flyable, so a route is required, and the checker finds it clear of every zone.
+    #[test]
+    fn routes_are_found_round_random_zones_across_the_way(
+        shapes in prop::collection::vec((3e3..10e3f64, 18e3..28e3f64, any::<bool>(), any::<bool>()), 1..4),
+        step in prop::sample::select(vec![250.0, 500.0, 1000.0]),
+        margin in 0.0..400.0f64,
+    ) {
+        let zones = shapes
+            .iter()
+            .zip([20e3, 45e3, 70e3])
+            .enumerate()
+            .map(|(k, (&(width, half, north, ell), x))| {
+                // A box from 30 km − half to 30 km + half, moved up or down by 6 km.
+                let shift = if north { 6e3 } else { -6e3 };
+                let (y0, y1) = (30e3 - half + shift, 30e3 + half + shift);
+                let polygon = if ell {
+                    ring(&[(x, y0), (x + width, y0), (x + width, y1 - 8e3), (x + width + 5e3, y1 - 8e3), (x + width + 5e3, y1), (x, y1)])
+                } else {
+                    ring(&[(x, y0), (x + width, y0), (x + width, y1), (x, y1)])
+                };
+                zone(&format!("z{k}"), polygon)
+            })
+            .collect();
+        let mut request = zone_request(zones);
+        request.vehicle.step_m = step;
+        request.vehicle.safety_margin_m = margin;
+        request.exposure_weight = 0.0;
+        let result = plan(&request).map_err(|e| TestCaseError::fail(format!("{e}")))?;
+        assert_valid_route(&request, &result);
+    }
+}
+
+#[test]
+fn the_airport_and_corridor_examples_are_flown_clear() {
+    for name in ["airport-mission", "corridor-mission"] {
+        let path = format!("{}/examples/{name}.json", env!("CARGO_MANIFEST_DIR"));
+        let request: PlanRequest =
+            serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+        let result = plan(&request).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_valid_route(&request, &result);
+    }
+}
+
+/// An L-shaped corridor `width` wide as the operating area: east along the bottom, then north
+/// up the east side; the start heads east in it, the goal is at the top of the north leg.
+fn bend_request(width: f64) -> PlanRequest {
+    let mut request = zone_request(Vec::new());
+    request.bounds.max = Point::new(60e3, 60e3);
+    request.operating_area = Some(ring(&[
+        (0.0, 0.0),
+        (60e3, 0.0),
+        (60e3, 60e3),
+        (60e3 - width, 60e3),
+        (60e3 - width, width),
+        (0.0, width),
+    ]));
+    request.start = Point::new(5e3, width / 2.0);
+    request.start_heading_deg = Some(90.0);
+    request.goal = Point::new(60e3 - width / 2.0, 55e3);
+    request.vehicle.safety_margin_m = 200.0;
+    request.exposure_weight = 0.0;
+    request
+}
+
+#[test]
+fn a_bend_the_turn_circle_fits_is_flown_and_one_it_does_not_is_refused() {
+    // 6 km wide, R_min 1 km, margin 200 m: room to turn.
+    for step in [1000.0, 250.0] {
+        let mut request = bend_request(6e3);
+        request.vehicle.step_m = step;
+        let result = plan(&request).unwrap_or_else(|e| panic!("@ {step}: {e}"));
+        assert_valid_route(&request, &result);
+    }
+    // 1 km wide leaves 600 m to fly in: a quarter turn at R_min 1 km cannot be made inside.
+    let mut request = bend_request(1e3);
+    request.limits = SearchLimits::new(200_000, 60_000);
+    let refusal = plan(&request).unwrap_err();
+    assert!(
+        matches!(refusal.code(), "no_route" | "search_budget_exceeded"),
+        "{refusal}"
+    );
 }

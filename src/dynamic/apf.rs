@@ -460,7 +460,7 @@ pub fn plan_field(
                 &problem.goal,
             )
             .map_err(|unsafe_route| match unsafe_route {
-                Unsafe::EntersThreat { .. } => PlanError::Apf {
+                Unsafe::EntersThreat { .. } | Unsafe::EntersZone { .. } => PlanError::Apf {
                     failure: ApfFailure::LethalEntry,
                     partial_route: flight.trajectory.clone(),
                 },

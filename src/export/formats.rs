@@ -120,8 +120,9 @@ fn threat_features(geo: &GeoFrame, t: &Threat, radar: f64, known: bool) -> [Feat
 
 /// The mission's map as GeoJSON: `mission` and `report` on the local plane of `geo`, the
 /// flown (or current) route named `flown_name`. Features carry a `kind` property:
-/// `planning_area`, `operating_area`, `lethal`, `exposure` (a ring around the lethal circle),
-/// `route`, `start`, `goal`, `threat_sensed`, `detour`, `detour_entry`, `detour_exit`.
+/// `planning_area`, `operating_area`, `no_fly_zone`, `lethal`, `exposure` (a ring around the
+/// lethal circle), `route`, `start`, `goal`, `threat_sensed`, `detour`, `detour_entry`,
+/// `detour_exit`.
 #[must_use]
 pub fn feature_collection(
     geo: &GeoFrame,
@@ -139,6 +140,12 @@ pub fn feature_collection(
         features.push(feature(
             Geometry::new_polygon([plane_ring(geo, area)]),
             json!({"kind": "operating_area"}),
+        ));
+    }
+    for zone in &plan.no_fly_zones {
+        features.push(feature(
+            Geometry::new_polygon([plane_ring(geo, &zone.polygon)]),
+            json!({"kind": "no_fly_zone", "zone_id": zone.id, "floor_m": zone.floor_m, "ceiling_m": zone.ceiling_m}),
         ));
     }
     for t in &plan.threats {
@@ -296,14 +303,59 @@ fn nav_item(command: u16, param1: f64, at: Point, altitude_m: f64) -> Value {
     })
 }
 
+/// The geofence of a plan file: the lethal circles and the no-fly zones as exclusions, the
+/// operating area (or the bounds) as the inclusion.
+fn geofence(request: &PlanRequest) -> Value {
+    let radar = request.vehicle.radar_range_m;
+    let circles: Vec<Value> = request
+        .threats
+        .iter()
+        .map(|t| {
+            json!({
+                "circle": {"center": [t.center.y, t.center.x], "radius": radar + t.r_min_m},
+                "inclusion": false,
+                "version": 1,
+            })
+        })
+        .collect();
+    // A vehicle must be inside one of the inclusion fences: the operating area (which lies
+    // in the bounds) when there is one, else the bounds. Fence polygons are open rings.
+    let (min, max) = (request.bounds.min, request.bounds.max);
+    let fence = |ring: &[Point]| {
+        let open = match ring {
+            [first, .., last] if first == last => &ring[..ring.len() - 1],
+            _ => ring,
+        };
+        open.iter().map(|p| [p.y, p.x]).collect::<Vec<_>>()
+    };
+    let area: Vec<[f64; 2]> = match &request.operating_area {
+        Some(ring) => fence(ring),
+        None => vec![
+            [min.y, min.x],
+            [min.y, max.x],
+            [max.y, max.x],
+            [max.y, min.x],
+        ],
+    };
+    let mut polygons = vec![json!({"polygon": area, "inclusion": true, "version": 1})];
+    polygons.extend(
+        request
+            .no_fly_zones
+            .iter()
+            .map(|zone| json!({"polygon": fence(&zone.polygon), "inclusion": false, "version": 1})),
+    );
+    json!({"version": 2, "circles": circles, "polygons": polygons})
+}
+
 /// A QGroundControl plan (`fileType: Plan`) flying `route` (on the local plane of `geo`) as
 /// `file` says. The planned home is the launch point (`request.start`, also after replans
 /// have moved the route's start to the aircraft's pose); the flown path follows as
 /// `MAV_CMD_NAV_WAYPOINT`s, every line's end and points at most 5° apart on every arc.
 /// Dense arc points rather than corner waypoints because an autopilot turns at a corner with
 /// its own radius and acceptance logic, which need not keep the planned clearance; flying
-/// short legs along the planned arcs does. The threats' lethal circles are exclusion
-/// geofences and the operating area an inclusion one; `request` is in `wgs84`.
+/// short legs along the planned arcs does. The threats' lethal circles and the no-fly zones
+/// are exclusion geofences and the operating area (or the bounds) the inclusion one;
+/// `request` is in `wgs84`.
 ///
 /// # Errors
 /// `invalid_input` naming `takeoff` when a takeoff is asked for but the route no longer
@@ -364,30 +416,6 @@ pub fn qgc_plan(
     for (i, item) in items.iter_mut().enumerate() {
         item["doJumpId"] = json!(i + 1);
     }
-    let radar = request.vehicle.radar_range_m;
-    let circles: Vec<Value> = request
-        .threats
-        .iter()
-        .map(|t| {
-            json!({
-                "circle": {"center": [t.center.y, t.center.x], "radius": radar + t.r_min_m},
-                "inclusion": false,
-                "version": 1,
-            })
-        })
-        .collect();
-    // A vehicle must be inside one of the inclusion fences: the operating area (which lies
-    // in the bounds) when there is one, else the bounds.
-    let (min, max) = (request.bounds.min, request.bounds.max);
-    let area: Vec<[f64; 2]> = match &request.operating_area {
-        Some(ring) => ring.iter().map(|p| [p.y, p.x]).collect(),
-        None => vec![
-            [min.y, min.x],
-            [min.y, max.x],
-            [max.y, max.x],
-            [max.y, min.x],
-        ],
-    };
     Ok(json!({
         "fileType": "Plan",
         "version": 1,
@@ -402,11 +430,7 @@ pub fn qgc_plan(
             "plannedHomePosition": [launch.y, launch.x, file.home_altitude_amsl_m],
             "items": items,
         },
-        "geoFence": {
-            "version": 2,
-            "circles": circles,
-            "polygons": [{"polygon": area, "inclusion": true, "version": 1}],
-        },
+        "geoFence": geofence(request),
         "rallyPoints": {"version": 2, "points": []},
     }))
 }

@@ -1,5 +1,6 @@
-//! SVG figures of a simulated mission in the style of the paper's Fig. 7-10: bounds, lethal
-//! and exposure circles (unknown threats dashed), static and flown routes, numbered detour
+//! SVG figures of a simulated mission in the style of the paper's Fig. 7-10: bounds, the
+//! operating area and no-fly zones, lethal and exposure circles (unknown threats dashed),
+//! static and flown routes, numbered detour
 //! entry and exit points, start and goal, and the pure APF run with where it failed.
 
 use crate::dynamic::mission::{MissionEvent, MissionOutcome, MissionReport};
@@ -41,15 +42,25 @@ impl Canvas {
         );
     }
 
-    fn polyline(&mut self, points: &[Point], style: &str) {
+    /// An SVG `points` list of `points`.
+    fn points(&self, points: &[Point]) -> String {
         let coords: Vec<String> = points
             .iter()
             .map(|p| format!("{:.1},{:.1}", self.x(p), self.y(p)))
             .collect();
+        coords.join(" ")
+    }
+
+    fn polygon(&mut self, points: &[Point], style: &str) {
+        let points = self.points(points);
+        let _ = writeln!(self.out, r#"<polygon points="{points}" {style}/>"#);
+    }
+
+    fn polyline(&mut self, points: &[Point], style: &str) {
+        let points = self.points(points);
         let _ = writeln!(
             self.out,
-            r#"<polyline points="{}" fill="none" {style}/>"#,
-            coords.join(" ")
+            r#"<polyline points="{points}" fill="none" {style}/>"#
         );
     }
 
@@ -143,6 +154,18 @@ pub fn render(
         c.out,
         r##"<rect x="{MARGIN_PX}" y="{MARGIN_PX}" width="{w_px:.1}" height="{h_px:.1}" fill="#fafafa" stroke="#333"/>"##
     );
+    if let Some(area) = &mission.plan.operating_area {
+        c.polygon(
+            area,
+            r##"fill="none" stroke="#2e7d32" stroke-width="1.5" stroke-dasharray="10 4""##,
+        );
+    }
+    for zone in &mission.plan.no_fly_zones {
+        c.polygon(
+            &zone.polygon,
+            r##"fill="#b71c1c" fill-opacity="0.35" stroke="#b71c1c""##,
+        );
+    }
     let radar = mission.plan.vehicle.radar_range_m;
     for t in &mission.plan.threats {
         c.threat(t, radar, true);

@@ -246,6 +246,15 @@ impl Polygon {
             .collect()
     }
 
+    /// Every convex vertex: the corners a shortest path outside bends round.
+    #[must_use]
+    pub fn convex_vertices(&self) -> Vec<Point> {
+        (0..self.vertices.len())
+            .filter(|&k| !self.is_reflex(k))
+            .map(|k| self.vertices[k])
+            .collect()
+    }
+
     /// The reflex vertices a continuous `path` must go round where it leaves the polygon
     /// or comes within `margin` of an edge: for each stretch between two edges it meets,
     /// those on the shorter run of boundary between them, and the reflex ends of edges it
@@ -367,6 +376,29 @@ impl Polygon {
     /// so all along.
     #[must_use]
     pub fn keeps_inside(&self, element: &PathElement, margin: f64) -> bool {
+        self.keeps_to(element, margin, true)
+    }
+
+    /// Whether `element`, starting outside (and `margin` from the edges, when positive),
+    /// stays so all along (touching the boundary at a point is not entering).
+    #[must_use]
+    pub fn keeps_outside(&self, element: &PathElement, margin: f64) -> bool {
+        self.keeps_to(element, margin, false)
+    }
+
+    /// Whether the whole of a continuous `path` stays outside, `margin` from the edges when
+    /// positive.
+    #[must_use]
+    pub fn clear_of_path(&self, path: &[PathElement], margin: f64) -> bool {
+        path.first().is_none_or(|first| {
+            let p = first.start();
+            !self.contains(&p) && (margin <= 0.0 || self.boundary_distance(&p) >= margin)
+        }) && path.iter().all(|e| self.keeps_outside(e, margin))
+    }
+
+    /// Whether `element`, starting on the `inside` side (`margin` from the edges when
+    /// positive), stays on it.
+    fn keeps_to(&self, element: &PathElement, margin: f64, inside: bool) -> bool {
         let (lo, hi) = element.bounding_box();
         let reach = nalgebra::Vector2::repeat(margin.max(0.0) + ON_BOUNDARY_M);
         let (lo, hi) = (lo - reach, hi + reach);
@@ -377,13 +409,13 @@ impl Polygon {
                 && a.y.min(b.y) <= hi.y
         };
         if margin > 0.0 {
-            // Never nearer than the margin: never across, so inside as its start is.
+            // Never nearer than the margin: never across, so on its start's side.
             return self.all_edges_near(&lo, &hi, |a, b| {
                 !near_box(&a, &b) || element.distance_to_segment(&a, &b) >= margin
             });
         }
         // Between two points where it meets the boundary the element is wholly inside or
-        // wholly outside: its middle there says which.
+        // wholly outside: its middle there says which (on the boundary counts as inside).
         let mut meetings = Vec::new();
         self.all_edges_near(&lo, &hi, |a, b| {
             if near_box(&a, &b) {
@@ -399,7 +431,7 @@ impl Polygon {
         let mut from = 0.0;
         for to in meetings.into_iter().chain(std::iter::once(length)) {
             if to - from > ON_BOUNDARY_M
-                && !self.contains(&element.pose_at(f64::midpoint(from, to)).0)
+                && self.contains(&element.pose_at(f64::midpoint(from, to)).0) != inside
             {
                 return false;
             }

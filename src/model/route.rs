@@ -61,6 +61,11 @@ impl Route {
         if !world.holds_path(&path) {
             return Err(Unsafe::LeavesBounds);
         }
+        if let Some(k) = world.no_fly_zone_entered(&path) {
+            return Err(Unsafe::EntersZone {
+                zone_id: world.no_fly[k].id.clone(),
+            });
+        }
         if let Some((i, clearance)) = world.nearest_lethal(&path)
             && clearance < world.vehicle.safety_margin_m - CLEARANCE_TOLERANCE_M
         {

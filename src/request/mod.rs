@@ -13,7 +13,7 @@ use crate::model::flyability::Departure;
 use crate::model::frame::{Frame, GeoFrame};
 use crate::model::geometry::{Point, heading_deg_to_angle};
 use crate::model::polygon::Polygon;
-use crate::model::world::{Bounds, MAX_LATTICE_CELLS, Threat, Vehicle, World};
+use crate::model::world::{Bounds, MAX_LATTICE_CELLS, NoFlyZone, Threat, Vehicle, World};
 use crate::search::bounded::SearchLimits;
 use crate::search::plan::{plan_route, route_search};
 use crate::search::problem::{Algorithm, Plan, Problem};
@@ -58,6 +58,10 @@ pub struct PlanRequest {
     /// Known threats.
     #[serde(default)]
     pub threats: Vec<Threat>,
+    /// Polygons never entered (the safety margin kept from their edges) where their altitude
+    /// band holds `vehicle.cruise_altitude_m`; no exposure band.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub no_fly_zones: Vec<NoFlyZone>,
     /// Planner to run.
     #[serde(default)]
     pub algorithm: Algorithm,
@@ -110,9 +114,27 @@ impl PlanRequest {
             ),
             None => None,
         };
+        let no_fly_zones = self
+            .no_fly_zones
+            .iter()
+            .enumerate()
+            .map(|(i, zone)| {
+                let polygon = zone
+                    .polygon
+                    .iter()
+                    .enumerate()
+                    .map(|(k, p)| geo.to_local(&format!("no_fly_zones[{i}].polygon[{k}]"), *p))
+                    .collect::<Result<Vec<_>, _>>()?;
+                Ok(NoFlyZone {
+                    polygon,
+                    ..zone.clone()
+                })
+            })
+            .collect::<Result<Vec<_>, PlanError>>()?;
         let local = PlanRequest {
             bounds,
             operating_area,
+            no_fly_zones,
             bounds_shape: Some(shape),
             start,
             start_heading_deg,
@@ -138,7 +160,7 @@ impl PlanRequest {
     }
 
     /// The validated world of a localised request: bounds (with their true shape), the
-    /// operating area, the vehicle and the threats.
+    /// operating area, the vehicle, the threats and the no-fly zones.
     ///
     /// # Errors
     /// The first validation failure, naming the field.
@@ -148,10 +170,12 @@ impl PlanRequest {
                 .map(|ring| Polygon::new(field, ring))
                 .transpose()
         };
-        World::new(self.bounds, self.vehicle, self.threats.clone())?.with_areas(
-            polygon("bounds", &self.bounds_shape)?,
-            polygon("operating_area", &self.operating_area)?,
-        )
+        World::new(self.bounds, self.vehicle, self.threats.clone())?
+            .with_areas(
+                polygon("bounds", &self.bounds_shape)?,
+                polygon("operating_area", &self.operating_area)?,
+            )?
+            .with_no_fly_zones(&self.no_fly_zones)
     }
 
     /// The tangent plane of a `wgs84` request, at its origin (the start when absent).

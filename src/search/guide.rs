@@ -1,5 +1,6 @@
-//! The guide: the tangent graph of the keep-out circles on the way, each grown as much as the
-//! corners flown round it at the minimum turn radius need, and its shortest way from the
+//! The guide: the tangent graph of the keep-out circles on the way (and of circles round the
+//! polygon corners in the way: the operating area's and the no-fly zones'), each grown as
+//! much as the corners flown round it at the minimum turn radius need, and its shortest way from the
 //! start to the goal, flown as straight legs and arcs (drawn as circumscribed polygons whose
 //! fillets are the arcs). It is the improved A*'s analytic expansion at the root: when its
 //! flown path is flyable and clear, the search ends after one expansion at any step length.
@@ -74,7 +75,7 @@ pub fn guided_route(
         }
     };
     world.for_each_zone_entered(start, goal, |i| add(&mut round, i));
-    // Corners of the areas the route must keep inside, each with its circle's radius; with
+    // Corners of the areas and zones in the way, each with its circle's radius; with
     // any, the graph keeps only lines and arcs inside the areas.
     let mut corners: Vec<(Point, f64)> = Vec::new();
     let mut every_corner = false;
@@ -89,7 +90,7 @@ pub fn guided_route(
                 return None;
             }
             every_corner = true;
-            for (corner, keep) in world.area_corners() {
+            for (corner, keep) in world.area_corners(None) {
                 if !corners.iter().any(|(c, _)| (*c - corner).norm() < 1e-9) {
                     corners.push((corner, keep * (1.0 + GROWTH) + 1e-3));
                 }
@@ -117,11 +118,11 @@ pub fn guided_route(
             }
             continue;
         };
-        if !world.holds_path(&path) {
-            // Round the areas' corners in the way, at the margin they keep; round those
+        if !world.admits_path(&path) {
+            // Round the areas' and zones' corners in the way, at the margin they keep; round those
             // already gone round (whose fillets cut in) at R_min, which the path flies.
             let known = corners.clone();
-            for (corner, keep) in world.area_corners_in_the_way(&path) {
+            for (corner, keep) in world.area_corners(Some(&path)) {
                 let radius = keep * (1.0 + GROWTH) + 1e-3;
                 match corners
                     .iter_mut()
@@ -190,7 +191,7 @@ impl Guide {
             .chain(corners.iter().copied())
             .map(|(center, radius)| Circle { center, radius })
             .collect();
-        let inside = |element: &PathElement| world.holds_path(std::slice::from_ref(element));
+        let inside = |element: &PathElement| world.admits_path(std::slice::from_ref(element));
         let keep: Option<Keep> = (!corners.is_empty()).then_some(&inside);
         let graph = build_within(&circles, &[*goal, *start], keep);
         let (to_goal, next) = graph.shortest_tree(0);

@@ -337,7 +337,8 @@ fn lethal_circles(world: &World, zones: impl IntoIterator<Item = usize>) -> Vec<
 /// ```
 /// use uav_planner::{Bounds, Point, Threat, Vehicle, World, shortest_lethal_free_length};
 /// let vehicle = Vehicle { speed_mps: 50.0, min_turn_radius_m: 500.0, max_turn_angle_deg: 30.0,
-///                         step_m: 1.0, radar_range_m: 0.0, safety_margin_m: 0.0 };
+///                         step_m: 1.0, radar_range_m: 0.0, safety_margin_m: 0.0,
+///                         cruise_altitude_m: None };
 /// let bounds = Bounds { min: Point::new(-10.0, -10.0), max: Point::new(10.0, 10.0) };
 /// let threat = Threat { id: "t".into(), center: Point::origin(), r_min_m: 1.0, r_max_m: 1.0 };
 /// let world = World::new(bounds, vehicle, vec![threat]).unwrap();

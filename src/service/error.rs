@@ -494,7 +494,7 @@ pub enum BodyRejections {
     /// The body is JSON of the wrong shape, or its values are refused.
     #[response(
         status = 422,
-        description = "Invalid input or no route (`invalid_input`, `out_of_bounds`, `out_of_operating_area`, `start_in_threat`, `goal_in_threat`, `no_route`, `search_budget_exceeded`, `local_minimum`, `goal_unreachable`, …)",
+        description = "Invalid input or no route (`invalid_input`, `out_of_bounds`, `out_of_operating_area`, `start_in_zone`, `goal_in_zone`, `start_in_threat`, `goal_in_threat`, `no_route`, `search_budget_exceeded`, `local_minimum`, `goal_unreachable`, …)",
         content_type = "application/problem+json"
     )]
     Invalid(Problem),

@@ -2,7 +2,7 @@
 //! planner's code: it reads a route's `path` as JSON, checks that its lines and arcs join up
 //! in position and heading, respect the turn radius, start and end where they must, stay in
 //! bounds and in the operating area, and, sampled every metre or so, keep the margin from
-//! every lethal circle and the operating area's edges.
+//! every lethal circle, no-fly zone and the operating area's edges.
 #![allow(dead_code, reason = "each test binary uses the part it needs")]
 #![allow(
     clippy::cast_precision_loss,
@@ -33,6 +33,8 @@ pub struct Expect {
     pub margin: f64,
     /// The operating area's vertices, when the path must stay inside it by the margin.
     pub area: Option<Vec<(f64, f64)>>,
+    /// No-fly zones' vertices: the path stays out of each by the margin.
+    pub zones: Vec<Vec<(f64, f64)>>,
 }
 
 /// Whether `p` is inside the polygon `ring` (crossing number; the ring open or closed).
@@ -220,6 +222,17 @@ pub fn check_route(route: &Value, expect: &Expect) -> Result<f64, String> {
             if p.0 < x0 - 1e-3 || p.0 > x1 + 1e-3 || p.1 < y0 - 1e-3 || p.1 > y1 + 1e-3 {
                 return Err(format!("element {k} leaves the bounds at {p:?}"));
             }
+            for (z, ring) in expect.zones.iter().enumerate() {
+                let edge = edge_distance(ring, p);
+                if inside_polygon(ring, p) && edge > 1e-3 {
+                    return Err(format!("element {k} enters no-fly zone {z} at {p:?}"));
+                }
+                if edge < expect.margin - SAMPLE_SLACK {
+                    return Err(format!(
+                        "element {k} passes {edge:.3} m from no-fly zone {z} at {p:?}"
+                    ));
+                }
+            }
             if let Some(ring) = &expect.area {
                 let edge = edge_distance(ring, p);
                 if !inside_polygon(ring, p) && edge > 1e-3 {
@@ -266,6 +279,15 @@ pub fn lethal_circles(threats: &Value, radar_range_m: f64) -> Vec<Circle> {
         .unwrap_or_default()
 }
 
+/// Whether a no-fly zone (as JSON) applies at the cruise altitude: its band holds it, or
+/// there is no cruise altitude.
+fn applies(zone: &Value, altitude: Option<f64>) -> bool {
+    altitude.is_none_or(|a| {
+        zone["floor_m"].as_f64().is_none_or(|f| f <= a)
+            && zone["ceiling_m"].as_f64().is_none_or(|c| a <= c)
+    })
+}
+
 /// What a plan request (as JSON) asks of its route's flown path.
 #[must_use]
 pub fn expect_for(request: &Value) -> Expect {
@@ -285,6 +307,16 @@ pub fn expect_for(request: &Value) -> Expect {
         area: request["operating_area"]
             .as_array()
             .map(|ring| ring.iter().map(point).collect()),
+        zones: request["no_fly_zones"]
+            .as_array()
+            .map(|zones| {
+                zones
+                    .iter()
+                    .filter(|z| applies(z, v["cruise_altitude_m"].as_f64()))
+                    .map(|z| z["polygon"].as_array().unwrap().iter().map(point).collect())
+                    .collect()
+            })
+            .unwrap_or_default(),
     }
 }
 

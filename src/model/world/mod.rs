@@ -136,6 +136,38 @@ pub struct Vehicle {
     #[serde(default)]
     #[cfg_attr(feature = "service", schema(minimum = 0.0, default = 0.0))]
     pub safety_margin_m: f64,
+    /// Cruise altitude above mean sea level, metres: a no-fly zone applies when its altitude
+    /// band holds it (every zone applies without it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cruise_altitude_m: Option<f64>,
+}
+
+/// A no-fly zone as given: a polygon never entered (the safety margin kept), between the
+/// altitudes it applies at.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
+pub struct NoFlyZone {
+    /// Caller's identifier, unique among the zones.
+    pub id: String,
+    /// Vertices: `[[x, y], ...]` metres, or `[[lon, lat], ...]` with `wgs84` (edges straight
+    /// on the tangent plane); simple, either orientation, closed or open.
+    #[cfg_attr(feature = "service", schema(value_type = Vec<Vec<f64>>))]
+    pub polygon: Vec<Point>,
+    /// Lowest altitude it applies at, metres above mean sea level (unbounded when absent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub floor_m: Option<f64>,
+    /// Highest altitude it applies at, metres above mean sea level (unbounded when absent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ceiling_m: Option<f64>,
+}
+
+/// A no-fly zone that applies at the cruise altitude.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Restriction {
+    /// The zone's id.
+    pub id: String,
+    /// Its polygon.
+    pub polygon: Polygon,
 }
 
 impl Vehicle {
@@ -227,6 +259,9 @@ pub struct World {
     pub shape: Option<Polygon>,
     /// The station's operating area: paths stay inside it, the safety margin from its edges.
     pub operating_area: Option<Polygon>,
+    /// The no-fly zones that apply at the cruise altitude: paths stay out of them, the
+    /// safety margin from their edges.
+    pub no_fly: Vec<Restriction>,
     /// Vehicle limits.
     pub vehicle: Vehicle,
     /// The threats as given.
@@ -370,6 +405,7 @@ impl World {
             bounds,
             shape: None,
             operating_area: None,
+            no_fly: Vec::new(),
             vehicle,
             threats,
             zones,
@@ -401,7 +437,53 @@ impl World {
         Ok(self)
     }
 
-    /// The same bounds and areas with another vehicle and threats.
+    /// The world with the no-fly zones of `zones` (the request's `no_fly_zones`) that apply
+    /// at the vehicle's cruise altitude.
+    ///
+    /// # Errors
+    /// `invalid_input` naming the zone's field: a repeated id, a polygon that is not simple,
+    /// a floor or ceiling that is not finite or a floor above the ceiling.
+    pub fn with_no_fly_zones(mut self, zones: &[NoFlyZone]) -> Result<Self, PlanError> {
+        let mut first_with_id: FxHashMap<&str, usize> = FxHashMap::default();
+        for (i, zone) in zones.iter().enumerate() {
+            let field = |name: &str| format!("no_fly_zones[{i}].{name}");
+            if let Some(j) = first_with_id.insert(&zone.id, i) {
+                return Err(PlanError::invalid(
+                    field("id"),
+                    format!("repeats the id of no_fly_zones[{j}]"),
+                ));
+            }
+            let polygon = Polygon::new(&field("polygon"), &zone.polygon)?;
+            let floor = zone
+                .floor_m
+                .map(|f| finite(&field("floor_m"), f))
+                .transpose()?;
+            let ceiling = zone
+                .ceiling_m
+                .map(|c| finite(&field("ceiling_m"), c))
+                .transpose()?;
+            if let (Some(f), Some(c)) = (floor, ceiling)
+                && f > c
+            {
+                return Err(PlanError::invalid(
+                    field("floor_m"),
+                    "must not be above ceiling_m",
+                ));
+            }
+            let applies = self.vehicle.cruise_altitude_m.is_none_or(|altitude| {
+                floor.is_none_or(|f| f <= altitude) && ceiling.is_none_or(|c| altitude <= c)
+            });
+            if applies {
+                self.no_fly.push(Restriction {
+                    id: zone.id.clone(),
+                    polygon,
+                });
+            }
+        }
+        Ok(self)
+    }
+
+    /// The same bounds, areas and no-fly zones with another vehicle and threats.
     ///
     /// # Errors
     /// As [`World::new`], for the vehicle and the threats.
@@ -409,6 +491,7 @@ impl World {
         Ok(World {
             shape: self.shape.clone(),
             operating_area: self.operating_area.clone(),
+            no_fly: self.no_fly.clone(),
             ..World::new(self.bounds, vehicle, threats)?
         })
     }
@@ -452,41 +535,47 @@ impl World {
                 .is_none_or(|a| a.holds_path(path, self.vehicle.safety_margin_m))
     }
 
-    /// Every reflex corner of the true shape of the bounds and of the operating area, each
-    /// with the margin it keeps (0 from the bounds).
+    /// Whether a continuous flown path is held (see [`World::holds_path`]) and clear of
+    /// every no-fly zone by the safety margin.
     #[must_use]
-    pub fn area_corners(&self) -> Vec<(Point, f64)> {
-        let margin = self.vehicle.safety_margin_m;
-        [(&self.shape, 0.0), (&self.operating_area, margin)]
-            .into_iter()
-            .filter_map(|(area, keep)| area.as_ref().map(|p| (p, keep)))
-            .flat_map(|(polygon, keep)| {
-                polygon
-                    .reflex_vertices()
-                    .into_iter()
-                    .map(move |p| (p, keep))
-            })
-            .collect()
+    pub fn admits_path(&self, path: &[PathElement]) -> bool {
+        self.holds_path(path) && self.no_fly_zone_entered(path).is_none()
     }
 
-    /// The reflex corners of the true shape of the bounds and of the operating area that a
-    /// flown path must go round where it leaves them or comes within the safety margin of
-    /// the operating area's edges, each with the margin it keeps (0 from the bounds).
+    /// The polygon corners a guide goes round, each with the margin it keeps (0 from the
+    /// bounds): with `path`, those a flown path must go round where it leaves the true shape
+    /// of the bounds or the operating area (their reflex corners there) or enters a no-fly
+    /// zone (all the zone's convex corners); without, every such corner.
     #[must_use]
-    pub fn area_corners_in_the_way(&self, path: &[PathElement]) -> Vec<(Point, f64)> {
+    pub fn area_corners(&self, path: Option<&[PathElement]>) -> Vec<(Point, f64)> {
         let margin = self.vehicle.safety_margin_m;
         let mut corners: Vec<(Point, f64)> = Vec::new();
         for (area, keep) in [(&self.shape, 0.0), (&self.operating_area, margin)] {
             if let Some(polygon) = area {
-                corners.extend(
-                    polygon
-                        .corners_in_the_way(path, keep)
-                        .into_iter()
-                        .map(|p| (p, keep)),
-                );
+                let found = match path {
+                    Some(path) => polygon.corners_in_the_way(path, keep),
+                    None => polygon.reflex_vertices(),
+                };
+                corners.extend(found.into_iter().map(|p| (p, keep)));
+            }
+        }
+        for zone in &self.no_fly {
+            if path.is_none_or(|path| !zone.polygon.clear_of_path(path, margin)) {
+                let found = zone.polygon.convex_vertices();
+                corners.extend(found.into_iter().map(|p| (p, margin)));
             }
         }
         corners
+    }
+
+    /// The first no-fly zone a continuous flown path enters or comes nearer than the safety
+    /// margin, by index.
+    #[must_use]
+    pub fn no_fly_zone_entered(&self, path: &[PathElement]) -> Option<usize> {
+        let margin = self.vehicle.safety_margin_m;
+        self.no_fly
+            .iter()
+            .position(|z| !z.polygon.clear_of_path(path, margin))
     }
 
     /// Whether `element`, starting inside the true shape of the bounds and the operating
@@ -515,11 +604,32 @@ impl World {
             || self.areas_keep(&PathElement::Line { start: *a, end: *b })
     }
 
+    /// Whether `element`, starting clear of the no-fly zones by the safety margin, stays so.
+    fn zones_keep(&self, element: &PathElement) -> bool {
+        let margin = self.vehicle.safety_margin_m;
+        self.no_fly
+            .iter()
+            .all(|z| z.polygon.keeps_outside(element, margin))
+    }
+
+    /// Whether `element`, starting where planned legs may be, stays inside the areas and
+    /// clear of the no-fly zones.
+    fn keeps_to_areas(&self, element: &PathElement) -> bool {
+        self.areas_keep(element) && self.zones_keep(element)
+    }
+
+    /// [`World::keeps_to_areas`] for the leg `a`–`b`, at no cost without areas or zones.
+    fn leg_keeps_to_areas(&self, a: &Point, b: &Point) -> bool {
+        (self.shape.is_none() && self.operating_area.is_none() && self.no_fly.is_empty())
+            || self.keeps_to_areas(&PathElement::Line { start: *a, end: *b })
+    }
+
     /// Checks that `p` (the request's `field`, `start` or `goal`) is in bounds, in the
-    /// operating area and outside every lethal circle.
+    /// operating area and outside every no-fly zone and lethal circle (by the margin).
     ///
     /// # Errors
-    /// `OutOfBounds`, `OutOfOperatingArea`, `StartInThreat` or `GoalInThreat`.
+    /// `OutOfBounds`, `OutOfOperatingArea`, `StartInZone`, `GoalInZone`, `StartInThreat` or
+    /// `GoalInThreat`.
     pub fn check_endpoint(&self, field: &'static str, p: &Point) -> Result<(), PlanError> {
         finite_point(field, p)?;
         if !self.bounds.contains(p) || self.shape.as_ref().is_some_and(|s| !s.contains(p)) {
@@ -537,6 +647,16 @@ impl World {
                 field,
                 x: p.x,
                 y: p.y,
+            });
+        }
+        if let Some(zone) = self.no_fly.iter().find(|z| {
+            z.polygon.contains(p) || (margin > 0.0 && z.polygon.boundary_distance(p) < margin)
+        }) {
+            let zone_id = zone.id.clone();
+            return Err(if field == "start" {
+                PlanError::StartInZone { zone_id }
+            } else {
+                PlanError::GoalInZone { zone_id }
             });
         }
         if let Some(i) = self.lethal_zone_at(p) {
@@ -591,7 +711,7 @@ impl World {
         self.index.for_each_near(a, b, |i| {
             let z = &self.zones[i];
             segment_point_distance(a, b, &z.center) >= z.keep_out_radius + extra
-        }) && self.areas_keep_leg(a, b)
+        }) && self.leg_keeps_to_areas(a, b)
     }
 
     /// Calls `visit` with each zone whose keep-out circle segment `a`–`b` enters (a zone
@@ -627,7 +747,7 @@ impl World {
         self.index.for_each_in_box(&min, &max, |i| {
             let z = &self.zones[i];
             element.distance_to(&z.center) >= z.keep_out_radius
-        }) && self.areas_keep(element)
+        }) && self.keeps_to_areas(element)
     }
 
     /// The lethal circle nearest to a flown path, and the path's signed clearance from it in
@@ -693,7 +813,7 @@ impl World {
     /// or, from a point inside them, leaves the true shape of the bounds or the operating area.
     #[must_use]
     pub fn leg_cost(&self, a: &Point, b: &Point, extra: f64, exposure_weight: f64) -> Option<f64> {
-        if !self.areas_keep_leg(a, b) {
+        if !self.leg_keeps_to_areas(a, b) {
             return None;
         }
         self.lethal_free_exposure(a, b, extra)
@@ -770,6 +890,7 @@ pub(crate) mod tests {
             step_m: 1000.0,
             radar_range_m: 2000.0,
             safety_margin_m: 0.0,
+            cruise_altitude_m: None,
         }
     }
 
