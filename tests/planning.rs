@@ -234,6 +234,7 @@ proptest! {
             operating_area: None,
             bounds_shape: None,
             no_fly_zones: Vec::new(),
+            geofence: None,
             start: Point::new(start.0, start.1),
             start_heading_deg: heading,
             goal: Point::new(goal.0, goal.1),
@@ -288,6 +289,7 @@ proptest! {
             operating_area: None,
             bounds_shape: None,
             no_fly_zones: Vec::new(),
+            geofence: None,
             start: Point::new(start.0, start.1),
             start_heading_deg: None,
             goal: Point::new(goal.0, goal.1),
@@ -359,6 +361,7 @@ fn feasible_world(
         operating_area: None,
         bounds_shape: None,
         no_fly_zones: Vec::new(),
+        geofence: None,
         start: Point::new(start_x, y),
         start_heading_deg: heading,
         goal: Point::new(goal_x, y),
@@ -921,4 +924,84 @@ fn a_bend_the_turn_circle_fits_is_flown_and_one_it_does_not_is_refused() {
         matches!(refusal.code(), "no_route" | "search_budget_exceeded"),
         "{refusal}"
     );
+}
+
+/// The example wgs84 mission with a QGroundControl `geoFence` as a plan file holds it: an
+/// inclusion polygon, an exclusion polygon and an exclusion circle across the straight line,
+/// and keys this service does not read.
+fn fenced_mission() -> serde_json::Value {
+    let path = format!("{}/examples/wgs84-mission.json", env!("CARGO_MANIFEST_DIR"));
+    let mut mission: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    mission["geofence"] = serde_json::json!({
+        "version": 2,
+        "breachReturn": [47.0, 8.5, 100],
+        "polygons": [
+            {"inclusion": true, "version": 1,
+             "polygon": [[46.85, 8.05], [46.85, 9.35], [47.65, 9.35], [47.65, 8.05]]},
+            {"inclusion": false, "version": 1,
+             "polygon": [[47.25, 8.85], [47.25, 8.95], [47.5, 8.95], [47.5, 8.85]]}
+        ],
+        "circles": [{"inclusion": false, "version": 1, "circle": {"center": [47.5, 9.1], "radius": 4000}}]
+    });
+    mission
+}
+
+#[test]
+fn a_qgroundcontrol_geofence_is_planned_around() {
+    use uav_planner::model::frame::{GeoFrame, Positions};
+    let mission = fenced_mission();
+    let request: PlanRequest = serde_json::from_value(mission.clone()).unwrap();
+    let result = plan(&request).unwrap_or_else(|e| panic!("{e}"));
+    // The same mission on the plane, the fence's shapes projected, judged by the checker:
+    // inside the inclusion polygon, out of the exclusion polygon and circle.
+    let frame = GeoFrame::new("origin", request.start).unwrap();
+    let local = |lat: f64, lon: f64| frame.project(Point::new(lon, lat));
+    let fence = &mission["geofence"];
+    let ring = |k: usize| -> Vec<serde_json::Value> {
+        fence["polygons"][k]["polygon"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| {
+                let p = local(v[0].as_f64().unwrap(), v[1].as_f64().unwrap());
+                serde_json::json!([p.x, p.y])
+            })
+            .collect()
+    };
+    let (localised, _) = request.localised().unwrap();
+    let mut on_plane = serde_json::to_value(localised.as_ref()).unwrap();
+    on_plane["operating_area"] = serde_json::json!(ring(0));
+    on_plane["no_fly_zones"] = serde_json::json!([{"id": "p", "polygon": ring(1)}]);
+    let mut expect = checker::expect_for(&on_plane);
+    let centre = local(47.5, 9.1);
+    expect.lethal.push(checker::Circle {
+        x: centre.x,
+        y: centre.y,
+        r: 4000.0,
+    });
+    let mut route = result.route.clone();
+    route.map_positions(&|p| frame.project(p));
+    checker::check_route(&serde_json::to_value(&route).unwrap(), &expect)
+        .unwrap_or_else(|e| panic!("{e}"));
+}
+
+#[test]
+fn geofences_are_refused_where_they_cannot_be_read() {
+    let field = |mission: serde_json::Value| {
+        let request: PlanRequest = serde_json::from_value(mission).unwrap();
+        match plan(&request).unwrap_err() {
+            PlanError::InvalidInput { field, .. } => field,
+            other => panic!("{other}"),
+        }
+    };
+    let mut local = fenced_mission();
+    local["frame"] = serde_json::json!("local");
+    assert_eq!(field(local), "geofence");
+    let mut two = fenced_mission();
+    two["geofence"]["polygons"][1]["inclusion"] = serde_json::json!(true);
+    assert_eq!(field(two), "geofence.polygons[1]");
+    let mut flat = fenced_mission();
+    flat["geofence"]["circles"][0]["circle"]["radius"] = serde_json::json!(0);
+    assert_eq!(field(flat), "geofence.circles[0].circle.radius");
 }

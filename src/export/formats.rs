@@ -304,10 +304,10 @@ fn nav_item(command: u16, param1: f64, at: Point, altitude_m: f64) -> Value {
 }
 
 /// The geofence of a plan file: the lethal circles and the no-fly zones as exclusions, the
-/// operating area (or the bounds) as the inclusion.
+/// operating area (or the bounds) as the inclusion, and the fence the request gave as it was.
 fn geofence(request: &PlanRequest) -> Value {
     let radar = request.vehicle.radar_range_m;
-    let circles: Vec<Value> = request
+    let mut circles: Vec<Value> = request
         .threats
         .iter()
         .map(|t| {
@@ -318,6 +318,14 @@ fn geofence(request: &PlanRequest) -> Value {
             })
         })
         .collect();
+    // A fence the request brought goes back out as it came.
+    let given = request.geofence.as_ref();
+    let given_inclusion = given.is_some_and(|g| {
+        g.polygons.iter().any(|p| p.inclusion) || g.circles.iter().any(|c| c.inclusion)
+    });
+    circles.extend(given.into_iter().flat_map(|g| &g.circles).map(|c| {
+        json!({"circle": {"center": c.circle.center, "radius": c.circle.radius}, "inclusion": c.inclusion, "version": 1})
+    }));
     // A vehicle must be inside one of the inclusion fences: the operating area (which lies
     // in the bounds) when there is one, else the bounds. Fence polygons are open rings.
     let (min, max) = (request.bounds.min, request.bounds.max);
@@ -328,16 +336,26 @@ fn geofence(request: &PlanRequest) -> Value {
         };
         open.iter().map(|p| [p.y, p.x]).collect::<Vec<_>>()
     };
-    let area: Vec<[f64; 2]> = match &request.operating_area {
-        Some(ring) => fence(ring),
-        None => vec![
+    let area: Option<Vec<[f64; 2]>> = match &request.operating_area {
+        Some(ring) => Some(fence(ring)),
+        None if given_inclusion => None,
+        None => Some(vec![
             [min.y, min.x],
             [min.y, max.x],
             [max.y, max.x],
             [max.y, min.x],
-        ],
+        ]),
     };
-    let mut polygons = vec![json!({"polygon": area, "inclusion": true, "version": 1})];
+    let mut polygons: Vec<Value> = area
+        .into_iter()
+        .map(|area| json!({"polygon": area, "inclusion": true, "version": 1}))
+        .collect();
+    polygons.extend(
+        given
+            .into_iter()
+            .flat_map(|g| &g.polygons)
+            .map(|p| json!({"polygon": p.polygon, "inclusion": p.inclusion, "version": 1})),
+    );
     polygons.extend(
         request
             .no_fly_zones

@@ -4,6 +4,7 @@
 //! [`replan::replan`] and [`mission::simulate`], which answer in the station's frame. Uses
 //! every core layer; knows nothing of HTTP.
 
+pub mod geofence;
 pub mod mission;
 pub mod replan;
 
@@ -17,6 +18,7 @@ use crate::model::world::{Bounds, MAX_LATTICE_CELLS, NoFlyZone, Threat, Vehicle,
 use crate::search::bounded::SearchLimits;
 use crate::search::plan::{plan_route, route_search};
 use crate::search::problem::{Algorithm, Plan, Problem};
+use geofence::GeoFence;
 use serde::{Deserialize, Serialize};
 use std::borrow::Cow;
 use std::time::Instant;
@@ -39,6 +41,12 @@ pub struct PlanRequest {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[cfg_attr(feature = "service", schema(value_type = Option<Vec<Vec<f64>>>))]
     pub operating_area: Option<Vec<Point>>,
+    /// A QGroundControl plan's `geoFence` object as it is (`wgs84` only): exclusion polygons
+    /// and circles become no-fly zones (ids `geofence.polygons[k]`, `geofence.circles[k]`;
+    /// circles as circumscribed 36-gons), an inclusion polygon or circle (inscribed) the
+    /// operating area; at most one inclusion fence.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub geofence: Option<GeoFence>,
     /// The true shape of a `wgs84` box on the tangent plane, set when the request is
     /// localised: never read from a body or written.
     #[serde(skip)]
@@ -105,36 +113,46 @@ impl PlanRequest {
             }
         });
         let (bounds, shape) = geo.local_box(&self.bounds)?;
-        let operating_area = match &self.operating_area {
-            Some(ring) => Some(
-                ring.iter()
-                    .enumerate()
-                    .map(|(i, p)| geo.to_local(&format!("operating_area[{i}]"), *p))
-                    .collect::<Result<Vec<_>, _>>()?,
-            ),
-            None => None,
+        let ring = |field: &str, ring: &[Point]| {
+            ring.iter()
+                .enumerate()
+                .map(|(k, p)| geo.to_local(&format!("{field}[{k}]"), *p))
+                .collect::<Result<Vec<_>, _>>()
         };
-        let no_fly_zones = self
+        let mut operating_area = self
+            .operating_area
+            .as_deref()
+            .map(|area| ring("operating_area", area))
+            .transpose()?;
+        let mut no_fly_zones = self
             .no_fly_zones
             .iter()
             .enumerate()
             .map(|(i, zone)| {
-                let polygon = zone
-                    .polygon
-                    .iter()
-                    .enumerate()
-                    .map(|(k, p)| geo.to_local(&format!("no_fly_zones[{i}].polygon[{k}]"), *p))
-                    .collect::<Result<Vec<_>, _>>()?;
                 Ok(NoFlyZone {
-                    polygon,
+                    polygon: ring(&format!("no_fly_zones[{i}].polygon"), &zone.polygon)?,
                     ..zone.clone()
                 })
             })
             .collect::<Result<Vec<_>, PlanError>>()?;
+        if let Some(fence) = &self.geofence {
+            let (zones, area) = geofence::on_plane(fence, &geo)?;
+            no_fly_zones.extend(zones);
+            if area.is_some() {
+                if operating_area.is_some() {
+                    return Err(PlanError::invalid(
+                        "geofence",
+                        "has an inclusion fence and the request an operating_area: give it once",
+                    ));
+                }
+                operating_area = area;
+            }
+        }
         let local = PlanRequest {
             bounds,
             operating_area,
             no_fly_zones,
+            geofence: None,
             bounds_shape: Some(shape),
             start,
             start_heading_deg,
@@ -196,6 +214,12 @@ impl PlanRequest {
     /// # Errors
     /// The first validation failure, naming the field.
     pub fn validate(&self) -> Result<(World, Problem), PlanError> {
+        if self.geofence.is_some() {
+            return Err(PlanError::invalid(
+                "geofence",
+                "applies only with `frame: \"wgs84\"` (a QGroundControl fence is in latitude and longitude)",
+            ));
+        }
         let world = self.world()?;
         world.vehicle.check_work(&world.bounds, MAX_LATTICE_CELLS)?;
         let max_start_turn = world.vehicle.max_turn_per_step();

@@ -1,0 +1,124 @@
+//! QGroundControl geofences in: a plan file's `geoFence` object as it is (`[lat, lon]`
+//! positions, other keys ignored), mapped onto the request's no-fly zones (exclusion polygons
+//! and circles) and operating area (one inclusion polygon or circle). Circles become 36-gons
+//! on the tangent plane that err on the safe side: round an exclusion, inside an inclusion.
+
+use crate::error::PlanError;
+use crate::model::frame::GeoFrame;
+use crate::model::geometry::{Point, unit};
+use crate::model::polygon::Polygon;
+use crate::model::world::NoFlyZone;
+use serde::{Deserialize, Serialize};
+use std::f64::consts::{PI, TAU};
+
+/// Vertices of the polygon standing for a fence circle.
+const CIRCLE_VERTICES: u32 = 36;
+
+/// A QGroundControl `geoFence` object (version 2).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
+pub struct GeoFence {
+    /// Fence polygons.
+    #[serde(default)]
+    pub polygons: Vec<FencePolygon>,
+    /// Fence circles.
+    #[serde(default)]
+    pub circles: Vec<FenceCircle>,
+}
+
+/// A fence polygon: its vertices `[lat, lon]` and whether the vehicle must stay inside.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
+pub struct FencePolygon {
+    /// Vertices, `[lat, lon]` degrees (QGroundControl's order).
+    pub polygon: Vec<[f64; 2]>,
+    /// Inside (true) or outside (false).
+    pub inclusion: bool,
+}
+
+/// A fence circle and whether the vehicle must stay inside.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
+pub struct FenceCircle {
+    /// The circle.
+    pub circle: FenceCircleShape,
+    /// Inside (true) or outside (false).
+    pub inclusion: bool,
+}
+
+/// A circle of a fence.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
+pub struct FenceCircleShape {
+    /// Centre, `[lat, lon]` degrees.
+    pub center: [f64; 2],
+    /// Radius, metres.
+    pub radius: f64,
+}
+
+/// The no-fly zones (ids `geofence.polygons[k]`, `geofence.circles[k]`) and the operating
+/// area of `fence`, on the plane of `geo`.
+///
+/// # Errors
+/// `invalid_input` naming the fence's field: a position out of range, a polygon that is not
+/// simple, a radius that is not positive, or a second inclusion fence (their union is not
+/// supported).
+pub fn on_plane(
+    fence: &GeoFence,
+    geo: &GeoFrame,
+) -> Result<(Vec<NoFlyZone>, Option<Vec<Point>>), PlanError> {
+    let mut zones = Vec::new();
+    let mut area: Option<(String, Vec<Point>)> = None;
+    let mut keep = |field: String, inclusion: bool, ring: Vec<Point>| {
+        Polygon::new(&field, &ring)?;
+        if !inclusion {
+            zones.push(NoFlyZone {
+                id: field,
+                polygon: ring,
+                floor_m: None,
+                ceiling_m: None,
+            });
+        } else if let Some((first, _)) = &area {
+            return Err(PlanError::invalid(
+                field,
+                format!("is a second inclusion fence after {first}: their union is not supported"),
+            ));
+        } else {
+            area = Some((field, ring));
+        }
+        Ok(())
+    };
+    for (k, p) in fence.polygons.iter().enumerate() {
+        let field = format!("geofence.polygons[{k}].polygon");
+        let ring = p
+            .polygon
+            .iter()
+            .enumerate()
+            .map(|(i, &[lat, lon])| geo.to_local(&format!("{field}[{i}]"), Point::new(lon, lat)))
+            .collect::<Result<Vec<_>, _>>()?;
+        keep(format!("geofence.polygons[{k}]"), p.inclusion, ring)?;
+    }
+    for (k, c) in fence.circles.iter().enumerate() {
+        let field = format!("geofence.circles[{k}].circle");
+        let [lat, lon] = c.circle.center;
+        let center = geo.to_local(&format!("{field}.center"), Point::new(lon, lat))?;
+        let radius = c.circle.radius;
+        if !radius.is_finite() || radius <= 0.0 {
+            return Err(PlanError::invalid(
+                format!("{field}.radius"),
+                "must be a positive number of metres",
+            ));
+        }
+        // Circumscribed round an exclusion, inscribed in an inclusion.
+        let reach = if c.inclusion {
+            radius
+        } else {
+            radius / (PI / f64::from(CIRCLE_VERTICES)).cos()
+        };
+        let ring = (0..CIRCLE_VERTICES)
+            .map(|i| center + unit(TAU * f64::from(i) / f64::from(CIRCLE_VERTICES)) * reach)
+            .collect();
+        keep(format!("geofence.circles[{k}]"), c.inclusion, ring)?;
+    }
+    Ok((zones, area.map(|(_, ring)| ring)))
+}
