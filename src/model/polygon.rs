@@ -1,7 +1,7 @@
-//! Simple polygons on the plane: the area a flown path must stay inside (the operating area,
-//! and a `wgs84` box in its true shape on the tangent plane). Validated once (finite, three
-//! distinct vertices, no crossing edges, made counter-clockwise); then inclusive containment
-//! of points and exact tests of the path's lines and arcs against the edges.
+//! Simple polygons on the plane: areas a flown path stays inside (the operating area, a
+//! `wgs84` box in its true shape) and no-fly zones it stays out of. Validated once (finite,
+//! three distinct vertices, no crossing edges, made counter-clockwise); then inclusive
+//! containment and exact tests of the path's lines and arcs against the edges.
 
 use crate::error::PlanError;
 use crate::model::geometry::{Point, cross, segment_point_distance, segments_meet};

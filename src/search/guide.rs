@@ -1,8 +1,8 @@
 //! The guide: the tangent graph of the keep-out circles on the way (and of circles round the
 //! polygon corners in the way: the operating area's and the no-fly zones'), each grown as
-//! much as the corners flown round it at the minimum turn radius need, and its shortest way from the
-//! start to the goal, flown as straight legs and arcs (drawn as circumscribed polygons whose
-//! fillets are the arcs). It is the improved A*'s analytic expansion at the root: when its
+//! much as the corners flown round it at the minimum turn radius need, and its shortest way
+//! from the start to the goal, flown as straight legs and arcs (drawn as circumscribed
+//! polygons whose fillets are the arcs). It is the improved A*'s analytic expansion at the root: when its
 //! flown path is flyable and clear, the search ends after one expansion at any step length.
 
 use crate::model::flyability::{Departure, arc_corners, check_flyable};
@@ -48,8 +48,8 @@ pub struct Guided {
     pub waypoints: Vec<Point>,
     /// Indices into the world's zones of the circles the guide went round.
     pub zones: Vec<usize>,
-    /// Whether it also bends round corners of the true shape of the bounds or of the
-    /// operating area (which the exact tangent-graph length does not know).
+    /// Whether it also bends round polygon corners (of the true shape of the bounds, the
+    /// operating area or a no-fly zone), which the exact tangent-graph length does not know.
     pub round_area_corners: bool,
 }
 
@@ -76,7 +76,7 @@ pub fn guided_route(
     };
     world.for_each_zone_entered(start, goal, |i| add(&mut round, i));
     // Corners of the areas and zones in the way, each with its circle's radius; with
-    // any, the graph keeps only lines and arcs inside the areas.
+    // any, the graph keeps only lines and arcs inside the areas and out of the zones.
     let mut corners: Vec<(Point, f64)> = Vec::new();
     let mut every_corner = false;
     for _ in 0..GUIDE_ROUNDS {
@@ -85,7 +85,7 @@ pub fn guided_route(
         }
         let Some(guide) = Guide::new(world, &round, &corners, start, goal) else {
             // The corners in the way of one route may not be enough to get round: then
-            // every corner of the areas, once.
+            // every corner of the areas and zones, once.
             if corners.is_empty() || every_corner {
                 return None;
             }
@@ -119,8 +119,8 @@ pub fn guided_route(
             continue;
         };
         if !world.admits_path(&path) {
-            // Round the areas' and zones' corners in the way, at the margin they keep; round those
-            // already gone round (whose fillets cut in) at R_min, which the path flies.
+            // Round the areas' and zones' corners in the way, at the margin they keep; round
+            // those already gone round (whose fillets cut in) at R_min, which the path flies.
             let known = corners.clone();
             for (corner, keep) in world.area_corners(Some(&path)) {
                 let radius = keep * (1.0 + GROWTH) + 1e-3;

@@ -37,7 +37,7 @@ impl ZoneReach {
 #[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct Bounds {
     /// South-west corner: `[x, y]` metres, or `[lon, lat]` degrees with `wgs84` (the
-    /// operating area; routes stay in the largest east-north rectangle inside it).
+    /// box itself: routes stay inside its true shape, edges and corners included).
     #[cfg_attr(feature = "service", schema(value_type = Vec<f64>, min_items = 2, max_items = 2))]
     pub min: Point,
     /// North-east corner, in the same frame.
@@ -249,7 +249,7 @@ pub struct Zone {
 }
 
 /// A validated world: bounds, vehicle, indexed threat zones, and the polygons the flown path
-/// stays inside.
+/// stays inside (the areas) and out of (the no-fly zones).
 #[derive(Debug, Clone)]
 pub struct World {
     /// Map rectangle: every position the planners consider lies in it.
@@ -370,6 +370,9 @@ impl World {
         }
         non_negative("vehicle.radar_range_m", vehicle.radar_range_m)?;
         non_negative("vehicle.safety_margin_m", vehicle.safety_margin_m)?;
+        if let Some(altitude) = vehicle.cruise_altitude_m {
+            finite("vehicle.cruise_altitude_m", altitude)?;
+        }
         let (width, height) = bounds.size();
         if vehicle.step_m > width.max(height) {
             return Err(PlanError::invalid(
