@@ -93,7 +93,7 @@ fn plane_ring(geo: &GeoFrame, corners: &[Point]) -> Vec<[f64; 2]> {
 /// the rectangle `bounds`.
 fn area_ring(geo: &GeoFrame, plan: &PlanRequest) -> Vec<[f64; 2]> {
     if let Some(shape) = &plan.bounds_shape {
-        return close(positions(geo, shape));
+        return close(positions(geo, shape.vertices()));
     }
     let (min, max) = (plan.bounds.min, plan.bounds.max);
     plane_ring(

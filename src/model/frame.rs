@@ -6,6 +6,7 @@
 use crate::error::PlanError;
 use crate::model::geometry::Point;
 use crate::model::path::PathElement;
+use crate::model::polygon::Polygon;
 use crate::model::route::Route;
 use crate::model::world::{Bounds, Threat};
 use map_3d::{Ellipsoid, enu2geodetic, geodetic2enu};
@@ -210,7 +211,7 @@ impl GeoFrame {
     /// # Errors
     /// `invalid_input` naming the corner that is not a longitude and latitude, too far from
     /// the origin, or not north-east of the other.
-    pub fn local_box(&self, bounds: &Bounds) -> Result<(Bounds, Vec<Point>), PlanError> {
+    pub fn local_box(&self, bounds: &Bounds) -> Result<(Bounds, Polygon), PlanError> {
         let (min, max) = (bounds.min, bounds.max);
         check_lon_lat("bounds.min", &min)?;
         check_lon_lat("bounds.max", &max)?;
@@ -229,6 +230,8 @@ impl GeoFrame {
             self.to_local(field, corner)?;
         }
         let mut ring = Vec::new();
+        // The largest east-north rectangle inside: west, south, east and north limits.
+        let mut inner = [f64::MIN, f64::MIN, f64::MAX, f64::MAX];
         for k in 0..4 {
             let (from, to) = (corners[k], corners[(k + 1) % 4]);
             let length = (self.project(to) - self.project(from)).norm();
@@ -236,14 +239,30 @@ impl GeoFrame {
             let pieces = (length / BOX_EDGE_SPACING_M)
                 .ceil()
                 .clamp(1.0, MAX_BOX_EDGE_PIECES) as u32;
-            ring.extend((0..pieces).map(|i| {
-                let t = f64::from(i) / f64::from(pieces);
-                self.project(from + (to - from) * t)
-            }));
+            for i in 0..=pieces {
+                let p = self.project(from + (to - from) * (f64::from(i) / f64::from(pieces)));
+                // South edge, east edge, north edge, west edge, in ring order.
+                match k {
+                    0 => inner[1] = inner[1].max(p.y),
+                    1 => inner[2] = inner[2].min(p.x),
+                    2 => inner[3] = inner[3].min(p.y),
+                    _ => inner[0] = inner[0].max(p.x),
+                }
+                if i < pieces {
+                    ring.push(p);
+                }
+            }
         }
         let lo = ring.iter().fold(ring[0], |m, p| m.inf(p));
         let hi = ring.iter().fold(ring[0], |m, p| m.sup(p));
-        Ok((Bounds { min: lo, max: hi }, ring))
+        let inside = (
+            Point::new(inner[0], inner[1]),
+            Point::new(inner[2], inner[3]),
+        );
+        Ok((
+            Bounds { min: lo, max: hi },
+            Polygon::known_simple(ring, inside),
+        ))
     }
 
     /// `threats[i]` with their centres on the plane; `field` names the list in errors.
@@ -381,8 +400,19 @@ mod tests {
             min: Point::new(9.0, 44.0),
             max: Point::new(11.0, 46.0),
         };
-        let (outer, ring) = frame.local_box(&geographic).unwrap();
-        let shape = crate::model::polygon::Polygon::new("bounds", &ring).unwrap();
+        let (outer, shape) = frame.local_box(&geographic).unwrap();
+        let ring = shape.vertices().to_vec();
+        let checked = crate::model::polygon::Polygon::new("bounds", &ring).unwrap();
+        // Its shortcut (a box known inside) answers as the edges do, over the outer box.
+        for i in 0..=40 {
+            for j in 0..=40 {
+                let p = outer.min
+                    + (outer.max - outer.min)
+                        .component_mul(&nalgebra::Vector2::new(f64::from(i), f64::from(j)))
+                        / 40.0;
+                assert_eq!(shape.contains(&p), checked.contains(&p), "{p}");
+            }
+        }
         let (min, max) = (geographic.min, geographic.max);
         let corners = [min, Point::new(max.x, min.y), max, Point::new(min.x, max.y)];
         for corner in corners {

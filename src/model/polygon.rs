@@ -29,6 +29,9 @@ pub struct Polygon {
     /// Where each cell's edges begin in `cell_edges` (one more entry than cells).
     cell_offsets: Vec<usize>,
     cell_edges: Vec<u32>,
+    /// A box known to lie inside (corners lowest, highest), when one is: what lies in it
+    /// needs no edge.
+    inner: Option<(Point, Point)>,
 }
 
 /// Twice the signed area of a ring (positive when counter-clockwise).
@@ -111,6 +114,16 @@ impl Polygon {
         if area < 0.0 {
             vertices.reverse();
         }
+        Ok(Polygon::of_ring(vertices, None))
+    }
+
+    /// A polygon built by the caller from a ring it knows to be simple and counter-clockwise
+    /// (a geographic box's edges), with a box known to lie inside it: no validation.
+    pub(crate) fn known_simple(vertices: Vec<Point>, inner: (Point, Point)) -> Self {
+        Polygon::of_ring(vertices, Some(inner))
+    }
+
+    fn of_ring(vertices: Vec<Point>, inner: Option<(Point, Point)>) -> Self {
         let lo = vertices.iter().fold(vertices[0], |m, p| m.inf(p));
         let hi = vertices.iter().fold(vertices[0], |m, p| m.sup(p));
         let side = vertices.len().isqrt().clamp(1, MAX_GRID_SIDE);
@@ -121,9 +134,16 @@ impl Polygon {
             side,
             cell_offsets: Vec::new(),
             cell_edges: Vec::new(),
+            inner,
         };
         polygon.bucket_edges();
-        Ok(polygon)
+        polygon
+    }
+
+    /// Whether the box from `lo` to `hi` lies in the box known to be inside.
+    fn inside_inner(&self, lo: &Point, hi: &Point) -> bool {
+        self.inner
+            .is_some_and(|(a, b)| lo.x >= a.x && lo.y >= a.y && hi.x <= b.x && hi.y <= b.y)
     }
 
     /// The cells (column and row ranges, inclusive) that the box from `lo` to `hi` covers.
@@ -322,6 +342,9 @@ impl Polygon {
     /// Whether `p` is inside or on the boundary.
     #[must_use]
     pub fn contains(&self, p: &Point) -> bool {
+        if self.inside_inner(p, p) {
+            return true;
+        }
         let slack = ON_BOUNDARY_M;
         if p.x < self.lo.x - slack
             || p.y < self.lo.y - slack
@@ -402,6 +425,9 @@ impl Polygon {
         let (lo, hi) = element.bounding_box();
         let reach = nalgebra::Vector2::repeat(margin.max(0.0) + ON_BOUNDARY_M);
         let (lo, hi) = (lo - reach, hi + reach);
+        if inside && self.inside_inner(&lo, &hi) {
+            return true;
+        }
         let near_box = |a: &Point, b: &Point| {
             a.x.max(b.x) >= lo.x
                 && a.x.min(b.x) <= hi.x

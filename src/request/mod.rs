@@ -51,7 +51,7 @@ pub struct PlanRequest {
     /// localised: never read from a body or written.
     #[serde(skip)]
     #[cfg_attr(feature = "service", schema(ignore))]
-    pub bounds_shape: Option<Vec<Point>>,
+    pub bounds_shape: Option<Polygon>,
     /// Start position: `[x, y]` metres, or `[lon, lat]` degrees with `wgs84`.
     #[cfg_attr(feature = "service", schema(value_type = Vec<f64>, min_items = 2, max_items = 2))]
     pub start: Point,
@@ -190,7 +190,7 @@ impl PlanRequest {
         };
         World::new(self.bounds, self.vehicle, self.threats.clone())?
             .with_areas(
-                polygon("bounds", &self.bounds_shape)?,
+                self.bounds_shape.clone(),
                 polygon("operating_area", &self.operating_area)?,
             )?
             .with_no_fly_zones(&self.no_fly_zones)
