@@ -1005,3 +1005,20 @@ fn geofences_are_refused_where_they_cannot_be_read() {
     flat["geofence"]["circles"][0]["circle"]["radius"] = serde_json::json!(0);
     assert_eq!(field(flat), "geofence.circles[0].circle.radius");
 }
+
+#[test]
+fn the_pure_field_is_pushed_round_a_no_fly_zone() {
+    // Zones 10 km long across or beside the straight line: the field's push from the nearest
+    // edge carries the pure APF round the offset ones; the wide one dead ahead is its classic
+    // local minimum.
+    let square = |y0: f64, y1: f64| ring(&[(45e3, y0), (55e3, y0), (55e3, y1), (45e3, y1)]);
+    for (y0, y1) in [(28e3, 36e3), (25e3, 33e3), (29e3, 31e3)] {
+        let mut request = zone_request(vec![zone("z", square(y0, y1))]);
+        request.algorithm = Algorithm::Apf;
+        let result = plan(&request).unwrap_or_else(|e| panic!("{y0}-{y1}: {e}"));
+        assert_valid_route(&request, &result);
+    }
+    let mut request = zone_request(vec![zone("z", square(20e3, 40e3))]);
+    request.algorithm = Algorithm::Apf;
+    assert_eq!(plan(&request).unwrap_err().code(), "local_minimum");
+}

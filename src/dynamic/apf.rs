@@ -9,6 +9,8 @@
 //! `goal_relief` (Ge & Cui), the repulsion is multiplied by ρ̂_g² (ρ̂_g = |X − X_g| / d capped
 //! at 1) and gains the matching pull towards the goal, so it vanishes at the goal; with
 //! `circulation` the push is turned 45° one way, to carry a flight round a threat head-on.
+//! A no-fly zone pushes the same way from its nearest boundary point, over the influence
+//! margin (ρ the distance to the polygon, `w` the margin).
 
 use crate::error::{ApfFailure, NoRouteReason, PlanError, Unsafe};
 use crate::model::flyability::Departure;
@@ -158,20 +160,9 @@ impl<'w> Field<'w> {
         };
         let mut force = toward_goal * self.params.k_att * (goal_distance / scale).min(1.0);
         let rho_g = (goal_distance / scale).min(1.0);
-        self.near.for_each_at(x, |i| {
-            let z = &self.world.zones[i];
-            let band = self.band(z);
-            let away = x - z.center;
-            let rho = away.norm() - z.lethal_radius;
-            if rho >= band {
-                return;
-            }
+        // The paper's push at distance `rho` inside a band `band` wide, away along `radial`.
+        let mut repel = |radial: Vector2<f64>, rho: f64, band: f64| {
             let rho_hat = (rho / band).max(1e-3);
-            let radial = if away.norm() > 0.0 {
-                away / away.norm()
-            } else {
-                Vector2::x()
-            };
             let away_and_round = radial + Vector2::new(-radial.y, radial.x) * self.circulation;
             let push = self.params.k_rep * (1.0 / rho_hat - 1.0) / (rho_hat * rho_hat);
             if self.goal_relief {
@@ -180,7 +171,36 @@ impl<'w> Field<'w> {
             } else {
                 force += away_and_round * push;
             }
+        };
+        self.near.for_each_at(x, |i| {
+            let z = &self.world.zones[i];
+            let band = self.band(z);
+            let away = x - z.center;
+            let rho = away.norm() - z.lethal_radius;
+            if rho >= band {
+                return;
+            }
+            let radial = if away.norm() > 0.0 {
+                away / away.norm()
+            } else {
+                Vector2::x()
+            };
+            repel(radial, rho, band);
         });
+        // A no-fly zone repels from its nearest boundary point, over the influence margin.
+        let band = self.influence_margin_m;
+        for zone in &self.world.no_fly {
+            let (lo, hi) = zone.polygon.bounding_box();
+            let reach = Vector2::repeat(band);
+            let (lo, hi) = (lo - reach, hi + reach);
+            if x.x < lo.x || x.y < lo.y || x.x > hi.x || x.y > hi.y || zone.polygon.contains(x) {
+                continue;
+            }
+            let (nearest, rho) = zone.polygon.nearest_boundary_point(x);
+            if rho < band && rho > 0.0 {
+                repel((x - nearest) / rho, rho, band);
+            }
+        }
         force
     }
 }

@@ -4,7 +4,9 @@
 //! containment and exact tests of the path's lines and arcs against the edges.
 
 use crate::error::PlanError;
-use crate::model::geometry::{Point, cross, segment_point_distance, segments_meet};
+use crate::model::geometry::{
+    Point, closest_on_segment, cross, segment_point_distance, segments_meet,
+};
 use crate::model::path::PathElement;
 
 /// Most vertices a polygon may have: validation compares every pair of edges.
@@ -368,9 +370,20 @@ impl Polygon {
     /// Distance from `p` to the nearest edge.
     #[must_use]
     pub fn boundary_distance(&self, p: &Point) -> f64 {
+        self.nearest_boundary_point(p).1
+    }
+
+    /// The boundary's point nearest to `p`, and its distance.
+    #[must_use]
+    pub fn nearest_boundary_point(&self, p: &Point) -> (Point, f64) {
         self.edges()
-            .map(|(a, b)| segment_point_distance(&a, &b, p))
-            .fold(f64::INFINITY, f64::min)
+            .map(|(a, b)| {
+                let q = closest_on_segment(&a, &b, p);
+                (q, (p - q).norm())
+            })
+            .fold((self.vertices[0], f64::INFINITY), |best, here| {
+                if here.1 < best.1 { here } else { best }
+            })
     }
 
     /// Whether `p` is inside, at least `margin` from every edge when `margin` is positive.
