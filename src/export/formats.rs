@@ -8,6 +8,7 @@ use crate::error::PlanError;
 use crate::model::frame::GeoFrame;
 use crate::model::geometry::Point;
 use crate::model::path::densified;
+use crate::model::polygon::doubled_area;
 use crate::model::route::Route;
 use crate::model::world::Threat;
 use crate::request::PlanRequest;
@@ -76,14 +77,7 @@ fn plane_ring(geo: &GeoFrame, corners: &[Point]) -> Vec<[f64; 2]> {
             (0..EDGE_VERTICES).map(|i| a + (b - a) * (f64::from(i) / f64::from(EDGE_VERTICES))),
         );
     }
-    let doubled_area: f64 = (0..points.len())
-        .map(|k| {
-            points[k]
-                .coords
-                .perp(&points[(k + 1) % points.len()].coords)
-        })
-        .sum();
-    if doubled_area < 0.0 {
+    if doubled_area(&points) < 0.0 {
         points.reverse();
     }
     close(positions(geo, &points))

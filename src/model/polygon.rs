@@ -37,7 +37,7 @@ pub struct Polygon {
 }
 
 /// Twice the signed area of a ring (positive when counter-clockwise).
-fn doubled_area(ring: &[Point]) -> f64 {
+pub(crate) fn doubled_area(ring: &[Point]) -> f64 {
     let origin = ring[0];
     ring.windows(2).map(|w| cross(&origin, &w[0], &w[1])).sum()
 }
@@ -392,14 +392,15 @@ impl Polygon {
         self.contains(p) && (margin <= 0.0 || self.boundary_distance(p) >= margin)
     }
 
-    /// Whether the whole of `element` is inside (touching the boundary counts as inside)
-    /// and, when `margin` is positive, at least `margin` from every edge.
+    /// Whether `p` is outside (the boundary counts as inside), at least `margin` from every
+    /// edge when `margin` is positive.
     #[must_use]
-    pub fn holds(&self, element: &PathElement, margin: f64) -> bool {
-        self.holds_point(&element.start(), margin) && self.keeps_inside(element, margin)
+    pub fn clear_of_point(&self, p: &Point, margin: f64) -> bool {
+        !self.contains(p) && (margin <= 0.0 || self.boundary_distance(p) >= margin)
     }
 
-    /// Whether the whole of a continuous `path` is held (see [`Polygon::holds`]): each
+    /// Whether the whole of a continuous `path` is inside (touching the boundary counts as
+    /// inside) and, when `margin` is positive, at least `margin` from every edge: each
     /// element starts where the one before, held, ended.
     #[must_use]
     pub fn holds_path(&self, path: &[PathElement], margin: f64) -> bool {
@@ -426,10 +427,9 @@ impl Polygon {
     /// positive.
     #[must_use]
     pub fn clear_of_path(&self, path: &[PathElement], margin: f64) -> bool {
-        path.first().is_none_or(|first| {
-            let p = first.start();
-            !self.contains(&p) && (margin <= 0.0 || self.boundary_distance(&p) >= margin)
-        }) && path.iter().all(|e| self.keeps_outside(e, margin))
+        path.first()
+            .is_none_or(|first| self.clear_of_point(&first.start(), margin))
+            && path.iter().all(|e| self.keeps_outside(e, margin))
     }
 
     /// Whether `element`, starting on the `inside` side (`margin` from the edges when
@@ -487,6 +487,11 @@ mod tests {
 
     fn pts(v: &[(f64, f64)]) -> Vec<Point> {
         v.iter().map(|&(x, y)| Point::new(x, y)).collect()
+    }
+
+    /// Whether `polygon` holds the one `element` (as a path of it).
+    fn held(polygon: &Polygon, element: &PathElement, margin: f64) -> bool {
+        polygon.holds_path(std::slice::from_ref(element), margin)
     }
 
     /// An L: the unit square's quarter at the top right is cut out.
@@ -558,15 +563,18 @@ mod tests {
             start: Point::new(a.0, a.1),
             end: Point::new(b.0, b.1),
         };
-        assert!(p.holds(&line((0.0, 0.0), (2.0, 0.0)), 0.0), "along an edge");
-        assert!(p.holds(&line((0.5, 0.5), (1.5, 0.5)), 0.0));
-        // Both ends inside, the middle across the notch.
-        assert!(!p.holds(&line((1.5, 0.9), (0.9, 1.5)), 0.0));
         assert!(
-            !p.holds(&line((0.5, 0.5), (1.5, 0.5)), 0.6),
+            held(&p, &line((0.0, 0.0), (2.0, 0.0)), 0.0),
+            "along an edge"
+        );
+        assert!(held(&p, &line((0.5, 0.5), (1.5, 0.5)), 0.0));
+        // Both ends inside, the middle across the notch.
+        assert!(!held(&p, &line((1.5, 0.9), (0.9, 1.5)), 0.0));
+        assert!(
+            !held(&p, &line((0.5, 0.5), (1.5, 0.5)), 0.6),
             "within the margin"
         );
-        assert!(p.holds(&line((0.5, 0.5), (0.5, 0.6)), 0.4));
+        assert!(held(&p, &line((0.5, 0.5), (0.5, 0.6)), 0.4));
         // A quarter arc round (1, 1) from (1.8, 1) to (1, 1.8) lies in the notch; the
         // three-quarter arc the other way round stays in the L.
         let arc = |direction| PathElement::Arc {
@@ -576,10 +584,10 @@ mod tests {
             radius_m: 0.8,
             direction,
         };
-        assert!(!p.holds(&arc(TurnDirection::Left), 0.0));
+        assert!(!held(&p, &arc(TurnDirection::Left), 0.0));
         // Clockwise it goes round through the L (down to y = 0.2): inside, its ends touching
         // the notch's edges, so never a margin away from them.
-        assert!(p.holds(&arc(TurnDirection::Right), 0.0));
-        assert!(!p.holds(&arc(TurnDirection::Right), 0.1));
+        assert!(held(&p, &arc(TurnDirection::Right), 0.0));
+        assert!(!held(&p, &arc(TurnDirection::Right), 0.1));
     }
 }

@@ -514,18 +514,6 @@ impl World {
         self.rebuilt(self.vehicle, threats).ok()
     }
 
-    /// Whether `p` is in the bounds (their true shape included) and in the operating area,
-    /// the safety margin from its edges.
-    #[must_use]
-    pub fn holds_point(&self, p: &Point) -> bool {
-        self.bounds.contains(p)
-            && self.shape.as_ref().is_none_or(|s| s.contains(p))
-            && self
-                .operating_area
-                .as_ref()
-                .is_none_or(|a| a.holds_point(p, self.vehicle.safety_margin_m))
-    }
-
     /// Whether the whole of a continuous flown path is in the bounds (their true shape
     /// included) and in the operating area, the safety margin from its edges.
     #[must_use]
@@ -593,8 +581,8 @@ impl World {
                 .is_none_or(|a| a.keeps_inside(element, self.vehicle.safety_margin_m))
     }
 
-    /// Whether the leg `a`–`b` from a point held (see [`World::holds_point`]) ends in the
-    /// bounds and stays inside their true shape and the operating area.
+    /// Whether the leg `a`–`b` from a point inside the bounds, their true shape and the
+    /// operating area ends in the bounds and stays inside their true shape and the area.
     #[must_use]
     pub fn holds_leg(&self, a: &Point, b: &Point) -> bool {
         self.bounds.contains(b) && self.areas_keep_leg(a, b)
@@ -652,9 +640,11 @@ impl World {
                 y: p.y,
             });
         }
-        if let Some(zone) = self.no_fly.iter().find(|z| {
-            z.polygon.contains(p) || (margin > 0.0 && z.polygon.boundary_distance(p) < margin)
-        }) {
+        if let Some(zone) = self
+            .no_fly
+            .iter()
+            .find(|z| !z.polygon.clear_of_point(p, margin))
+        {
             let zone_id = zone.id.clone();
             return Err(if field == "start" {
                 PlanError::StartInZone { zone_id }
