@@ -768,10 +768,23 @@ fn routes_go_round_a_concave_no_fly_zone_with_every_planner() {
         request.exposure_weight = weight;
         let result = plan(&request).unwrap_or_else(|e| panic!("{algorithm:?} @ {step}: {e}"));
         assert_valid_route(&request, &result);
+        // Under the airport: 93.3 km exactly with no margin and no turn limit.
+        let (world, _) = request.validate().unwrap();
+        let exact = shortest_lethal_free_length(&world, &request.start, &request.goal).unwrap();
+        let length = result.metrics.length_m;
         assert!(
-            result.metrics.length_m > 90e3,
-            "round the zone, not through it"
+            length >= exact - 1e-6,
+            "{length} shorter than the exact {exact}"
         );
+        // The improved A*'s shortest routes are within 0.1% of it, or of it plus the margin
+        // round the two corners.
+        if algorithm == Algorithm::Astar && weight == 0.0 {
+            let slack = 1e-3 * exact + 2.0 * margin;
+            assert!(
+                length <= exact + slack,
+                "{algorithm:?} @ {step}: {length} vs exact {exact}"
+            );
+        }
     }
 }
 
@@ -909,15 +922,16 @@ fn bend_request(width: f64) -> PlanRequest {
 
 #[test]
 fn a_bend_the_turn_circle_fits_is_flown_and_one_it_does_not_is_refused() {
-    // 6 km wide, R_min 1 km, margin 200 m: room to turn.
-    for step in [1000.0, 250.0] {
-        let mut request = bend_request(6e3);
+    // A quarter turn of radius R cut across the bend of a corridor w wide, keeping m from its
+    // walls and its inner corner, fits when R ≤ ((w − m)·√2 − m) / (√2 − 1): with R_min 1 km
+    // and m = 200 m, in 6 km and in 700 m (R up to 1224 m), not in 600 m (883 m).
+    for (width, step) in [(6e3, 1000.0), (6e3, 250.0), (700.0, 1000.0), (700.0, 100.0)] {
+        let mut request = bend_request(width);
         request.vehicle.step_m = step;
-        let result = plan(&request).unwrap_or_else(|e| panic!("@ {step}: {e}"));
+        let result = plan(&request).unwrap_or_else(|e| panic!("{width} m @ {step}: {e}"));
         assert_valid_route(&request, &result);
     }
-    // 1 km wide leaves 600 m to fly in: a quarter turn at R_min 1 km cannot be made inside.
-    let mut request = bend_request(1e3);
+    let mut request = bend_request(600.0);
     request.limits = SearchLimits::new(200_000, 60_000);
     let refusal = plan(&request).unwrap_err();
     assert!(

@@ -19,6 +19,14 @@ const ON_BOUNDARY_M: f64 = 1e-6;
 /// Most cells on a side of a polygon's edge grid.
 const MAX_GRID_SIDE: usize = 64;
 
+/// The side of the boundary an element is to keep to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Side {
+    Inside,
+    Outside,
+    OutsideOrOnBoundary,
+}
+
 /// A simple polygon, counter-clockwise, without a repeated closing vertex, with its edges
 /// bucketed on a grid over its box: a query near a few edges reads only those.
 #[derive(Debug, Clone, PartialEq)]
@@ -413,14 +421,21 @@ impl Polygon {
     /// so all along.
     #[must_use]
     pub fn keeps_inside(&self, element: &PathElement, margin: f64) -> bool {
-        self.keeps_to(element, margin, true)
+        self.keeps_to(element, margin, Side::Inside)
     }
 
     /// Whether `element`, starting outside (and `margin` from the edges, when positive),
     /// stays so all along (touching the boundary at a point is not entering).
     #[must_use]
     pub fn keeps_outside(&self, element: &PathElement, margin: f64) -> bool {
-        self.keeps_to(element, margin, false)
+        self.keeps_to(element, margin, Side::Outside)
+    }
+
+    /// Whether `element` never enters the open interior: it may run along the boundary, as
+    /// the exact shortest way round a polygon does.
+    #[must_use]
+    pub fn stays_out_of_interior(&self, element: &PathElement) -> bool {
+        self.keeps_to(element, 0.0, Side::OutsideOrOnBoundary)
     }
 
     /// Whether the whole of a continuous `path` stays outside, `margin` from the edges when
@@ -432,9 +447,10 @@ impl Polygon {
             && path.iter().all(|e| self.keeps_outside(e, margin))
     }
 
-    /// Whether `element`, starting on the `inside` side (`margin` from the edges when
-    /// positive), stays on it.
-    fn keeps_to(&self, element: &PathElement, margin: f64, inside: bool) -> bool {
+    /// Whether `element`, starting on `side` (`margin` from the edges when positive), stays
+    /// on it.
+    fn keeps_to(&self, element: &PathElement, margin: f64, side: Side) -> bool {
+        let inside = side == Side::Inside;
         let (lo, hi) = element.bounding_box();
         let reach = nalgebra::Vector2::repeat(margin.max(0.0) + ON_BOUNDARY_M);
         let (lo, hi) = (lo - reach, hi + reach);
@@ -454,7 +470,8 @@ impl Polygon {
             });
         }
         // Between two points where it meets the boundary the element is wholly inside or
-        // wholly outside: its middle there says which (on the boundary counts as inside).
+        // wholly outside: its middle there says which (on the boundary counts as inside,
+        // but for a way along the boundary).
         let mut meetings = Vec::new();
         self.all_edges_near(&lo, &hi, |a, b| {
             if near_box(&a, &b) {
@@ -469,10 +486,18 @@ impl Polygon {
         let length = element.length();
         let mut from = 0.0;
         for to in meetings.into_iter().chain(std::iter::once(length)) {
-            if to - from > ON_BOUNDARY_M
-                && self.contains(&element.pose_at(f64::midpoint(from, to)).0) != inside
-            {
-                return false;
+            if to - from > ON_BOUNDARY_M {
+                let middle = element.pose_at(f64::midpoint(from, to)).0;
+                let on_its_side = match side {
+                    Side::Inside => self.contains(&middle),
+                    Side::Outside => !self.contains(&middle),
+                    Side::OutsideOrOnBoundary => {
+                        !self.contains(&middle) || self.boundary_distance(&middle) <= ON_BOUNDARY_M
+                    }
+                };
+                if !on_its_side {
+                    return false;
+                }
             }
             from = to.max(from);
         }

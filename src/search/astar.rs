@@ -477,7 +477,8 @@ fn search_shortest<'h>(
             )
             .is_some_and(|bound| within(length, bound))
         };
-        // Bent round the areas' corners, no exact length is known to compare it with.
+        // Bent round polygon corners, the guide turns at R_min where the turn-free exact
+        // length has a point: no bound is known to compare it with.
         if guide.round_area_corners
             || !TangentHeuristic::applies(world)
             || own_bound()

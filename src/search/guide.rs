@@ -6,12 +6,14 @@
 //! flown path is flyable and clear, the search ends after one expansion at any step length.
 
 use crate::model::flyability::{Departure, arc_corners, check_flyable};
-use crate::model::geometry::{Point, direction, turn_between, turn_onto, unit, wrap_angle};
+use crate::model::geometry::{
+    Point, direction, segment_point_distance, turn_between, turn_onto, unit, wrap_angle,
+};
 use crate::model::path::PathElement;
 use crate::model::path::flown_path;
 use crate::model::world::World;
 use crate::search::tangent::{Circle, Graph, Keep, build_within};
-use std::f64::consts::{FRAC_PI_2, TAU};
+use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
 /// Most threats a guide goes round: its graph's construction is cubic in them.
 pub const MAX_GUIDE_THREATS: usize = 48;
@@ -22,8 +24,16 @@ const GUIDE_ROUNDS: usize = 16;
 /// Largest turn of one corner of an arc's polygon, radians (5°).
 const ARC_PIECE: f64 = 0.087;
 
+/// Largest turn of one corner round a circle tighter than R_min, radians (171°): one fillet
+/// at R_min flies such a turn in the least room (two corners would need their circle grown
+/// to R_min for their fillets to fit between them).
+const TIGHT_CORNER: f64 = 0.95 * PI;
+
 /// A waypoint turning less than this is dropped, radians (as the flown path ignores it).
 const STRAIGHT_ON: f64 = 1e-9;
+
+/// A waypoint nearer than this to the line joining its neighbours is dropped, metres.
+const OFF_LINE_M: f64 = 1e-6;
 
 /// Growth of a keep-out circle beyond its radius, as a fraction of it: the guide's tangent
 /// legs then pass the circle instead of grazing it at rounding distance.
@@ -49,7 +59,8 @@ pub struct Guided {
     /// Indices into the world's zones of the circles the guide went round.
     pub zones: Vec<usize>,
     /// Whether it also bends round polygon corners (of the true shape of the bounds, the
-    /// operating area or a no-fly zone), which the exact tangent-graph length does not know.
+    /// operating area or a no-fly zone): turns at R_min round them, whose length the
+    /// turn-free exact length does not know.
     pub round_area_corners: bool,
 }
 
@@ -119,20 +130,7 @@ pub fn guided_route(
             continue;
         };
         if !world.admits_path(&path) {
-            // Round the areas' and zones' corners in the way, at the margin they keep; round
-            // those already gone round (whose fillets cut in) at R_min, which the path flies.
-            let known = corners.clone();
-            for (corner, keep) in world.area_corners(Some(&path)) {
-                let radius = keep * (1.0 + GROWTH) + 1e-3;
-                match corners
-                    .iter_mut()
-                    .find(|(c, _)| (*c - corner).norm() < 1e-9)
-                {
-                    Some((_, r)) => *r = r.max(r_min.max(radius)),
-                    None => corners.push((corner, radius)),
-                }
-            }
-            if corners == known {
+            if !round_corners_in_the_way(world, &path, &mut corners, &sweeps, round.len()) {
                 return None;
             }
             continue;
@@ -155,15 +153,10 @@ pub fn guided_route(
                 // A corner at R_min turning θ round a circle stays outside its keep-out
                 // radius ρ when its legs touch the circle of ρ·cos(θ/2) + R_min·(1 − cos(θ/2)).
                 Some(k) => {
-                    let theta = sweeps
-                        .iter()
-                        .filter(|(c, _)| *c == k)
-                        .map(|(_, s)| s.abs())
-                        .fold(0.0, f64::max);
-                    let half = (theta / 2.0).cos();
-                    let needed = world.zones[i].keep_out_radius * half + r_min * (1.0 - half);
-                    let grown = (needed * (1.0 + GROWTH) + 1e-3).max(round[k].1 * (1.0 + GROWTH));
-                    round[k].1 = grown.min(r_min.max(base(i)));
+                    let theta = largest_sweep(&sweeps, k);
+                    let fitted =
+                        fitted_radius(world.zones[i].keep_out_radius, theta, round[k].1, r_min);
+                    round[k].1 = fitted.min(r_min.max(base(i)));
                 }
             }
         }
@@ -267,13 +260,15 @@ impl Guide {
             sweeps.push((circle, sweep));
         }
         out.dedup_by(|a, b| (*a - *b).norm() < 1e-6);
-        // A tangent point between a line and its arc's polygon is no corner of the path.
+        // A tangent point between a line and its arc's polygon is no corner of the path (on
+        // a corner's tiny circle rounding leaves it off the line by more than an angle).
         let mut k = 1;
         while k + 1 < out.len() {
             if turn_between(
                 direction(&out[k - 1], &out[k]),
                 direction(&out[k], &out[k + 1]),
             ) < STRAIGHT_ON
+                || segment_point_distance(&out[k - 1], &out[k + 1], &out[k]) < OFF_LINE_M
             {
                 out.remove(k);
             } else {
@@ -322,11 +317,64 @@ impl Guide {
     }
 }
 
+/// Adds to `corners` (circles `first..` of the guide) the areas' and zones' corners in the way
+/// of `path`, at the margin they keep, and grows those already gone round (whose fillets cut
+/// in) as much as their corners need, or to R_min, which the path flies, when the route did
+/// not turn round them. Whether anything changed.
+fn round_corners_in_the_way(
+    world: &World,
+    path: &[PathElement],
+    corners: &mut Vec<(Point, f64)>,
+    sweeps: &ArcSweeps,
+    first: usize,
+) -> bool {
+    let r_min = world.vehicle.min_turn_radius_m;
+    let known = corners.clone();
+    for (corner, keep) in world.area_corners(Some(path)) {
+        let radius = keep * (1.0 + GROWTH) + 1e-3;
+        match corners
+            .iter()
+            .position(|(c, _)| (*c - corner).norm() < 1e-9)
+        {
+            Some(c) => {
+                let sweep = largest_sweep(sweeps, first + c);
+                let pieces = (sweep / TIGHT_CORNER).ceil().max(1.0);
+                corners[c].1 = if sweep > 0.0 {
+                    fitted_radius(keep, sweep / pieces, corners[c].1, r_min)
+                } else {
+                    corners[c].1.max(r_min.max(radius))
+                };
+            }
+            None => corners.push((corner, radius)),
+        }
+    }
+    *corners != known
+}
+
+/// The largest turn a guide's route makes round its circle `circle`, radians (0 if none).
+fn largest_sweep(sweeps: &ArcSweeps, circle: usize) -> f64 {
+    sweeps
+        .iter()
+        .filter(|(c, _)| *c == circle)
+        .map(|(_, s)| s.abs())
+        .fold(0.0, f64::max)
+}
+
+/// The radius a circle of `radius` grows to so that a corner at `r_min` turning `theta` round
+/// it keeps `keep` from its centre: the corner's legs touch the circle of
+/// `keep·cos(θ/2) + r_min·(1 − cos(θ/2))`. It grows by a little at least, so that rounds end.
+fn fitted_radius(keep: f64, theta: f64, radius: f64, r_min: f64) -> f64 {
+    let half = (theta / 2.0).cos();
+    let needed = keep * half + r_min * (1.0 - half);
+    (needed * (1.0 + GROWTH) + 1e-3).max(radius * (1.0 + GROWTH))
+}
+
 /// The corners of a circumscribed polygon that flies `sweep` radians round `c` from the point
 /// at `from_angle`: each leg is tangent to the circle, so at a radius of at least `r_min`
 /// each corner's fillet stays outside it (5° corners). Round a tighter circle the fillets
-/// would not fit on such short legs: quarter turns at most, one corner each, whose fillets
-/// cut inside by `(r_min − radius)(1/cos(θ/2) − 1)` until the circle grows enough.
+/// would not fit on such short legs: one corner for the whole turn (up to [`TIGHT_CORNER`]),
+/// whose fillet cuts inside by `(r_min − radius)(1/cos(θ/2) − 1)` until the circle grows
+/// enough.
 fn polygon(c: Circle, from_angle: f64, sweep: f64, r_min: f64) -> Vec<Point> {
     if sweep.abs() < 1e-9 {
         return Vec::new();
@@ -334,7 +382,7 @@ fn polygon(c: Circle, from_angle: f64, sweep: f64, r_min: f64) -> Vec<Point> {
     let most = if c.radius >= r_min {
         ARC_PIECE
     } else {
-        FRAC_PI_2
+        TIGHT_CORNER
     };
     #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
     let pieces = (sweep.abs() / most).ceil().max(1.0) as usize;

@@ -1,7 +1,7 @@
-//! The tangent graph of the lethal circles: tangent segments between circles and endpoints,
-//! joined by arcs along the circles. Its shortest path is the exact shortest lethal-free path
-//! (the test oracle for route quality), and its distances to the goal give the improved A*
-//! an obstacle-aware admissible heuristic.
+//! The tangent graph of the lethal circles and the polygon corners (circles of no radius):
+//! tangent segments between circles, corners and endpoints, joined by arcs along the circles.
+//! Its shortest path is the exact shortest lethal-free path (the test oracle for route
+//! quality), and its distances to the goal give the improved A* an admissible heuristic.
 
 use crate::model::geometry::{Point, circle_box, direction, segment_point_distance, wrap_angle};
 use crate::model::path::{PathElement, TurnDirection};
@@ -178,8 +178,13 @@ fn bitangents(a: &Circle, b: &Circle) -> Vec<((Point, f64), (Point, f64))> {
             (a.center + v * a.radius, angle),
             (b.center + v * b.radius, angle),
         ));
+        // Between two corners both ways are the one segment joining them.
+        if a.radius == 0.0 && b.radius == 0.0 {
+            return out;
+        }
     }
-    if d > a.radius + b.radius {
+    // From a corner the inner tangents are the outer ones.
+    if d > a.radius + b.radius && a.radius > 0.0 && b.radius > 0.0 {
         for (v, angle) in both_ways((a.radius + b.radius) / d) {
             out.push((
                 (a.center + v * a.radius, angle),
@@ -246,7 +251,12 @@ pub(crate) fn build_within(circles: &[Circle], endpoints: &[Point], keep: Option
         let (c_lo, c_hi) = circle_box(&c.center, c.radius);
         for (ei, p) in endpoints.iter().enumerate() {
             reaching(circles, c_lo.inf(p), c_hi.sup(p), &[ci], &mut near);
-            for (t, angle) in tangents_from_point(c, p).into_iter().flatten() {
+            let tangents = if c.radius > 0.0 { 2 } else { 1 };
+            for (t, angle) in tangents_from_point(c, p)
+                .into_iter()
+                .flatten()
+                .take(tangents)
+            {
                 if !inside_any(&near, &t) && segment_free(&near, p, &t) && kept(p, &t) {
                     let n = g.add_node(t, Some((ci, angle)));
                     g.add_edge(ei, n, (t - p).norm());
@@ -281,7 +291,7 @@ pub(crate) fn build_within(circles: &[Circle], endpoints: &[Point], keep: Option
 }
 
 /// Joins consecutive nodes on each circle by the arc between them, unless another circle
-/// covers part of that arc or `keep` refuses it.
+/// covers part of that arc or `keep` refuses it; the nodes at a corner are one point.
 fn add_arcs(g: &mut Graph, circles: &[Circle], keep: Option<Keep>) {
     let mut on_circle: Vec<Vec<(f64, usize)>> = vec![Vec::new(); circles.len()];
     for (n, node) in g.nodes.iter().enumerate() {
@@ -291,6 +301,12 @@ fn add_arcs(g: &mut Graph, circles: &[Circle], keep: Option<Keep>) {
     }
     for (ci, list) in on_circle.iter_mut().enumerate() {
         if list.len() < 2 {
+            continue;
+        }
+        if circles[ci].radius == 0.0 {
+            for pair in list.windows(2) {
+                g.add_edge(pair[0].1, pair[1].1, 0.0);
+            }
             continue;
         }
         list.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -331,8 +347,28 @@ fn lethal_circles(world: &World, zones: impl IntoIterator<Item = usize>) -> Vec<
         .collect()
 }
 
-/// Length of the exact shortest path from `a` to `b` that never enters a lethal circle
-/// (bounds and turn limits ignored), or `None` when the circles separate them.
+/// The exact shortest path's obstacles: the lethal circles, then the polygon corners it may
+/// bend round as circles of no radius.
+fn exact_obstacles(world: &World) -> Vec<Circle> {
+    let mut circles = lethal_circles(world, 0..world.zones.len());
+    circles.extend(world.polygon_corners().into_iter().map(|center| Circle {
+        center,
+        radius: 0.0,
+    }));
+    circles
+}
+
+/// The tangent graph round [`exact_obstacles`] from `endpoints`, with only the edges that
+/// keep to the operating area and out of the no-fly zones.
+fn exact_graph(world: &World, circles: &[Circle], endpoints: &[Point]) -> Graph {
+    let keep = |element: &PathElement| world.keeps_to_polygons(element);
+    let polygons = world.operating_area.is_some() || !world.no_fly.is_empty();
+    build_within(circles, endpoints, polygons.then_some(&keep))
+}
+
+/// Length of the exact shortest path from `a` to `b` that never enters a lethal circle or a
+/// no-fly zone and stays in the operating area (the bounds, their true shape, the safety
+/// margin and turn limits ignored), or `None` when these separate them.
 ///
 /// ```
 /// use uav_planner::{Bounds, Point, Threat, Vehicle, World, shortest_lethal_free_length};
@@ -349,11 +385,12 @@ fn lethal_circles(world: &World, zones: impl IntoIterator<Item = usize>) -> Vec<
 /// ```
 #[must_use]
 pub fn shortest_lethal_free_length(world: &World, a: &Point, b: &Point) -> Option<f64> {
-    shortest_round(world, 0..world.zones.len(), a, b)
+    let d = exact_graph(world, &exact_obstacles(world), &[*a, *b]).dijkstra(0)[1];
+    d.is_finite().then_some(d)
 }
 
 /// Length of the exact shortest path from `a` to `b` round the lethal circles of `zones`
-/// only. With fewer circles in the way it is never longer than round all of them: a lower
+/// only. With fewer obstacles in the way it is never longer than round all of them: a lower
 /// bound on [`shortest_lethal_free_length`] that costs only as much as those few circles.
 #[must_use]
 pub fn shortest_round(
@@ -371,7 +408,11 @@ pub fn shortest_round(
 /// nodes, and each heuristic evaluation scans them.
 pub const MAX_HEURISTIC_THREATS: usize = 12;
 
-/// A tangent-graph node with its distance to the goal.
+/// Worlds whose polygons have more corners a shortest path may bend round than this use the
+/// Euclidean heuristic, for the same reason.
+pub const MAX_HEURISTIC_CORNERS: usize = 48;
+
+/// A tangent-graph node on a lethal circle with its distance to the goal.
 struct HeuristicNode {
     point: Point,
     circle: usize,
@@ -386,11 +427,14 @@ struct HeuristicNode {
 /// If the straight line to the goal is clear the estimate is that line. Otherwise the true
 /// path first reaches some circle C and leaves it at a tangent-graph node `v` on C, so it is
 /// at least the shortest way from `p` to `v` around C alone (straight, or tangent plus arc)
-/// plus the graph distance `D(v)`; the minimum over all nodes never overestimates.
+/// plus the graph distance `D(v)`; the minimum over all nodes never overestimates. A polygon
+/// corner is a circle of no radius: the way to it is straight.
 pub struct TangentHeuristic {
     goal: Point,
     circles: Vec<Circle>,
     nodes: Vec<HeuristicNode>,
+    /// Each polygon corner the goal can be reached from, with its graph distance to it.
+    corners: Vec<(Point, f64)>,
     shortest_from_start: Option<f64>,
 }
 
@@ -403,10 +447,14 @@ impl TangentHeuristic {
     }
 
     /// Whether the heuristic (and with it the exact length) is built for `world`: it has
-    /// threats, and no more than [`MAX_HEURISTIC_THREATS`].
+    /// threats or polygons, no more than [`MAX_HEURISTIC_THREATS`] threats and
+    /// [`MAX_HEURISTIC_CORNERS`] polygon corners.
     #[must_use]
     pub fn applies(world: &World) -> bool {
-        (1..=MAX_HEURISTIC_THREATS).contains(&world.zones.len())
+        let polygons = world.operating_area.is_some() || !world.no_fly.is_empty();
+        world.zones.len() <= MAX_HEURISTIC_THREATS
+            && (!world.zones.is_empty() || polygons)
+            && (!polygons || world.polygon_corners().len() <= MAX_HEURISTIC_CORNERS)
     }
 
     /// Builds the heuristic towards `goal` (also solving exactly from `start`), or `None`
@@ -416,28 +464,35 @@ impl TangentHeuristic {
         if !Self::applies(world) {
             return None;
         }
-        let circles = lethal_circles(world, 0..world.zones.len());
-        let g = build(&circles, &[*goal, *start]);
+        let mut circles = exact_obstacles(world);
+        let g = exact_graph(world, &circles, &[*goal, *start]);
         let dist = g.dijkstra(0);
         let shortest_from_start = Some(dist[1]).filter(|d| d.is_finite());
-        let nodes = g
-            .nodes
-            .iter()
-            .zip(dist)
-            .filter(|(_, d)| d.is_finite())
-            .filter_map(|(n, d)| {
-                n.on.map(|(circle, angle)| HeuristicNode {
+        let threats = world.zones.len();
+        let mut nodes = Vec::new();
+        let mut corners = vec![(Point::origin(), f64::INFINITY); circles.len() - threats];
+        for (n, d) in g.nodes.iter().zip(dist).filter(|(_, d)| d.is_finite()) {
+            match n.on {
+                Some((circle, angle)) if circle < threats => nodes.push(HeuristicNode {
                     point: n.point,
                     circle,
                     angle: wrap_angle(angle),
                     to_goal: d,
-                })
-            })
-            .collect();
+                }),
+                Some((corner, _)) => {
+                    let best = &mut corners[corner - threats];
+                    *best = (n.point, best.1.min(d));
+                }
+                None => {}
+            }
+        }
+        corners.retain(|(_, d)| d.is_finite());
+        circles.truncate(threats);
         Some(TangentHeuristic {
             goal: *goal,
             circles,
             nodes,
+            corners,
             shortest_from_start,
         })
     }
@@ -469,6 +524,7 @@ impl TangentHeuristic {
                 };
                 reach + node.to_goal
             })
+            .chain(self.corners.iter().map(|(q, d)| (q - p).norm() + d))
             .fold(f64::INFINITY, f64::min);
         if around.is_finite() {
             direct.max(around)

@@ -559,6 +559,35 @@ impl World {
         corners
     }
 
+    /// The polygon corners an exact shortest path may bend round, margins aside: the
+    /// operating area's reflex vertices and the no-fly zones' convex ones. The true shape of
+    /// the bounds is left out, as the exact length leaves out rectangular bounds.
+    #[must_use]
+    pub fn polygon_corners(&self) -> Vec<Point> {
+        let mut corners = self
+            .operating_area
+            .as_ref()
+            .map(Polygon::reflex_vertices)
+            .unwrap_or_default();
+        for zone in &self.no_fly {
+            corners.extend(zone.polygon.convex_vertices());
+        }
+        corners
+    }
+
+    /// Whether `element`, from a point in the operating area and out of the no-fly zones,
+    /// stays so, margins aside: the exact shortest path may run along their edges.
+    #[must_use]
+    pub fn keeps_to_polygons(&self, element: &PathElement) -> bool {
+        self.operating_area
+            .as_ref()
+            .is_none_or(|a| a.keeps_inside(element, 0.0))
+            && self
+                .no_fly
+                .iter()
+                .all(|z| z.polygon.stays_out_of_interior(element))
+    }
+
     /// The first no-fly zone a continuous flown path enters or comes nearer than the safety
     /// margin, by index.
     #[must_use]
