@@ -14,6 +14,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Duration;
 use uav_planner::dynamic::hybrid::{Pose, ReplanSettings, replan_route};
 use uav_planner::model::geometry::{direction, split_along};
+use uav_planner::model::world::Sighting;
 use uav_planner::search::grid_astar::NEIGHBOURS;
 use uav_planner::{Algorithm, PlanRequest, Point, Threat, World, plan};
 
@@ -267,7 +268,7 @@ fn bench_large(c: &mut Criterion) {
 
 /// A replan as in flight: the aircraft a third of the way along its static route senses a
 /// new threat centred on the route 8.5 km ahead.
-fn sensing_event(request: &PlanRequest) -> (World, Vec<Point>, Pose, Vec<Threat>) {
+fn sensing_event(request: &PlanRequest) -> (World, Vec<Point>, Pose, Vec<Sighting>) {
     let (world, _) = request.validate().unwrap();
     let route = plan(request).unwrap().route.waypoints;
     let total: f64 = route.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
@@ -285,7 +286,7 @@ fn sensing_event(request: &PlanRequest) -> (World, Vec<Point>, Pose, Vec<Threat>
         r_min_m: 4000.0,
         r_max_m: 7000.0,
     };
-    (world, route, pose, vec![threat])
+    (world, route, pose, vec![Sighting::Threat(threat)])
 }
 
 fn bench_replan(c: &mut Criterion) {

@@ -123,6 +123,12 @@ pub enum PlanError {
         /// The threat's id.
         threat_id: String,
     },
+    /// A replan's pose lies inside (or within the safety margin of) a no-fly zone.
+    #[error("the pose is inside no-fly zone {zone_id}")]
+    PoseInZone {
+        /// The zone's id.
+        zone_id: String,
+    },
     /// The vehicle turns so little per planning step that the heading lattice (and every
     /// turning manoeuvre on it) would need more headings or steps than any request may use.
     #[error(
@@ -264,6 +270,7 @@ impl PlanError {
             PlanError::StartInThreat { .. } => "start_in_threat",
             PlanError::GoalInThreat { .. } => "goal_in_threat",
             PlanError::PoseInThreat { .. } => "pose_in_threat",
+            PlanError::PoseInZone { .. } => "pose_in_zone",
             PlanError::TurnResolutionTooFine { .. } => "turn_resolution_too_fine",
             PlanError::SearchSpaceTooLarge { .. } => "search_space_too_large",
             PlanError::NoRoute { .. } => "no_route",

@@ -57,6 +57,7 @@
 //! ```
 //! use std::time::Instant;
 //! use uav_planner::dynamic::hybrid::{Pose, ReplanSettings, replan_route};
+//! use uav_planner::model::world::Sighting;
 //! use uav_planner::search::{astar::ImprovedAstar, plan::plan_route};
 //! use uav_planner::{Bounds, Departure, Point, Problem, SearchLimits, Threat, Vehicle, World};
 //!
@@ -85,7 +86,8 @@
 //! let pose = Pose { position: Point::new(15_000.0, 20_000.0), heading: Some(0.0),
 //!                   turn_remaining_m: 0.0 };
 //! let settings = ReplanSettings { apf: Default::default(), exposure_weight: 0.0, limits };
-//! let replanned = replan_route(&world, &planned.route.waypoints, &pose, &[sam], &settings)?;
+//! let sensed = [Sighting::Threat(sam)];
+//! let replanned = replan_route(&world, &planned.route.waypoints, &pose, &sensed, &settings)?;
 //! assert!(replanned.detour.is_some() && replanned.changed);
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
@@ -104,7 +106,7 @@ pub use error::PlanError;
 pub use model::flyability::{Departure, check_flyable};
 pub use model::geometry::Point;
 pub use model::route::{Route, RouteMetrics};
-pub use model::world::{Bounds, Threat, Vehicle, World};
+pub use model::world::{Bounds, Detection, NoFlyZone, Threat, Vehicle, World};
 pub use request::mission::{Mission, simulate};
 pub use request::replan::{PoseReport, replan};
 pub use request::{PlanRequest, plan};

@@ -323,6 +323,7 @@ fn is_bad_input(e: &PlanError) -> bool {
             | PlanError::StartInThreat { .. }
             | PlanError::GoalInThreat { .. }
             | PlanError::PoseInThreat { .. }
+            | PlanError::PoseInZone { .. }
             | PlanError::TurnResolutionTooFine { .. }
             | PlanError::SearchSpaceTooLarge { .. }
     )

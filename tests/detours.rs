@@ -7,7 +7,8 @@ use proptest::prelude::*;
 use uav_planner::dynamic::hybrid::{DetourMethod, Pose, ReplanSettings, replan_route};
 use uav_planner::dynamic::mission::{MissionEvent, MissionOutcome};
 use uav_planner::model::geometry::angle_to_heading_deg;
-use uav_planner::{Mission, simulate};
+use uav_planner::model::world::Sighting;
+use uav_planner::{Detection, Mission, simulate};
 use uav_planner::{World, plan};
 
 mod checker;
@@ -83,7 +84,9 @@ proptest! {
         let vehicle = mission.plan.vehicle;
         let u = scales::effective_turn_radius(vehicle.step_m, vehicle.min_turn_radius_m)
             .max(vehicle.step_m);
-        let threat = &mut mission.unknown_threats[0];
+        let Detection::Threat(threat) = &mut mission.unknown_threats[0] else {
+            unreachable!("the scale missions hide threats")
+        };
         threat.r_max_m = threat.r_min_m + late * u;
         let threat = threat.clone();
         let planned = plan(&mission.plan).unwrap();
@@ -113,7 +116,7 @@ proptest! {
             &known,
             &planned.route.waypoints,
             &pose,
-            std::slice::from_ref(&threat),
+            &[Sighting::Threat(threat.clone())],
             &settings,
         );
         if let Err(refusal) = replanned {

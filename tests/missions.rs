@@ -4,7 +4,9 @@
 
 use proptest::prelude::*;
 use uav_planner::dynamic::mission::{MissionEvent, MissionOutcome, MissionReport};
-use uav_planner::{Algorithm, Mission, Point, PoseReport, Threat, plan, replan, simulate};
+use uav_planner::{
+    Algorithm, Detection, Mission, Point, PoseReport, Threat, plan, replan, simulate,
+};
 
 mod checker;
 
@@ -137,9 +139,9 @@ fn a_trap_of_two_threats_is_a_local_minimum_for_apf_but_not_for_the_hybrid() {
     assert_safe_arrival(&mission, &report);
     // Met in flight instead, sensed early enough to turn: the hybrid gets around the pair.
     let mut hidden = mission.clone();
-    hidden.unknown_threats = std::mem::take(&mut hidden.plan.threats);
-    for t in &mut hidden.unknown_threats {
+    for mut t in std::mem::take(&mut hidden.plan.threats) {
         t.r_max_m = 10_000.0;
+        hidden.unknown_threats.push(t.into());
     }
     let report = simulate(&hidden).unwrap();
     assert_safe_arrival(&hidden, &report);
@@ -156,8 +158,8 @@ fn a_wall_sensed_too_late_to_turn_away_is_not_reported_as_reached() {
         Vec::new(),
     );
     mission.unknown_threats = vec![
-        threat("left", 50_000.0, 44_500.0),
-        threat("right", 50_000.0, 55_500.0),
+        threat("left", 50_000.0, 44_500.0).into(),
+        threat("right", 50_000.0, 55_500.0).into(),
     ];
     let report = simulate(&mission).unwrap();
     assert_eq!(report.outcome, MissionOutcome::LethalEntry);
@@ -200,7 +202,7 @@ fn a_goal_between_two_threats_is_unreachable_for_apf_but_not_for_the_hybrid() {
 fn a_known_threat_reported_again_is_not_new() {
     let mut mission = scenario(1);
     // The "unknown" threat is already known with the same geometry: nothing to replan.
-    mission.unknown_threats = vec![mission.plan.threats[0].clone()];
+    mission.unknown_threats = vec![mission.plan.threats[0].clone().into()];
     let report = simulate(&mission).unwrap();
     assert_eq!(report.detours, 0);
 }
@@ -251,12 +253,13 @@ proptest! {
             Point::new(goal.0, goal.1),
             threats("k", &known),
         );
-        mission.unknown_threats = threats("u", &unknown);
+        let unknown = threats("u", &unknown);
+        mission.unknown_threats = unknown.iter().cloned().map(Detection::from).collect();
         if pure_apf {
             mission.plan.algorithm = Algorithm::Apf;
         }
         // Unknown threats may sit on the start or goal; such missions are refused up front.
-        let all: Vec<Threat> = mission.plan.threats.iter().chain(&mission.unknown_threats).cloned().collect();
+        let all: Vec<Threat> = mission.plan.threats.iter().chain(&unknown).cloned().collect();
         let radar = mission.plan.vehicle.radar_range_m;
         let inside = |p: &Point| all.iter().any(|t| (p - t.center).norm() < radar + t.r_min_m + 1.0);
         prop_assume!(!inside(&mission.plan.start) && !inside(&mission.plan.goal));
@@ -323,12 +326,12 @@ fn sensing_is_continuous_even_when_steps_are_longer_than_the_sensing_band() {
     );
     mission.plan.vehicle.step_m = 5000.0;
     mission.plan.vehicle.min_turn_radius_m = 1000.0;
-    mission.unknown_threats = vec![Threat {
+    mission.unknown_threats = vec![Detection::Threat(Threat {
         id: "thin".into(),
         center: Point::new(52_300.0, 50_500.0),
         r_min_m: 4000.0,
         r_max_m: 7000.0,
-    }];
+    })];
     let report = simulate(&mission).unwrap();
     let sensed_at = report.events.iter().find_map(|e| match e {
         MissionEvent::ThreatSensed { at, .. } => Some(*at),
@@ -341,4 +344,116 @@ fn sensing_is_continuous_even_when_steps_are_longer_than_the_sensing_band() {
         "sensed at {at}"
     );
     assert_safe_arrival(&mission, &report);
+}
+
+/// A hangar-shaped zone (an L) across the way from (5, 50) km to (95, 50) km, unknown.
+fn hidden_zone() -> Detection {
+    serde_json::from_value(serde_json::json!({
+        "id": "hangar",
+        "polygon": [[45e3, 38e3], [60e3, 38e3], [60e3, 52e3], [52e3, 52e3], [52e3, 64e3], [45e3, 64e3]]
+    }))
+    .unwrap()
+}
+
+#[test]
+fn a_zone_met_in_flight_is_sensed_at_the_radar_range_and_gone_round() {
+    let mut mission = small_world(
+        Point::new(5000.0, 50_000.0),
+        Point::new(95_000.0, 50_000.0),
+        Vec::new(),
+    );
+    mission.plan.vehicle.radar_range_m = 8000.0;
+    mission.unknown_threats = vec![hidden_zone()];
+    let report = simulate(&mission).unwrap();
+    assert_safe_arrival(&mission, &report);
+    assert!(report.detours >= 1, "{:?}", report.events);
+    let sensed_at = report
+        .events
+        .iter()
+        .find_map(|e| match e {
+            MissionEvent::ThreatSensed { threat_id, at } if threat_id == "hangar" => Some(*at),
+            _ => None,
+        })
+        .expect("the zone is sensed");
+    // Flying east at y = 50 km, 8 km short of the zone's west edge.
+    assert!(
+        (sensed_at.x - 37_000.0).abs() < 0.01 && (sensed_at.y - 50_000.0).abs() < 1e-6,
+        "{sensed_at}"
+    );
+    // The pure field, told of the zone when it senses it, stalls before it (the paper's
+    // local minimum): it does not fly in.
+    let report = simulate(&with_algorithm(&mission, Algorithm::Apf)).unwrap();
+    assert_eq!(report.outcome, MissionOutcome::LocalMinimum);
+}
+
+#[test]
+fn a_zone_sensed_too_late_to_turn_away_is_not_reported_as_reached() {
+    // 100 m of radar range and a 2 km turn radius cannot turn away from a 26 km wide zone.
+    let mut mission = small_world(
+        Point::new(5000.0, 50_000.0),
+        Point::new(95_000.0, 50_000.0),
+        Vec::new(),
+    );
+    mission.plan.vehicle.radar_range_m = 100.0;
+    mission.unknown_threats = vec![hidden_zone()];
+    let report = simulate(&mission).unwrap();
+    assert_ne!(
+        report.outcome,
+        MissionOutcome::ReachesGoal,
+        "{:?}",
+        report.events
+    );
+    assert!(
+        checker::check_route(
+            &serde_json::to_value(&report.flown_route).unwrap(),
+            &truth(&mission)
+        )
+        .is_err(),
+        "the checker finds the flight in the zone"
+    );
+}
+
+#[test]
+fn a_replan_goes_round_a_detected_zone_and_keeps_it() {
+    let mut mission = small_world(
+        Point::new(5000.0, 50_000.0),
+        Point::new(95_000.0, 50_000.0),
+        Vec::new(),
+    );
+    mission.plan.exposure_weight = 0.0;
+    let planned = plan(&mission.plan).unwrap();
+    let pose = PoseReport {
+        position: Point::new(30_000.0, 50_000.0),
+        heading_deg: Some(90.0),
+        turn_remaining_m: None,
+    };
+    let zone = hidden_zone();
+    let answer = replan(
+        &mission.plan,
+        &planned.route.waypoints,
+        &pose,
+        std::slice::from_ref(&zone),
+    )
+    .unwrap();
+    assert!(answer.changed);
+    assert_eq!(answer.new_threat_ids, ["hangar"]);
+    assert_eq!(answer.detour.as_ref().unwrap().threat_ids, ["hangar"]);
+    let Detection::Zone(given) = &zone else {
+        unreachable!()
+    };
+    assert_eq!(answer.no_fly_zones, std::slice::from_ref(given));
+    // The remaining route from the pose, judged with the zone known.
+    let mut now = mission.plan.clone();
+    now.start = pose.position;
+    now.start_heading_deg = pose.heading_deg;
+    now.no_fly_zones = answer.no_fly_zones.clone();
+    checker::check_route(
+        &serde_json::to_value(&answer.route).unwrap(),
+        &checker::expect_for(&serde_json::to_value(&now).unwrap()),
+    )
+    .unwrap_or_else(|e| panic!("unsafe replan: {e}"));
+    // Reported again, it is known: nothing new, the route kept.
+    now.start = mission.plan.start;
+    let again = replan(&now, &answer.route.waypoints, &pose, &[zone]).unwrap();
+    assert!(again.new_threat_ids.is_empty() && !again.changed);
 }

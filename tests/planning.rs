@@ -5,8 +5,8 @@ use proptest::prelude::*;
 use uav_planner::dynamic::apf::ApfParams;
 use uav_planner::model::frame::Frame;
 use uav_planner::{
-    Algorithm, Bounds, Plan, PlanError, PlanRequest, Point, SearchLimits, Threat, Vehicle, plan,
-    shortest_lethal_free_length,
+    Algorithm, Bounds, Detection, Plan, PlanError, PlanRequest, Point, SearchLimits, Threat,
+    Vehicle, plan, shortest_lethal_free_length,
 };
 
 mod checker;
@@ -576,13 +576,13 @@ fn paper_mission_on_its_box_corner() -> uav_planner::Mission {
     mission.plan.frame = Frame::Wgs84;
     mission.plan.start = corner;
     mission.plan.goal = place(mission.plan.goal);
-    for t in mission
-        .plan
-        .threats
-        .iter_mut()
-        .chain(&mut mission.unknown_threats)
-    {
+    for t in &mut mission.plan.threats {
         t.center = place(t.center);
+    }
+    for detection in &mut mission.unknown_threats {
+        if let Detection::Threat(t) = detection {
+            t.center = place(t.center);
+        }
     }
     // The box reaches the local square's far corners.
     let far = [

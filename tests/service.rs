@@ -812,3 +812,47 @@ async fn the_session_listing_comes_in_linked_pages() {
     let (status, body) = get(&base, "/v1/sessions?limit=0").await;
     assert_problem(status, &body, StatusCode::BAD_REQUEST, "invalid_query");
 }
+
+#[tokio::test]
+async fn a_replan_goes_round_a_detected_zone_and_the_session_keeps_it() {
+    let base = start().await;
+    let mut plan = scenario(2);
+    plan["uav_id"] = json!("zoned");
+    plan["threats"] = json!([]);
+    plan["bounds"] = json!({"min": [0.0, 0.0], "max": [100e3, 100e3]});
+    plan["start"] = json!([5e3, 50e3]);
+    plan["goal"] = json!([95e3, 50e3]);
+    let (status, planned) = post(&base, "/v1/plan", &plan).await;
+    assert_eq!(status, StatusCode::OK, "{planned}");
+    let hangar = json!({"id": "hangar", "polygon": [[45e3, 38e3], [60e3, 38e3], [60e3, 52e3], [52e3, 52e3], [52e3, 64e3], [45e3, 64e3]]});
+    let pose = json!({"position": [30e3, 50e3], "heading_deg": 90.0});
+    let body = json!({"uav_id": "zoned", "pose": pose, "detected_threats": [hangar]});
+    let (status, replanned) = post(&base, "/v1/replan", &body).await;
+    assert_eq!(status, StatusCode::OK, "{replanned}");
+    assert_eq!(replanned["detour"]["threat_ids"], json!(["hangar"]));
+    assert_eq!(replanned["route_version"], 2);
+    let mut now = plan.clone();
+    now["start"] = json!([30e3, 50e3]);
+    now["start_heading_deg"] = json!(90.0);
+    now["no_fly_zones"] = json!([hangar]);
+    checker::check_route(&replanned["route"], &checker::expect_for(&now))
+        .unwrap_or_else(|e| panic!("unsafe replan: {e}"));
+    let (_, session) = get(&base, "/v1/sessions/zoned").await;
+    assert_eq!(
+        session["request"]["no_fly_zones"],
+        json!([hangar]),
+        "{session}"
+    );
+    // A zone that crosses itself is refused naming it.
+    let bow_tie =
+        json!({"id": "bad", "polygon": [[40e3, 40e3], [60e3, 60e3], [60e3, 40e3], [40e3, 60e3]]});
+    let body = json!({"uav_id": "zoned", "pose": pose, "detected_threats": [hangar, bow_tie]});
+    let (status, refused) = post(&base, "/v1/replan", &body).await;
+    assert_problem(
+        status,
+        &refused,
+        StatusCode::UNPROCESSABLE_ENTITY,
+        "invalid_input",
+    );
+    assert_eq!(refused["field"], "detected_threats[1].polygon");
+}

@@ -6,7 +6,7 @@
 use libfuzzer_sys::fuzz_target;
 use uav_planner::dynamic::mission::MissionOutcome;
 use uav_planner::{Mission, simulate};
-use uav_planner::{Algorithm, Point, Threat};
+use uav_planner::{Algorithm, Detection, Point, Threat};
 
 fn coordinate(b: &[u8]) -> f64 {
     f64::from(u16::from_le_bytes([b[0], b[1]])) / 65535.0 * 100_000.0
@@ -38,7 +38,7 @@ fuzz_target!(|data: &[u8]| {
         .collect();
     let (known, unknown) = threats.split_at(threats.len() / 2);
     mission.plan.threats = known.to_vec();
-    mission.unknown_threats = unknown.to_vec();
+    mission.unknown_threats = unknown.iter().cloned().map(Detection::from).collect();
     if let Ok(report) = simulate(&mission) {
         if report.outcome == MissionOutcome::ReachesGoal {
             let end = report.flown_route.waypoints.last().expect("a flight has a start");

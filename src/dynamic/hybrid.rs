@@ -12,7 +12,7 @@ use crate::model::geometry::{
 };
 use crate::model::path::{PathElement, corners, flown_path, rest_from};
 use crate::model::route::Route;
-use crate::model::world::{MAX_LATTICE_CELLS, Threat, Vehicle, World};
+use crate::model::world::{MAX_LATTICE_CELLS, Restriction, Sighting, Threat, Vehicle, World};
 use crate::search::astar::{ImprovedAstar, turn_and_shoot};
 use crate::search::bounded::SearchLimits;
 use crate::search::plan::plan_route;
@@ -179,7 +179,7 @@ pub fn replan_route(
     known: &World,
     route: &[Point],
     pose: &Pose,
-    detected: &[Threat],
+    detected: &[Sighting],
     settings: &ReplanSettings,
 ) -> Result<Replan, PlanError> {
     let began = Instant::now();
@@ -192,6 +192,11 @@ pub fn replan_route(
     if let Some(i) = world.lethal_zone_at(&pose.position) {
         return Err(PlanError::PoseInThreat {
             threat_id: world.threats[i].id.clone(),
+        });
+    }
+    if let Some(i) = world.no_fly_zone_at(&pose.position) {
+        return Err(PlanError::PoseInZone {
+            zone_id: world.no_fly[i].id.clone(),
         });
     }
     let goal = *route
@@ -208,16 +213,26 @@ pub fn replan_route(
     // The old route as flown, read once for where the pose is on it and whether it changed.
     let old_path = flown_path(route, None, r_min).ok();
     let rest = rest_of_route(route, old_path.as_deref(), &from.position);
-    let new_threat_ids: Vec<String> = new.iter().map(|t| t.id.clone()).collect();
-    // A new threat matters when the rest of the route comes within its exposure circle.
-    let radar = known.vehicle.radar_range_m;
-    let affecting: Vec<&Threat> = new
+    let new_threat_ids: Vec<String> = new.iter().map(|s| s.id().to_owned()).collect();
+    // A new threat matters when the rest of the route comes within its exposure circle, a
+    // new zone when it comes within the safety margin of it.
+    let vehicle = &known.vehicle;
+    let rest_legs: Vec<PathElement> = rest
+        .windows(2)
+        .map(|w| PathElement::Line {
+            start: w[0],
+            end: w[1],
+        })
+        .collect();
+    let affecting: Vec<&Sighting> = new
         .iter()
         .copied()
-        .filter(|t| {
-            rest.windows(2).any(|w| {
-                segment_point_distance(&w[0], &w[1], &t.center) <= t.exposure_radius(radar)
-            })
+        .filter(|s| match s {
+            Sighting::Threat(t) => rest.windows(2).any(|w| {
+                segment_point_distance(&w[0], &w[1], &t.center)
+                    <= t.exposure_radius(vehicle.radar_range_m)
+            }),
+            Sighting::Zone(z) => !z.polygon.clear_of_path(&rest_legs, vehicle.safety_margin_m),
         })
         .collect();
     let (onward, detour, expanded_nodes) = if at_goal {
@@ -389,18 +404,18 @@ fn splice(
     None
 }
 
-/// The new route around the `affecting` threats, its detour and the nodes a fallback search
+/// The new route around the `affecting` threats and zones, its detour and the nodes a fallback search
 /// expanded: the field's detour to B if it can be spliced in safely, else the improved A* to
 /// B, else the improved A* to the goal.
 fn detour_around(
     world: &World,
     rest: &[Point],
     pose: &Pose,
-    affecting: &[&Threat],
+    affecting: &[&Sighting],
     settings: &ReplanSettings,
     began: Instant,
 ) -> Result<(Vec<Point>, Detour, usize), PlanError> {
-    let threat_ids: Vec<String> = affecting.iter().map(|t| t.id.clone()).collect();
+    let threat_ids: Vec<String> = affecting.iter().map(|s| s.id().to_owned()).collect();
     let (exit, exit_leg) = rejoin_point(rest, world, affecting, &settings.apf);
     // The old route from B on.
     let mut tail = vec![exit];
@@ -462,20 +477,37 @@ fn detour_around(
 /// replaces the old one.
 fn merge_detections<'d>(
     known: &World,
-    detected: &'d [Threat],
-) -> Result<(World, Vec<&'d Threat>), PlanError> {
-    let new: Vec<&Threat> = detected
+    detected: &'d [Sighting],
+) -> Result<(World, Vec<&'d Sighting>), PlanError> {
+    let new: Vec<&Sighting> = detected
         .iter()
-        .filter(|t| !known.threats.contains(t))
+        .filter(|s| match s {
+            Sighting::Threat(t) => !known.threats.contains(t),
+            Sighting::Zone(z) => !known.no_fly.contains(z),
+        })
         .collect();
+    let replaced = |id: &str| new.iter().any(|n| n.id() == id);
     let mut threats: Vec<Threat> = known
         .threats
         .iter()
-        .filter(|k| !new.iter().any(|n| n.id == k.id))
+        .filter(|k| !replaced(&k.id))
         .cloned()
         .collect();
-    threats.extend(new.iter().map(|t| (*t).clone()));
-    Ok((known.rebuilt(known.vehicle, threats)?, new))
+    let mut zones: Vec<Restriction> = known
+        .no_fly
+        .iter()
+        .filter(|k| !replaced(&k.id))
+        .cloned()
+        .collect();
+    for sighting in &new {
+        match sighting {
+            Sighting::Threat(t) => threats.push(t.clone()),
+            Sighting::Zone(z) => zones.push(z.clone()),
+        }
+    }
+    let mut world = known.rebuilt(known.vehicle, threats)?;
+    world.no_fly = zones;
+    Ok((world, new))
 }
 
 /// Point B and the index of the remaining route's leg it lies on: walking the route in
@@ -486,11 +518,17 @@ fn merge_detections<'d>(
 fn rejoin_point(
     rest: &[Point],
     world: &World,
-    affecting: &[&Threat],
+    affecting: &[&Sighting],
     apf: &ApfParams,
 ) -> (Point, usize) {
     let step = world.vehicle.step_m;
-    let influence = |t: &Threat| apf.influence_radius(t, &world.vehicle);
+    let threat_reaches =
+        |t: &Threat, p: &Point| (p - t.center).norm() < apf.influence_radius(t, &world.vehicle);
+    // A zone's field reaches over the influence margin from its edges.
+    let margin = apf.influence_margin(&world.vehicle);
+    let zone_reaches = |z: &Restriction, p: &Point| {
+        z.polygon.contains(p) || z.polygon.boundary_distance(p) < margin
+    };
     let mut samples: Vec<(Point, usize)> = Vec::new();
     for (leg, w) in rest.windows(2).enumerate() {
         let length = (w[1] - w[0]).norm();
@@ -505,17 +543,16 @@ fn rejoin_point(
     let goal = *rest.last().expect("a rest route has the pose");
     samples.push((goal, rest.len().saturating_sub(2)));
     let Some(last_inside) = samples.iter().rposition(|(p, _)| {
-        affecting
-            .iter()
-            .any(|t| (p - t.center).norm() < influence(t))
+        affecting.iter().any(|s| match s {
+            Sighting::Threat(t) => threat_reaches(t, p),
+            Sighting::Zone(z) => zone_reaches(z, p),
+        })
     }) else {
         return (goal, rest.len().saturating_sub(2));
     };
     let outside_all = |p: &Point| {
-        world
-            .threats
-            .iter()
-            .all(|t| (p - t.center).norm() >= influence(t))
+        world.threats.iter().all(|t| !threat_reaches(t, p))
+            && world.no_fly.iter().all(|z| !zone_reaches(z, p))
     };
     samples[last_inside..]
         .iter()
@@ -629,8 +666,8 @@ mod tests {
     fn the_rejoin_point_is_the_first_point_past_the_threat_outside_every_influence() {
         let w = world(vec![threat("new", 50_000.0, 50_000.0)]);
         let apf = ApfParams::default();
-        let affecting: Vec<&Threat> = w.threats.iter().collect();
-        let (b, leg) = rejoin_point(&ROUTE, &w, &affecting, &apf);
+        let sighted = Sighting::Threat(w.threats[0].clone());
+        let (b, leg) = rejoin_point(&ROUTE, &w, &[&sighted], &apf);
         assert_eq!(leg, 0);
         let influence = apf.influence_radius(&w.threats[0], &w.vehicle);
         let past = (b - w.threats[0].center).norm();
@@ -644,8 +681,8 @@ mod tests {
     #[test]
     fn a_threat_whose_influence_covers_the_goal_makes_the_goal_the_rejoin_point() {
         let w = world(vec![threat("new", 88_000.0, 50_000.0)]);
-        let affecting: Vec<&Threat> = w.threats.iter().collect();
-        let (b, _) = rejoin_point(&ROUTE, &w, &affecting, &ApfParams::default());
+        let sighted = Sighting::Threat(w.threats[0].clone());
+        let (b, _) = rejoin_point(&ROUTE, &w, &[&sighted], &ApfParams::default());
         assert_eq!(b, ROUTE[1]);
     }
 
@@ -701,7 +738,7 @@ mod tests {
     #[test]
     fn a_field_that_fails_is_replaced_by_the_search_and_the_detour_says_why() {
         let w = world(Vec::new());
-        let new = [threat("new", 50_000.0, 50_000.0)];
+        let new = [Sighting::Threat(threat("new", 50_000.0, 50_000.0))];
         // Without repulsion the field flies straight into the threat.
         let no_push = ApfParams {
             k_rep: 0.0,
@@ -749,7 +786,7 @@ mod tests {
     #[test]
     fn a_threat_away_from_the_route_keeps_it() {
         let w = world(Vec::new());
-        let far = [threat("far", 50_000.0, 90_000.0)];
+        let far = [Sighting::Threat(threat("far", 50_000.0, 90_000.0))];
         let r = replan_route(
             &w,
             &ROUTE,

@@ -9,7 +9,7 @@ use crate::model::frame::Positions;
 use crate::model::geometry::Point;
 use crate::model::path::{PathElement, corners, flown_path};
 use crate::model::route::{Route, RouteMetrics, measure};
-use crate::model::world::{Threat, World};
+use crate::model::world::{Restriction, Sighting, Threat, World};
 use crate::search::bounded::SearchLimits;
 use crate::search::plan::{plan_route, route_search};
 use crate::search::problem::{Algorithm, Problem};
@@ -90,6 +90,8 @@ pub enum MissionOutcome {
     SearchBudgetExceeded,
     /// A sensing pose lay within the safety margin of a lethal circle.
     PoseInThreat,
+    /// A sensing pose lay within the safety margin of a no-fly zone.
+    PoseInZone,
     /// A replan found nothing safe to fly from the pose; the aircraft flew on along its route.
     NoRoute,
 }
@@ -106,6 +108,7 @@ impl MissionOutcome {
             MissionOutcome::LeftBounds => ApfFailure::LeftBounds.code(),
             MissionOutcome::SearchBudgetExceeded => ApfFailure::OverBudget.code(),
             MissionOutcome::PoseInThreat => "pose_in_threat",
+            MissionOutcome::PoseInZone => "pose_in_zone",
             MissionOutcome::NoRoute => "no_route",
         }
     }
@@ -139,6 +142,7 @@ impl From<&PlanError> for MissionOutcome {
         match refusal {
             PlanError::SearchBudgetExceeded { .. } => MissionOutcome::SearchBudgetExceeded,
             PlanError::PoseInThreat { .. } => MissionOutcome::PoseInThreat,
+            PlanError::PoseInZone { .. } => MissionOutcome::PoseInZone,
             PlanError::Apf { failure, .. } => (*failure).into(),
             _ => MissionOutcome::NoRoute,
         }
@@ -153,8 +157,8 @@ pub struct Sortie {
     pub known: World,
     /// Where from, where to, and the search bounds.
     pub problem: Problem,
-    /// Threats revealed only in flight (validated like the known ones).
-    pub unknown: Vec<Threat>,
+    /// Threats and no-fly zones revealed only in flight (validated like the known ones).
+    pub unknown: Vec<Sighting>,
     /// The static planner, or `apf` to fly the pure field instead of the hybrid.
     pub algorithm: Algorithm,
     /// The field's gains, for detours and for the pure field.
@@ -177,14 +181,7 @@ pub fn fly(sortie: &Sortie, began: Instant) -> Result<MissionReport, PlanError> 
         algorithm,
         apf,
     } = sortie;
-    let mut all = known.threats.clone();
-    all.extend(
-        unknown
-            .iter()
-            .filter(|t| !known.threats.contains(t))
-            .cloned(),
-    );
-    let truth = known.rebuilt(known.vehicle, all)?;
+    let truth = with_sightings(known, unknown)?;
     let mut flyer = Flyer {
         unknown: unknown.clone(),
         events: Vec::new(),
@@ -239,10 +236,11 @@ pub fn fly(sortie: &Sortie, began: Instant) -> Result<MissionReport, PlanError> 
         path: flown,
     };
     // The outcome is the truth's: whatever the planner believed, a flight that entered a
-    // lethal circle failed.
+    // lethal circle or a no-fly zone failed.
     let entered = truth
         .nearest_lethal(&flown_route.path)
-        .is_some_and(|(_, clearance)| clearance < -LETHAL_TOLERANCE_M);
+        .is_some_and(|(_, clearance)| clearance < -LETHAL_TOLERANCE_M)
+        || truth.no_fly_zone_crossed(&flown_route.path).is_some();
     let outcome = if entered {
         MissionOutcome::LethalEntry
     } else {
@@ -267,41 +265,68 @@ pub fn fly(sortie: &Sortie, began: Instant) -> Result<MissionReport, PlanError> 
     })
 }
 
-/// The flying side of a simulation: the threats still unknown and the event log.
+/// `world` with `sightings` added: threats and zones, a sighting replacing what `world` knew
+/// under its id.
+fn with_sightings(world: &World, sightings: &[Sighting]) -> Result<World, PlanError> {
+    let told = |id: &str| sightings.iter().any(|s| s.id() == id);
+    let mut threats: Vec<Threat> = world
+        .threats
+        .iter()
+        .filter(|t| !told(&t.id))
+        .cloned()
+        .collect();
+    let mut zones: Vec<Restriction> = world
+        .no_fly
+        .iter()
+        .filter(|z| !told(&z.id))
+        .cloned()
+        .collect();
+    for sighting in sightings {
+        match sighting {
+            Sighting::Threat(t) => threats.push(t.clone()),
+            Sighting::Zone(z) => zones.push(z.clone()),
+        }
+    }
+    let mut merged = world.rebuilt(world.vehicle, threats)?;
+    merged.no_fly = zones;
+    Ok(merged)
+}
+
+/// The flying side of a simulation: the threats and zones still unknown and the event log.
 struct Flyer {
-    unknown: Vec<Threat>,
+    unknown: Vec<Sighting>,
     events: Vec<MissionEvent>,
     sensing: f64,
 }
 
 impl Flyer {
-    /// Unknown threats sensed at `at` (removed from the unknown set, logged).
-    fn sense(&mut self, at: &Point) -> Vec<Threat> {
+    /// Unknown threats and zones sensed at `at` (removed from the unknown set, logged).
+    fn sense(&mut self, at: &Point) -> Vec<Sighting> {
         let sensing = self.sensing;
-        self.take(at, |t| t.exposes(at, sensing))
+        self.take(at, |s| s.sensed_at(at, sensing))
     }
 
-    /// The unknown threats `which` picks, removed from the unknown set and logged as sensed
-    /// at `at`.
-    fn take(&mut self, at: &Point, which: impl Fn(&Threat) -> bool) -> Vec<Threat> {
-        let (sensed, still): (Vec<Threat>, Vec<Threat>) =
-            self.unknown.drain(..).partition(|t| which(t));
+    /// The unknown threats and zones `which` picks, removed from the unknown set and logged
+    /// as sensed at `at`.
+    fn take(&mut self, at: &Point, which: impl Fn(&Sighting) -> bool) -> Vec<Sighting> {
+        let (sensed, still): (Vec<Sighting>, Vec<Sighting>) =
+            self.unknown.drain(..).partition(|s| which(s));
         self.unknown = still;
-        for t in &sensed {
+        for s in &sensed {
             self.events.push(MissionEvent::ThreatSensed {
-                threat_id: t.id.clone(),
+                threat_id: s.id().to_owned(),
                 at: *at,
             });
         }
         sensed
     }
 
-    /// How far along `element` the first unknown threat comes into sensing range (its
-    /// `Ru + r_max_m` circle), if one does.
+    /// How far along `element` the first unknown threat or zone comes into sensing range (a
+    /// threat's `Ru + r_max_m` circle, `Ru` from a zone), if one does.
     fn first_sensing(&self, element: &PathElement) -> Option<f64> {
         self.unknown
             .iter()
-            .filter_map(|t| element.first_entry(&t.center, t.exposure_radius(self.sensing)))
+            .filter_map(|s| s.first_sensed(element, self.sensing))
             .reduce(f64::min)
     }
 
@@ -320,17 +345,11 @@ impl Flyer {
         let mut field = Field::new(&sensed, problem.goal, *apf, false);
         loop {
             let now_sensed = self.sense(&flight.position());
-            if !now_sensed.is_empty() {
-                let mut threats = sensed.threats.clone();
-                threats.extend(
-                    now_sensed
-                        .into_iter()
-                        .filter(|t| !sensed.threats.contains(t)),
-                );
-                if let Ok(w) = known.rebuilt(*vehicle, threats) {
-                    sensed = w;
-                    field = Field::new(&sensed, problem.goal, *apf, false);
-                }
+            if !now_sensed.is_empty()
+                && let Ok(w) = with_sightings(&sensed, &now_sensed)
+            {
+                sensed = w;
+                field = Field::new(&sensed, problem.goal, *apf, false);
             }
             match flight.step(&field) {
                 None => {}
@@ -369,9 +388,9 @@ impl Flyer {
             }
             let (at, heading) = element.pose_at(s);
             let sensing = self.sensing;
-            let sensed = self.take(&at, |t| {
-                element
-                    .first_entry(&t.center, t.exposure_radius(sensing))
+            let sensed = self.take(&at, |sighting| {
+                sighting
+                    .first_sensed(&element, sensing)
                     .is_some_and(|entry| entry <= s + LETHAL_TOLERANCE_M)
             });
             let mut rest: Vec<PathElement> = tail.into_iter().collect();

@@ -10,7 +10,7 @@ use crate::model::geometry::Point;
 use crate::model::path::densified;
 use crate::model::polygon::doubled_area;
 use crate::model::route::Route;
-use crate::model::world::Threat;
+use crate::model::world::{Detection, NoFlyZone, Threat};
 use crate::request::PlanRequest;
 use crate::request::mission::Mission;
 use geojson::{Feature, FeatureCollection, Geometry, JsonObject};
@@ -136,17 +136,21 @@ pub fn feature_collection(
             json!({"kind": "operating_area"}),
         ));
     }
-    for zone in &plan.no_fly_zones {
-        features.push(feature(
+    let zone_feature = |zone: &NoFlyZone, known: bool| {
+        feature(
             Geometry::new_polygon([plane_ring(geo, &zone.polygon)]),
-            json!({"kind": "no_fly_zone", "zone_id": zone.id, "floor_m": zone.floor_m, "ceiling_m": zone.ceiling_m}),
-        ));
-    }
+            json!({"kind": "no_fly_zone", "zone_id": zone.id, "floor_m": zone.floor_m, "ceiling_m": zone.ceiling_m, "known": known}),
+        )
+    };
+    features.extend(plan.no_fly_zones.iter().map(|z| zone_feature(z, true)));
     for t in &plan.threats {
         features.extend(threat_features(geo, t, radar, true));
     }
-    for t in &mission.unknown_threats {
-        features.extend(threat_features(geo, t, radar, false));
+    for detection in &mission.unknown_threats {
+        match detection {
+            Detection::Threat(t) => features.extend(threat_features(geo, t, radar, false)),
+            Detection::Zone(z) => features.push(zone_feature(z, false)),
+        }
     }
     let routes = [
         ("static_route", report.static_route.as_ref()),

@@ -7,7 +7,7 @@ use crate::dynamic::mission::{MissionEvent, MissionOutcome, MissionReport};
 use crate::export::formats::ARC_STEP;
 use crate::model::geometry::Point;
 use crate::model::path::densified;
-use crate::model::world::Threat;
+use crate::model::world::{Detection, NoFlyZone, Threat};
 use crate::request::mission::Mission;
 use std::fmt::Write;
 
@@ -70,6 +70,16 @@ impl Canvas {
             self.out,
             r#"<text x="{x:.1}" y="{y:.1}" font-family="sans-serif" font-size="12" {style}>{text}</text>"#
         );
+    }
+
+    /// A no-fly zone, dashed and paler while unknown.
+    fn zone(&mut self, zone: &NoFlyZone, known: bool) {
+        let style = if known {
+            r##"fill="#b71c1c" fill-opacity="0.35" stroke="#b71c1c""##
+        } else {
+            r##"fill="#b71c1c" fill-opacity="0.18" stroke="#b71c1c" stroke-dasharray="6 4""##
+        };
+        self.polygon(&zone.polygon, style);
     }
 
     fn threat(&mut self, t: &Threat, radar: f64, known: bool) {
@@ -161,17 +171,17 @@ pub fn render(
         );
     }
     for zone in &mission.plan.no_fly_zones {
-        c.polygon(
-            &zone.polygon,
-            r##"fill="#b71c1c" fill-opacity="0.35" stroke="#b71c1c""##,
-        );
+        c.zone(zone, true);
     }
     let radar = mission.plan.vehicle.radar_range_m;
     for t in &mission.plan.threats {
         c.threat(t, radar, true);
     }
-    for t in &mission.unknown_threats {
-        c.threat(t, radar, false);
+    for detection in &mission.unknown_threats {
+        match detection {
+            Detection::Threat(t) => c.threat(t, radar, false),
+            Detection::Zone(z) => c.zone(z, false),
+        }
     }
     if let Some(route) = &report.static_route {
         c.polyline(

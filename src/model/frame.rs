@@ -8,7 +8,7 @@ use crate::model::geometry::Point;
 use crate::model::path::PathElement;
 use crate::model::polygon::Polygon;
 use crate::model::route::Route;
-use crate::model::world::{Bounds, Threat};
+use crate::model::world::{Bounds, Detection, NoFlyZone, Threat};
 use map_3d::{Ellipsoid, enu2geodetic, geodetic2enu};
 use serde::{Deserialize, Serialize};
 
@@ -273,11 +273,49 @@ impl GeoFrame {
         threats
             .iter()
             .enumerate()
-            .map(|(i, t)| {
-                Ok(Threat {
-                    center: self.to_local(&format!("{field}[{i}].center"), t.center)?,
-                    ..t.clone()
-                })
+            .map(|(i, t)| self.local_threat(&format!("{field}[{i}]"), t))
+            .collect()
+    }
+
+    /// `threat` (the request's `field`) with its centre on the plane.
+    fn local_threat(&self, field: &str, threat: &Threat) -> Result<Threat, PlanError> {
+        Ok(Threat {
+            center: self.to_local(&format!("{field}.center"), threat.center)?,
+            ..threat.clone()
+        })
+    }
+
+    /// The vertices of a ring (the request's `field`) on the plane.
+    ///
+    /// # Errors
+    /// `invalid_input` naming the first vertex that cannot be placed.
+    pub fn local_ring(&self, field: &str, ring: &[Point]) -> Result<Vec<Point>, PlanError> {
+        ring.iter()
+            .enumerate()
+            .map(|(k, p)| self.to_local(&format!("{field}[{k}]"), *p))
+            .collect()
+    }
+
+    /// `detections[i]` on the plane: threats' centres, zones' polygons.
+    ///
+    /// # Errors
+    /// `invalid_input` naming the first position that cannot be placed.
+    pub fn local_detections(
+        &self,
+        field: &str,
+        detections: &[Detection],
+    ) -> Result<Vec<Detection>, PlanError> {
+        detections
+            .iter()
+            .enumerate()
+            .map(|(i, d)| match d {
+                Detection::Threat(t) => self
+                    .local_threat(&format!("{field}[{i}]"), t)
+                    .map(Detection::Threat),
+                Detection::Zone(z) => Ok(Detection::Zone(NoFlyZone {
+                    polygon: self.local_ring(&format!("{field}[{i}].polygon"), &z.polygon)?,
+                    ..z.clone()
+                })),
             })
             .collect()
     }

@@ -438,6 +438,40 @@ impl Polygon {
         self.keeps_to(element, 0.0, Side::OutsideOrOnBoundary)
     }
 
+    /// How far along `element` it first comes within `reach` of the polygon, inside it
+    /// included, to a millimetre; `None` when it never does.
+    #[must_use]
+    pub fn first_within(&self, element: &PathElement, reach: f64) -> Option<f64> {
+        let start = element.start();
+        if self.contains(&start) || self.boundary_distance(&start) <= reach {
+            return Some(0.0);
+        }
+        // Not starting near, it comes near only by nearing an edge: the prefix that does
+        // grows with its length, so its shortest length is bisected.
+        if !self.comes_within(element, reach) {
+            return None;
+        }
+        let (mut short, mut long) = (0.0, element.length());
+        while long - short > 1e-3 {
+            let middle = f64::midpoint(short, long);
+            if self.comes_within(&element.split_at(middle).0, reach) {
+                long = middle;
+            } else {
+                short = middle;
+            }
+        }
+        Some(long)
+    }
+
+    /// Whether `element` comes within `reach` of an edge.
+    fn comes_within(&self, element: &PathElement, reach: f64) -> bool {
+        let (lo, hi) = element.bounding_box();
+        let slack = nalgebra::Vector2::repeat(reach.max(0.0) + ON_BOUNDARY_M);
+        !self.all_edges_near(&(lo - slack), &(hi + slack), |a, b| {
+            element.distance_to_segment(&a, &b) > reach
+        })
+    }
+
     /// Whether the whole of a continuous `path` stays outside, `margin` from the edges when
     /// positive.
     #[must_use]
@@ -533,6 +567,53 @@ mod tests {
             ]),
         )
         .unwrap()
+    }
+
+    proptest::proptest! {
+        /// Where an element first comes within reach of the L agrees with sampling it every
+        /// thousandth of its length: the first sample within reach is at or just past it, and
+        /// no sample before it is within reach.
+        #[test]
+        fn first_within_reach_is_the_first_sample_within_it(
+            (cx, cy, radius) in (-2.0..4.0f64, -2.0..4.0f64, 0.5..4.0f64),
+            (from, sweep, left) in (-3.2..3.2f64, 0.05..6.2f64, proptest::bool::ANY),
+            reach in 0.0..0.8f64,
+            as_line in proptest::bool::ANY,
+        ) {
+            let center = Point::new(cx, cy);
+            let sense = if left { 1.0 } else { -1.0 };
+            let at = |angle: f64| center + crate::model::geometry::unit(angle) * radius;
+            let element = if as_line {
+                PathElement::Line { start: at(from), end: at(from + sense * sweep) }
+            } else {
+                PathElement::Arc {
+                    start: at(from),
+                    end: at(from + sense * sweep),
+                    center,
+                    radius_m: radius,
+                    direction: if left { TurnDirection::Left } else { TurnDirection::Right },
+                }
+            };
+            let l = ell();
+            let within = |p: &Point| l.contains(p) || l.boundary_distance(p) <= reach;
+            let samples = 1000;
+            let gap = element.length() / f64::from(samples);
+            let sampled = (0..=samples)
+                .map(|i| element.length() * f64::from(i) / f64::from(samples))
+                .find(|s| within(&element.pose_at(*s).0));
+            match (l.first_within(&element, reach), sampled) {
+                (Some(first), Some(s)) => {
+                    proptest::prop_assert!(first <= s + 1e-3, "{first} after the sample {s}");
+                    proptest::prop_assert!(s <= first + gap + 1e-3, "{first} long before {s}");
+                }
+                // A brush shorter than the samples' gap may fall between two of them.
+                (Some(first), None) => {
+                    let p = element.pose_at(first).0;
+                    proptest::prop_assert!(l.boundary_distance(&p) <= reach + 1e-3, "{first}");
+                }
+                (None, s) => proptest::prop_assert!(s.is_none(), "missed the sample {s:?}"),
+            }
+        }
     }
 
     #[test]

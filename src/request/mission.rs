@@ -5,23 +5,24 @@
 use crate::dynamic::mission::{MissionReport, Sortie, fly};
 use crate::error::PlanError;
 use crate::model::frame::GeoFrame;
-use crate::model::world::{Threat, check_threats};
+use crate::model::world::{Detection, Sighting};
 use crate::request::PlanRequest;
 use serde::{Deserialize, Serialize};
 use std::borrow::Cow;
 use std::time::Instant;
 
-/// A mission: a plan request plus the threats the aircraft does not know about yet. The
-/// scenario files' descriptive fields are ignored.
+/// A mission: a plan request plus the threats and zones the aircraft does not know about yet.
+/// The scenario files' descriptive fields are ignored.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct Mission {
     /// The plan fields: bounds, start, goal, vehicle, known threats, algorithm, …
     #[serde(flatten)]
     pub plan: PlanRequest,
-    /// Threats revealed only when the aircraft comes within `Ru + r_max_m` of them.
+    /// Threats revealed only when the aircraft comes within `Ru + r_max_m` of them, and
+    /// no-fly zones (items with a `polygon`) revealed within `Ru` of them.
     #[serde(default)]
-    pub unknown_threats: Vec<Threat>,
+    pub unknown_threats: Vec<Detection>,
 }
 
 impl Mission {
@@ -36,7 +37,7 @@ impl Mission {
         };
         let local = Mission {
             plan: plan.into_owned(),
-            unknown_threats: geo.local_threats("unknown_threats", &self.unknown_threats)?,
+            unknown_threats: geo.local_detections("unknown_threats", &self.unknown_threats)?,
         };
         Ok((Cow::Owned(local), Some(geo)))
     }
@@ -44,29 +45,36 @@ impl Mission {
     /// Validates a local mission into the core's sortie.
     ///
     /// # Errors
-    /// As [`PlanRequest::validate`], and unknown threats' errors naming `unknown_threats[i]`
-    /// (an id may repeat a known threat's only for that same threat).
+    /// As [`PlanRequest::validate`], and unknown threats' and zones' errors naming
+    /// `unknown_threats[i]` (an id may repeat a known one's only for that same threat or
+    /// zone).
     pub fn validate(&self) -> Result<Sortie, PlanError> {
         let request = &self.plan;
         let (known, problem) = request.validate()?;
-        // Unknown threats are validated on their own so that errors name their own index.
-        check_threats("unknown_threats", &self.unknown_threats)?;
-        if let Some((i, t)) = self
-            .unknown_threats
-            .iter()
-            .enumerate()
-            .find(|(_, t)| known.threats.iter().any(|k| k.id == t.id && k != *t))
-        {
-            // The same threat again is a re-report; another one under a known id is not.
+        let unknown = known.sightings("unknown_threats", &self.unknown_threats)?;
+        let other_than_known = |s: &Sighting| match s {
+            Sighting::Threat(t) => known.threats.iter().any(|k| k.id == t.id && k != t),
+            Sighting::Zone(z) => known.no_fly.iter().any(|k| k.id == z.id && k != z),
+        };
+        if let Some(s) = unknown.iter().find(|s| other_than_known(s)) {
+            // The same one again is a re-report; another one under a known id is not.
+            let i = self
+                .unknown_threats
+                .iter()
+                .position(|d| d.id() == s.id())
+                .unwrap_or_default();
             return Err(PlanError::invalid(
                 format!("unknown_threats[{i}].id"),
-                format!("repeats the id of a different known threat ({})", t.id),
+                format!(
+                    "repeats the id of a different known threat or zone ({})",
+                    s.id()
+                ),
             ));
         }
         Ok(Sortie {
             known,
             problem,
-            unknown: self.unknown_threats.clone(),
+            unknown,
             algorithm: request.algorithm,
             apf: request.apf,
         })

@@ -113,12 +113,7 @@ impl PlanRequest {
             }
         });
         let (bounds, shape) = geo.local_box(&self.bounds)?;
-        let ring = |field: &str, ring: &[Point]| {
-            ring.iter()
-                .enumerate()
-                .map(|(k, p)| geo.to_local(&format!("{field}[{k}]"), *p))
-                .collect::<Result<Vec<_>, _>>()
-        };
+        let ring = |field: &str, ring: &[Point]| geo.local_ring(field, ring);
         let mut operating_area = self
             .operating_area
             .as_deref()

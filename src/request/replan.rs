@@ -7,7 +7,7 @@ use crate::error::PlanError;
 use crate::model::frame::Positions;
 use crate::model::geometry::{Point, heading_deg_to_angle};
 use crate::model::route::{Route, RouteMetrics, measure};
-use crate::model::world::{Threat, check_threats};
+use crate::model::world::{Detection, NoFlyZone, Threat};
 use crate::request::PlanRequest;
 use serde::{Deserialize, Serialize};
 
@@ -40,14 +40,16 @@ pub struct ReplanAnswer {
     pub changed: bool,
     /// The mission's threats with the new detections merged in, as the request gave them.
     pub threats: Vec<Threat>,
-    /// Ids of the detected threats that were new.
+    /// The mission's no-fly zones with the new detections merged in, as given.
+    pub no_fly_zones: Vec<NoFlyZone>,
+    /// Ids of the detected threats and zones that were new.
     pub new_threat_ids: Vec<String>,
     /// Metrics of the remaining route.
     pub metrics: RouteMetrics,
 }
 
 /// Replans `request`'s route `route` (both in the request's frame, local or `wgs84`) from
-/// `pose` around `detected` threats.
+/// `pose` around `detected` threats and zones.
 ///
 /// # Errors
 /// Positions that cannot be placed in the frame, and [`hybrid::replan_route`]'s errors.
@@ -55,7 +57,7 @@ pub fn replan(
     request: &PlanRequest,
     route: &[Point],
     pose: &PoseReport,
-    detected: &[Threat],
+    detected: &[Detection],
 ) -> Result<ReplanAnswer, PlanError> {
     let (local, geo) = request.localised()?;
     let known = local.world()?;
@@ -63,13 +65,13 @@ pub fn replan(
         Some(geo) => (
             geo.to_local("pose.position", pose.position)?,
             route.iter().map(|p| geo.project(*p)).collect(),
-            geo.local_threats("detected_threats", detected)?,
+            geo.local_detections("detected_threats", detected)?,
         ),
         None => (pose.position, route.to_vec(), detected.to_vec()),
     };
     // Detections are checked as a list of their own, so that errors name their index; an id
-    // may repeat a known threat's (a re-report, or the threat seen elsewhere).
-    check_threats("detected_threats", &local_detected)?;
+    // may repeat a known threat's or zone's (a re-report, or it seen elsewhere).
+    let sightings = known.sightings("detected_threats", &local_detected)?;
     let heading_deg = match &geo {
         Some(geo) => pose.heading_deg.map(|h| geo.heading_to_local(position, h)),
         None => pose.heading_deg,
@@ -84,13 +86,7 @@ pub fn replan(
         exposure_weight: local.exposure_weight,
         limits: local.limits,
     };
-    let r = hybrid::replan_route(
-        &known,
-        &local_route,
-        &local_pose,
-        &local_detected,
-        &settings,
-    )?;
+    let r = hybrid::replan_route(&known, &local_route, &local_pose, &sightings, &settings)?;
     let metrics = measure(
         &r.world,
         &r.route,
@@ -105,12 +101,21 @@ pub fn replan(
         .filter(|t| !r.new_threat_ids.contains(&t.id))
         .cloned()
         .collect();
-    threats.extend(
-        detected
-            .iter()
-            .filter(|t| r.new_threat_ids.contains(&t.id))
-            .cloned(),
-    );
+    let mut no_fly_zones: Vec<NoFlyZone> = request
+        .no_fly_zones
+        .iter()
+        .filter(|z| !r.new_threat_ids.contains(&z.id))
+        .cloned()
+        .collect();
+    for detection in detected
+        .iter()
+        .filter(|d| r.new_threat_ids.iter().any(|id| id == d.id()))
+    {
+        match detection {
+            Detection::Threat(t) => threats.push(t.clone()),
+            Detection::Zone(z) => no_fly_zones.push(z.clone()),
+        }
+    }
     let (mut route, mut detour) = (r.route, r.detour);
     if let Some(geo) = &geo {
         let to_geographic = |p| geo.to_geographic(p);
@@ -122,6 +127,7 @@ pub fn replan(
         detour,
         changed: r.changed,
         threats,
+        no_fly_zones,
         new_threat_ids: r.new_threat_ids,
         metrics,
     })

@@ -16,7 +16,7 @@ use super::sessions::{HistoryEntry, Session, SessionSummary, StoreError, now_ms}
 use crate::dynamic::hybrid::Detour;
 use crate::dynamic::mission::MissionReport;
 use crate::model::route::{Route, RouteMetrics};
-use crate::model::world::Threat;
+use crate::model::world::Detection;
 use crate::request::mission::{Mission, simulate};
 use crate::request::replan::{PoseReport, replan};
 use crate::request::{PlanRequest, plan};
@@ -58,7 +58,7 @@ pub struct PlanResponse {
     pub metrics: RouteMetrics,
 }
 
-/// Threats the aircraft's radar reports, to be avoided from its current pose.
+/// Threats and zones the aircraft's radar reports, to be avoided from its current pose.
 #[derive(Debug, Clone, Deserialize, ToSchema)]
 pub struct ReplanBody {
     /// The aircraft.
@@ -68,9 +68,10 @@ pub struct ReplanBody {
     pub route_version: Option<u64>,
     /// Where the aircraft is.
     pub pose: PoseReport,
-    /// The threats detected; one already known with the same geometry is not new.
+    /// The threats detected, and no-fly zones (items with a `polygon`, sensed within
+    /// `radar_range_m`); one already known with the same geometry is not new.
     #[serde(default)]
-    pub detected_threats: Vec<Threat>,
+    pub detected_threats: Vec<Detection>,
 }
 
 /// The route after a replan.
@@ -205,6 +206,7 @@ pub async fn replan_route(
     let metrics = r.metrics;
     let mut next = session.clone();
     next.request.threats.clone_from(&r.threats);
+    next.request.no_fly_zones.clone_from(&r.no_fly_zones);
     next.route = r.route;
     next.last_pose = Some(*pose);
     next.updated_at_ms = now_ms();

@@ -259,13 +259,15 @@ pub fn check_route(route: &Value, expect: &Expect) -> Result<f64, String> {
     Ok(clearance)
 }
 
-/// The lethal circles of threats given as JSON (`center`, `r_min_m`), with the radar range.
+/// The lethal circles of threats given as JSON (`center`, `r_min_m`), with the radar range;
+/// items without a centre (zones among detections) are not threats.
 #[must_use]
 pub fn lethal_circles(threats: &Value, radar_range_m: f64) -> Vec<Circle> {
     threats
         .as_array()
         .map(|ts| {
             ts.iter()
+                .filter(|t| t.get("center").is_some())
                 .map(|t| {
                     let (x, y) = point(&t["center"]);
                     Circle {
@@ -307,26 +309,36 @@ pub fn expect_for(request: &Value) -> Expect {
         area: request["operating_area"]
             .as_array()
             .map(|ring| ring.iter().map(point).collect()),
-        zones: request["no_fly_zones"]
-            .as_array()
-            .map(|zones| {
-                zones
-                    .iter()
-                    .filter(|z| applies(z, v["cruise_altitude_m"].as_f64()))
-                    .map(|z| z["polygon"].as_array().unwrap().iter().map(point).collect())
-                    .collect()
-            })
-            .unwrap_or_default(),
+        zones: zones(&request["no_fly_zones"], v["cruise_altitude_m"].as_f64()),
     }
 }
 
-/// What a mission's flown path must satisfy: the request's bounds and lethal circles, and the
-/// lethal circles of its unknown threats too. `mission` is the mission as JSON.
+/// The rings of the zones in a list (as JSON) that apply at `altitude`; items without a
+/// polygon (threats among detections) are not zones.
+fn zones(list: &Value, altitude: Option<f64>) -> Vec<Vec<(f64, f64)>> {
+    list.as_array()
+        .map(|items| {
+            items
+                .iter()
+                .filter(|z| z.get("polygon").is_some() && applies(z, altitude))
+                .map(|z| z["polygon"].as_array().unwrap().iter().map(point).collect())
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+/// What a mission's flown path must satisfy: the request's bounds, lethal circles and zones,
+/// and those of its unknown threats and zones too. `mission` is the mission as JSON.
 pub fn expect_for_mission(mission: &Value) -> Expect {
     let mut expect = expect_for(mission);
+    let unknown = &mission["unknown_threats"];
+    let vehicle = &mission["vehicle"];
     expect.lethal.extend(lethal_circles(
-        &mission["unknown_threats"],
-        mission["vehicle"]["radar_range_m"].as_f64().unwrap(),
+        unknown,
+        vehicle["radar_range_m"].as_f64().unwrap(),
     ));
+    expect
+        .zones
+        .extend(zones(unknown, vehicle["cruise_altitude_m"].as_f64()));
     expect
 }

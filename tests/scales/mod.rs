@@ -5,7 +5,7 @@
 use proptest::prelude::*;
 use proptest::strategy::ValueTree;
 use proptest::test_runner::TestRunner;
-use uav_planner::{Mission, Point, Threat};
+use uav_planner::{Detection, Mission, Point, Threat};
 
 /// The (step_m, min_turn_radius_m) settings the hybrid must detour with the field at.
 pub const SETTINGS: [(f64, f64); 6] = [
@@ -92,12 +92,12 @@ pub fn missions(step_m: f64, min_turn_radius_m: f64) -> impl Strategy<Value = Mi
                     plan: serde_json::from_value(request).expect("a valid request"),
                     unknown_threats: Vec::new(),
                 };
-                mission.unknown_threats.push(Threat {
+                mission.unknown_threats.push(Detection::Threat(Threat {
                     id: "across".into(),
                     center,
                     r_min_m,
                     r_max_m: r_min_m + band * u,
-                });
+                }));
                 mission
             },
         )

@@ -2,12 +2,14 @@
 //! A validated [`World`] holds each threat's lethal and exposure radii with the radar range
 //! already added, and a spatial index over them for the planners' collision and cost queries.
 
+mod detection;
 mod index;
 
 use crate::error::PlanError;
 use crate::model::geometry::{Point, circle_box, segment_disk_interval, segment_point_distance};
 use crate::model::path::PathElement;
 use crate::model::polygon::Polygon;
+pub use detection::{Detection, Sighting};
 use index::ThreatIndex;
 use nalgebra::Vector2;
 use rustc_hash::FxHashMap;
@@ -304,16 +306,7 @@ pub(crate) fn non_negative(field: &str, value: f64) -> Result<f64, PlanError> {
 pub fn check_threats(list: &str, threats: &[Threat]) -> Result<(), PlanError> {
     let mut first_with_id: FxHashMap<&str, usize> = FxHashMap::default();
     for (i, t) in threats.iter().enumerate() {
-        // Field names are only spelt out for a threat that is refused.
-        let fine = t.center.x.is_finite()
-            && t.center.y.is_finite()
-            && t.r_min_m.is_finite()
-            && t.r_min_m > 0.0
-            && t.r_max_m.is_finite()
-            && t.r_min_m <= t.r_max_m;
-        if !fine {
-            refuse_threat(list, i, t)?;
-        }
+        check_threat(list, i, t)?;
         if let Some(j) = first_with_id.insert(&t.id, i) {
             return Err(PlanError::invalid(
                 format!("{list}[{i}].id"),
@@ -322,6 +315,22 @@ pub fn check_threats(list: &str, threats: &[Threat]) -> Result<(), PlanError> {
         }
     }
     Ok(())
+}
+
+/// Checks threat `i` of `list` on its own (see [`check_threats`]).
+fn check_threat(list: &str, i: usize, t: &Threat) -> Result<(), PlanError> {
+    // Field names are only spelt out for a threat that is refused.
+    let fine = t.center.x.is_finite()
+        && t.center.y.is_finite()
+        && t.r_min_m.is_finite()
+        && t.r_min_m > 0.0
+        && t.r_max_m.is_finite()
+        && t.r_min_m <= t.r_max_m;
+    if fine {
+        Ok(())
+    } else {
+        refuse_threat(list, i, t)
+    }
 }
 
 /// The error naming what is wrong with threat `i` of `list`.
@@ -449,41 +458,46 @@ impl World {
     pub fn with_no_fly_zones(mut self, zones: &[NoFlyZone]) -> Result<Self, PlanError> {
         let mut first_with_id: FxHashMap<&str, usize> = FxHashMap::default();
         for (i, zone) in zones.iter().enumerate() {
-            let field = |name: &str| format!("no_fly_zones[{i}].{name}");
             if let Some(j) = first_with_id.insert(&zone.id, i) {
                 return Err(PlanError::invalid(
-                    field("id"),
+                    format!("no_fly_zones[{i}].id"),
                     format!("repeats the id of no_fly_zones[{j}]"),
                 ));
             }
-            let polygon = Polygon::new(&field("polygon"), &zone.polygon)?;
-            let floor = zone
-                .floor_m
-                .map(|f| finite(&field("floor_m"), f))
-                .transpose()?;
-            let ceiling = zone
-                .ceiling_m
-                .map(|c| finite(&field("ceiling_m"), c))
-                .transpose()?;
-            if let (Some(f), Some(c)) = (floor, ceiling)
-                && f > c
-            {
-                return Err(PlanError::invalid(
-                    field("floor_m"),
-                    "must not be above ceiling_m",
-                ));
-            }
-            let applies = self.vehicle.cruise_altitude_m.is_none_or(|altitude| {
-                floor.is_none_or(|f| f <= altitude) && ceiling.is_none_or(|c| altitude <= c)
-            });
-            if applies {
-                self.no_fly.push(Restriction {
-                    id: zone.id.clone(),
-                    polygon,
-                });
-            }
+            let restriction = self.restriction(&format!("no_fly_zones[{i}]"), zone)?;
+            self.no_fly.extend(restriction);
         }
         Ok(self)
+    }
+
+    /// Validates `zone` (errors naming `at.polygon`, `at.floor_m`, …) into the restriction
+    /// it is, or `None` when it does not apply at the cruise altitude.
+    fn restriction(&self, at: &str, zone: &NoFlyZone) -> Result<Option<Restriction>, PlanError> {
+        let field = |name: &str| format!("{at}.{name}");
+        let polygon = Polygon::new(&field("polygon"), &zone.polygon)?;
+        let floor = zone
+            .floor_m
+            .map(|f| finite(&field("floor_m"), f))
+            .transpose()?;
+        let ceiling = zone
+            .ceiling_m
+            .map(|c| finite(&field("ceiling_m"), c))
+            .transpose()?;
+        if let (Some(f), Some(c)) = (floor, ceiling)
+            && f > c
+        {
+            return Err(PlanError::invalid(
+                field("floor_m"),
+                "must not be above ceiling_m",
+            ));
+        }
+        let applies = self.vehicle.cruise_altitude_m.is_none_or(|altitude| {
+            floor.is_none_or(|f| f <= altitude) && ceiling.is_none_or(|c| altitude <= c)
+        });
+        Ok(applies.then(|| Restriction {
+            id: zone.id.clone(),
+            polygon,
+        }))
     }
 
     /// The same bounds, areas and no-fly zones with another vehicle and threats.
@@ -588,6 +602,24 @@ impl World {
                 .all(|z| z.polygon.stays_out_of_interior(element))
     }
 
+    /// The first no-fly zone `p` is inside or within the safety margin of, by index.
+    #[must_use]
+    pub fn no_fly_zone_at(&self, p: &Point) -> Option<usize> {
+        let margin = self.vehicle.safety_margin_m;
+        self.no_fly
+            .iter()
+            .position(|z| !z.polygon.clear_of_point(p, margin))
+    }
+
+    /// The first no-fly zone whose interior a flown path enters, margin aside (running
+    /// along an edge is not entering), by index: the truth a simulation is judged by.
+    #[must_use]
+    pub fn no_fly_zone_crossed(&self, path: &[PathElement]) -> Option<usize> {
+        self.no_fly
+            .iter()
+            .position(|z| path.iter().any(|e| !z.polygon.stays_out_of_interior(e)))
+    }
+
     /// The first no-fly zone a continuous flown path enters or comes nearer than the safety
     /// margin, by index.
     #[must_use]
@@ -669,12 +701,8 @@ impl World {
                 y: p.y,
             });
         }
-        if let Some(zone) = self
-            .no_fly
-            .iter()
-            .find(|z| !z.polygon.clear_of_point(p, margin))
-        {
-            let zone_id = zone.id.clone();
+        if let Some(i) = self.no_fly_zone_at(p) {
+            let zone_id = self.no_fly[i].id.clone();
             return Err(if field == "start" {
                 PlanError::StartInZone { zone_id }
             } else {

@@ -1,0 +1,155 @@
+//! What the radar reveals in flight: threats and no-fly zones in one list (`detected_threats`
+//! of a replan, `unknown_threats` of a mission), told apart by a zone's `polygon`; validated
+//! into sightings that say when the aircraft senses them.
+
+use super::{NoFlyZone, Restriction, Threat, World, check_threat};
+use crate::error::PlanError;
+use crate::model::geometry::Point;
+use crate::model::path::PathElement;
+use rustc_hash::FxHashMap;
+use serde::{Deserialize, Deserializer, Serialize};
+
+/// A threat or a no-fly zone as given in a list of detections.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
+#[serde(untagged)]
+pub enum Detection {
+    /// A threat: `center`, `r_min_m`, `r_max_m`.
+    Threat(Threat),
+    /// A no-fly zone: `polygon`, `floor_m`, `ceiling_m`.
+    Zone(NoFlyZone),
+}
+
+impl Detection {
+    /// Its id.
+    #[must_use]
+    pub fn id(&self) -> &str {
+        match self {
+            Detection::Threat(t) => &t.id,
+            Detection::Zone(z) => &z.id,
+        }
+    }
+}
+
+impl From<Threat> for Detection {
+    fn from(threat: Threat) -> Self {
+        Detection::Threat(threat)
+    }
+}
+
+/// Every field a detection may have, read in one pass so that errors keep their path
+/// (`detected_threats[0].center`), then sorted into a threat or a zone.
+#[derive(Deserialize)]
+struct DetectionFields {
+    id: String,
+    center: Option<Point>,
+    r_min_m: Option<f64>,
+    r_max_m: Option<f64>,
+    polygon: Option<Vec<Point>>,
+    floor_m: Option<f64>,
+    ceiling_m: Option<f64>,
+}
+
+impl<'de> Deserialize<'de> for Detection {
+    /// A zone when it has a `polygon`, else a threat, each with its own errors (not an
+    /// untagged enum's "matches no variant").
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        use serde::de::Error;
+        let fields = DetectionFields::deserialize(deserializer)?;
+        if let Some(polygon) = fields.polygon {
+            return Ok(Detection::Zone(NoFlyZone {
+                id: fields.id,
+                polygon,
+                floor_m: fields.floor_m,
+                ceiling_m: fields.ceiling_m,
+            }));
+        }
+        Ok(Detection::Threat(Threat {
+            id: fields.id,
+            center: fields
+                .center
+                .ok_or_else(|| D::Error::missing_field("center"))?,
+            r_min_m: fields
+                .r_min_m
+                .ok_or_else(|| D::Error::missing_field("r_min_m"))?,
+            r_max_m: fields
+                .r_max_m
+                .ok_or_else(|| D::Error::missing_field("r_max_m"))?,
+        }))
+    }
+}
+
+/// A validated detection. A zone that does not apply at the cruise altitude is none.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Sighting {
+    /// A threat, sensed within `Ru + r_max_m` of its centre.
+    Threat(Threat),
+    /// A no-fly zone, sensed within `Ru` of its polygon.
+    Zone(Restriction),
+}
+
+impl Sighting {
+    /// Its id.
+    #[must_use]
+    pub fn id(&self) -> &str {
+        match self {
+            Sighting::Threat(t) => &t.id,
+            Sighting::Zone(z) => &z.id,
+        }
+    }
+
+    /// Whether an aircraft at `at` with radar range `radar_range_m` senses it.
+    #[must_use]
+    pub fn sensed_at(&self, at: &Point, radar_range_m: f64) -> bool {
+        match self {
+            Sighting::Threat(t) => t.exposes(at, radar_range_m),
+            Sighting::Zone(z) => {
+                z.polygon.contains(at) || z.polygon.boundary_distance(at) <= radar_range_m
+            }
+        }
+    }
+
+    /// How far along `element` it is first sensed, if it is.
+    #[must_use]
+    pub fn first_sensed(&self, element: &PathElement, radar_range_m: f64) -> Option<f64> {
+        match self {
+            Sighting::Threat(t) => element.first_entry(&t.center, t.exposure_radius(radar_range_m)),
+            Sighting::Zone(z) => z.polygon.first_within(element, radar_range_m),
+        }
+    }
+}
+
+impl World {
+    /// Validates `detections` for this world's vehicle, errors naming `list[i]` (an id may
+    /// not repeat within the list). Zones that do not apply at the cruise altitude drop out.
+    ///
+    /// # Errors
+    /// `invalid_input` naming the detection's field, as for `threats` and `no_fly_zones`.
+    pub fn sightings(
+        &self,
+        list: &str,
+        detections: &[Detection],
+    ) -> Result<Vec<Sighting>, PlanError> {
+        let mut first_with_id: FxHashMap<&str, usize> = FxHashMap::default();
+        let mut sightings = Vec::with_capacity(detections.len());
+        for (i, detection) in detections.iter().enumerate() {
+            if let Some(j) = first_with_id.insert(detection.id(), i) {
+                return Err(PlanError::invalid(
+                    format!("{list}[{i}].id"),
+                    format!("repeats the id of {list}[{j}]"),
+                ));
+            }
+            match detection {
+                Detection::Threat(t) => {
+                    check_threat(list, i, t)?;
+                    sightings.push(Sighting::Threat(t.clone()));
+                }
+                Detection::Zone(zone) => {
+                    let restriction = self.restriction(&format!("{list}[{i}]"), zone)?;
+                    sightings.extend(restriction.map(Sighting::Zone));
+                }
+            }
+        }
+        Ok(sightings)
+    }
+}
