@@ -1012,9 +1012,10 @@ fn geofences_are_refused_where_they_cannot_be_read() {
     let mut local = fenced_mission();
     local["frame"] = serde_json::json!("local");
     assert_eq!(field(local), "geofence");
-    let mut two = fenced_mission();
-    two["geofence"]["polygons"][1]["inclusion"] = serde_json::json!(true);
-    assert_eq!(field(two), "geofence.polygons[1]");
+    let mut bow_tie = fenced_mission();
+    bow_tie["geofence"]["polygons"][1]["polygon"] =
+        serde_json::json!([[47.25, 8.85], [47.5, 8.95], [47.25, 8.95], [47.5, 8.85]]);
+    assert_eq!(field(bow_tie), "geofence.polygons[1]");
     let mut flat = fenced_mission();
     flat["geofence"]["circles"][0]["circle"]["radius"] = serde_json::json!(0);
     assert_eq!(field(flat), "geofence.circles[0].circle.radius");
@@ -1035,4 +1036,106 @@ fn the_pure_field_is_pushed_round_a_no_fly_zone() {
     let mut request = zone_request(vec![zone("z", square(20e3, 40e3))]);
     request.algorithm = Algorithm::Apf;
     assert_eq!(plan(&request).unwrap_err().code(), "local_minimum");
+}
+
+#[test]
+fn a_geojson_polygon_is_a_zone_like_its_ring() {
+    let path = format!("{}/examples/wgs84-mission.json", env!("CARGO_MANIFEST_DIR"));
+    let mission: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    // A lake-shaped zone across the way, as a ring and as a closed GeoJSON ring with
+    // altitudes.
+    let ring = serde_json::json!([[8.9, 47.3], [9.05, 47.25], [9.1, 47.45], [8.95, 47.5]]);
+    let geojson = serde_json::json!({"type": "Polygon", "coordinates": [[
+        [8.9, 47.3, 400.0], [9.05, 47.25, 400.0], [9.1, 47.45, 400.0], [8.95, 47.5, 400.0], [8.9, 47.3, 400.0]
+    ]]});
+    let route_with = |polygon: serde_json::Value| {
+        let mut request = mission.clone();
+        request["no_fly_zones"] = serde_json::json!([{"id": "lake", "polygon": polygon}]);
+        let request: PlanRequest = serde_json::from_value(request)?;
+        Ok::<_, Box<dyn std::error::Error>>(plan(&request)?.route)
+    };
+    let as_ring = route_with(ring).unwrap();
+    assert_eq!(route_with(geojson).unwrap(), as_ring);
+    let straight = route_with(serde_json::json!([
+        [8.2, 46.82],
+        [8.3, 46.82],
+        [8.25, 46.85]
+    ]))
+    .unwrap();
+    assert_ne!(as_ring, straight, "the lake bends the route");
+    // Holes are not taken, and a geometry must be a Polygon.
+    let holed = serde_json::json!({"type": "Polygon", "coordinates": [
+        [[8.9, 47.3], [9.1, 47.3], [9.1, 47.5], [8.9, 47.3]],
+        [[8.95, 47.35], [9.0, 47.35], [9.0, 47.4], [8.95, 47.35]]
+    ]});
+    let refusal = route_with(holed).unwrap_err().to_string();
+    assert!(refusal.contains("one ring"), "{refusal}");
+    let line = serde_json::json!({"type": "LineString", "coordinates": [[8.9, 47.3], [9.1, 47.3]]});
+    assert!(route_with(line).is_err());
+}
+
+#[test]
+fn several_inclusion_fences_make_their_union_the_operating_area() {
+    use uav_planner::model::frame::{GeoFrame, Positions};
+    let path = format!("{}/examples/wgs84-mission.json", env!("CARGO_MANIFEST_DIR"));
+    let mut mission: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    // A southern band and an eastern one make an L from the start (8.1°E 46.9°N) to the goal
+    // (9.3°E 47.6°N); a third fence lies apart from both.
+    let inclusion = |ring: serde_json::Value| serde_json::json!({"inclusion": true, "version": 1, "polygon": ring});
+    mission["geofence"] = serde_json::json!({"version": 2, "circles": [], "polygons": [
+        inclusion(serde_json::json!([[46.85, 8.05], [46.85, 9.35], [47.05, 9.35], [47.05, 8.05]])),
+        inclusion(serde_json::json!([[46.85, 9.15], [46.85, 9.35], [47.65, 9.35], [47.65, 9.15]])),
+        inclusion(serde_json::json!([[47.4, 8.1], [47.4, 8.3], [47.6, 8.3], [47.6, 8.1]])),
+    ]});
+    let request: PlanRequest = serde_json::from_value(mission.clone()).unwrap();
+    let result = plan(&request).unwrap_or_else(|e| panic!("{e}"));
+    // On the plane, the flown path sampled densely is inside one band or the other (the
+    // fences' edges straight on the plane), and the checker finds it clear of the threat.
+    let frame = GeoFrame::new("origin", request.start).unwrap();
+    let band = |k: usize| -> Vec<Point> {
+        mission["geofence"]["polygons"][k]["polygon"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| frame.project(Point::new(v[1].as_f64().unwrap(), v[0].as_f64().unwrap())))
+            .collect()
+    };
+    let inside = |ring: &[Point], p: &Point| {
+        let mut inside = false;
+        for k in 0..ring.len() {
+            let (a, b) = (ring[k], ring[(k + 1) % ring.len()]);
+            if (a.y > p.y) != (b.y > p.y) && p.x < a.x + (p.y - a.y) * (b.x - a.x) / (b.y - a.y) {
+                inside = !inside;
+            }
+        }
+        inside
+    };
+    let (south, east) = (band(0), band(1));
+    let mut route = result.route.clone();
+    route.map_positions(&|p| frame.project(p));
+    for element in &route.path {
+        let samples = 1000;
+        for i in 0..=samples {
+            let p = element.pose_at(element.length() * f64::from(i) / f64::from(samples)).0;
+            assert!(
+                inside(&south, &p) || inside(&east, &p),
+                "{p} leaves both bands"
+            );
+        }
+    }
+    let (localised, _) = request.localised().unwrap();
+    let mut on_plane = serde_json::to_value(localised.as_ref()).unwrap();
+    on_plane["operating_area"] = serde_json::Value::Null;
+    on_plane["no_fly_zones"] = serde_json::json!([]);
+    checker::check_route(
+        &serde_json::to_value(&route).unwrap(),
+        &checker::expect_for(&on_plane),
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    // A goal in the fence apart cannot be reached inside the union.
+    mission["goal"] = serde_json::json!([8.2, 47.5]);
+    let request: PlanRequest = serde_json::from_value(mission).unwrap();
+    assert_eq!(plan(&request).unwrap_err().code(), "out_of_operating_area");
 }

@@ -1,6 +1,6 @@
 //! QGroundControl geofences in: a plan file's `geoFence` object as it is (`[lat, lon]`
 //! positions, other keys ignored), mapped onto the request's no-fly zones (exclusion polygons
-//! and circles) and operating area (one inclusion polygon or circle). Circles become 36-gons
+//! and circles) and operating area (the inclusion polygons and circles, united). Circles become 36-gons
 //! on the tangent plane that err on the safe side: round an exclusion, inside an inclusion.
 
 use crate::error::PlanError;
@@ -57,36 +57,33 @@ pub struct FenceCircleShape {
 }
 
 /// The no-fly zones (ids `geofence.polygons[k]`, `geofence.circles[k]`) and the operating
-/// area of `fence`, on the plane of `geo`.
+/// area of `fence`, on the plane of `geo`. Several inclusion fences make the area their
+/// union: the part of it that holds `start` (the path cannot leave it), with that part's
+/// holes as zones (`geofence.inclusions.holes[k]`).
 ///
 /// # Errors
 /// `invalid_input` naming the fence's field: a position out of range, a polygon that is not
-/// simple, a radius that is not positive, or a second inclusion fence (their union is not
-/// supported).
+/// simple, a radius that is not positive.
 pub fn on_plane(
     fence: &GeoFence,
     geo: &GeoFrame,
+    start: &Point,
 ) -> Result<(Vec<NoFlyZone>, Option<Vec<Point>>), PlanError> {
     let mut zones = Vec::new();
-    let mut area: Option<(String, Vec<Point>)> = None;
+    let mut inclusions: Vec<Vec<Point>> = Vec::new();
     let mut keep = |field: String, inclusion: bool, ring: Vec<Point>| {
         Polygon::new(&field, &ring)?;
-        if !inclusion {
+        if inclusion {
+            inclusions.push(ring);
+        } else {
             zones.push(NoFlyZone {
                 id: field,
                 polygon: ring,
                 floor_m: None,
                 ceiling_m: None,
             });
-        } else if let Some((first, _)) = &area {
-            return Err(PlanError::invalid(
-                field,
-                format!("is a second inclusion fence after {first}: their union is not supported"),
-            ));
-        } else {
-            area = Some((field, ring));
         }
-        Ok(())
+        Ok::<(), PlanError>(())
     };
     for (k, p) in fence.polygons.iter().enumerate() {
         let field = format!("geofence.polygons[{k}].polygon");
@@ -120,5 +117,48 @@ pub fn on_plane(
             .collect();
         keep(format!("geofence.circles[{k}]"), c.inclusion, ring)?;
     }
-    Ok((zones, area.map(|(_, ring)| ring)))
+    if inclusions.len() < 2 {
+        return Ok((zones, inclusions.pop()));
+    }
+    let (area, holes) = union_holding(&inclusions, start)?;
+    zones.extend(holes.into_iter().enumerate().map(|(k, polygon)| NoFlyZone {
+        id: format!("geofence.inclusions.holes[{k}]"),
+        polygon,
+        floor_m: None,
+        ceiling_m: None,
+    }));
+    Ok((zones, Some(area)))
+}
+
+/// The part of the union of `rings` that holds `start` (else the first part), and its holes.
+///
+/// # Errors
+/// `invalid_input` naming `geofence` when a part of the union is not a simple polygon.
+fn union_holding(
+    rings: &[Vec<Point>],
+    start: &Point,
+) -> Result<(Vec<Point>, Vec<Vec<Point>>), PlanError> {
+    let polygons: Vec<geo::Polygon> = rings
+        .iter()
+        .map(|ring| {
+            let coordinates: Vec<(f64, f64)> = ring.iter().map(|p| (p.x, p.y)).collect();
+            geo::Polygon::new(geo::LineString::from(coordinates), Vec::new())
+        })
+        .collect();
+    let ring_of = |line: &geo::LineString| -> Vec<Point> {
+        line.coords().map(|c| Point::new(c.x, c.y)).collect()
+    };
+    let parts = geo::unary_union(&polygons);
+    let mut chosen = None;
+    for part in &parts.0 {
+        let outer = ring_of(part.exterior());
+        let holds_start = Polygon::new("geofence", &outer)?.contains(start);
+        if holds_start || chosen.is_none() {
+            chosen = Some((outer, part.interiors().iter().map(ring_of).collect()));
+        }
+        if holds_start {
+            break;
+        }
+    }
+    chosen.ok_or_else(|| PlanError::invalid("geofence", "its inclusion fences enclose no area"))
 }

@@ -131,7 +131,7 @@ impl PlanRequest {
             })
             .collect::<Result<Vec<_>, PlanError>>()?;
         if let Some(fence) = &self.geofence {
-            let (zones, area) = geofence::on_plane(fence, &geo)?;
+            let (zones, area) = geofence::on_plane(fence, &geo, &start)?;
             no_fly_zones.extend(zones);
             if area.is_some() {
                 if operating_area.is_some() {

@@ -45,6 +45,7 @@ struct DetectionFields {
     center: Option<Point>,
     r_min_m: Option<f64>,
     r_max_m: Option<f64>,
+    #[serde(default, deserialize_with = "super::optional_ring")]
     polygon: Option<Vec<Point>>,
     floor_m: Option<f64>,
     ceiling_m: Option<f64>,

@@ -152,8 +152,10 @@ pub struct NoFlyZone {
     /// Caller's identifier, unique among the zones.
     pub id: String,
     /// Vertices: `[[x, y], ...]` metres, or `[[lon, lat], ...]` with `wgs84` (edges straight
-    /// on the tangent plane); simple, either orientation, closed or open.
-    #[cfg_attr(feature = "service", schema(value_type = Vec<Vec<f64>>))]
+    /// on the tangent plane); simple, either orientation, closed or open. A GeoJSON Polygon
+    /// geometry with its one ring is read the same way.
+    #[serde(deserialize_with = "ring_or_geojson")]
+    #[cfg_attr(feature = "service", schema(value_type = RingInput))]
     pub polygon: Vec<Point>,
     /// Lowest altitude it applies at, metres above mean sea level (unbounded when absent).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -161,6 +163,69 @@ pub struct NoFlyZone {
     /// Highest altitude it applies at, metres above mean sea level (unbounded when absent).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ceiling_m: Option<f64>,
+}
+
+/// A polygon as a request gives it: a ring of positions, or a GeoJSON Polygon geometry
+/// (RFC 7946 §3.1.6) whose one ring is read the same way.
+#[derive(Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
+#[serde(untagged)]
+pub(crate) enum RingInput {
+    /// Positions in the request's frame: `[x, y]` metres, or `[lon, lat]` with `wgs84`.
+    Ring(Vec<[f64; 2]>),
+    /// A GeoJSON Polygon without holes.
+    GeoJson(GeoJsonPolygon),
+}
+
+/// A GeoJSON Polygon geometry.
+#[derive(Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
+pub(crate) struct GeoJsonPolygon {
+    /// `Polygon`.
+    #[serde(rename = "type")]
+    kind: GeoJsonPolygonType,
+    /// One ring (holes are not taken) of positions `[lon, lat]` (or `[x, y]` in the local
+    /// frame), a third number (an altitude) ignored.
+    coordinates: Vec<Vec<Vec<f64>>>,
+}
+
+/// The one geometry type a polygon may be given as.
+#[derive(Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
+enum GeoJsonPolygonType {
+    /// A polygon.
+    Polygon,
+}
+
+/// Reads a ring or a GeoJSON Polygon's one ring.
+fn ring_or_geojson<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<Point>, D::Error> {
+    use serde::de::Error;
+    match RingInput::deserialize(d)? {
+        RingInput::Ring(ring) => Ok(ring.into_iter().map(Point::from).collect()),
+        RingInput::GeoJson(GeoJsonPolygon {
+            kind: GeoJsonPolygonType::Polygon,
+            coordinates,
+        }) => {
+            let [ring] = coordinates.as_slice() else {
+                return Err(D::Error::custom(
+                    "a GeoJSON Polygon zone takes exactly one ring (holes are not supported)",
+                ));
+            };
+            ring.iter()
+                .map(|p| match p.as_slice() {
+                    [x, y] | [x, y, _] => Ok(Point::new(*x, *y)),
+                    _ => Err(D::Error::custom("a GeoJSON position has 2 or 3 numbers")),
+                })
+                .collect()
+        }
+    }
+}
+
+/// [`ring_or_geojson`] for an optional field.
+pub(crate) fn optional_ring<'de, D: serde::Deserializer<'de>>(
+    d: D,
+) -> Result<Option<Vec<Point>>, D::Error> {
+    ring_or_geojson(d).map(Some)
 }
 
 /// A no-fly zone that applies at the cruise altitude.
