@@ -116,6 +116,13 @@ struct ServeArgs {
     /// Most threats in one request (known plus unknown or detected).
     #[arg(long, env = "UAV_PLANNER_MAX_THREATS", default_value_t = 2000)]
     max_threats: usize,
+    /// Most polygon vertices in one request (operating area, zones, geofence, detected).
+    #[arg(
+        long,
+        env = "UAV_PLANNER_MAX_POLYGON_VERTICES",
+        default_value_t = 20_000
+    )]
+    max_polygon_vertices: usize,
     /// Most waypoints in a route the service returns or stores.
     #[arg(
         long,
@@ -172,6 +179,7 @@ fn serve(args: &ServeArgs) -> ExitCode {
         max_queued_plans: args.max_queued_plans,
         history_len: args.history_len,
         max_threats: args.max_threats,
+        max_polygon_vertices: args.max_polygon_vertices,
         max_search_cells: args.max_search_cells,
         cors_origins: args.cors_origin.clone(),
         max_route_waypoints: args.max_route_waypoints,

@@ -77,3 +77,16 @@ fn the_worst_admitted_search_ends_on_its_budget_within_the_cap() {
     assert_eq!(status, Some(1), "{stderr}");
     assert!(stderr.contains("search_budget_exceeded"), "{stderr}");
 }
+
+#[test]
+fn the_worst_admitted_zones_end_within_the_cap() {
+    // A cup of 20 zones of 1000 vertices round the start, open away from the goal, with the
+    // service's 2 s cap: the guide cannot see over it, and the lattice search at 100 m must
+    // go round or give up (measured with 5 s: 46 MB resident, 163 000 expansions).
+    let request = common::cup_of_zones(500_000, 2000);
+    let (status, stderr) = plan_capped("zones", &request);
+    assert!(
+        status == Some(0) || (status == Some(1) && stderr.contains("search_budget_exceeded")),
+        "{status:?}: {stderr}"
+    );
+}

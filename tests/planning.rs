@@ -1118,7 +1118,9 @@ fn several_inclusion_fences_make_their_union_the_operating_area() {
     for element in &route.path {
         let samples = 1000;
         for i in 0..=samples {
-            let p = element.pose_at(element.length() * f64::from(i) / f64::from(samples)).0;
+            let p = element
+                .pose_at(element.length() * f64::from(i) / f64::from(samples))
+                .0;
             assert!(
                 inside(&south, &p) || inside(&east, &p),
                 "{p} leaves both bands"

@@ -501,6 +501,34 @@ async fn requests_beyond_the_service_limits_are_refused_with_the_limit() {
         "search_space_too_large",
     );
     assert!(body["detail"].as_str().unwrap().contains("50000"), "{body}");
+    // Polygon vertices are counted over the zones and the detected zones together.
+    let few = start_with(ServiceConfig {
+        max_polygon_vertices: 8,
+        ..ServiceConfig::default()
+    })
+    .await;
+    let square = |x: f64| json!([[x, 1e3], [x + 1e3, 1e3], [x + 1e3, 2e3], [x, 2e3]]);
+    let mut zoned = scenario(1);
+    zoned["uav_id"] = json!("few");
+    zoned["no_fly_zones"] =
+        json!([{"id": "a", "polygon": square(90e3)}, {"id": "b", "polygon": square(95e3)}]);
+    assert_eq!(post(&few, "/v1/plan", &zoned).await.0, StatusCode::OK);
+    let body = json!({"uav_id": "few", "pose": {"position": [10e3, 10e3]},
+                      "detected_threats": [{"id": "c", "polygon": square(80e3)}]});
+    let (status, body) = post(&few, "/v1/replan", &body).await;
+    assert_problem(
+        status,
+        &body,
+        StatusCode::UNPROCESSABLE_ENTITY,
+        "too_many_vertices",
+    );
+    assert!(
+        body["detail"]
+            .as_str()
+            .unwrap()
+            .contains("12 polygon vertices"),
+        "{body}"
+    );
 }
 
 #[tokio::test]

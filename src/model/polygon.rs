@@ -363,13 +363,32 @@ impl Polygon {
         {
             return false;
         }
+        let reach = nalgebra::Vector2::repeat(slack);
+        if !self.all_edges_near(&(p - reach), &(p + reach), |a, b| {
+            segment_point_distance(&a, &b, p) > slack
+        }) {
+            return true;
+        }
+        // A ray east from `p` crosses the boundary an odd number of times from inside: the
+        // edges crossing it are read from the cells of `p`'s row east of it, each counted in
+        // the cell where it crosses (an edge is filed in every cell its box covers).
+        let (column, _, row, _) = self.cells_of(p, p);
+        let n = self.vertices.len();
         let mut inside = false;
-        for (a, b) in self.edges() {
-            if segment_point_distance(&a, &b, p) <= slack {
-                return true;
-            }
-            if (a.y > p.y) != (b.y > p.y) && p.x < a.x + (p.y - a.y) * (b.x - a.x) / (b.y - a.y) {
-                inside = !inside;
+        for x in column..self.side {
+            let cell = row * self.side + x;
+            for &k in &self.cell_edges[self.cell_offsets[cell]..self.cell_offsets[cell + 1]] {
+                let (a, b) = (
+                    self.vertices[k as usize],
+                    self.vertices[(k as usize + 1) % n],
+                );
+                if (a.y > p.y) == (b.y > p.y) {
+                    continue;
+                }
+                let crossing = Point::new(a.x + (p.y - a.y) * (b.x - a.x) / (b.y - a.y), p.y);
+                if p.x < crossing.x && self.cells_of(&crossing, &crossing).0 == x {
+                    inside = !inside;
+                }
             }
         }
         inside
@@ -612,6 +631,43 @@ mod tests {
                     proptest::prop_assert!(l.boundary_distance(&p) <= reach + 1e-3, "{first}");
                 }
                 (None, s) => proptest::prop_assert!(s.is_none(), "missed the sample {s:?}"),
+            }
+        }
+    }
+
+    proptest::proptest! {
+        /// Containment read from the edge grid agrees with a ray crossing every edge, on a
+        /// wavy ring of hundreds of vertices.
+        #[test]
+        fn containment_from_the_grid_is_the_plain_ray_count(
+            waves in 3.0..40.0f64,
+            depth in 0.0..0.4f64,
+            vertices in 3usize..600,
+            points in proptest::collection::vec((-1.6..1.6f64, -1.6..1.6f64), 50),
+        ) {
+            #[allow(clippy::cast_precision_loss)]
+            let ring: Vec<Point> = (0..vertices)
+                .map(|i| {
+                    let b = std::f64::consts::TAU * i as f64 / vertices as f64;
+                    let r = 1.0 + depth * (waves * b).sin();
+                    Point::new(r * b.cos(), r * b.sin())
+                })
+                .collect();
+            let Ok(polygon) = Polygon::new("p", &ring) else { return Ok(()) };
+            for (x, y) in points {
+                let p = Point::new(x, y);
+                let mut crossings = false;
+                for k in 0..ring.len() {
+                    let (a, b) = (ring[k], ring[(k + 1) % ring.len()]);
+                    if (a.y > p.y) != (b.y > p.y) && p.x < a.x + (p.y - a.y) * (b.x - a.x) / (b.y - a.y) {
+                        crossings = !crossings;
+                    }
+                }
+                let on_edge = polygon.boundary_distance(&p) <= ON_BOUNDARY_M;
+                proptest::prop_assert_eq!(polygon.contains(&p), crossings || on_edge, "{}", p);
+            }
+            for v in &ring {
+                proptest::prop_assert!(polygon.contains(v));
             }
         }
     }

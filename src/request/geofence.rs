@@ -26,6 +26,15 @@ pub struct GeoFence {
     pub circles: Vec<FenceCircle>,
 }
 
+impl GeoFence {
+    /// How many vertices its polygons and circles become.
+    #[must_use]
+    pub fn vertices(&self) -> usize {
+        let circles = self.circles.len() * CIRCLE_VERTICES as usize;
+        self.polygons.iter().map(|p| p.polygon.len()).sum::<usize>() + circles
+    }
+}
+
 /// A fence polygon: its vertices `[lat, lon]` and whether the vehicle must stay inside.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "service", derive(utoipa::ToSchema))]

@@ -94,6 +94,18 @@ pub struct PlanRequest {
 }
 
 impl PlanRequest {
+    /// How many polygon vertices it gives: its operating area, zones and geofence.
+    #[must_use]
+    pub fn polygon_vertices(&self) -> usize {
+        self.operating_area.as_ref().map_or(0, Vec::len)
+            + self
+                .no_fly_zones
+                .iter()
+                .map(|z| z.polygon.len())
+                .sum::<usize>()
+            + self.geofence.as_ref().map_or(0, GeoFence::vertices)
+    }
+
     /// The request on the local plane, with the geographic frame it was given in (`None`
     /// for `local`): every planner works on the former.
     ///

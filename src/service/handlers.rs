@@ -109,7 +109,7 @@ pub async fn plan_route(
     ApiJson(body): ApiJson<serde_json::Value>,
 ) -> Result<Json<PlanResponse>, ApiError> {
     let (uav_id, mut request): (Option<String>, PlanRequest) = split_member(body, "uav_id")?;
-    state.admit(&mut request, 0)?;
+    state.admit(&mut request, &[])?;
     if let Some(id) = &uav_id {
         check_uav_id(id)?;
     }
@@ -194,7 +194,7 @@ pub async fn replan_route(
     let pose = &body.pose;
     check_pose(pose, &session.request)?;
     let mut request = session.request.clone();
-    state.admit(&mut request, body.detected_threats.len())?;
+    state.admit(&mut request, &body.detected_threats)?;
     let route = session.route.waypoints.clone();
     let detected = body.detected_threats.clone();
     let report = *pose;
@@ -302,7 +302,7 @@ pub async fn simulate_mission(
         plan,
         unknown_threats,
     };
-    state.admit(&mut mission.plan, mission.unknown_threats.len())?;
+    state.admit(&mut mission.plan, &mission.unknown_threats)?;
     match Answer::from_accept(&headers) {
         Answer::Report => {
             let report = state.pool.run(move || simulate(&mission)).await??;

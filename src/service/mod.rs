@@ -15,7 +15,7 @@ pub mod sessions;
 pub mod viewer;
 
 use crate::model::route::{Route, RouteMetrics};
-use crate::model::world::MAX_LATTICE_CELLS;
+use crate::model::world::{Detection, MAX_LATTICE_CELLS};
 use crate::request::PlanRequest;
 use crate::search::bounded::SearchLimits;
 use axum::Router;
@@ -56,6 +56,9 @@ pub struct ServiceConfig {
     pub history_len: usize,
     /// Most threats in one request (known plus unknown or detected).
     pub max_threats: usize,
+    /// Most polygon vertices in one request (operating area, zones, geofence and zones
+    /// unknown or detected).
+    pub max_polygon_vertices: usize,
     /// Most search cells, bounds area / step², in one request.
     pub max_search_cells: f64,
     /// Origins allowed to call from browsers (`*`: any); none: no CORS headers.
@@ -79,6 +82,8 @@ impl Default for ServiceConfig {
             max_queued_plans: 256,
             history_len: 50,
             max_threats: 2000,
+            // 20 zones of the most vertices a polygon may have: each validated in O(n²).
+            max_polygon_vertices: 20_000,
             // The core's own limit: expansions and time bound a request's work and memory
             // (the guide plans long routes in one expansion at any step length).
             max_search_cells: MAX_LATTICE_CELLS,
@@ -220,11 +225,28 @@ impl AppState {
         Ok(())
     }
 
-    /// Caps the request's planning time and refuses requests larger than the service takes:
-    /// 422 `too_many_threats` or `search_space_too_large`, naming the limit.
-    fn admit(&self, request: &mut PlanRequest, more_threats: usize) -> Result<(), ApiError> {
+    /// Caps the request's planning time and refuses requests larger than the service takes,
+    /// with the detections that come with it: 422 `too_many_threats`, `too_many_vertices` or
+    /// `search_space_too_large`, naming the limit.
+    fn admit(&self, request: &mut PlanRequest, detections: &[Detection]) -> Result<(), ApiError> {
         request.limits = self.capped(request.limits);
-        let threats = request.threats.len() + more_threats;
+        let (mut threats, mut vertices) = (request.threats.len(), request.polygon_vertices());
+        for detection in detections {
+            match detection {
+                Detection::Threat(_) => threats += 1,
+                Detection::Zone(zone) => vertices += zone.polygon.len(),
+            }
+        }
+        if vertices > self.config.max_polygon_vertices {
+            return Err(ApiError::new(
+                StatusCode::UNPROCESSABLE_ENTITY,
+                "too_many_vertices",
+                format!(
+                    "{vertices} polygon vertices; this service takes at most {}",
+                    self.config.max_polygon_vertices
+                ),
+            ));
+        }
         if threats > self.config.max_threats {
             return Err(ApiError::new(
                 StatusCode::UNPROCESSABLE_ENTITY,

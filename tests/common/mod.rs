@@ -125,6 +125,33 @@ pub fn cup_of_threats(max_expansions: usize, timeout_ms: u64) -> Value {
     request
 }
 
+/// [`cup_of_threats`] with no-fly zones for threats: 20 wavy rings of 1000 vertices each
+/// (the most a service admits, 20 000) along the cup's arc, overlapping their neighbours.
+#[must_use]
+pub fn cup_of_zones(max_expansions: usize, timeout_ms: u64) -> Value {
+    use serde_json::json;
+    let mut request = cup_of_threats(max_expansions, timeout_ms);
+    request["threats"] = json!([]);
+    request["no_fly_zones"] = (0..20)
+        .map(|k| {
+            let a = f64::from(k * 9 + 4).to_radians();
+            let (cx, cy) = (
+                100_000.0 + 20_000.0 * a.cos(),
+                100_000.0 + 20_000.0 * a.sin(),
+            );
+            let ring: Vec<Value> = (0..1000)
+                .map(|i| {
+                    let b = f64::from(i) * std::f64::consts::TAU / 1000.0;
+                    let r = 2200.0 + 100.0 * (17.0 * b).sin();
+                    json!([cx + r * b.cos(), cy + r * b.sin()])
+                })
+                .collect();
+            json!({"id": format!("z{k}"), "polygon": ring})
+        })
+        .collect();
+    request
+}
+
 /// The planning time test servers allow and test scenarios ask for, milliseconds.
 pub const TEST_PLANNING_MS: u64 = 60_000;
 
