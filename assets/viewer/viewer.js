@@ -11,6 +11,7 @@ let view = null; // what is drawn: see `missionView`
 let projection = null;
 let following = null;
 let clicks = 0;
+let drawing = null; // the vertices of a zone being drawn, as positions
 
 function setStatus(text, error = false) {
   $("status").textContent = text;
@@ -125,6 +126,27 @@ function drawThreat(t, radar, known, parent) {
   label.textContent = t.id;
 }
 
+// A ring as a request gives it: positions, or a GeoJSON Polygon's one ring.
+function ringOf(polygon) {
+  return Array.isArray(polygon) ? polygon : polygon.coordinates[0];
+}
+
+function drawZone(zone, known, parent) {
+  const s = screen();
+  const points = ringOf(zone.polygon).map((p) => s.at(p).join(",")).join(" ");
+  const dash = known ? {} : { "stroke-dasharray": "6 4" };
+  element("polygon", { points, fill: "#b71c1c", "fill-opacity": known ? 0.35 : 0.18, stroke: "#b71c1c", "data-kind": "no-fly-zone", "data-zone": zone.id, ...dash }, parent);
+  const [x, y] = s.at(ringOf(zone.polygon)[0]);
+  const label = element("text", { x: x + 4, y: y - 4, "font-size": 11, fill: "#4e342e" }, parent);
+  label.textContent = zone.id;
+}
+
+// Unknown or detected items are zones when they have a polygon, threats otherwise.
+function drawDetection(d, radar, known, parent) {
+  if (d.polygon) drawZone(d, known, parent);
+  else drawThreat(d, radar, known, parent);
+}
+
 function draw() {
   const map = $("map");
   map.replaceChildren();
@@ -133,9 +155,14 @@ function draw() {
   const s = screen();
   const b = projection.bounds;
   element("rect", { x: s.x(b.min), y: s.y(b.max), width: s.x(b.max) - s.x(b.min), height: s.y(b.min) - s.y(b.max), fill: "#fff", stroke: "#333", "data-kind": "bounds" }, map);
+  if (view.mission.operating_area) {
+    const points = ringOf(view.mission.operating_area).map((p) => s.at(p).join(",")).join(" ");
+    element("polygon", { points, fill: "none", stroke: "#2e7d32", "stroke-width": 1.5, "stroke-dasharray": "10 4", "data-kind": "operating-area" }, map);
+  }
+  for (const z of view.mission.no_fly_zones || []) drawZone(z, true, map);
   const radar = view.mission.vehicle.radar_range_m;
   for (const t of view.mission.threats || []) drawThreat(t, radar, true, map);
-  for (const t of view.unknown || []) drawThreat(t, radar, false, map);
+  for (const d of view.unknown || []) drawDetection(d, radar, false, map);
   if (view.staticRoute) polyline(view.staticRoute, { stroke: "#1565c0", "stroke-width": 2, "stroke-dasharray": "8 5", "data-kind": "static-route" }, map);
   if (view.flownRoute) polyline(view.flownRoute, { stroke: "#2e7d32", "stroke-width": 2.5, "data-kind": "flown-route" }, map);
   view.detours.forEach((d, i) => {
@@ -143,6 +170,10 @@ function draw() {
     marker(d.entry, 4, { fill: "#2e7d32", "data-kind": "detour-entry" }, map, `A${i + 1}`);
     marker(d.exit, 4, { fill: "#fff", stroke: "#2e7d32", "stroke-width": 2, "data-kind": "detour-exit" }, map, `B${i + 1}`);
   });
+  if (drawing && drawing.length) {
+    polyline(drawing.concat([drawing[0]]), { stroke: "#b71c1c", "stroke-width": 1.5, "stroke-dasharray": "3 3", "data-kind": "drawn-zone" }, map);
+    for (const p of drawing) marker(p, 3, { fill: "#b71c1c", "data-kind": "drawn-vertex" }, map);
+  }
   marker(view.mission.start, 6, { fill: "#000", "data-kind": "start" }, map, "start");
   marker(view.mission.goal, 6, { fill: "#fdd835", stroke: "#000", "data-kind": "goal" }, map, "goal");
 }
@@ -238,30 +269,64 @@ async function listSessions() {
   }
 }
 
-// A click adds a threat there and replans the followed aircraft from its current position.
-async function addThreat(event) {
-  if (!view || !projection) return;
-  const uavId = following ? following.uavId : $("uav-id").value.trim();
+// The position in the mission's frame under a click on the map.
+function clickedPosition(event) {
   const rect = $("map").getBoundingClientRect();
   const sx = ((event.clientX - rect.left) / rect.width) * SIZE;
   const sy = ((event.clientY - rect.top) / rect.height) * SIZE;
   const s = screen();
   const b = projection.bounds;
-  const plane = [b.min[0] + (sx - MARGIN) / s.scale, b.max[1] - (sy - MARGIN) / s.scale];
-  const center = projection.toPosition(plane);
+  return projection.toPosition([b.min[0] + (sx - MARGIN) / s.scale, b.max[1] - (sy - MARGIN) / s.scale]);
+}
+
+// Replans the followed aircraft from its current position with one new detection.
+async function replanWith(detection) {
+  const uavId = following ? following.uavId : $("uav-id").value.trim();
   const session = await call("GET", `/v1/sessions/${encodeURIComponent(uavId)}`);
-  clicks += 1;
-  const threat = { id: `clicked-${clicks}`, center, r_min_m: Number($("r-min").value), r_max_m: Number($("r-max").value) };
   setStatus("replanning…");
   const replanned = await call("POST", "/v1/replan", {
     uav_id: uavId,
     route_version: session.route_version,
     pose: { position: session.route.waypoints[0] },
-    detected_threats: [threat],
+    detected_threats: [detection],
   });
   showMetrics({ route_version: replanned.route_version, detour: replanned.detour ? replanned.detour.method : "none", ...replanned.metrics });
   await follow(uavId);
-  setStatus(replanned.detour ? `detour by ${replanned.detour.method}, version ${replanned.route_version}` : "the new threat does not touch the route");
+  setStatus(replanned.detour ? `detour by ${replanned.detour.method}, version ${replanned.route_version}` : `${detection.id} does not touch the route`);
+}
+
+// A click adds a threat there and replans; while a zone is drawn, it adds a vertex instead.
+async function clickMap(event) {
+  if (!view || !projection) return;
+  const position = clickedPosition(event);
+  if (drawing) {
+    drawing.push(position);
+    draw();
+    setStatus(`zone: ${drawing.length} vertices (close it to replan)`);
+    return;
+  }
+  clicks += 1;
+  await replanWith({ id: `clicked-${clicks}`, center: position, r_min_m: Number($("r-min").value), r_max_m: Number($("r-max").value) });
+}
+
+// The zone button starts a zone, then closes it: the drawn polygon is sent as a detection.
+async function toggleZone() {
+  if (!drawing) {
+    drawing = [];
+    $("zone").textContent = "Close zone";
+    setStatus("click the zone's vertices on the map");
+    return;
+  }
+  const polygon = drawing;
+  drawing = null;
+  $("zone").textContent = "Draw zone";
+  draw();
+  if (polygon.length < 3) {
+    setStatus("a zone needs three vertices", true);
+    return;
+  }
+  clicks += 1;
+  await replanWith({ id: `drawn-${clicks}`, polygon });
 }
 
 function guarded(action) {
@@ -272,7 +337,8 @@ $("sample").addEventListener("change", guarded(async (e) => { if (e.target.value
 $("simulate").addEventListener("click", guarded(simulate));
 $("plan").addEventListener("click", guarded(plan));
 $("refresh").addEventListener("click", guarded(listSessions));
-$("map").addEventListener("click", guarded(addThreat));
+$("map").addEventListener("click", guarded(clickMap));
+$("zone").addEventListener("click", guarded(toggleZone));
 $("token").value = localStorage.getItem("uav-planner-token") || "";
 $("token").addEventListener("change", () => localStorage.setItem("uav-planner-token", $("token").value));
 guarded(listSessions)();

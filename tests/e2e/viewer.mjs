@@ -1,6 +1,6 @@
 // The viewer end to end in headless Chromium: loads the page from a running server, runs paper
 // mission 1 and checks the drawn route and detour markers, then plans it as an aircraft,
-// clicks a threat onto the route and checks the replanned detour. Nothing may come from
+// clicks a threat onto the route and draws a zone across it, and checks the replanned detours. Nothing may come from
 // another origin. Usage: node viewer.mjs BASE_URL [SCREENSHOT.png]
 import assert from "node:assert/strict";
 import { chromium } from "playwright-core";
@@ -73,8 +73,21 @@ try {
   assert.match(await page.textContent("#following"), /route version 2/);
   assert.ok(await page.locator('[data-threat="clicked-1"]').count() === 1, "the clicked threat is drawn");
 
+  // A zone drawn round a point 75% along the new route: four clicks, then close it.
+  const now = await polylinePoints(page, '[data-kind="flown-route"]');
+  const [zx, zy] = now[Math.floor(now.length * 0.75)];
+  await page.click("#zone");
+  for (const [dx, dy] of [[-20, -20], [20, -20], [20, 20], [-20, 20]]) {
+    await page.mouse.click(box.x + ((zx + dx) / 800) * box.width, box.y + ((zy + dy) / 800) * box.height);
+  }
+  assert.equal(await page.locator('[data-kind="drawn-vertex"]').count(), 4, "the vertices are drawn");
+  await page.click("#zone");
+  await page.waitForFunction(() => document.getElementById("following").textContent.includes("route version 3"));
+  assert.match(await page.textContent("#status"), /detour by/);
+  assert.equal(await page.locator('[data-kind="no-fly-zone"][data-zone="drawn-2"]').count(), 1, "the zone is drawn");
+
   assert.deepEqual(problems, []);
-  console.log("viewer e2e: paper mission 1 drawn with 2 detours; a clicked threat replanned");
+  console.log("viewer e2e: paper mission 1 drawn with 2 detours; a clicked threat and a drawn zone replanned");
 } finally {
   await browser.close();
 }
