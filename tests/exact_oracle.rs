@@ -11,27 +11,8 @@ type Ring = Vec<(f64, f64)>;
 
 const EPS: f64 = 1e-6;
 
-fn inside(ring: &[(f64, f64)], p: (f64, f64)) -> bool {
-    let mut inside = false;
-    for k in 0..ring.len() {
-        let (a, b) = (ring[k], ring[(k + 1) % ring.len()]);
-        if (a.1 > p.1) != (b.1 > p.1) && p.0 < a.0 + (p.1 - a.1) * (b.0 - a.0) / (b.1 - a.1) {
-            inside = !inside;
-        }
-    }
-    inside
-}
-
-fn boundary_distance(ring: &[(f64, f64)], p: (f64, f64)) -> f64 {
-    (0..ring.len())
-        .map(|k| {
-            let (a, b) = (ring[k], ring[(k + 1) % ring.len()]);
-            let (dx, dy) = (b.0 - a.0, b.1 - a.1);
-            let t = (((p.0 - a.0) * dx + (p.1 - a.1) * dy) / (dx * dx + dy * dy)).clamp(0.0, 1.0);
-            (p.0 - a.0 - t * dx).hypot(p.1 - a.1 - t * dy)
-        })
-        .fold(f64::INFINITY, f64::min)
-}
+mod checker;
+use checker::{edge_distance as boundary_distance, inside_polygon as inside};
 
 /// Where, as fractions of `a`–`b`, the segment meets an edge of `ring` (both ends of a
 /// stretch it shares with one).

@@ -486,27 +486,7 @@ fn merge_detections<'d>(
             Sighting::Zone(z) => !known.no_fly.contains(z),
         })
         .collect();
-    let replaced = |id: &str| new.iter().any(|n| n.id() == id);
-    let mut threats: Vec<Threat> = known
-        .threats
-        .iter()
-        .filter(|k| !replaced(&k.id))
-        .cloned()
-        .collect();
-    let mut zones: Vec<Restriction> = known
-        .no_fly
-        .iter()
-        .filter(|k| !replaced(&k.id))
-        .cloned()
-        .collect();
-    for sighting in &new {
-        match sighting {
-            Sighting::Threat(t) => threats.push(t.clone()),
-            Sighting::Zone(z) => zones.push(z.clone()),
-        }
-    }
-    let mut world = known.rebuilt(known.vehicle, threats)?;
-    world.no_fly = zones;
+    let world = known.with_sightings(new.iter().copied())?;
     Ok((world, new))
 }
 

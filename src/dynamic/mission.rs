@@ -9,7 +9,7 @@ use crate::model::frame::Positions;
 use crate::model::geometry::Point;
 use crate::model::path::{PathElement, corners, flown_path};
 use crate::model::route::{Route, RouteMetrics, measure};
-use crate::model::world::{Restriction, Sighting, Threat, World};
+use crate::model::world::{Sighting, World};
 use crate::search::bounded::SearchLimits;
 use crate::search::plan::{plan_route, route_search};
 use crate::search::problem::{Algorithm, Problem};
@@ -181,7 +181,7 @@ pub fn fly(sortie: &Sortie, began: Instant) -> Result<MissionReport, PlanError> 
         algorithm,
         apf,
     } = sortie;
-    let truth = with_sightings(known, unknown)?;
+    let truth = known.with_sightings(unknown)?;
     let mut flyer = Flyer {
         unknown: unknown.clone(),
         events: Vec::new(),
@@ -265,33 +265,6 @@ pub fn fly(sortie: &Sortie, began: Instant) -> Result<MissionReport, PlanError> 
     })
 }
 
-/// `world` with `sightings` added: threats and zones, a sighting replacing what `world` knew
-/// under its id.
-fn with_sightings(world: &World, sightings: &[Sighting]) -> Result<World, PlanError> {
-    let told = |id: &str| sightings.iter().any(|s| s.id() == id);
-    let mut threats: Vec<Threat> = world
-        .threats
-        .iter()
-        .filter(|t| !told(&t.id))
-        .cloned()
-        .collect();
-    let mut zones: Vec<Restriction> = world
-        .no_fly
-        .iter()
-        .filter(|z| !told(&z.id))
-        .cloned()
-        .collect();
-    for sighting in sightings {
-        match sighting {
-            Sighting::Threat(t) => threats.push(t.clone()),
-            Sighting::Zone(z) => zones.push(z.clone()),
-        }
-    }
-    let mut merged = world.rebuilt(world.vehicle, threats)?;
-    merged.no_fly = zones;
-    Ok(merged)
-}
-
 /// The flying side of a simulation: the threats and zones still unknown and the event log.
 struct Flyer {
     unknown: Vec<Sighting>,
@@ -346,7 +319,7 @@ impl Flyer {
         loop {
             let now_sensed = self.sense(&flight.position());
             if !now_sensed.is_empty()
-                && let Ok(w) = with_sightings(&sensed, &now_sensed)
+                && let Ok(w) = sensed.with_sightings(&now_sensed)
             {
                 sensed = w;
                 field = Field::new(&sensed, problem.goal, *apf, false);

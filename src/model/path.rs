@@ -582,6 +582,36 @@ pub(crate) mod tests {
         v.iter().map(|&(x, y)| Point::new(x, y)).collect()
     }
 
+    /// The arc round `center` from angle `from` sweeping `sweep` radians (anticlockwise when
+    /// `left`), or the chord between its ends: the property tests' elements.
+    pub(crate) fn on_circle(
+        center: Point,
+        radius: f64,
+        (from, sweep, left): (f64, f64, bool),
+        as_line: bool,
+    ) -> PathElement {
+        let sense = if left { 1.0 } else { -1.0 };
+        let at = |angle: f64| center + unit(angle) * radius;
+        if as_line {
+            PathElement::Line {
+                start: at(from),
+                end: at(from + sense * sweep),
+            }
+        } else {
+            PathElement::Arc {
+                start: at(from),
+                end: at(from + sense * sweep),
+                center,
+                radius_m: radius,
+                direction: if left {
+                    TurnDirection::Left
+                } else {
+                    TurnDirection::Right
+                },
+            }
+        }
+    }
+
     proptest::proptest! {
         /// An element's exact distance to a segment agrees with both sampled densely (a
         /// sampled minimum is never below it, and above it by at most the sampling gap), and
@@ -593,20 +623,7 @@ pub(crate) mod tests {
             (ax, ay, bx, by) in (-100.0..100.0f64, -100.0..100.0f64, -100.0..100.0f64, -100.0..100.0f64),
             as_line in proptest::bool::ANY,
         ) {
-            let center = Point::new(cx, cy);
-            let sense = if left { 1.0 } else { -1.0 };
-            let at = |angle: f64| center + unit(angle) * radius;
-            let element = if as_line {
-                PathElement::Line { start: at(from), end: at(from + sense * sweep) }
-            } else {
-                PathElement::Arc {
-                    start: at(from),
-                    end: at(from + sense * sweep),
-                    center,
-                    radius_m: radius,
-                    direction: if left { TurnDirection::Left } else { TurnDirection::Right },
-                }
-            };
+            let element = on_circle(Point::new(cx, cy), radius, (from, sweep, left), as_line);
             let (a, b) = (Point::new(ax, ay), Point::new(bx, by));
             let exact = element.distance_to_segment(&a, &b);
             let samples = 2000;

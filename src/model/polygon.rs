@@ -599,20 +599,9 @@ mod tests {
             reach in 0.0..0.8f64,
             as_line in proptest::bool::ANY,
         ) {
-            let center = Point::new(cx, cy);
-            let sense = if left { 1.0 } else { -1.0 };
-            let at = |angle: f64| center + crate::model::geometry::unit(angle) * radius;
-            let element = if as_line {
-                PathElement::Line { start: at(from), end: at(from + sense * sweep) }
-            } else {
-                PathElement::Arc {
-                    start: at(from),
-                    end: at(from + sense * sweep),
-                    center,
-                    radius_m: radius,
-                    direction: if left { TurnDirection::Left } else { TurnDirection::Right },
-                }
-            };
+            let element = crate::model::path::tests::on_circle(
+                Point::new(cx, cy), radius, (from, sweep, left), as_line,
+            );
             let l = ell();
             let within = |p: &Point| l.contains(p) || l.boundary_distance(p) <= reach;
             let samples = 1000;

@@ -38,7 +38,7 @@ pub struct Expect {
 }
 
 /// Whether `p` is inside the polygon `ring` (crossing number; the ring open or closed).
-fn inside_polygon(ring: &[(f64, f64)], p: (f64, f64)) -> bool {
+pub fn inside_polygon(ring: &[(f64, f64)], p: (f64, f64)) -> bool {
     let mut inside = false;
     for k in 0..ring.len() {
         let (a, b) = (ring[k], ring[(k + 1) % ring.len()]);
@@ -50,7 +50,7 @@ fn inside_polygon(ring: &[(f64, f64)], p: (f64, f64)) -> bool {
 }
 
 /// Distance from `p` to the nearest edge of `ring`.
-fn edge_distance(ring: &[(f64, f64)], p: (f64, f64)) -> f64 {
+pub fn edge_distance(ring: &[(f64, f64)], p: (f64, f64)) -> f64 {
     (0..ring.len())
         .map(|k| {
             let (a, b) = (ring[k], ring[(k + 1) % ring.len()]);

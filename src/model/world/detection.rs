@@ -121,6 +121,39 @@ impl Sighting {
 }
 
 impl World {
+    /// This world with `sightings` added, each replacing what it knew under the same id.
+    ///
+    /// # Errors
+    /// As [`World::new`], for the threats.
+    pub fn with_sightings<'s>(
+        &self,
+        sightings: impl IntoIterator<Item = &'s Sighting>,
+    ) -> Result<World, PlanError> {
+        let sightings: Vec<&Sighting> = sightings.into_iter().collect();
+        let told = |id: &str| sightings.iter().any(|s| s.id() == id);
+        let mut threats: Vec<Threat> = self
+            .threats
+            .iter()
+            .filter(|t| !told(&t.id))
+            .cloned()
+            .collect();
+        let mut zones: Vec<Restriction> = self
+            .no_fly
+            .iter()
+            .filter(|z| !told(&z.id))
+            .cloned()
+            .collect();
+        for sighting in sightings {
+            match sighting {
+                Sighting::Threat(t) => threats.push(t.clone()),
+                Sighting::Zone(z) => zones.push(z.clone()),
+            }
+        }
+        let mut merged = self.rebuilt(self.vehicle, threats)?;
+        merged.no_fly = zones;
+        Ok(merged)
+    }
+
     /// Validates `detections` for this world's vehicle, errors naming `list[i]` (an id may
     /// not repeat within the list). Zones that do not apply at the cruise altitude drop out.
     ///
