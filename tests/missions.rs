@@ -302,6 +302,7 @@ proptest! {
             position,
             heading_deg: Some(heading),
             turn_remaining_m: turn.map(|t| t * std::f64::consts::PI * v.min_turn_radius_m),
+            time_s: None,
         };
         let answer = replan(plan, &planned.route.waypoints, &pose, &[])
             .unwrap_or_else(|e| panic!("replan from {position} heading {heading}: {e}"));
@@ -426,8 +427,13 @@ fn a_replan_goes_round_a_detected_zone_and_keeps_it() {
         position: Point::new(30_000.0, 50_000.0),
         heading_deg: Some(90.0),
         turn_remaining_m: None,
+        time_s: None,
     };
     let zone = hidden_zone();
+    let pose = PoseReport {
+        time_s: Some(500.0),
+        ..pose
+    };
     let answer = replan(
         &mission.plan,
         &planned.route.waypoints,
@@ -435,6 +441,18 @@ fn a_replan_goes_round_a_detected_zone_and_keeps_it() {
         std::slice::from_ref(&zone),
     )
     .unwrap();
+    // The times go on from the pose's.
+    let arrival = 500.0 + answer.metrics.length_m / mission.plan.vehicle.speed_mps;
+    assert!((answer.route.eta_s[0] - 500.0).abs() < 1e-12);
+    assert!((answer.route.eta_s.last().unwrap() - arrival).abs() < 1e-6);
+    let late = PoseReport {
+        time_s: Some(-1.0),
+        ..pose
+    };
+    match replan(&mission.plan, &planned.route.waypoints, &late, &[]) {
+        Err(uav_planner::PlanError::InvalidInput { field, .. }) => assert_eq!(field, "pose.time_s"),
+        other => panic!("{other:?}"),
+    }
     assert!(answer.changed);
     assert_eq!(answer.new_threat_ids, ["hangar"]);
     assert_eq!(answer.detour.as_ref().unwrap().threat_ids, ["hangar"]);

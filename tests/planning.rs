@@ -1141,3 +1141,47 @@ fn several_inclusion_fences_make_their_union_the_operating_area() {
     let request: PlanRequest = serde_json::from_value(mission).unwrap();
     assert_eq!(plan(&request).unwrap_err().code(), "out_of_operating_area");
 }
+
+#[test]
+fn routes_carry_the_time_they_pass_each_waypoint() {
+    for n in 1..=4 {
+        let request = scenario(n);
+        let result = plan(&request).unwrap();
+        let route = &result.route;
+        let speed = request.vehicle.speed_mps;
+        assert_eq!(route.eta_s.len(), route.waypoints.len(), "paper-{n}");
+        assert!(route.eta_s[0].abs() < 1e-12);
+        let arrival = result.metrics.length_m / speed;
+        assert!(
+            (route.eta_s.last().unwrap() - arrival).abs() < 1e-6,
+            "paper-{n}"
+        );
+        assert!(
+            route.eta_s.windows(2).all(|w| w[0] <= w[1]),
+            "paper-{n}: {:?}",
+            route.eta_s
+        );
+        // Sampled densely along the flown path, the sample nearest each corner is flown at
+        // its ETA, to a sample's time.
+        let (mut samples, mut along, mut gap) = (Vec::new(), 0.0, 0.0f64);
+        for element in &route.path {
+            let length = element.length();
+            for i in 0..=10_000 {
+                let s = length * f64::from(i) / 10_000.0;
+                samples.push((element.pose_at(s).0, (along + s) / speed));
+            }
+            gap = gap.max(length / 10_000.0);
+            along += length;
+        }
+        for (w, eta) in route.waypoints.iter().zip(&route.eta_s) {
+            let (_, at) = samples
+                .iter()
+                .min_by(|a, b| (a.0 - w).norm().total_cmp(&(b.0 - w).norm()))
+                .unwrap();
+            assert!(
+                (at - eta).abs() <= gap / speed + 1e-6,
+                "paper-{n}: {w} at {at} s, eta {eta} s"
+            );
+        }
+    }
+}

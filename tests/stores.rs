@@ -26,6 +26,7 @@ fn session(uav_id: &str, route_version: u64) -> Session {
         route: Route {
             waypoints: vec![request.start, request.goal],
             path: Vec::new(),
+            eta_s: Vec::new(),
         },
         request,
         last_pose: None,

@@ -494,7 +494,8 @@ pub fn plan_field(
                         why,
                     },
                 },
-            })?;
+            })?
+            .timed(world.vehicle.speed_mps, 0.0);
             let planning_ms = began.elapsed().as_secs_f64() * 1000.0;
             let metrics = measure(world, &route, problem.departure.angle, steps, planning_ms);
             Ok(Plan {

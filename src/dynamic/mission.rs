@@ -234,7 +234,9 @@ pub fn fly(sortie: &Sortie, began: Instant) -> Result<MissionReport, PlanError> 
             corners(&flown)
         },
         path: flown,
-    };
+        eta_s: Vec::new(),
+    }
+    .timed(known.vehicle.speed_mps, 0.0);
     // The outcome is the truth's: whatever the planner believed, a flight that entered a
     // lethal circle or a no-fly zone failed.
     let entered = truth

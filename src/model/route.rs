@@ -22,6 +22,10 @@ pub struct Route {
     /// one is given) and ending at the goal. Empty when the start is the goal.
     #[serde(default)]
     pub path: Vec<PathElement>,
+    /// Seconds from departure (a replan's from the pose's `time_s`) at which the flown path,
+    /// at `vehicle.speed_mps`, passes closest to each waypoint.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub eta_s: Vec<f64>,
 }
 
 /// Distance within which a path's end counts as the goal, metres.
@@ -54,6 +58,7 @@ impl Route {
             return Ok(Route {
                 waypoints,
                 path: Vec::new(),
+                eta_s: Vec::new(),
             });
         }
         let path = flown_path(&waypoints, start_angle, world.vehicle.min_turn_radius_m)
@@ -74,7 +79,51 @@ impl Route {
                 clearance_m: clearance,
             });
         }
-        Ok(Route { waypoints, path })
+        Ok(Route {
+            waypoints,
+            path,
+            eta_s: Vec::new(),
+        })
+    }
+
+    /// This route with its `eta_s`: flying at `speed_mps` from `t0_s` at its start, when the
+    /// path passes closest to each waypoint (the middle of a corner's fillet; at a corner it
+    /// flies through, that corner). Each waypoint is looked for from where the one before
+    /// was passed, so the times never go back.
+    #[must_use]
+    pub fn timed(mut self, speed_mps: f64, t0_s: f64) -> Route {
+        let mut starts = Vec::with_capacity(self.path.len());
+        let mut total = 0.0;
+        for element in &self.path {
+            starts.push(total);
+            total += element.length();
+        }
+        let last = self.waypoints.len().saturating_sub(1);
+        let (mut element, mut along) = (0, 0.0);
+        self.eta_s = self
+            .waypoints
+            .iter()
+            .enumerate()
+            .map(|(k, w)| {
+                if k == 0 || self.path.is_empty() {
+                    return t0_s;
+                }
+                if k == last {
+                    return t0_s + total / speed_mps;
+                }
+                let mut nearest = f64::INFINITY;
+                for (i, e) in self.path.iter().enumerate().skip(element) {
+                    let s = (starts[i] + e.closest_along(w)).max(along);
+                    let d = (e.pose_at(s - starts[i]).0 - w).norm();
+                    if d < nearest - 1e-9 {
+                        (nearest, element) = (d, i);
+                        along = s;
+                    }
+                }
+                t0_s + along / speed_mps
+            })
+            .collect();
+        self
     }
 }
 
@@ -138,6 +187,29 @@ mod tests {
 
     fn pts(v: &[(f64, f64)]) -> Vec<Point> {
         v.iter().map(|&(x, y)| Point::new(x, y)).collect()
+    }
+
+    #[test]
+    fn a_corner_is_passed_in_the_middle_of_its_fillet() {
+        // A quarter turn at 500 m: 500 m of line, a 785 m arc, 500 m of line, at 10 m/s
+        // from t = 100 s; the corner is nearest the arc's middle.
+        let waypoints = pts(&[(0.0, 0.0), (1000.0, 0.0), (1000.0, 1000.0)]);
+        let path = flown_path(&waypoints, None, 500.0).unwrap();
+        let route = Route {
+            waypoints,
+            path,
+            eta_s: Vec::new(),
+        }
+        .timed(10.0, 100.0);
+        let arc = PI * 500.0 / 2.0;
+        let expected = [
+            100.0,
+            100.0 + (500.0 + arc / 2.0) / 10.0,
+            100.0 + (1000.0 + arc) / 10.0,
+        ];
+        for (eta, want) in route.eta_s.iter().zip(expected) {
+            assert!((eta - want).abs() < 1e-6, "{eta} vs {want}");
+        }
     }
 
     #[test]

@@ -22,6 +22,10 @@ pub struct PoseReport {
     /// True heading, degrees clockwise from north.
     #[serde(default)]
     pub heading_deg: Option<f64>,
+    /// Mission time of the pose, seconds from departure (default 0): the new route's `eta_s`
+    /// go on from it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time_s: Option<f64>,
     /// Arc at `min_turn_radius_m` the aircraft will still fly before it can change its turn,
     /// metres, signed (+ left, − right; needs `heading_deg`, less than a full turn). Absent:
     /// the path may begin a new turn at once.
@@ -59,6 +63,15 @@ pub fn replan(
     pose: &PoseReport,
     detected: &[Detection],
 ) -> Result<ReplanAnswer, PlanError> {
+    let time_s = match pose.time_s {
+        Some(t) if !t.is_finite() || t < 0.0 => {
+            return Err(PlanError::invalid(
+                "pose.time_s",
+                "must be a finite number of seconds, not negative",
+            ));
+        }
+        t => t.unwrap_or(0.0),
+    };
     let (local, geo) = request.localised()?;
     let known = local.world()?;
     let (position, local_route, local_detected) = match &geo {
@@ -116,7 +129,8 @@ pub fn replan(
             Detection::Zone(z) => no_fly_zones.push(z.clone()),
         }
     }
-    let (mut route, mut detour) = (r.route, r.detour);
+    let route = r.route.timed(local.vehicle.speed_mps, time_s);
+    let (mut route, mut detour) = (route, r.detour);
     if let Some(geo) = &geo {
         let to_geographic = |p| geo.to_geographic(p);
         route.map_positions(&to_geographic);

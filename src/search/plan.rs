@@ -78,15 +78,14 @@ pub fn plan_route(
         },
     })?;
     let algorithm = search.algorithm();
-    let route =
-        Route::gated(world, waypoints, problem.departure.angle, &problem.goal).map_err(|why| {
-            PlanError::NoRoute {
-                reason: NoRouteReason::Refused {
-                    planner: algorithm.name(),
-                    why,
-                },
-            }
-        })?;
+    let route = Route::gated(world, waypoints, problem.departure.angle, &problem.goal)
+        .map_err(|why| PlanError::NoRoute {
+            reason: NoRouteReason::Refused {
+                planner: algorithm.name(),
+                why,
+            },
+        })?
+        .timed(world.vehicle.speed_mps, 0.0);
     let planning_ms = began.elapsed().as_secs_f64() * 1000.0;
     let metrics = measure(
         world,
