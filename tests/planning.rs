@@ -1144,8 +1144,14 @@ fn several_inclusion_fences_make_their_union_the_operating_area() {
 
 #[test]
 fn routes_carry_the_time_they_pass_each_waypoint() {
-    for n in 1..=4 {
-        let request = scenario(n);
+    // The improved A*'s routes, and the pure field's (hundreds of small corners) where it
+    // arrives.
+    for (n, algorithm) in (1..=4)
+        .map(|n| (n, Algorithm::Astar))
+        .chain([(1, Algorithm::Apf), (2, Algorithm::Apf)])
+    {
+        let mut request = scenario(n);
+        request.algorithm = algorithm;
         let result = plan(&request).unwrap();
         let route = &result.route;
         let speed = request.vehicle.speed_mps;
@@ -1166,11 +1172,11 @@ fn routes_carry_the_time_they_pass_each_waypoint() {
         let (mut samples, mut along, mut gap) = (Vec::new(), 0.0, 0.0f64);
         for element in &route.path {
             let length = element.length();
-            for i in 0..=10_000 {
-                let s = length * f64::from(i) / 10_000.0;
+            for i in 0..=2000 {
+                let s = length * f64::from(i) / 2000.0;
                 samples.push((element.pose_at(s).0, (along + s) / speed));
             }
-            gap = gap.max(length / 10_000.0);
+            gap = gap.max(length / 2000.0);
             along += length;
         }
         for (w, eta) in route.waypoints.iter().zip(&route.eta_s) {

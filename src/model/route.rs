@@ -28,6 +28,10 @@ pub struct Route {
     pub eta_s: Vec<f64>,
 }
 
+/// Elements of a flown path a waypoint's nearest point is looked for among, from the one
+/// the waypoint before was passed on: its fillet and the line to it, with room to spare.
+const ELEMENTS_PER_CORNER: usize = 6;
+
 /// Distance within which a path's end counts as the goal, metres.
 const GOAL_TOLERANCE_M: f64 = 1e-3;
 
@@ -89,7 +93,8 @@ impl Route {
     /// This route with its `eta_s`: flying at `speed_mps` from `t0_s` at its start, when the
     /// path passes closest to each waypoint (the middle of a corner's fillet; at a corner it
     /// flies through, that corner). Each waypoint is looked for from where the one before
-    /// was passed, so the times never go back.
+    /// was passed, so the times never go back, and among the next few elements only: a flown
+    /// path has a line and an arc per corner, so the work is linear in the route.
     #[must_use]
     pub fn timed(mut self, speed_mps: f64, t0_s: f64) -> Route {
         let mut starts = Vec::with_capacity(self.path.len());
@@ -112,7 +117,13 @@ impl Route {
                     return t0_s + total / speed_mps;
                 }
                 let mut nearest = f64::INFINITY;
-                for (i, e) in self.path.iter().enumerate().skip(element) {
+                for (i, e) in self
+                    .path
+                    .iter()
+                    .enumerate()
+                    .skip(element)
+                    .take(ELEMENTS_PER_CORNER)
+                {
                     let s = (starts[i] + e.closest_along(w)).max(along);
                     let d = (e.pose_at(s - starts[i]).0 - w).norm();
                     if d < nearest - 1e-9 {
