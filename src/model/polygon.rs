@@ -457,12 +457,17 @@ impl Polygon {
         self.keeps_to(element, 0.0, Side::OutsideOrOnBoundary)
     }
 
+    /// Whether `p` is inside or within `reach` of the boundary.
+    #[must_use]
+    pub fn within(&self, p: &Point, reach: f64) -> bool {
+        self.contains(p) || self.boundary_distance(p) <= reach
+    }
+
     /// How far along `element` it first comes within `reach` of the polygon, inside it
     /// included, to a millimetre; `None` when it never does.
     #[must_use]
     pub fn first_within(&self, element: &PathElement, reach: f64) -> Option<f64> {
-        let start = element.start();
-        if self.contains(&start) || self.boundary_distance(&start) <= reach {
+        if self.within(&element.start(), reach) {
             return Some(0.0);
         }
         // Not starting near, it comes near only by nearing an edge: the prefix that does

@@ -2,11 +2,10 @@
 //! of a replan, `unknown_threats` of a mission), told apart by a zone's `polygon`; validated
 //! into sightings that say when the aircraft senses them.
 
-use super::{NoFlyZone, Restriction, Threat, World, check_threat};
+use super::{NoFlyZone, Restriction, SeenIds, Threat, World, check_threat};
 use crate::error::PlanError;
 use crate::model::geometry::Point;
 use crate::model::path::PathElement;
-use rustc_hash::FxHashMap;
 use serde::{Deserialize, Deserializer, Serialize};
 
 /// A threat or a no-fly zone as given in a list of detections.
@@ -104,9 +103,7 @@ impl Sighting {
     pub fn sensed_at(&self, at: &Point, radar_range_m: f64) -> bool {
         match self {
             Sighting::Threat(t) => t.exposes(at, radar_range_m),
-            Sighting::Zone(z) => {
-                z.polygon.contains(at) || z.polygon.boundary_distance(at) <= radar_range_m
-            }
+            Sighting::Zone(z) => z.polygon.within(at, radar_range_m),
         }
     }
 
@@ -164,15 +161,10 @@ impl World {
         list: &str,
         detections: &[Detection],
     ) -> Result<Vec<Sighting>, PlanError> {
-        let mut first_with_id: FxHashMap<&str, usize> = FxHashMap::default();
+        let mut ids = SeenIds::new(list);
         let mut sightings = Vec::with_capacity(detections.len());
         for (i, detection) in detections.iter().enumerate() {
-            if let Some(j) = first_with_id.insert(detection.id(), i) {
-                return Err(PlanError::invalid(
-                    format!("{list}[{i}].id"),
-                    format!("repeats the id of {list}[{j}]"),
-                ));
-            }
+            ids.note(detection.id(), i)?;
             match detection {
                 Detection::Threat(t) => {
                     check_threat(list, i, t)?;

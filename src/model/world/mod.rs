@@ -369,17 +369,41 @@ pub(crate) fn non_negative(field: &str, value: f64) -> Result<f64, PlanError> {
 /// # Errors
 /// [`PlanError::InvalidInput`] naming the first offending field, e.g. `threats[2].r_min_m`.
 pub fn check_threats(list: &str, threats: &[Threat]) -> Result<(), PlanError> {
-    let mut first_with_id: FxHashMap<&str, usize> = FxHashMap::default();
+    let mut ids = SeenIds::new(list);
     for (i, t) in threats.iter().enumerate() {
         check_threat(list, i, t)?;
-        if let Some(j) = first_with_id.insert(&t.id, i) {
-            return Err(PlanError::invalid(
-                format!("{list}[{i}].id"),
-                format!("repeats the id of {list}[{j}]"),
-            ));
-        }
+        ids.note(&t.id, i)?;
     }
     Ok(())
+}
+
+/// The ids met so far in one list, so that a repeat is refused naming both places.
+struct SeenIds<'a> {
+    list: &'a str,
+    first: FxHashMap<&'a str, usize>,
+}
+
+impl<'a> SeenIds<'a> {
+    fn new(list: &'a str) -> Self {
+        SeenIds {
+            list,
+            first: FxHashMap::default(),
+        }
+    }
+
+    /// Notes that item `i` of the list has `id`.
+    ///
+    /// # Errors
+    /// `invalid_input` naming `list[i].id` when an earlier item had it.
+    fn note(&mut self, id: &'a str, i: usize) -> Result<(), PlanError> {
+        match self.first.insert(id, i) {
+            Some(j) => Err(PlanError::invalid(
+                format!("{}[{i}].id", self.list),
+                format!("repeats the id of {}[{j}]", self.list),
+            )),
+            None => Ok(()),
+        }
+    }
 }
 
 /// Checks threat `i` of `list` on its own (see [`check_threats`]).
@@ -521,14 +545,9 @@ impl World {
     /// `invalid_input` naming the zone's field: a repeated id, a polygon that is not simple,
     /// a floor or ceiling that is not finite or a floor above the ceiling.
     pub fn with_no_fly_zones(mut self, zones: &[NoFlyZone]) -> Result<Self, PlanError> {
-        let mut first_with_id: FxHashMap<&str, usize> = FxHashMap::default();
+        let mut ids = SeenIds::new("no_fly_zones");
         for (i, zone) in zones.iter().enumerate() {
-            if let Some(j) = first_with_id.insert(&zone.id, i) {
-                return Err(PlanError::invalid(
-                    format!("no_fly_zones[{i}].id"),
-                    format!("repeats the id of no_fly_zones[{j}]"),
-                ));
-            }
+            ids.note(&zone.id, i)?;
             let restriction = self.restriction(&format!("no_fly_zones[{i}]"), zone)?;
             self.no_fly.extend(restriction);
         }
