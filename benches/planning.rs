@@ -12,6 +12,7 @@ use std::hint::black_box;
 use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Duration;
+use uav_planner::Motion;
 use uav_planner::dynamic::hybrid::{Pose, ReplanSettings, replan_route};
 use uav_planner::model::geometry::{direction, split_along};
 use uav_planner::model::world::Sighting;
@@ -101,6 +102,7 @@ fn cluttered(seed: u64) -> PlanRequest {
                 center,
                 r_min_m: r_min,
                 r_max_m: r_min + 1000.0 + 2000.0 * next(),
+                motion: Motion::default(),
             });
         }
     }
@@ -128,6 +130,7 @@ fn large(side: f64, count: usize) -> PlanRequest {
                 ),
                 r_min_m: r_min,
                 r_max_m: r_min + 3000.0,
+                motion: Motion::default(),
             }
         })
         .collect();
@@ -279,12 +282,14 @@ fn sensing_event(request: &PlanRequest) -> (World, Vec<Point>, Pose, Vec<Sightin
         position,
         heading: Some(heading),
         turn_remaining_m: 0.0,
+        time_s: 0.0,
     };
     let threat = Threat {
         id: "sensed".into(),
         center,
         r_min_m: 4000.0,
         r_max_m: 7000.0,
+        motion: Motion::default(),
     };
     (world, route, pose, vec![Sighting::Threat(threat)])
 }

@@ -220,6 +220,16 @@ pub enum Unsafe {
         /// The zone's id.
         zone_id: String,
     },
+    /// Its flown path, at the times it is flown, comes nearer than the safety margin to a
+    /// moving or windowed threat's lethal circle or zone as it is then.
+    MeetsInTime {
+        /// The threat's or zone's id.
+        id: String,
+        /// When, seconds.
+        time_s: f64,
+        /// Where the aircraft is then, on the local plane.
+        position: crate::model::geometry::Point,
+    },
     /// It does not end at the goal.
     MissesGoal,
 }
@@ -241,6 +251,15 @@ impl std::fmt::Display for Unsafe {
             Unsafe::EntersZone { zone_id } => write!(
                 f,
                 "its flown path enters no-fly zone {zone_id} or its safety margin"
+            ),
+            Unsafe::MeetsInTime {
+                id,
+                time_s,
+                position,
+            } => write!(
+                f,
+                "its flown path meets {id} at t = {time_s:.1} s, at ({:.0}, {:.0}) on the local plane: inside its lethal circle or zone (or the safety margin) as it is then",
+                position.x, position.y
             ),
             Unsafe::MissesGoal => f.write_str("it does not end at the goal"),
         }

@@ -75,16 +75,18 @@
 //!     goal: Point::new(55_000.0, 20_000.0),
 //!     exposure_weight: 0.0,
 //!     limits: limits.from_now(),
+//!     start_time_s: 0.0,
+//!     time_slack_s: 0.0,
 //! };
 //! let planned = plan_route(&world, &problem, &ImprovedAstar, Instant::now())?;
 //! assert_eq!(planned.route.waypoints.len(), 2, "nothing in the way: a straight line");
 //!
 //! let sam = Threat {
 //!     id: "sam".into(), center: Point::new(30_000.0, 20_000.0),
-//!     r_min_m: 4000.0, r_max_m: 7000.0,
+//!     r_min_m: 4000.0, r_max_m: 7000.0, motion: Default::default(),
 //! };
 //! let pose = Pose { position: Point::new(15_000.0, 20_000.0), heading: Some(0.0),
-//!                   turn_remaining_m: 0.0 };
+//!                   turn_remaining_m: 0.0, time_s: 0.0 };
 //! let settings = ReplanSettings { apf: Default::default(), exposure_weight: 0.0, limits };
 //! let sensed = [Sighting::Threat(sam)];
 //! let replanned = replan_route(&world, &planned.route.waypoints, &pose, &sensed, &settings)?;
@@ -106,7 +108,7 @@ pub use error::PlanError;
 pub use model::flyability::{Departure, check_flyable};
 pub use model::geometry::Point;
 pub use model::route::{Route, RouteMetrics};
-pub use model::world::{Bounds, Detection, NoFlyZone, Threat, Vehicle, World};
+pub use model::world::{Bounds, Detection, Motion, NoFlyZone, Threat, Vehicle, World};
 pub use request::mission::{Mission, simulate};
 pub use request::replan::{PoseReport, replan};
 pub use request::{PlanRequest, plan};

@@ -111,6 +111,7 @@ proptest! {
             position,
             heading: Some(heading),
             turn_remaining_m: 0.0,
+            time_s: 0.0,
         };
         let replanned = replan_route(
             &known,

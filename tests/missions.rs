@@ -3,6 +3,7 @@
 //! succeeds, and random missions either reach the goal safely or fail with a code.
 
 use proptest::prelude::*;
+use uav_planner::Motion;
 use uav_planner::dynamic::mission::{MissionEvent, MissionOutcome, MissionReport};
 use uav_planner::{
     Algorithm, Detection, Mission, Point, PoseReport, Threat, plan, replan, simulate,
@@ -56,6 +57,7 @@ fn threat(id: &str, x: f64, y: f64) -> Threat {
         center: Point::new(x, y),
         r_min_m: 4000.0,
         r_max_m: 7000.0,
+        motion: Motion::default(),
     }
 }
 
@@ -222,6 +224,7 @@ fn threats(prefix: &str, raw: &[(f64, f64, f64, f64)]) -> Vec<Threat> {
             center: Point::new(x, y),
             r_min_m: r_min,
             r_max_m: r_max,
+            motion: Motion::default(),
         })
         .collect()
 }
@@ -332,6 +335,7 @@ fn sensing_is_continuous_even_when_steps_are_longer_than_the_sensing_band() {
         center: Point::new(52_300.0, 50_500.0),
         r_min_m: 4000.0,
         r_max_m: 7000.0,
+        motion: Motion::default(),
     })];
     let report = simulate(&mission).unwrap();
     let sensed_at = report.events.iter().find_map(|e| match e {
@@ -372,7 +376,7 @@ fn a_zone_met_in_flight_is_sensed_at_the_radar_range_and_gone_round() {
         .events
         .iter()
         .find_map(|e| match e {
-            MissionEvent::ThreatSensed { threat_id, at } if threat_id == "hangar" => Some(*at),
+            MissionEvent::ThreatSensed { threat_id, at, .. } if threat_id == "hangar" => Some(*at),
             _ => None,
         })
         .expect("the zone is sensed");

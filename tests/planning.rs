@@ -2,6 +2,7 @@
 //! exact tangent-graph oracle, and properties over random worlds.
 
 use proptest::prelude::*;
+use uav_planner::Motion;
 use uav_planner::dynamic::apf::ApfParams;
 use uav_planner::model::frame::Frame;
 use uav_planner::{
@@ -136,6 +137,7 @@ fn a_walled_off_goal_is_refused_quickly_as_no_route() {
                 center: Point::new(65_000.0 + 20_000.0 * a.cos(), 65_000.0 + 20_000.0 * a.sin()),
                 r_min_m: 4000.0,
                 r_max_m: 7000.0,
+                motion: Motion::default(),
             }
         })
         .collect();
@@ -156,6 +158,7 @@ fn a_tight_budget_is_reported_with_what_was_explored() {
         center: Point::new(50_000.0, 4000.0),
         r_min_m: 4000.0,
         r_max_m: 7000.0,
+        motion: Motion::default(),
     }];
     request.limits.max_expansions = 10;
     match plan(&request).unwrap_err() {
@@ -210,6 +213,7 @@ fn threats(raw: &[(f64, f64, f64, f64)]) -> Vec<Threat> {
             center: Point::new(x, y),
             r_min_m: r_min,
             r_max_m: r_max,
+            motion: Motion::default(),
         })
         .collect()
 }
@@ -349,6 +353,7 @@ fn feasible_world(
             center: Point::new(x, y + offset * d),
             r_min_m: r_min,
             r_max_m: r_min + band,
+            motion: Motion::default(),
         });
         x += 2.0 * d + room;
     }
@@ -736,6 +741,7 @@ fn zone(id: &str, polygon: Vec<Point>) -> uav_planner::model::world::NoFlyZone {
         polygon,
         floor_m: None,
         ceiling_m: None,
+        motion: Motion::default(),
     }
 }
 

@@ -129,6 +129,7 @@ impl<'w> Field<'w> {
         let scale = world
             .zones
             .iter()
+            .chain(world.moving.iter().map(|m| &m.zone))
             .map(|z| z.exposure_radius - z.lethal_radius + influence_margin_m)
             .fold(influence_margin_m, f64::max);
         Field {
@@ -147,9 +148,10 @@ impl<'w> Field<'w> {
         z.exposure_radius - z.lethal_radius + self.influence_margin_m
     }
 
-    /// The total force at `x` (dimensionless, O(gains)).
+    /// The total force at `x` at mission time `t` (dimensionless, O(gains)): moving threats
+    /// and zones repel from where they are then.
     #[must_use]
-    pub fn force(&self, x: &Point) -> Vector2<f64> {
+    pub fn force_at(&self, x: &Point, t: f64) -> Vector2<f64> {
         let scale = self.scale;
         let to_goal = self.goal - x;
         let goal_distance = to_goal.norm();
@@ -172,10 +174,9 @@ impl<'w> Field<'w> {
                 force += away_and_round * push;
             }
         };
-        self.near.for_each_at(x, |i| {
-            let z = &self.world.zones[i];
+        let mut circle = |z: &Zone, center: Point| {
             let band = self.band(z);
-            let away = x - z.center;
+            let away = x - center;
             let rho = away.norm() - z.lethal_radius;
             if rho >= band {
                 return;
@@ -186,19 +187,43 @@ impl<'w> Field<'w> {
                 Vector2::x()
             };
             repel(radial, rho, band);
+        };
+        self.near.for_each_at(x, |i| {
+            let z = &self.world.zones[i];
+            circle(z, z.center);
         });
-        // A no-fly zone repels from its nearest boundary point, over the influence margin.
+        for moving in &self.world.moving {
+            if moving.threat.motion.active_at(t) {
+                circle(&moving.zone, moving.center_at(t));
+            }
+        }
+        // A no-fly zone repels from its nearest boundary point, over the influence margin; a
+        // moving one from where it is at `t` (seen from it, `x` is offset the other way).
         let band = self.influence_margin_m;
-        for zone in &self.world.no_fly {
+        let still = Vector2::zeros();
+        let zones = (self.world.no_fly.iter().map(|z| (z, still))).chain(
+            self.world
+                .moving_no_fly
+                .iter()
+                .filter(|z| z.motion.active_at(t))
+                .map(|z| (z, z.motion.offset_at(t))),
+        );
+        for (zone, offset) in zones {
+            let seen = x - offset;
             let (lo, hi) = zone.polygon.bounding_box();
             let reach = Vector2::repeat(band);
             let (lo, hi) = (lo - reach, hi + reach);
-            if x.x < lo.x || x.y < lo.y || x.x > hi.x || x.y > hi.y || zone.polygon.contains(x) {
+            if seen.x < lo.x
+                || seen.y < lo.y
+                || seen.x > hi.x
+                || seen.y > hi.y
+                || zone.polygon.contains(&seen)
+            {
                 continue;
             }
-            let (nearest, rho) = zone.polygon.nearest_boundary_point(x);
+            let (nearest, rho) = zone.polygon.nearest_boundary_point(&seen);
             if rho < band && rho > 0.0 {
-                repel((x - nearest) / rho, rho, band);
+                repel((seen - nearest) / rho, rho, band);
             }
         }
         force
@@ -251,6 +276,9 @@ pub struct Flight {
     /// The request's limits on steps and time.
     budget_steps: usize,
     deadline: Option<Instant>,
+    /// Mission time at the start, seconds.
+    start_time_s: f64,
+    speed_mps: f64,
 }
 
 impl Flight {
@@ -275,7 +303,28 @@ impl Flight {
             max_flown_m: 20.0 * (goal - start).norm() + stall_window_m,
             budget_steps: usize::MAX,
             deadline: None,
+            start_time_s: 0.0,
+            speed_mps: vehicle.speed_mps,
         }
+    }
+
+    /// The flight leaving at mission time `t0_s`: moving threats and zones are met as they
+    /// are when it gets to them.
+    #[must_use]
+    pub fn leaving_at(mut self, t0_s: f64) -> Self {
+        self.start_time_s = t0_s;
+        self
+    }
+
+    /// Mission time now.
+    #[must_use]
+    pub fn time_now(&self) -> f64 {
+        self.time_at(self.flown())
+    }
+
+    /// Mission time when the flight has flown `flown_m` metres.
+    fn time_at(&self, flown_m: f64) -> f64 {
+        self.start_time_s + flown_m / self.speed_mps
     }
 
     /// The flight held to a request's limits: at most `max_expansions` steps, and none after
@@ -318,10 +367,19 @@ impl Flight {
             from = corner;
         }
         legs.push((from, to));
-        if !legs
-            .iter()
-            .all(|(a, b)| field.world.segment_is_clear(a, b, self.arc_allowance))
-        {
+        // Moving threats are met as they are when each leg is flown; the steps' times are
+        // a step's time unsure of the arcs'.
+        let slack = self.step / self.speed_mps;
+        let mut flown = self.flown();
+        let clear = legs.iter().all(|(a, b)| {
+            let ta = self.time_at(flown);
+            flown += (b - a).norm();
+            field
+                .world
+                .timed_leg_cost(a, b, ta, self.arc_allowance, 0.0, slack)
+                .is_some()
+        });
+        if !clear {
             return false;
         }
         for (a, b) in legs {
@@ -354,7 +412,7 @@ impl Flight {
         let here = self.position();
         let goal = field.goal;
         let goal_distance = (goal - here).norm();
-        let force = field.force(&here);
+        let force = field.force_at(&here, self.time_at(self.flown()));
         // Within a step the goal is reached as in the paper; within a turn radius only where
         // the field leads to it, so that a goal the field holds the flight off (GNRON) stays
         // unreachable.
@@ -469,7 +527,8 @@ pub fn plan_field(
         &world.vehicle,
         &problem.goal,
     )
-    .within(&problem.limits);
+    .within(&problem.limits)
+    .leaving_at(problem.start_time_s);
     match flight.run(&field) {
         FlightEnd::Arrived => {
             let steps = flight.trajectory.len() - 1;
@@ -478,9 +537,12 @@ pub fn plan_field(
                 flight.trajectory.clone(),
                 problem.departure.angle,
                 &problem.goal,
+                problem.start_time_s,
             )
             .map_err(|unsafe_route| match unsafe_route {
-                Unsafe::EntersThreat { .. } | Unsafe::EntersZone { .. } => PlanError::Apf {
+                Unsafe::EntersThreat { .. }
+                | Unsafe::EntersZone { .. }
+                | Unsafe::MeetsInTime { .. } => PlanError::Apf {
                     failure: ApfFailure::LethalEntry,
                     partial_route: flight.trajectory.clone(),
                 },
@@ -494,8 +556,7 @@ pub fn plan_field(
                         why,
                     },
                 },
-            })?
-            .timed(world.vehicle.speed_mps, 0.0);
+            })?;
             let planning_ms = began.elapsed().as_secs_f64() * 1000.0;
             let metrics = measure(world, &route, problem.departure.angle, steps, planning_ms);
             Ok(Plan {
@@ -539,10 +600,10 @@ mod tests {
         let world = world_with_threat_at(50_000.0, 0.0);
         let field = field(&world, Point::new(100_000.0, 0.0));
         // Halfway into the influence band in front of the threat the push outweighs the pull.
-        let f = field.force(&Point::new(50_000.0 - 6000.0 - 3500.0, 0.0));
+        let f = field.force_at(&Point::new(50_000.0 - 6000.0 - 3500.0, 0.0), 0.0);
         assert!(f.x < 0.0, "{f}");
         // Outside the band only the capped attraction remains.
-        let f = field.force(&Point::new(10_000.0, 0.0));
+        let f = field.force_at(&Point::new(10_000.0, 0.0), 0.0);
         assert!((f.norm() - 5.0).abs() < 1e-9);
     }
 
@@ -551,8 +612,8 @@ mod tests {
         let world = world_with_threat_at(0.0, 9000.0);
         let mut field = field(&world, Point::new(0.0, 0.0));
         let near = Point::new(0.0, -10.0);
-        assert!(field.force(&near).y < 0.0, "pushed off the goal");
+        assert!(field.force_at(&near, 0.0).y < 0.0, "pushed off the goal");
         field.goal_relief = true;
-        assert!(field.force(&near).y > 0.0, "pulled onto the goal");
+        assert!(field.force_at(&near, 0.0).y > 0.0, "pulled onto the goal");
     }
 }

@@ -7,9 +7,7 @@ use crate::dynamic::apf::{ApfParams, Field, Flight, FlightEnd};
 use crate::error::{ApfFailure, NoRouteReason, PlanError};
 use crate::model::flyability::{Departure, arc_corners, with_lead_in};
 use crate::model::frame::Positions;
-use crate::model::geometry::{
-    Point, direction, polyline_length, segment_point_distance, split_along, wrap_angle,
-};
+use crate::model::geometry::{Point, direction, polyline_length, split_along, wrap_angle};
 use crate::model::path::{PathElement, corners, flown_path, rest_from};
 use crate::model::route::Route;
 use crate::model::world::{MAX_LATTICE_CELLS, Restriction, Sighting, Threat, Vehicle, World};
@@ -31,6 +29,8 @@ pub struct Pose {
     /// Arc at the minimum turn radius the aircraft will still fly before it can change its
     /// turn, metres (+ left, − right; 0 for none).
     pub turn_remaining_m: f64,
+    /// Mission time at the pose, seconds: the new route's times count on from it.
+    pub time_s: f64,
 }
 
 impl Pose {
@@ -41,10 +41,11 @@ impl Pose {
         Departure::at_start(self.heading, world.vehicle.max_turn_per_step())
     }
 
-    /// The turn still being flown, as corners after the position (arcs of more than a
-    /// quarter turn as several), and the pose where it ends.
+    /// The turn still being flown at `vehicle`'s minimum radius and speed, as corners after
+    /// the position (arcs of more than a quarter turn as several), and the pose where it ends.
     #[must_use]
-    pub fn after_turn(&self, min_turn_radius: f64) -> (Vec<Point>, Pose) {
+    pub fn after_turn(&self, vehicle: &Vehicle) -> (Vec<Point>, Pose) {
+        let min_turn_radius = vehicle.min_turn_radius_m;
         let Some(heading) = self.heading.filter(|_| self.turn_remaining_m != 0.0) else {
             return (Vec::new(), *self);
         };
@@ -54,6 +55,7 @@ impl Pose {
             position: at,
             heading: Some(wrap_angle(heading)),
             turn_remaining_m: 0.0,
+            time_s: self.time_s + self.turn_remaining_m.abs() / vehicle.speed_mps,
         };
         (corners, end)
     }
@@ -189,14 +191,23 @@ pub fn replan_route(
         ..*settings
     };
     let (world, new) = merge_detections(known, detected)?;
-    if let Some(i) = world.lethal_zone_at(&pose.position) {
+    let (at, now) = (&pose.position, pose.time_s);
+    if let Some(threat_id) = (world
+        .lethal_zone_at(at)
+        .map(|i| world.threats[i].id.as_str()))
+    .or_else(|| world.moving_threat_at(at, now))
+    {
         return Err(PlanError::PoseInThreat {
-            threat_id: world.threats[i].id.clone(),
+            threat_id: threat_id.to_owned(),
         });
     }
-    if let Some(i) = world.no_fly_zone_at(&pose.position) {
+    if let Some(zone_id) = (world
+        .no_fly_zone_at(at)
+        .map(|i| world.no_fly[i].id.as_str()))
+    .or_else(|| world.moving_zone_at(at, now))
+    {
         return Err(PlanError::PoseInZone {
-            zone_id: world.no_fly[i].id.clone(),
+            zone_id: zone_id.to_owned(),
         });
     }
     let goal = *route
@@ -208,32 +219,18 @@ pub fn replan_route(
     let (turning, from) = if at_goal {
         (Vec::new(), *pose)
     } else {
-        pose.after_turn(r_min)
+        pose.after_turn(&world.vehicle)
     };
     // The old route as flown, read once for where the pose is on it and whether it changed.
     let old_path = flown_path(route, None, r_min).ok();
     let rest = rest_of_route(route, old_path.as_deref(), &from.position);
     let new_threat_ids: Vec<String> = new.iter().map(|s| s.id().to_owned()).collect();
     // A new threat matters when the rest of the route comes within its exposure circle, a
-    // new zone when it comes within the safety margin of it.
-    let vehicle = &known.vehicle;
-    let rest_legs: Vec<PathElement> = rest
-        .windows(2)
-        .map(|w| PathElement::Line {
-            start: w[0],
-            end: w[1],
-        })
-        .collect();
+    // new zone when it comes within the safety margin of it, as they are when it is flown.
     let affecting: Vec<&Sighting> = new
         .iter()
         .copied()
-        .filter(|s| match s {
-            Sighting::Threat(t) => rest.windows(2).any(|w| {
-                segment_point_distance(&w[0], &w[1], &t.center)
-                    <= t.exposure_radius(vehicle.radar_range_m)
-            }),
-            Sighting::Zone(z) => !z.polygon.clear_of_path(&rest_legs, vehicle.safety_margin_m),
-        })
+        .filter(|s| s.touches_route(&rest, from.time_s, &known.vehicle))
         .collect();
     let (onward, detour, expanded_nodes) = if at_goal {
         (vec![goal], None, 0)
@@ -265,10 +262,9 @@ pub fn replan_route(
     whole.extend(turning);
     whole.extend(onward.iter().skip(1));
     whole.dedup_by(|a, b| (*a - *b).norm() <= SAME_POINT_M);
-    let route_now = Route::gated(&world, whole, pose.heading, &goal).map_err(|unsafe_route| {
-        PlanError::NoRoute {
-            reason: NoRouteReason::NothingSafeFromPose(unsafe_route),
-        }
+    let gated = Route::gated(&world, whole, pose.heading, &goal, pose.time_s);
+    let route_now = gated.map_err(|unsafe_route| PlanError::NoRoute {
+        reason: NoRouteReason::NothingSafeFromPose(unsafe_route),
     })?;
     let changed = !old_path.is_some_and(|old| follows(&route_now.path, &old));
     Ok(Replan {
@@ -313,12 +309,13 @@ fn keep_or_join(
             .filter(|p| (*p - from.position).norm() > SAME_POINT_M),
     );
     let direct = with_lead_in(&direct, &departure, r_min);
-    if Route::gated(world, direct.clone(), departure.angle, &goal).is_ok() {
+    if Route::gated(world, direct.clone(), departure.angle, &goal, from.time_s).is_ok() {
         return Ok((direct, 0));
     }
     // Join the old route a little further on: far enough to turn onto it.
     let distances = rejoin_distances(&world.vehicle);
-    if let Some((whole, _)) = splice(world, &departure, &[from.position], rest, distances) {
+    let leaving = (departure, from.time_s);
+    if let Some((whole, _)) = splice(world, leaving, &[from.position], rest, distances) {
         return Ok((whole, 0));
     }
     let plan = search_from(world, from, goal, settings, began)?;
@@ -351,6 +348,8 @@ fn search_from(
         goal,
         exposure_weight: settings.exposure_weight,
         limits: settings.limits,
+        start_time_s: from.time_s,
+        time_slack_s: 0.0,
     };
     plan_route(world, &problem, &ImprovedAstar, began)
 }
@@ -361,7 +360,7 @@ fn search_from(
 /// detour up to where it rejoined.
 fn splice(
     world: &World,
-    departure: &Departure,
+    (departure, t0): (Departure, f64),
     detour: &[Point],
     tail: &[Point],
     distances: impl IntoIterator<Item = f64>,
@@ -370,7 +369,7 @@ fn splice(
     let allowance = world.vehicle.step_arc_allowance();
     let goal = *tail.last()?;
     let safe =
-        |whole: &[Point]| Route::gated(world, whole.to_vec(), departure.angle, &goal).is_ok();
+        |whole: &[Point]| Route::gated(world, whole.to_vec(), departure.angle, &goal, t0).is_ok();
     for distance in std::iter::once(0.0).chain(distances) {
         let (join, onward) = split_along(tail, distance);
         let mut joined = detour.to_vec();
@@ -383,7 +382,7 @@ fn splice(
             let leaving = if n >= 2 {
                 Departure::mid_route(Some(direction(&joined[n - 2], &joined[n - 1])), phi)
             } else {
-                *departure
+                departure
             };
             let Some((manoeuvre, _)) =
                 turn_and_shoot(world, joined[n - 1], leaving, &join, |a, b| {
@@ -416,7 +415,7 @@ fn detour_around(
     began: Instant,
 ) -> Result<(Vec<Point>, Detour, usize), PlanError> {
     let threat_ids: Vec<String> = affecting.iter().map(|s| s.id().to_owned()).collect();
-    let (exit, exit_leg) = rejoin_point(rest, world, affecting, &settings.apf);
+    let (exit, exit_leg) = rejoin_point(rest, pose.time_s, world, affecting, &settings.apf);
     // The old route from B on.
     let mut tail = vec![exit];
     tail.extend(rest.iter().skip(exit_leg + 1).filter(|p| **p != exit));
@@ -430,11 +429,12 @@ fn detour_around(
         field_failure,
         threat_ids: threat_ids.clone(),
     };
-    let field_failure = match field_detours(world, pose.position, departure, &exit, settings) {
+    let leaving = (departure, pose.time_s);
+    let field_failure = match field_detours(world, pose, &exit, settings) {
         Ok(flights) => {
             let spliced = flights
                 .iter()
-                .find_map(|flown| splice(world, &departure, flown, &tail, rejoin.clone()));
+                .find_map(|flown| splice(world, leaving, flown, &tail, rejoin.clone()));
             if let Some((whole, detour)) = spliced {
                 return Ok((whole, made(detour, DetourMethod::Apf, None), 0));
             }
@@ -445,13 +445,8 @@ fn detour_around(
     let goal = *rest.last().unwrap_or(&pose.position);
     if exit != goal
         && let Ok(plan) = search_from(world, pose, exit, settings, began)
-        && let Some((whole, detour)) = splice(
-            world,
-            &departure,
-            &plan.route.waypoints,
-            &tail,
-            rejoin.clone(),
-        )
+        && let Some((whole, detour)) =
+            splice(world, leaving, &plan.route.waypoints, &tail, rejoin.clone())
     {
         let expanded = plan.metrics.expanded_nodes;
         let detour = made(detour, DetourMethod::Astar, Some(field_failure));
@@ -497,48 +492,62 @@ fn merge_detections<'d>(
 /// turn-limited join onto the route up to [`REJOIN_REACH_TURN_RADII`] past it.
 fn rejoin_point(
     rest: &[Point],
+    t0: f64,
     world: &World,
     affecting: &[&Sighting],
     apf: &ApfParams,
 ) -> (Point, usize) {
     let step = world.vehicle.step_m;
-    let threat_reaches =
-        |t: &Threat, p: &Point| (p - t.center).norm() < apf.influence_radius(t, &world.vehicle);
+    let speed = world.vehicle.speed_mps;
+    // Moving threats and zones reach as they are when the route passes each sample.
+    let threat_reaches = |t: &Threat, p: &Point, time: f64| {
+        t.motion.active_at(time)
+            && (p - t.center_at(time)).norm() < apf.influence_radius(t, &world.vehicle)
+    };
     // A zone's field reaches over the influence margin from its edges.
     let margin = apf.influence_margin(&world.vehicle);
-    let zone_reaches = |z: &Restriction, p: &Point| {
-        z.polygon.contains(p) || z.polygon.boundary_distance(p) < margin
+    let zone_reaches = |z: &Restriction, p: &Point, time: f64| {
+        let seen = p - z.motion.offset_at(time);
+        z.motion.active_at(time)
+            && (z.polygon.contains(&seen) || z.polygon.boundary_distance(&seen) < margin)
     };
-    let mut samples: Vec<(Point, usize)> = Vec::new();
+    // (point, leg, time the route passes it)
+    let mut samples: Vec<(Point, usize, f64)> = Vec::new();
+    let mut along = 0.0;
     for (leg, w) in rest.windows(2).enumerate() {
         let length = (w[1] - w[0]).norm();
         #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
         let n = (length / step).ceil().max(1.0) as usize;
         for k in 0..n {
             #[allow(clippy::cast_precision_loss)]
-            let t = k as f64 / n as f64;
-            samples.push((w[0] + (w[1] - w[0]) * t, leg));
+            let u = k as f64 / n as f64;
+            samples.push((
+                w[0] + (w[1] - w[0]) * u,
+                leg,
+                t0 + (along + u * length) / speed,
+            ));
         }
+        along += length;
     }
     let goal = *rest.last().expect("a rest route has the pose");
-    samples.push((goal, rest.len().saturating_sub(2)));
-    let Some(last_inside) = samples.iter().rposition(|(p, _)| {
+    let last_leg = rest.len().saturating_sub(2);
+    samples.push((goal, last_leg, t0 + along / speed));
+    let Some(last_inside) = samples.iter().rposition(|(p, _, time)| {
         affecting.iter().any(|s| match s {
-            Sighting::Threat(t) => threat_reaches(t, p),
-            Sighting::Zone(z) => zone_reaches(z, p),
+            Sighting::Threat(t) => threat_reaches(t, p, *time),
+            Sighting::Zone(z) => zone_reaches(z, p, *time),
         })
     }) else {
-        return (goal, rest.len().saturating_sub(2));
+        return (goal, last_leg);
     };
-    let outside_all = |p: &Point| {
-        world.threats.iter().all(|t| !threat_reaches(t, p))
-            && world.no_fly.iter().all(|z| !zone_reaches(z, p))
+    let outside_all = |p: &Point, time: f64| {
+        world.all_threats().all(|t| !threat_reaches(t, p, time))
+            && world.all_no_fly().all(|z| !zone_reaches(z, p, time))
     };
     samples[last_inside..]
         .iter()
-        .find(|(p, _)| outside_all(p))
-        .copied()
-        .unwrap_or((goal, rest.len().saturating_sub(2)))
+        .find(|(p, _, time)| outside_all(p, *time))
+        .map_or((goal, last_leg), |&(p, leg, _)| (p, leg))
 }
 
 /// The goal-relieved field's flights from the pose to `exit`, in the order to try them, or
@@ -547,11 +556,12 @@ fn rejoin_point(
 /// shorter first.
 fn field_detours(
     world: &World,
-    from: Point,
-    departure: Departure,
+    pose: &Pose,
     exit: &Point,
     settings: &ReplanSettings,
 ) -> Result<Vec<Vec<Point>>, ApfFailure> {
+    let from = pose.position;
+    let departure = pose.departure(world);
     let departure = Departure {
         angle: departure.angle.or_else(|| Some(direction(&from, exit))),
         ..departure
@@ -559,8 +569,9 @@ fn field_detours(
     let fly = |circulation: f64| {
         let mut field = Field::new(world, *exit, settings.apf, true);
         field.circulation = circulation;
-        let mut flight =
-            Flight::new(from, departure, &world.vehicle, exit).within(&settings.limits);
+        let mut flight = Flight::new(from, departure, &world.vehicle, exit)
+            .within(&settings.limits)
+            .leaving_at(pose.time_s);
         match flight.run(&field) {
             FlightEnd::Arrived => Ok(flight.trajectory),
             FlightEnd::Failed(failure) => Err(failure),
@@ -616,6 +627,7 @@ mod tests {
             position: Point::new(from, 50_000.0),
             heading: Some(0.0),
             turn_remaining_m: 0.0,
+            time_s: 0.0,
         }
     }
 
@@ -647,7 +659,7 @@ mod tests {
         let w = world(vec![threat("new", 50_000.0, 50_000.0)]);
         let apf = ApfParams::default();
         let sighted = Sighting::Threat(w.threats[0].clone());
-        let (b, leg) = rejoin_point(&ROUTE, &w, &[&sighted], &apf);
+        let (b, leg) = rejoin_point(&ROUTE, 0.0, &w, &[&sighted], &apf);
         assert_eq!(leg, 0);
         let influence = apf.influence_radius(&w.threats[0], &w.vehicle);
         let past = (b - w.threats[0].center).norm();
@@ -662,7 +674,7 @@ mod tests {
     fn a_threat_whose_influence_covers_the_goal_makes_the_goal_the_rejoin_point() {
         let w = world(vec![threat("new", 88_000.0, 50_000.0)]);
         let sighted = Sighting::Threat(w.threats[0].clone());
-        let (b, _) = rejoin_point(&ROUTE, &w, &[&sighted], &ApfParams::default());
+        let (b, _) = rejoin_point(&ROUTE, 0.0, &w, &[&sighted], &ApfParams::default());
         assert_eq!(b, ROUTE[1]);
     }
 
@@ -680,8 +692,14 @@ mod tests {
             Point::new(40_000.0, 50_000.0),
         ];
         let tail = [Point::new(40_000.0, 50_000.0), ROUTE[1]];
-        let (whole, joined) = splice(&w, &departure, &detour, &tail, rejoin_distances(&w.vehicle))
-            .expect("a flyable splice");
+        let (whole, joined) = splice(
+            &w,
+            (departure, 0.0),
+            &detour,
+            &tail,
+            rejoin_distances(&w.vehicle),
+        )
+        .expect("a flyable splice");
         assert_eq!(joined, detour);
         assert_eq!(whole.last(), Some(&ROUTE[1]));
         assert_eq!(whole.len(), detour.len() + 1);
@@ -702,17 +720,23 @@ mod tests {
         ];
         let tail = [Point::new(40_000.0, 50_000.0), ROUTE[1]];
         assert!(
-            splice(&w, &departure, &detour, &tail, std::iter::empty()).is_none(),
+            splice(&w, (departure, 0.0), &detour, &tail, std::iter::empty()).is_none(),
             "a right angle at B cannot be flown without room to turn"
         );
-        let (whole, joined) = splice(&w, &departure, &detour, &tail, rejoin_distances(&w.vehicle))
-            .expect("a join further on");
+        let (whole, joined) = splice(
+            &w,
+            (departure, 0.0),
+            &detour,
+            &tail,
+            rejoin_distances(&w.vehicle),
+        )
+        .expect("a join further on");
         let join = *joined.last().unwrap();
         assert!(
             join.x > 40_000.0 && (join.y - 50_000.0).abs() < 1e-6,
             "{join}"
         );
-        assert!(Route::gated(&w, whole, Some(0.0), &ROUTE[1]).is_ok());
+        assert!(Route::gated(&w, whole, Some(0.0), &ROUTE[1], 0.0).is_ok());
     }
 
     #[test]
@@ -751,13 +775,15 @@ mod tests {
         let pose = east(30_000.0);
         let exit = Point::new(70_000.0, 50_000.0);
         let s = settings(ApfParams::default());
-        let flights = field_detours(&w, pose.position, pose.departure(&w), &exit, &s).unwrap();
+        let flights = field_detours(&w, &pose, &exit, &s).unwrap();
         let lethal = &w.zones[0];
         for flown in &flights {
             assert_eq!(flown.last(), Some(&exit));
             let nearest = flown
                 .windows(2)
-                .map(|l| segment_point_distance(&l[0], &l[1], &lethal.center))
+                .map(|l| {
+                    crate::model::geometry::segment_point_distance(&l[0], &l[1], &lethal.center)
+                })
                 .fold(f64::INFINITY, f64::min);
             assert!(nearest > lethal.keep_out_radius, "{nearest}");
         }
@@ -786,8 +812,13 @@ mod tests {
             position: Point::new(0.0, 0.0),
             heading: Some(0.0),
             turn_remaining_m: std::f64::consts::FRAC_PI_2 * 2000.0,
+            time_s: 0.0,
         };
-        let (corners, end) = pose.after_turn(2000.0);
+        let vehicle = Vehicle {
+            min_turn_radius_m: 2000.0,
+            ..crate::model::world::tests::paper_vehicle()
+        };
+        let (corners, end) = pose.after_turn(&vehicle);
         assert_eq!(corners.len(), 1);
         assert!(
             (end.position - Point::new(2000.0, 2000.0)).norm() < 1e-6,

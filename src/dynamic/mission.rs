@@ -9,7 +9,7 @@ use crate::model::frame::Positions;
 use crate::model::geometry::Point;
 use crate::model::path::{PathElement, corners, flown_path};
 use crate::model::route::{Route, RouteMetrics, measure};
-use crate::model::world::{Sighting, World};
+use crate::model::world::{MOVING_ARC_TOLERANCE_M, Sighting, World};
 use crate::search::bounded::SearchLimits;
 use crate::search::plan::{plan_route, route_search};
 use crate::search::problem::{Algorithm, Problem};
@@ -28,6 +28,9 @@ pub enum MissionEvent {
         /// Where the aircraft was, `[x, y]` metres.
         #[cfg_attr(feature = "service", schema(value_type = Vec<f64>, min_items = 2, max_items = 2))]
         at: Point,
+        /// When, seconds from departure.
+        #[serde(default)]
+        time_s: f64,
     },
     /// A detour was spliced in.
     Detour {
@@ -186,6 +189,7 @@ pub fn fly(sortie: &Sortie, began: Instant) -> Result<MissionReport, PlanError> 
         unknown: unknown.clone(),
         events: Vec::new(),
         sensing: known.vehicle.radar_range_m,
+        speed_mps: known.vehicle.speed_mps,
     };
     let (outcome, static_route, flown, expanded, detours) = match route_search(*algorithm) {
         None => {
@@ -236,13 +240,20 @@ pub fn fly(sortie: &Sortie, began: Instant) -> Result<MissionReport, PlanError> 
         path: flown,
         eta_s: Vec::new(),
     }
-    .timed(known.vehicle.speed_mps, 0.0);
+    .timed(known.vehicle.speed_mps, problem.start_time_s);
     // The outcome is the truth's: whatever the planner believed, a flight that entered a
-    // lethal circle or a no-fly zone failed.
+    // lethal circle or a no-fly zone, as they were when it passed, failed.
+    let path = &flown_route.path;
     let entered = truth
-        .nearest_lethal(&flown_route.path)
+        .nearest_lethal(path)
         .is_some_and(|(_, clearance)| clearance < -LETHAL_TOLERANCE_M)
-        || truth.no_fly_zone_crossed(&flown_route.path).is_some();
+        || truth.no_fly_zone_crossed(path).is_some()
+        || truth
+            .moving_clearance(path, problem.start_time_s)
+            .is_some_and(|clearance| clearance < -MOVING_TOLERANCE_M)
+        || truth
+            .moving_zone_crossed(path, problem.start_time_s)
+            .is_some();
     let outcome = if entered {
         MissionOutcome::LethalEntry
     } else {
@@ -272,18 +283,20 @@ struct Flyer {
     unknown: Vec<Sighting>,
     events: Vec<MissionEvent>,
     sensing: f64,
+    speed_mps: f64,
 }
 
 impl Flyer {
-    /// Unknown threats and zones sensed at `at` (removed from the unknown set, logged).
-    fn sense(&mut self, at: &Point) -> Vec<Sighting> {
+    /// Unknown threats and zones sensed at `at` at time `t` (removed from the unknown set,
+    /// logged).
+    fn sense(&mut self, at: &Point, t: f64) -> Vec<Sighting> {
         let sensing = self.sensing;
-        self.take(at, |s| s.sensed_at(at, sensing))
+        self.take(at, t, |s| s.sensed_at(at, t, sensing))
     }
 
     /// The unknown threats and zones `which` picks, removed from the unknown set and logged
-    /// as sensed at `at`.
-    fn take(&mut self, at: &Point, which: impl Fn(&Sighting) -> bool) -> Vec<Sighting> {
+    /// as sensed at `at` at time `t`.
+    fn take(&mut self, at: &Point, t: f64, which: impl Fn(&Sighting) -> bool) -> Vec<Sighting> {
         let (sensed, still): (Vec<Sighting>, Vec<Sighting>) =
             self.unknown.drain(..).partition(|s| which(s));
         self.unknown = still;
@@ -291,17 +304,18 @@ impl Flyer {
             self.events.push(MissionEvent::ThreatSensed {
                 threat_id: s.id().to_owned(),
                 at: *at,
+                time_s: t,
             });
         }
         sensed
     }
 
-    /// How far along `element` the first unknown threat or zone comes into sensing range (a
-    /// threat's `Ru + r_max_m` circle, `Ru` from a zone), if one does.
-    fn first_sensing(&self, element: &PathElement) -> Option<f64> {
+    /// How far along `element`, begun at time `t`, the first unknown threat or zone comes
+    /// into sensing range (a threat's `Ru + r_max_m` circle, `Ru` from a zone), if one does.
+    fn first_sensing(&self, element: &PathElement, t: f64) -> Option<f64> {
         self.unknown
             .iter()
-            .filter_map(|s| s.first_sensed(element, self.sensing))
+            .filter_map(|s| s.first_sensed(element, t, self.speed_mps, self.sensing))
             .reduce(f64::min)
     }
 
@@ -314,12 +328,13 @@ impl Flyer {
     ) -> (MissionOutcome, Vec<Point>) {
         let vehicle = &known.vehicle;
         let mut flight = Flight::new(problem.start, problem.departure, vehicle, &problem.goal)
-            .within(&problem.limits);
+            .within(&problem.limits)
+            .leaving_at(problem.start_time_s);
         // The field's world: the known threats and those sensed so far.
         let mut sensed = known.clone();
         let mut field = Field::new(&sensed, problem.goal, *apf, false);
         loop {
-            let now_sensed = self.sense(&flight.position());
+            let now_sensed = self.sense(&flight.position(), flight.time_now());
             if !now_sensed.is_empty()
                 && let Ok(w) = sensed.with_sightings(&now_sensed)
             {
@@ -351,9 +366,13 @@ impl Flyer {
         let (mut expanded, mut detours) = (0, 0);
         let mut failure: Option<MissionOutcome> = None;
         let mut next = 0;
+        // Mission time at the start of the element being flown.
+        let mut now = route.eta_s.first().copied().unwrap_or(0.0);
+        let speed = self.speed_mps;
         while let Some(&element) = ahead.get(next) {
-            let Some(s) = self.first_sensing(&element) else {
+            let Some(s) = self.first_sensing(&element, now) else {
                 flown.push(element);
+                now += element.length() / speed;
                 next += 1;
                 continue;
             };
@@ -362,10 +381,11 @@ impl Flyer {
                 flown.push(head);
             }
             let (at, heading) = element.pose_at(s);
-            let sensing = self.sensing;
-            let sensed = self.take(&at, |sighting| {
+            let (sensing, began) = (self.sensing, now);
+            now += s / speed;
+            let sensed = self.take(&at, now, |sighting| {
                 sighting
-                    .first_sensed(&element, sensing)
+                    .first_sensed(&element, began, speed, sensing)
                     .is_some_and(|entry| entry <= s + LETHAL_TOLERANCE_M)
             });
             let mut rest: Vec<PathElement> = tail.into_iter().collect();
@@ -379,6 +399,7 @@ impl Flyer {
                 position: at,
                 heading: Some(heading),
                 turn_remaining_m: 0.0,
+                time_s: now,
             };
             match replan_route(&world, &remaining, &pose, &sensed, settings) {
                 Ok(r) => {
@@ -415,6 +436,10 @@ impl Flyer {
 
 /// Rounding allowed in the truth and sensing checks, metres.
 const LETHAL_TOLERANCE_M: f64 = 1e-6;
+
+/// What the truth check allows against moving threats, metres: it measures arcs by chords
+/// that stand within [`MOVING_ARC_TOLERANCE_M`] of them, the clearance on the safe side.
+const MOVING_TOLERANCE_M: f64 = LETHAL_TOLERANCE_M + MOVING_ARC_TOLERANCE_M;
 
 impl Positions for MissionEvent {
     fn map_positions(&mut self, f: &impl Fn(Point) -> Point) {

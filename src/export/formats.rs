@@ -173,9 +173,13 @@ pub fn feature_collection(
     let mut detours = 0;
     for event in &report.events {
         match event {
-            MissionEvent::ThreatSensed { threat_id, at } => features.push(feature(
+            MissionEvent::ThreatSensed {
+                threat_id,
+                at,
+                time_s,
+            } => features.push(feature(
                 Geometry::new_point(position(geo, *at)),
-                json!({"kind": "threat_sensed", "threat_id": threat_id}),
+                json!({"kind": "threat_sensed", "threat_id": threat_id, "time_s": time_s}),
             )),
             MissionEvent::Detour { detour: d } => {
                 detours += 1;

@@ -7,10 +7,12 @@ use crate::model::flyability::corner_turns;
 use crate::model::geometry::Point;
 use crate::model::path::{PathElement, densified, flown_path, path_length};
 use crate::model::world::World;
-use serde::{Deserialize, Serialize};
+use serde::{Deserialize, Serialize, Serializer};
 
 /// A route from start to goal: the path the aircraft flies, and the corners of its lines.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// Each element of its `path` is written with the times it is flown (`t_start_s`,
+/// `t_end_s`), read from `eta_s` and the elements' lengths.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
 #[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct Route {
     /// Waypoints `[x, y]` in metres (or `[lon, lat]` with `wgs84`), start first, goal last:
@@ -21,11 +23,45 @@ pub struct Route {
     /// radius, continuous and tangent-continuous, leaving the start along its heading (when
     /// one is given) and ending at the goal. Empty when the start is the goal.
     #[serde(default)]
+    #[cfg_attr(feature = "service", schema(value_type = Vec<TimedPathElement>))]
     pub path: Vec<PathElement>,
     /// Seconds from departure (a replan's from the pose's `time_s`) at which the flown path,
     /// at `vehicle.speed_mps`, passes closest to each waypoint.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub eta_s: Vec<f64>,
+}
+
+/// A flown path element with the times it is flown, as routes are written.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
+pub struct TimedPathElement {
+    /// The line or arc.
+    #[serde(flatten)]
+    pub element: PathElement,
+    /// When the aircraft begins it, seconds (as `eta_s`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub t_start_s: Option<f64>,
+    /// When it ends it, seconds.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub t_end_s: Option<f64>,
+}
+
+impl Serialize for Route {
+    fn serialize<S: Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        #[derive(Serialize)]
+        struct Written<'r> {
+            waypoints: &'r [Point],
+            path: Vec<TimedPathElement>,
+            #[serde(skip_serializing_if = "<[f64]>::is_empty")]
+            eta_s: &'r [f64],
+        }
+        Written {
+            waypoints: &self.waypoints,
+            path: self.timed_path(),
+            eta_s: &self.eta_s,
+        }
+        .serialize(serializer)
+    }
 }
 
 /// Elements of a flown path a waypoint's nearest point is looked for among, from the one
@@ -42,7 +78,9 @@ impl Route {
     /// The safety gate every answered route passes: `waypoints` flown from their first point
     /// (along `start_angle` when given) at the world's minimum turn radius, every line and arc
     /// of the path kept the safety margin from every lethal circle and inside the bounds, and
-    /// the path ending at `goal`. A single waypoint at the goal is the empty route.
+    /// the path ending at `goal`; flown from time `t0_s` at the vehicle's speed, it keeps the
+    /// margin from every moving threat and zone as they are when it passes. A single waypoint
+    /// at the goal is the empty route. The route comes with its times ([`Route::timed`]).
     ///
     /// # Errors
     /// The first reason the route is unsafe.
@@ -51,6 +89,7 @@ impl Route {
         waypoints: Vec<Point>,
         start_angle: Option<f64>,
         goal: &Point,
+        t0_s: f64,
     ) -> Result<Route, Unsafe> {
         let ends_at_goal = waypoints
             .last()
@@ -58,12 +97,14 @@ impl Route {
         if !ends_at_goal {
             return Err(Unsafe::MissesGoal);
         }
+        let speed = world.vehicle.speed_mps;
         if waypoints.len() == 1 {
             return Ok(Route {
                 waypoints,
                 path: Vec::new(),
                 eta_s: Vec::new(),
-            });
+            }
+            .timed(speed, t0_s));
         }
         let path = flown_path(&waypoints, start_angle, world.vehicle.min_turn_radius_m)
             .map_err(Unsafe::Unflyable)?;
@@ -83,11 +124,44 @@ impl Route {
                 clearance_m: clearance,
             });
         }
+        if let Some(meeting) = world.path_meets_moving(&path, t0_s) {
+            return Err(Unsafe::MeetsInTime {
+                id: meeting.id,
+                time_s: meeting.time_s,
+                position: meeting.position,
+            });
+        }
         Ok(Route {
             waypoints,
             path,
             eta_s: Vec::new(),
-        })
+        }
+        .timed(speed, t0_s))
+    }
+
+    /// The path with the times each element is flown: at constant speed from the first
+    /// `eta_s` to the last, in proportion to the length flown (no times without `eta_s`).
+    #[must_use]
+    pub fn timed_path(&self) -> Vec<TimedPathElement> {
+        let total = path_length(&self.path);
+        let span = match (self.eta_s.first(), self.eta_s.last()) {
+            (Some(&first), Some(&last)) if total > 0.0 => Some((first, last - first)),
+            _ => None,
+        };
+        let mut along = 0.0;
+        self.path
+            .iter()
+            .map(|&element| {
+                let start = along;
+                along += element.length();
+                let time = |s: f64| span.map(|(t0, duration)| t0 + duration * s / total);
+                TimedPathElement {
+                    element,
+                    t_start_s: time(start),
+                    t_end_s: time(along),
+                }
+            })
+            .collect()
     }
 
     /// This route with its `eta_s`: flying at `speed_mps` from `t0_s` at its start, when the
@@ -145,9 +219,10 @@ pub struct RouteMetrics {
     /// Length of the flown path, metres.
     pub length_m: f64,
     /// Smallest distance from the flown path to any lethal circle, metres (negative inside
-    /// one); `null` without threats.
+    /// one), a moving threat's as it is when the path passes; `null` without threats.
     pub min_clearance_m: Option<f64>,
-    /// Route length inside exposure bands, metres.
+    /// Route length inside exposure bands, metres (a moving threat's as it is then, each
+    /// moving band counted on its own).
     pub exposure_m: f64,
     /// Largest heading change at a waypoint (including the start, when a start heading is
     /// given), degrees.
@@ -172,17 +247,26 @@ pub fn measure(
     planning_ms: f64,
 ) -> RouteMetrics {
     let samples = densified(&route.path, EXPOSURE_ARC_STEP);
-    let exposure = samples
+    let exposure: f64 = samples
         .windows(2)
         .map(|w| world.exposure_length(&w[0], &w[1]))
         .sum();
     let max_turn = corner_turns(&route.waypoints, start_angle)
         .into_iter()
         .fold(0.0, f64::max);
+    // Moving threats are measured as they are when the route passes them.
+    let t0 = route.eta_s.first().copied().unwrap_or(0.0);
+    let clearance = [
+        world.nearest_lethal(&route.path).map(|(_, c)| c),
+        world.moving_clearance(&route.path, t0),
+    ]
+    .into_iter()
+    .flatten()
+    .reduce(f64::min);
     RouteMetrics {
         length_m: path_length(&route.path),
-        min_clearance_m: world.nearest_lethal(&route.path).map(|(_, c)| c),
-        exposure_m: exposure,
+        min_clearance_m: clearance,
+        exposure_m: exposure + world.path_moving_exposure(&route.path, t0),
         max_turn_deg: max_turn.to_degrees(),
         expanded_nodes,
         planning_ms,

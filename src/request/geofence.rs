@@ -7,7 +7,7 @@ use crate::error::PlanError;
 use crate::model::frame::GeoFrame;
 use crate::model::geometry::{Point, unit};
 use crate::model::polygon::Polygon;
-use crate::model::world::NoFlyZone;
+use crate::model::world::{Motion, NoFlyZone};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::{PI, TAU};
 
@@ -90,6 +90,7 @@ pub fn on_plane(
                 polygon: ring,
                 floor_m: None,
                 ceiling_m: None,
+                motion: Motion::default(),
             });
         }
         Ok::<(), PlanError>(())
@@ -135,6 +136,7 @@ pub fn on_plane(
         polygon,
         floor_m: None,
         ceiling_m: None,
+        motion: Motion::default(),
     }));
     Ok((zones, Some(area)))
 }

@@ -273,6 +273,8 @@ impl PlanRequest {
                 goal: self.goal,
                 exposure_weight: self.exposure_weight,
                 limits: self.limits.from_now(),
+                start_time_s: 0.0,
+                time_slack_s: 0.0,
             },
         ))
     }

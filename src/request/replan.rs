@@ -7,7 +7,7 @@ use crate::error::PlanError;
 use crate::model::frame::Positions;
 use crate::model::geometry::{Point, heading_deg_to_angle};
 use crate::model::route::{Route, RouteMetrics, measure};
-use crate::model::world::{Detection, NoFlyZone, Threat};
+use crate::model::world::{Detection, NoFlyZone, Sighting, Threat};
 use crate::request::PlanRequest;
 use serde::{Deserialize, Serialize};
 
@@ -22,8 +22,9 @@ pub struct PoseReport {
     /// True heading, degrees clockwise from north.
     #[serde(default)]
     pub heading_deg: Option<f64>,
-    /// Mission time of the pose, seconds from departure (default 0): the new route's `eta_s`
-    /// go on from it.
+    /// Mission time of the pose, seconds from departure: the new route's times go on from it,
+    /// and moving threats and zones are placed by it (required when one moves or has a
+    /// window; default 0).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub time_s: Option<f64>,
     /// Arc at `min_turn_radius_m` the aircraft will still fly before it can change its turn,
@@ -63,15 +64,14 @@ pub fn replan(
     pose: &PoseReport,
     detected: &[Detection],
 ) -> Result<ReplanAnswer, PlanError> {
-    let time_s = match pose.time_s {
-        Some(t) if !t.is_finite() || t < 0.0 => {
-            return Err(PlanError::invalid(
-                "pose.time_s",
-                "must be a finite number of seconds, not negative",
-            ));
-        }
-        t => t.unwrap_or(0.0),
-    };
+    if let Some(t) = pose.time_s
+        && (!t.is_finite() || t < 0.0)
+    {
+        return Err(PlanError::invalid(
+            "pose.time_s",
+            "must be a finite number of seconds, not negative",
+        ));
+    }
     let (local, geo) = request.localised()?;
     let known = local.world()?;
     let (position, local_route, local_detected) = match &geo {
@@ -85,6 +85,22 @@ pub fn replan(
     // Detections are checked as a list of their own, so that errors name their index; an id
     // may repeat a known threat's or zone's (a re-report, or it seen elsewhere).
     let sightings = known.sightings("detected_threats", &local_detected)?;
+    // Where things move, where they are depends on when the aircraft is where it is.
+    let moves = known.has_time()
+        || sightings.iter().any(|s| match s {
+            Sighting::Threat(t) => !t.motion.is_static(),
+            Sighting::Zone(z) => !z.motion.is_static(),
+        });
+    let time_s = match pose.time_s {
+        Some(t) => t,
+        None if moves => {
+            return Err(PlanError::invalid(
+                "pose.time_s",
+                "is required when a threat or zone moves or has an active window",
+            ));
+        }
+        None => 0.0,
+    };
     let heading_deg = match &geo {
         Some(geo) => pose.heading_deg.map(|h| geo.heading_to_local(position, h)),
         None => pose.heading_deg,
@@ -93,6 +109,7 @@ pub fn replan(
         position,
         heading: heading_deg.map(heading_deg_to_angle),
         turn_remaining_m: pose.turn_remaining_m.unwrap_or(0.0),
+        time_s,
     };
     let settings = ReplanSettings {
         apf: local.apf,
@@ -129,8 +146,7 @@ pub fn replan(
             Detection::Zone(z) => no_fly_zones.push(z.clone()),
         }
     }
-    let route = r.route.timed(local.vehicle.speed_mps, time_s);
-    let (mut route, mut detour) = (route, r.detour);
+    let (mut route, mut detour) = (r.route, r.detour);
     if let Some(geo) = &geo {
         let to_geographic = |p| geo.to_geographic(p);
         route.map_positions(&to_geographic);

@@ -65,10 +65,13 @@ struct Node {
     /// Whether the flown path begins here (the start): a turn then starts here, from a
     /// lead-in corner ahead, instead of using the leg behind.
     path_begins: bool,
+    /// Length of the polyline from the start to here, metres: with the cruise speed, when
+    /// the aircraft is here.
+    flown: f64,
 }
 
 impl Node {
-    fn on_lattice(lattice: &Lattice, position: Point, angle: Option<f64>) -> Self {
+    fn on_lattice(lattice: &Lattice, position: Point, angle: Option<f64>, flown: f64) -> Self {
         Node {
             position,
             angle,
@@ -79,6 +82,7 @@ impl Node {
                 .segment_is_clear(&position, &lattice.goal, lattice.allowance),
             turn_limit: lattice.phi,
             path_begins: false,
+            flown,
         }
     }
 
@@ -181,13 +185,24 @@ struct Lattice<'w> {
     /// ([`crate::model::world::Vehicle::step_arc_allowance`]).
     allowance: f64,
     min_turn_radius: f64,
+    /// Mission time at the start, seconds.
+    start_time: f64,
+    /// How far the legs' times may be from the flown path's ([`Problem::time_slack_s`]).
+    time_slack: f64,
 }
 
 impl Lattice<'_> {
-    /// Cost of a lethal-free leg, `None` for a lethal one.
-    fn leg_cost(&self, a: &Point, b: &Point) -> Option<f64> {
-        self.world
-            .leg_cost(a, b, self.allowance, self.exposure_weight)
+    /// Cost of a lethal-free leg flown `flown` metres after the start (against moving
+    /// threats as they are then), `None` for a lethal one.
+    fn leg_cost(&self, a: &Point, b: &Point, flown: f64) -> Option<f64> {
+        self.world.timed_leg_cost(
+            a,
+            b,
+            self.start_time + flown / self.world.vehicle.speed_mps,
+            self.allowance,
+            self.exposure_weight,
+            self.time_slack,
+        )
     }
 
     /// One pose per step-sized cell and heading bin: finer cells multiply the states without
@@ -207,12 +222,18 @@ impl Lattice<'_> {
 
     /// The analytic shot from `pose` to the goal (see [`turn_and_shoot`]).
     fn analytic_shot(&self, pose: &Node) -> Option<(Node, f64)> {
+        // The shot's legs come in the order they are flown.
+        let mut flown = pose.flown;
         let (mut points, cost) = turn_and_shoot(
             self.world,
             pose.position,
             pose.departure(),
             &self.goal,
-            |a, b| self.leg_cost(a, b),
+            |a, b| {
+                let cost = self.leg_cost(a, b, flown);
+                flown += (b - a).norm();
+                cost
+            },
         )?;
         let arrival = points.pop()?;
         let last = points.last().copied().unwrap_or(pose.position);
@@ -224,6 +245,7 @@ impl Lattice<'_> {
             sees_goal: true,
             turn_limit: self.phi,
             path_begins: false,
+            flown,
         };
         Some((goal, cost))
     }
@@ -262,12 +284,14 @@ impl Lattice<'_> {
             let mut from = p;
             let mut via = Vec::new();
             let mut cost = 0.0;
+            let mut flown = pose.flown;
             let turn = pose.angle.map_or(0.0, |a| angle - a);
             if let Some(corner) = departure.lead_in(&p, turn, self.min_turn_radius) {
-                let Some(lead) = self.leg_cost(&p, &corner) else {
+                let Some(lead) = self.leg_cost(&p, &corner, flown) else {
                     continue;
                 };
                 cost += lead;
+                flown += (corner - p).norm();
                 via.push(corner);
                 from = corner;
             }
@@ -275,8 +299,8 @@ impl Lattice<'_> {
             if !self.world.bounds.contains(&next) {
                 continue;
             }
-            if let Some(step) = self.leg_cost(&from, &next) {
-                let mut pose = Node::on_lattice(self, next, Some(angle));
+            if let Some(step) = self.leg_cost(&from, &next, flown) {
+                let mut pose = Node::on_lattice(self, next, Some(angle), flown + self.step);
                 pose.via = via;
                 out.push((pose, cost + step));
             }
@@ -325,6 +349,7 @@ fn search_improved(world: &World, problem: &Problem) -> Result<(Vec<Point>, usiz
         exposure_weight: problem.exposure_weight,
         departure: problem.departure,
         min_turn_radius: world.vehicle.min_turn_radius_m,
+        start_time: problem.start_time_s,
     };
     let cost = |route: &[Point]| smoother.route_cost(route).unwrap_or(f64::INFINITY);
     let lengths_only = Problem {
@@ -460,7 +485,17 @@ fn search_shortest<'h>(
             .and_then(TangentHeuristic::shortest_from_start)
             .is_none_or(|exact| within(length, exact))
     };
-    let guided = guided_route(world, &problem.start, &problem.goal, &problem.departure);
+    // The guide goes round what stays; it is taken only if it also misses what moves.
+    let guided =
+        guided_route(world, &problem.start, &problem.goal, &problem.departure).filter(|guide| {
+            world
+                .waypoints_meet_moving(
+                    &guide.waypoints,
+                    problem.departure.angle,
+                    problem.start_time_s,
+                )
+                .is_none()
+        });
     let with_guide = |route: Vec<Point>, expanded: usize| Shortest {
         route,
         expanded: expanded + 1,
@@ -560,6 +595,8 @@ fn search_and_smooth(
         exposure_weight: problem.exposure_weight,
         allowance: world.vehicle.step_arc_allowance(),
         min_turn_radius: world.vehicle.min_turn_radius_m,
+        start_time: problem.start_time_s,
+        time_slack: problem.time_slack_s,
     };
     let r_min = world.vehicle.min_turn_radius_m;
     let heuristic = |pose: &Node| {
@@ -579,7 +616,7 @@ fn search_and_smooth(
         });
         inflation * around.max(turning)
     };
-    let mut start = Node::on_lattice(&lattice, problem.start, problem.departure.angle);
+    let mut start = Node::on_lattice(&lattice, problem.start, problem.departure.angle, 0.0);
     start.turn_limit = problem.departure.max_turn.min(phi);
     start.path_begins = problem.departure.path_begins;
     let Found { path, expanded, .. } = astar(
@@ -595,6 +632,7 @@ fn search_and_smooth(
         exposure_weight: problem.exposure_weight,
         departure: problem.departure,
         min_turn_radius: r_min,
+        start_time: problem.start_time_s,
     };
     let raw: Vec<Point> = path
         .iter()

@@ -2,7 +2,8 @@
 //! request, a short first attempt, the reachability check only when that is not enough, then
 //! the safety gate and the metrics on the flown path.
 
-use crate::error::{Budget, NoRouteReason, PlanError};
+use crate::error::{Budget, NoRouteReason, PlanError, Unsafe};
+use crate::model::geometry::Point;
 use crate::model::route::{Route, measure};
 use crate::model::world::World;
 use crate::search::astar::ImprovedAstar;
@@ -39,7 +40,79 @@ pub fn plan_route(
     began: Instant,
 ) -> Result<Plan, PlanError> {
     // One deadline and one expansion budget for every search this plan runs.
-    let limits = problem.limits.from_now();
+    let problem = &Problem {
+        limits: problem.limits.from_now(),
+        ..*problem
+    };
+    let mut slack = world.vehicle.step_m / world.vehicle.speed_mps;
+    let mut expanded_before = 0;
+    let mut attempt = 0;
+    loop {
+        let timed = Problem {
+            limits: problem.limits.less(expanded_before),
+            time_slack_s: slack,
+            ..*problem
+        };
+        let (waypoints, expanded) = search_within_budget(world, &timed, search, began)?;
+        let expanded = expanded + expanded_before;
+        let gated = Route::gated(
+            world,
+            waypoints,
+            problem.departure.angle,
+            &problem.goal,
+            problem.start_time_s,
+        );
+        let route = match gated {
+            Ok(route) => route,
+            // The search timed its polyline, the gate the flown arcs: a moving threat met
+            // in between is kept further away on a new search.
+            Err(Unsafe::MeetsInTime { .. })
+                if attempt < TIME_SLACK_RETRIES && !problem.limits.past_deadline() =>
+            {
+                attempt += 1;
+                slack *= 4.0;
+                expanded_before = expanded;
+                continue;
+            }
+            Err(why) => {
+                return Err(PlanError::NoRoute {
+                    reason: NoRouteReason::Refused {
+                        planner: search.algorithm().name(),
+                        why,
+                    },
+                });
+            }
+        };
+        let planning_ms = began.elapsed().as_secs_f64() * 1000.0;
+        let metrics = measure(
+            world,
+            &route,
+            problem.departure.angle,
+            expanded,
+            planning_ms,
+        );
+        return Ok(Plan {
+            algorithm: search.algorithm(),
+            route,
+            metrics,
+        });
+    }
+}
+
+/// Searches a route gated for a moving threat met between the search's times and the
+/// flown path's are searched again this many times, the time slack four times wider each.
+const TIME_SLACK_RETRIES: usize = 2;
+
+/// One search under the request's budget: a short first attempt, the reachability check only
+/// when that is not enough, then the rest of the budget. Returns the waypoints and the
+/// expansions.
+fn search_within_budget(
+    world: &World,
+    problem: &Problem,
+    search: &dyn RouteSearch,
+    began: Instant,
+) -> Result<(Vec<Point>, usize), PlanError> {
+    let limits = problem.limits;
     let run = |limits: SearchLimits| search.search(world, &Problem { limits, ..*problem });
     // Easy problems finish within a short first search; only a search that runs long pays
     // for the reachability check, which then refuses a walled-off goal before the budget burns.
@@ -77,26 +150,5 @@ pub fn plan_route(
             elapsed_ms: began.elapsed().as_secs_f64() * 1000.0,
         },
     })?;
-    let algorithm = search.algorithm();
-    let route = Route::gated(world, waypoints, problem.departure.angle, &problem.goal)
-        .map_err(|why| PlanError::NoRoute {
-            reason: NoRouteReason::Refused {
-                planner: algorithm.name(),
-                why,
-            },
-        })?
-        .timed(world.vehicle.speed_mps, 0.0);
-    let planning_ms = began.elapsed().as_secs_f64() * 1000.0;
-    let metrics = measure(
-        world,
-        &route,
-        problem.departure.angle,
-        expanded,
-        planning_ms,
-    );
-    Ok(Plan {
-        algorithm,
-        route,
-        metrics,
-    })
+    Ok((waypoints, expanded))
 }

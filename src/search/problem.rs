@@ -49,6 +49,13 @@ pub struct Problem {
     pub exposure_weight: f64,
     /// Search bounds.
     pub limits: SearchLimits,
+    /// Mission time at the start, seconds: the route's times count on from it (0 for a
+    /// plan, the pose's time for a replan).
+    pub start_time_s: f64,
+    /// How far the search's times may be from those of the flown path it leads to, seconds
+    /// (it times its polyline, the aircraft flies arcs): moving threats and zones are kept
+    /// their drift over this much further away. Set by [`crate::search::plan::plan_route`].
+    pub time_slack_s: f64,
 }
 
 /// A planned route with its metrics.

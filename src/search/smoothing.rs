@@ -3,7 +3,7 @@
 //! while the route stays lethal-free and flyable and its cost (length plus exposure) falls.
 
 use crate::model::flyability::{Departure, FlyabilityViolation, check_flyable, check_leg};
-use crate::model::geometry::{Point, closest_on_segment};
+use crate::model::geometry::{Point, closest_on_segment, segment_point_distance};
 use crate::model::path::corner_arc;
 use crate::model::world::World;
 
@@ -30,6 +30,9 @@ pub struct Smoother<'w> {
     pub departure: Departure,
     /// Minimum turn radius, metres.
     pub min_turn_radius: f64,
+    /// Mission time at the route's start, seconds: moving threats are met as they are when
+    /// the flown path passes.
+    pub start_time: f64,
 }
 
 impl Smoother<'_> {
@@ -59,6 +62,15 @@ impl Smoother<'_> {
         (first..last)
             .all(|leg| check_leg(points, &self.departure, self.min_turn_radius, leg).is_ok())
             && (i.saturating_sub(1)..=i + 1).all(|k| self.arc_is_clear(points, k))
+            && self.moving_meeting(points).is_none()
+    }
+
+    /// Where the route's flown path meets a moving threat or zone, if it does: a change
+    /// anywhere moves the times of everything after it, so the whole path is checked.
+    fn moving_meeting(&self, points: &[Point]) -> Option<Point> {
+        self.world
+            .waypoints_meet_moving(points, self.departure.angle, self.start_time)
+            .map(|meeting| meeting.position)
     }
 
     /// Whether the arc flown at corner `k` keeps clear of the lethal circles.
@@ -81,7 +93,15 @@ impl Smoother<'_> {
             ) => Some(0),
             Ok(()) => (1..points.len().saturating_sub(1))
                 .find(|&k| !self.arc_is_clear(points, k))
-                .map(|k| k - 1),
+                .map(|k| k - 1)
+                .or_else(|| {
+                    // The leg nearest where a moving threat is met.
+                    let at = self.moving_meeting(points)?;
+                    (0..points.len() - 1).min_by(|&j, &k| {
+                        let d = |l: usize| segment_point_distance(&points[l], &points[l + 1], &at);
+                        d(j).total_cmp(&d(k))
+                    })
+                }),
         }
     }
 
@@ -292,7 +312,7 @@ mod tests {
     use crate::model::geometry::polyline_length;
     use crate::model::route::{Route, measure};
     use crate::model::world::tests::paper_vehicle;
-    use crate::model::world::{Bounds, Threat};
+    use crate::model::world::{Bounds, Motion, Threat};
 
     fn world_with_one_threat() -> World {
         let bounds = Bounds {
@@ -304,6 +324,7 @@ mod tests {
             center: Point::new(20_000.0, 20_000.0),
             r_min_m: 4000.0,
             r_max_m: 7000.0,
+            motion: Motion::default(),
         };
         World::new(bounds, paper_vehicle(), vec![threat]).unwrap()
     }
@@ -327,10 +348,11 @@ mod tests {
             exposure_weight: 0.0,
             departure: Departure::free(),
             min_turn_radius: 2000.0,
+            start_time: 0.0,
         };
         let tight = smoother.tighten(route.clone());
         assert!(polyline_length(&tight) < polyline_length(&route) - 1000.0);
-        let gated = Route::gated(&world, tight.clone(), None, route.last().unwrap()).unwrap();
+        let gated = Route::gated(&world, tight.clone(), None, route.last().unwrap(), 0.0).unwrap();
         let metrics = measure(&world, &gated, None, 0, 0.0);
         assert!(metrics.min_clearance_m.unwrap() >= 0.0);
         assert!(check_flyable(&tight, &Departure::free(), 2000.0).is_ok());

@@ -368,7 +368,8 @@ fn exact_graph(world: &World, circles: &[Circle], endpoints: &[Point]) -> Graph 
 
 /// Length of the exact shortest path from `a` to `b` that never enters a lethal circle or a
 /// no-fly zone and stays in the operating area (the bounds, their true shape, the safety
-/// margin and turn limits ignored), or `None` when these separate them.
+/// margin and turn limits ignored), or `None` when these separate them. Moving and windowed
+/// threats and zones are left out: the length is a lower bound where they are.
 ///
 /// ```
 /// use uav_planner::{Bounds, Point, Threat, Vehicle, World, shortest_lethal_free_length};
@@ -376,7 +377,8 @@ fn exact_graph(world: &World, circles: &[Circle], endpoints: &[Point]) -> Graph 
 ///                         step_m: 1.0, radar_range_m: 0.0, safety_margin_m: 0.0,
 ///                         cruise_altitude_m: None };
 /// let bounds = Bounds { min: Point::new(-10.0, -10.0), max: Point::new(10.0, 10.0) };
-/// let threat = Threat { id: "t".into(), center: Point::origin(), r_min_m: 1.0, r_max_m: 1.0 };
+/// let threat = Threat { id: "t".into(), center: Point::origin(), r_min_m: 1.0, r_max_m: 1.0,
+///                       motion: Default::default() };
 /// let world = World::new(bounds, vehicle, vec![threat]).unwrap();
 /// // Straight through the centre is blocked: two tangents of length √3 and a 60° arc.
 /// let len = shortest_lethal_free_length(&world, &Point::new(-2.0, 0.0), &Point::new(2.0, 0.0));

@@ -5,6 +5,7 @@
 use proptest::prelude::*;
 use proptest::strategy::ValueTree;
 use proptest::test_runner::TestRunner;
+use uav_planner::Motion;
 use uav_planner::{Detection, Mission, Point, Threat};
 
 /// The (step_m, min_turn_radius_m) settings the hybrid must detour with the field at.
@@ -70,6 +71,7 @@ pub fn missions(step_m: f64, min_turn_radius_m: f64) -> impl Strategy<Value = Mi
                             center: start + line * along + normal * (side * offset),
                             r_min_m,
                             r_max_m,
+                            motion: Motion::default(),
                         }
                     })
                     .collect();
@@ -97,6 +99,7 @@ pub fn missions(step_m: f64, min_turn_radius_m: f64) -> impl Strategy<Value = Mi
                     center,
                     r_min_m,
                     r_max_m: r_min_m + band * u,
+                    motion: Motion::default(),
                 }));
                 mission
             },

@@ -2,9 +2,10 @@
 //! of a replan, `unknown_threats` of a mission), told apart by a zone's `polygon`; validated
 //! into sightings that say when the aircraft senses them.
 
-use super::{NoFlyZone, Restriction, SeenIds, Threat, World, check_threat};
+use super::motion::{first_reached, route_reaches};
+use super::{Motion, NoFlyZone, Restriction, SeenIds, Threat, Vehicle, World, check_threat};
 use crate::error::PlanError;
-use crate::model::geometry::Point;
+use crate::model::geometry::{Point, segment_point_distance};
 use crate::model::path::PathElement;
 use serde::{Deserialize, Deserializer, Serialize};
 
@@ -48,6 +49,8 @@ struct DetectionFields {
     polygon: Option<Vec<Point>>,
     floor_m: Option<f64>,
     ceiling_m: Option<f64>,
+    #[serde(flatten)]
+    motion: Motion,
 }
 
 impl<'de> Deserialize<'de> for Detection {
@@ -62,6 +65,7 @@ impl<'de> Deserialize<'de> for Detection {
                 polygon,
                 floor_m: fields.floor_m,
                 ceiling_m: fields.ceiling_m,
+                motion: fields.motion,
             }));
         }
         Ok(Detection::Threat(Threat {
@@ -75,6 +79,7 @@ impl<'de> Deserialize<'de> for Detection {
             r_max_m: fields
                 .r_max_m
                 .ok_or_else(|| D::Error::missing_field("r_max_m"))?,
+            motion: fields.motion,
         }))
     }
 }
@@ -98,21 +103,68 @@ impl Sighting {
         }
     }
 
-    /// Whether an aircraft at `at` with radar range `radar_range_m` senses it.
+    /// Whether an aircraft at `at` at time `t` with radar range `radar_range_m` senses it
+    /// (as it is then).
     #[must_use]
-    pub fn sensed_at(&self, at: &Point, radar_range_m: f64) -> bool {
+    pub fn sensed_at(&self, at: &Point, t: f64, radar_range_m: f64) -> bool {
         match self {
-            Sighting::Threat(t) => t.exposes(at, radar_range_m),
-            Sighting::Zone(z) => z.polygon.within(at, radar_range_m),
+            Sighting::Threat(threat) => threat.exposes(at, t, radar_range_m),
+            Sighting::Zone(z) => {
+                z.motion.active_at(t)
+                    && z.polygon
+                        .within(&(at - z.motion.offset_at(t)), radar_range_m)
+            }
         }
     }
 
-    /// How far along `element` it is first sensed, if it is.
+    /// How far along `element`, flown from `t_start` at `speed_mps`, it is first sensed, if
+    /// it is: where the aircraft first comes within reach of it as it is then.
     #[must_use]
-    pub fn first_sensed(&self, element: &PathElement, radar_range_m: f64) -> Option<f64> {
+    pub fn first_sensed(
+        &self,
+        element: &PathElement,
+        t_start: f64,
+        speed_mps: f64,
+        radar_range_m: f64,
+    ) -> Option<f64> {
         match self {
-            Sighting::Threat(t) => element.first_entry(&t.center, t.exposure_radius(radar_range_m)),
-            Sighting::Zone(z) => z.polygon.first_within(element, radar_range_m),
+            Sighting::Threat(t) => {
+                let r = t.exposure_radius(radar_range_m);
+                if t.motion.is_static() {
+                    return element.first_entry(&t.center, r);
+                }
+                first_reached(element, t_start, speed_mps, &t.motion, |line| {
+                    line.first_entry(&t.center, r)
+                })
+            }
+            Sighting::Zone(z) => {
+                if z.motion.is_static() {
+                    return z.polygon.first_within(element, radar_range_m);
+                }
+                first_reached(element, t_start, speed_mps, &z.motion, |line| {
+                    z.polygon.first_within(line, radar_range_m)
+                })
+            }
+        }
+    }
+
+    /// Whether the polyline `route`, flown from `t0` by `vehicle`, comes within a threat's
+    /// exposure circle or a zone's safety margin, as they are when it passes.
+    #[must_use]
+    pub fn touches_route(&self, route: &[Point], t0: f64, vehicle: &Vehicle) -> bool {
+        let speed = vehicle.speed_mps;
+        match self {
+            Sighting::Threat(t) => {
+                let r = t.exposure_radius(vehicle.radar_range_m);
+                route_reaches(route, t0, speed, &t.motion, |a, b| {
+                    segment_point_distance(a, b, &t.center) <= r
+                })
+            }
+            Sighting::Zone(z) => route_reaches(route, t0, speed, &z.motion, |a, b| {
+                let line = PathElement::Line { start: *a, end: *b };
+                !z.polygon
+                    .clear_of_path(std::slice::from_ref(&line), vehicle.safety_margin_m)
+            }),
         }
     }
 }

@@ -4,6 +4,7 @@
 
 mod detection;
 mod index;
+mod motion;
 
 use crate::error::PlanError;
 use crate::model::geometry::{Point, circle_box, segment_disk_interval, segment_point_distance};
@@ -11,6 +12,9 @@ use crate::model::path::PathElement;
 use crate::model::polygon::Polygon;
 pub use detection::{Detection, Sighting};
 use index::ThreatIndex;
+pub use motion::{
+    MOVING_ARC_TOLERANCE_M, Meeting, Motion, MovingThreat, TimedLeg, for_each_timed_piece,
+};
 use nalgebra::Vector2;
 use rustc_hash::FxHashMap;
 use serde::{Deserialize, Serialize};
@@ -89,6 +93,9 @@ pub struct Threat {
     /// Detection radius, metres.
     #[cfg_attr(feature = "service", schema(exclusive_minimum = 0.0))]
     pub r_max_m: f64,
+    /// How it moves and when it exists (it stays, for ever, by default).
+    #[serde(flatten)]
+    pub motion: Motion,
 }
 
 impl Threat {
@@ -106,11 +113,18 @@ impl Threat {
         radar_range_m + self.r_max_m
     }
 
-    /// Whether `p` is within the exposure circle (its boundary included): where the threat
-    /// is sensed, and where a route is touched by it.
+    /// Whether `p` is within the exposure circle (its boundary included) at time `t`: where
+    /// the threat is sensed, and where a route is touched by it.
     #[must_use]
-    pub fn exposes(&self, p: &Point, radar_range_m: f64) -> bool {
-        (p - self.center).norm() <= self.exposure_radius(radar_range_m)
+    pub fn exposes(&self, p: &Point, t: f64, radar_range_m: f64) -> bool {
+        self.motion.active_at(t)
+            && (p - self.center_at(t)).norm() <= self.exposure_radius(radar_range_m)
+    }
+
+    /// Where its centre is at time `t`.
+    #[must_use]
+    pub fn center_at(&self, t: f64) -> Point {
+        self.center + self.motion.offset_at(t)
     }
 }
 
@@ -163,6 +177,9 @@ pub struct NoFlyZone {
     /// Highest altitude it applies at, metres above mean sea level (unbounded when absent).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub ceiling_m: Option<f64>,
+    /// How it moves and when it exists (it stays, for ever, by default).
+    #[serde(flatten)]
+    pub motion: Motion,
 }
 
 /// A polygon as a request gives it: a ring of positions, or a GeoJSON Polygon geometry
@@ -233,8 +250,10 @@ pub(crate) fn optional_ring<'de, D: serde::Deserializer<'de>>(
 pub struct Restriction {
     /// The zone's id.
     pub id: String,
-    /// Its polygon.
+    /// Its polygon (where it is at t = 0 when it moves).
     pub polygon: Polygon,
+    /// How it moves and when it exists.
+    pub motion: Motion,
 }
 
 impl Vehicle {
@@ -326,15 +345,19 @@ pub struct World {
     pub shape: Option<Polygon>,
     /// The station's operating area: paths stay inside it, the safety margin from its edges.
     pub operating_area: Option<Polygon>,
-    /// The no-fly zones that apply at the cruise altitude: paths stay out of them, the
-    /// safety margin from their edges.
+    /// The no-fly zones that apply at the cruise altitude and stay as they are: paths stay
+    /// out of them, the safety margin from their edges.
     pub no_fly: Vec<Restriction>,
+    /// The applicable no-fly zones that move or exist only for a window.
+    pub moving_no_fly: Vec<Restriction>,
     /// Vehicle limits.
     pub vehicle: Vehicle,
-    /// The threats as given.
+    /// The threats that stay as they are, as given.
     pub threats: Vec<Threat>,
     /// Zones, same order as `threats`.
     pub zones: Vec<Zone>,
+    /// The threats that move or exist only for a window: checked at the times they are met.
+    pub moving: Vec<MovingThreat>,
     index: ThreatIndex,
 }
 
@@ -414,7 +437,8 @@ fn check_threat(list: &str, i: usize, t: &Threat) -> Result<(), PlanError> {
         && t.r_min_m.is_finite()
         && t.r_min_m > 0.0
         && t.r_max_m.is_finite()
-        && t.r_min_m <= t.r_max_m;
+        && t.r_min_m <= t.r_max_m
+        && t.motion.check("").is_ok();
     if fine {
         Ok(())
     } else {
@@ -433,7 +457,7 @@ fn refuse_threat(list: &str, i: usize, t: &Threat) -> Result<(), PlanError> {
             "must not exceed r_max_m",
         ));
     }
-    Ok(())
+    t.motion.check(&format!("{list}[{i}]"))
 }
 
 fn finite_point(field: &str, p: &Point) -> Result<(), PlanError> {
@@ -479,16 +503,23 @@ impl World {
             ));
         }
         check_threats("threats", &threats)?;
-        let zones: Vec<Zone> = threats
-            .iter()
-            .map(|t| {
-                let lethal_radius = t.lethal_radius(vehicle.radar_range_m);
-                Zone {
-                    center: t.center,
-                    lethal_radius,
-                    exposure_radius: t.exposure_radius(vehicle.radar_range_m),
-                    keep_out_radius: lethal_radius + vehicle.safety_margin_m,
-                }
+        let zone = |t: &Threat| {
+            let lethal_radius = t.lethal_radius(vehicle.radar_range_m);
+            Zone {
+                center: t.center,
+                lethal_radius,
+                exposure_radius: t.exposure_radius(vehicle.radar_range_m),
+                keep_out_radius: lethal_radius + vehicle.safety_margin_m,
+            }
+        };
+        let (threats, moving): (Vec<Threat>, Vec<Threat>) =
+            threats.into_iter().partition(|t| t.motion.is_static());
+        let zones: Vec<Zone> = threats.iter().map(zone).collect();
+        let moving = moving
+            .into_iter()
+            .map(|threat| MovingThreat {
+                zone: zone(&threat),
+                threat,
             })
             .collect();
         // A zone's box holds its exposure circle and its keep-out circle grown by the most a
@@ -507,9 +538,11 @@ impl World {
             shape: None,
             operating_area: None,
             no_fly: Vec::new(),
+            moving_no_fly: Vec::new(),
             vehicle,
             threats,
             zones,
+            moving,
             index,
         })
     }
@@ -548,10 +581,20 @@ impl World {
         let mut ids = SeenIds::new("no_fly_zones");
         for (i, zone) in zones.iter().enumerate() {
             ids.note(&zone.id, i)?;
-            let restriction = self.restriction(&format!("no_fly_zones[{i}]"), zone)?;
-            self.no_fly.extend(restriction);
+            if let Some(restriction) = self.restriction(&format!("no_fly_zones[{i}]"), zone)? {
+                self.add_zone(restriction);
+            }
         }
         Ok(self)
+    }
+
+    /// Adds an applicable zone to those that stay or those that change with time.
+    fn add_zone(&mut self, zone: Restriction) {
+        if zone.motion.is_static() {
+            self.no_fly.push(zone);
+        } else {
+            self.moving_no_fly.push(zone);
+        }
     }
 
     /// Validates `zone` (errors naming `at.polygon`, `at.floor_m`, …) into the restriction
@@ -559,6 +602,7 @@ impl World {
     fn restriction(&self, at: &str, zone: &NoFlyZone) -> Result<Option<Restriction>, PlanError> {
         let field = |name: &str| format!("{at}.{name}");
         let polygon = Polygon::new(&field("polygon"), &zone.polygon)?;
+        zone.motion.check(at)?;
         let floor = zone
             .floor_m
             .map(|f| finite(&field("floor_m"), f))
@@ -581,6 +625,7 @@ impl World {
         Ok(applies.then(|| Restriction {
             id: zone.id.clone(),
             polygon,
+            motion: zone.motion,
         }))
     }
 
@@ -593,6 +638,7 @@ impl World {
             shape: self.shape.clone(),
             operating_area: self.operating_area.clone(),
             no_fly: self.no_fly.clone(),
+            moving_no_fly: self.moving_no_fly.clone(),
             ..World::new(self.bounds, vehicle, threats)?
         })
     }
@@ -602,8 +648,7 @@ impl World {
     #[must_use]
     pub fn with_exposure_as_lethal(&self) -> Option<World> {
         let threats = self
-            .threats
-            .iter()
+            .all_threats()
             .map(|t| Threat {
                 r_min_m: t.r_max_m,
                 ..t.clone()
@@ -785,16 +830,31 @@ impl World {
                 y: p.y,
             });
         }
-        if let Some(i) = self.no_fly_zone_at(p) {
-            let zone_id = self.no_fly[i].id.clone();
+        // The start is judged as things are at departure, the goal at arrival (by the gate).
+        let moving_zone = (field == "start")
+            .then(|| self.moving_zone_at(p, 0.0))
+            .flatten();
+        let moving_threat = (field == "start")
+            .then(|| self.moving_threat_at(p, 0.0))
+            .flatten();
+        if let Some(zone_id) = self
+            .no_fly_zone_at(p)
+            .map(|i| self.no_fly[i].id.as_str())
+            .or(moving_zone)
+        {
+            let zone_id = zone_id.to_owned();
             return Err(if field == "start" {
                 PlanError::StartInZone { zone_id }
             } else {
                 PlanError::GoalInZone { zone_id }
             });
         }
-        if let Some(i) = self.lethal_zone_at(p) {
-            let threat_id = self.threats[i].id.clone();
+        if let Some(threat_id) = self
+            .lethal_zone_at(p)
+            .map(|i| self.threats[i].id.as_str())
+            .or(moving_threat)
+        {
+            let threat_id = threat_id.to_owned();
             return Err(if field == "start" {
                 PlanError::StartInThreat { threat_id }
             } else {
@@ -954,6 +1014,57 @@ impl World {
             .map(|exposure| (b - a).norm() + exposure_weight * exposure)
     }
 
+    /// [`World::leg_cost`] for the leg `a`–`b` flown from time `ta`, against the moving
+    /// threats and zones too as they are while it is flown (its times known to `lead`
+    /// seconds); their exposure is added circle by circle.
+    #[must_use]
+    pub fn timed_leg_cost(
+        &self,
+        a: &Point,
+        b: &Point,
+        ta: f64,
+        extra: f64,
+        exposure_weight: f64,
+        lead: f64,
+    ) -> Option<f64> {
+        let cost = self.leg_cost(a, b, extra, exposure_weight)?;
+        if !self.has_time() {
+            return Some(cost);
+        }
+        let leg = TimedLeg::flown(*a, *b, ta, self.vehicle.speed_mps);
+        if self.moving_hit(&leg, extra, lead).is_some() {
+            return None;
+        }
+        Some(cost + exposure_weight * self.moving_exposure(&leg))
+    }
+
+    /// The moving threat whose lethal circle, grown by the safety margin, holds `p` at time
+    /// `t`, by id.
+    #[must_use]
+    pub fn moving_threat_at(&self, p: &Point, t: f64) -> Option<&str> {
+        self.moving
+            .iter()
+            .find(|m| {
+                m.threat.motion.active_at(t) && (p - m.center_at(t)).norm() < m.zone.keep_out_radius
+            })
+            .map(|m| m.threat.id.as_str())
+    }
+
+    /// The moving no-fly zone `p` is in, or nearer than the safety margin to, at time `t`.
+    #[must_use]
+    pub fn moving_zone_at(&self, p: &Point, t: f64) -> Option<&str> {
+        let margin = self.vehicle.safety_margin_m;
+        self.moving_no_fly
+            .iter()
+            .find(|z| {
+                z.motion.active_at(t)
+                    && !z
+                        .polygon
+                        .clear_of_point(&(p - z.motion.offset_at(t)), margin)
+            })
+            .map(|z| z.id.as_str())
+    }
+
     /// One pass over the nearby threats for a planning leg: `None` when the segment comes
     /// closer than the safety margin and `extra` to a lethal circle, else its exposure length
     /// in metres.
@@ -1035,6 +1146,7 @@ pub(crate) mod tests {
             center: Point::new(x, y),
             r_min_m: 4000.0,
             r_max_m: 7000.0,
+            motion: Motion::default(),
         }
     }
 
@@ -1123,7 +1235,7 @@ pub(crate) mod tests {
             let threats = centres
                 .iter()
                 .enumerate()
-                .map(|(i, &(x, y, r))| Threat { id: format!("t{i}"), center: Point::new(x, y), r_min_m: r, r_max_m: r * 1.5 })
+                .map(|(i, &(x, y, r))| Threat { id: format!("t{i}"), center: Point::new(x, y), r_min_m: r, r_max_m: r * 1.5, motion: Motion::default() })
                 .collect();
             let w = World::new(bounds(), paper_vehicle(), threats).unwrap();
             let mut waypoints: Vec<Point> = corners.iter().map(|&(x, y)| Point::new(x, y)).collect();

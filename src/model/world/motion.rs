@@ -1,0 +1,576 @@
+//! Time in the world: threats and zones that move in straight lines or exist only for a
+//! window, and the space-time tests of the aircraft's flown legs against them. The aircraft
+//! flies at constant speed, so its time anywhere on a path follows from the distance flown;
+//! a leg is clear when the aircraft at each moment is clear of each object *as it is then*.
+
+use super::{Restriction, Threat, World, Zone, finite};
+use crate::error::PlanError;
+use crate::model::geometry::{Point, segment_disk_interval, segment_point_distance};
+use crate::model::path::{PathElement, flown_path};
+use nalgebra::Vector2;
+use serde::{Deserialize, Serialize};
+
+/// How a threat or zone changes with time; the default stays where it is for ever.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
+pub struct Motion {
+    /// Velocity `[vx, vy]`, metres per second east and north: the `center` (or `polygon`)
+    /// given is where it is at t = 0, and it moves in a straight line (absent: it stays).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "service", schema(value_type = Option<Vec<f64>>, min_items = 2, max_items = 2))]
+    pub velocity_mps: Option<[f64; 2]>,
+    /// Mission time from which it exists, seconds (inclusive; always before when absent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub active_from_s: Option<f64>,
+    /// Mission time until which it exists, seconds (inclusive; for ever when absent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub active_until_s: Option<f64>,
+}
+
+impl Motion {
+    /// Whether it is the same at every time: no velocity (or a zero one) and no window.
+    #[must_use]
+    pub fn is_static(&self) -> bool {
+        self.velocity() == Vector2::zeros()
+            && self.active_from_s.is_none()
+            && self.active_until_s.is_none()
+    }
+
+    /// Its velocity, metres per second.
+    #[must_use]
+    pub fn velocity(&self) -> Vector2<f64> {
+        self.velocity_mps
+            .map_or_else(Vector2::zeros, |[x, y]| Vector2::new(x, y))
+    }
+
+    /// How far it has moved from where it was at t = 0, at time `t`.
+    #[must_use]
+    pub fn offset_at(&self, t: f64) -> Vector2<f64> {
+        self.velocity() * t
+    }
+
+    /// When it exists: `[from, until]`, unbounded ends infinite.
+    #[must_use]
+    pub fn window(&self) -> (f64, f64) {
+        (
+            self.active_from_s.unwrap_or(f64::NEG_INFINITY),
+            self.active_until_s.unwrap_or(f64::INFINITY),
+        )
+    }
+
+    /// Whether it exists at time `t`.
+    #[must_use]
+    pub fn active_at(&self, t: f64) -> bool {
+        let (from, until) = self.window();
+        from <= t && t <= until
+    }
+
+    /// Validates the fields of item `at` (e.g. `threats[2]`): finite numbers, a window that
+    /// does not end before it starts.
+    ///
+    /// # Errors
+    /// `invalid_input` naming `at.velocity_mps[0]`, `at.active_from_s`, ….
+    pub fn check(&self, at: &str) -> Result<(), PlanError> {
+        if let Some([x, y]) = self.velocity_mps {
+            finite(&format!("{at}.velocity_mps[0]"), x)?;
+            finite(&format!("{at}.velocity_mps[1]"), y)?;
+        }
+        if let Some(from) = self.active_from_s {
+            finite(&format!("{at}.active_from_s"), from)?;
+        }
+        if let Some(until) = self.active_until_s {
+            finite(&format!("{at}.active_until_s"), until)?;
+        }
+        let (from, until) = self.window();
+        if from > until {
+            return Err(PlanError::invalid(
+                format!("{at}.active_until_s"),
+                "must not be before active_from_s",
+            ));
+        }
+        Ok(())
+    }
+
+    /// The part of `leg` during which it exists (its window widened by `lead` seconds each
+    /// way), seen from it: the aircraft's place then relative to where the object was at
+    /// t = 0, at the part's start and end, with the part's times; `None` when it never exists
+    /// during the leg.
+    fn relative(&self, leg: &TimedLeg, lead: f64) -> Option<RelativeLeg> {
+        let (from, until) = self.window();
+        let (t1, t2) = (leg.ta.max(from - lead), leg.tb.min(until + lead));
+        if t1 > t2 {
+            return None;
+        }
+        Some(RelativeLeg {
+            start: leg.at(t1) - self.offset_at(t1),
+            end: leg.at(t2) - self.offset_at(t2),
+            t1,
+            t2,
+        })
+    }
+
+    /// How far it moves in `lead` seconds: what a check `lead` seconds unsure of the time
+    /// adds to its reach.
+    fn drift(&self, lead: f64) -> f64 {
+        self.velocity().norm() * lead
+    }
+}
+
+/// A straight piece of a flown path in space and time: the aircraft goes from `a` at `ta` to
+/// `b` at `tb` at constant speed, within `slack` metres of that line at every moment (0 on a
+/// line; an arc's bulge when it stands for a piece of arc).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TimedLeg {
+    /// Where it starts.
+    pub a: Point,
+    /// Where it ends.
+    pub b: Point,
+    /// When it starts, seconds.
+    pub ta: f64,
+    /// When it ends, seconds.
+    pub tb: f64,
+    /// How far the aircraft may be from the line, metres.
+    pub slack: f64,
+}
+
+impl TimedLeg {
+    /// The leg from `a` at `ta` to `b`, flown at `speed_mps`.
+    #[must_use]
+    pub fn flown(a: Point, b: Point, ta: f64, speed_mps: f64) -> Self {
+        TimedLeg {
+            a,
+            b,
+            ta,
+            tb: ta + (b - a).norm() / speed_mps,
+            slack: 0.0,
+        }
+    }
+
+    /// Where the aircraft is at time `t` (clamped to the leg).
+    #[must_use]
+    pub fn at(&self, t: f64) -> Point {
+        if self.tb <= self.ta {
+            return self.a;
+        }
+        let u = ((t - self.ta) / (self.tb - self.ta)).clamp(0.0, 1.0);
+        self.a + (self.b - self.a) * u
+    }
+}
+
+/// A leg as seen from a moving object (see [`Motion::relative`]).
+struct RelativeLeg {
+    start: Point,
+    end: Point,
+    t1: f64,
+    t2: f64,
+}
+
+impl RelativeLeg {
+    /// The time at fraction `u` of it.
+    fn time_at(&self, u: f64) -> f64 {
+        self.t1 + (self.t2 - self.t1) * u
+    }
+
+    /// The fraction of it closest to `c`.
+    fn closest_fraction(&self, c: &Point) -> f64 {
+        let d = self.end - self.start;
+        let len2 = d.norm_squared();
+        if len2 == 0.0 {
+            0.0
+        } else {
+            ((c - self.start).dot(&d) / len2).clamp(0.0, 1.0)
+        }
+    }
+
+    fn line(&self) -> PathElement {
+        PathElement::Line {
+            start: self.start,
+            end: self.end,
+        }
+    }
+}
+
+/// Largest bulge of an arc over the chords that stand for its pieces in space-time tests,
+/// metres: a piece turning α on radius R bulges at most R·α²/8 from its chord, uniformly
+/// timed. Checks keep it as slack; measures of clearance are this much on the safe side.
+pub const MOVING_ARC_TOLERANCE_M: f64 = 0.05;
+
+/// Calls `visit` with the timed pieces of `path` flown from `t0` at `speed_mps`: each line
+/// whole, each arc as chords bulging at most [`MOVING_ARC_TOLERANCE_M`] (their slack).
+pub fn for_each_timed_piece(
+    path: &[PathElement],
+    t0: f64,
+    speed_mps: f64,
+    mut visit: impl FnMut(&TimedLeg) -> bool,
+) -> bool {
+    let mut t = t0;
+    for element in path {
+        let length = element.length();
+        match *element {
+            PathElement::Line { start, end } => {
+                if !visit(&TimedLeg::flown(start, end, t, speed_mps)) {
+                    return false;
+                }
+            }
+            PathElement::Arc { radius_m, .. } => {
+                let sweep = element.sweep();
+                let piece_turn = (8.0 * MOVING_ARC_TOLERANCE_M / radius_m).sqrt();
+                #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+                let pieces = (sweep / piece_turn).ceil().max(1.0) as usize;
+                #[allow(clippy::cast_precision_loss)]
+                let (each, turn) = (length / pieces as f64, sweep / pieces as f64);
+                let slack = radius_m * turn * turn / 8.0;
+                let mut from = element.start();
+                for k in 1..=pieces {
+                    #[allow(clippy::cast_precision_loss)]
+                    let to = element.pose_at(each * k as f64).0;
+                    #[allow(clippy::cast_precision_loss)]
+                    let ta = t + each * (k - 1) as f64 / speed_mps;
+                    let piece = TimedLeg {
+                        a: from,
+                        b: to,
+                        ta,
+                        tb: ta + each / speed_mps,
+                        slack,
+                    };
+                    if !visit(&piece) {
+                        return false;
+                    }
+                    from = to;
+                }
+            }
+        }
+        t += length / speed_mps;
+    }
+    true
+}
+
+/// A threat that moves or has a window, with its circles (centred where it is at t = 0).
+#[derive(Debug, Clone, PartialEq)]
+pub struct MovingThreat {
+    /// The threat as given.
+    pub threat: Threat,
+    /// Its circles at t = 0.
+    pub zone: Zone,
+}
+
+impl MovingThreat {
+    /// Where its centre is at time `t`.
+    #[must_use]
+    pub fn center_at(&self, t: f64) -> Point {
+        self.threat.center_at(t)
+    }
+}
+
+/// How far along `element`, flown from `t_start` at `speed_mps`, it first comes near a
+/// shape moving as `motion`, where `first` says how far along a straight line (as seen from
+/// the shape) that line first comes near it; `None` when it never does.
+pub(super) fn first_reached(
+    element: &PathElement,
+    t_start: f64,
+    speed_mps: f64,
+    motion: &Motion,
+    first: impl Fn(&PathElement) -> Option<f64>,
+) -> Option<f64> {
+    let mut found = None;
+    for_each_timed_piece(std::slice::from_ref(element), t_start, speed_mps, |piece| {
+        let Some(rel) = motion.relative(piece, 0.0) else {
+            return true;
+        };
+        let line = rel.line();
+        let length = line.length();
+        match first(&line) {
+            Some(d) => {
+                let t = rel.time_at(if length > 0.0 { d / length } else { 0.0 });
+                found = Some((t - t_start) * speed_mps);
+                false
+            }
+            None => true,
+        }
+    });
+    found
+}
+
+/// Whether the polyline `route` flown from `t0` at `speed_mps` comes within `reach` of a
+/// shape moving as `motion`, by `near(line, reach)` for a straight line seen from the shape.
+pub(super) fn route_reaches(
+    route: &[Point],
+    t0: f64,
+    speed_mps: f64,
+    motion: &Motion,
+    near: impl Fn(&Point, &Point) -> bool,
+) -> bool {
+    let mut t = t0;
+    route.windows(2).any(|w| {
+        let leg = TimedLeg::flown(w[0], w[1], t, speed_mps);
+        t = leg.tb;
+        motion
+            .relative(&leg, 0.0)
+            .is_some_and(|rel| near(&rel.start, &rel.end))
+    })
+}
+
+/// Where and when a flown path meets a moving threat or zone.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Meeting {
+    /// The threat's or zone's id.
+    pub id: String,
+    /// When, seconds.
+    pub time_s: f64,
+    /// Where the aircraft is then.
+    pub position: Point,
+}
+
+impl World {
+    /// Whether anything in this world changes with time (a moving or windowed threat or zone).
+    #[must_use]
+    pub fn has_time(&self) -> bool {
+        !self.moving.is_empty() || !self.moving_no_fly.is_empty()
+    }
+
+    /// Every threat, those that stay and those that move.
+    pub fn all_threats(&self) -> impl Iterator<Item = &Threat> {
+        self.threats
+            .iter()
+            .chain(self.moving.iter().map(|m| &m.threat))
+    }
+
+    /// Every applicable no-fly zone, those that stay and those that move.
+    pub fn all_no_fly(&self) -> impl Iterator<Item = &Restriction> {
+        self.no_fly.iter().chain(&self.moving_no_fly)
+    }
+
+    /// The first moving threat or zone `leg` comes within reach of, by how near it may come:
+    /// the safety margin plus `extra` metres from a lethal circle or zone, plus how far the
+    /// object drifts in `lead` seconds (for legs whose times are only known to `lead`).
+    #[must_use]
+    pub fn moving_hit(&self, leg: &TimedLeg, extra: f64, lead: f64) -> Option<Meeting> {
+        let keep = self.vehicle.safety_margin_m + extra + leg.slack;
+        for moving in &self.moving {
+            let motion = &moving.threat.motion;
+            let Some(rel) = motion.relative(leg, lead) else {
+                continue;
+            };
+            let reach = moving.zone.lethal_radius + keep + motion.drift(lead);
+            let c = moving.zone.center;
+            if segment_point_distance(&rel.start, &rel.end, &c) < reach {
+                let t = rel.time_at(rel.closest_fraction(&c));
+                return Some(Meeting {
+                    id: moving.threat.id.clone(),
+                    time_s: t,
+                    position: leg.at(t),
+                });
+            }
+        }
+        for zone in &self.moving_no_fly {
+            let Some(rel) = zone.motion.relative(leg, lead) else {
+                continue;
+            };
+            let margin = keep + zone.motion.drift(lead);
+            let line = rel.line();
+            if !zone
+                .polygon
+                .clear_of_path(std::slice::from_ref(&line), margin)
+            {
+                let length = line.length();
+                let along = zone.polygon.first_within(&line, margin).unwrap_or(0.0);
+                let t = rel.time_at(if length > 0.0 { along / length } else { 0.0 });
+                return Some(Meeting {
+                    id: zone.id.clone(),
+                    time_s: t,
+                    position: leg.at(t),
+                });
+            }
+        }
+        None
+    }
+
+    /// Length of `leg` inside the moving threats' exposure circles as they are while it is
+    /// flown, metres (overlapping circles each counted).
+    #[must_use]
+    pub fn moving_exposure(&self, leg: &TimedLeg) -> f64 {
+        let length = (leg.b - leg.a).norm();
+        let duration = leg.tb - leg.ta;
+        if duration <= 0.0 {
+            return 0.0;
+        }
+        self.moving
+            .iter()
+            .filter_map(|moving| {
+                let rel = moving.threat.motion.relative(leg, 0.0)?;
+                let (u0, u1) = segment_disk_interval(
+                    &rel.start,
+                    &rel.end,
+                    &moving.zone.center,
+                    moving.zone.exposure_radius,
+                )?;
+                Some((rel.time_at(u1) - rel.time_at(u0)) / duration * length)
+            })
+            .sum()
+    }
+
+    /// The first moving threat or zone a flown path from `t0` comes nearer than the safety
+    /// margin to, at the time it is flown.
+    #[must_use]
+    pub fn path_meets_moving(&self, path: &[PathElement], t0: f64) -> Option<Meeting> {
+        if !self.has_time() {
+            return None;
+        }
+        let mut met = None;
+        for_each_timed_piece(path, t0, self.vehicle.speed_mps, |piece| {
+            met = self.moving_hit(piece, 0.0, 0.0);
+            met.is_none()
+        });
+        met
+    }
+
+    /// [`World::path_meets_moving`] for `waypoints` flown from `t0` leaving along
+    /// `start_angle` at the minimum turn radius; `None` too when they cannot be flown.
+    #[must_use]
+    pub fn waypoints_meet_moving(
+        &self,
+        waypoints: &[Point],
+        start_angle: Option<f64>,
+        t0: f64,
+    ) -> Option<Meeting> {
+        if !self.has_time() {
+            return None;
+        }
+        let path = flown_path(waypoints, start_angle, self.vehicle.min_turn_radius_m).ok()?;
+        self.path_meets_moving(&path, t0)
+    }
+
+    /// The smallest clearance of a flown path from `t0` from the moving threats' lethal
+    /// circles as they are when it passes, metres (negative inside); `None` without any.
+    #[must_use]
+    pub fn moving_clearance(&self, path: &[PathElement], t0: f64) -> Option<f64> {
+        if self.moving.is_empty() || path.is_empty() {
+            return None;
+        }
+        let mut nearest = f64::INFINITY;
+        for_each_timed_piece(path, t0, self.vehicle.speed_mps, |piece| {
+            for moving in &self.moving {
+                if let Some(rel) = moving.threat.motion.relative(piece, 0.0) {
+                    let d = segment_point_distance(&rel.start, &rel.end, &moving.zone.center);
+                    nearest = nearest.min(d - piece.slack - moving.zone.lethal_radius);
+                }
+            }
+            true
+        });
+        nearest.is_finite().then_some(nearest)
+    }
+
+    /// The first moving zone whose interior a flown path from `t0` enters, margin aside, as
+    /// it is when the path passes: the truth a simulation is judged by.
+    #[must_use]
+    pub fn moving_zone_crossed(&self, path: &[PathElement], t0: f64) -> Option<&str> {
+        let mut crossed = None;
+        for_each_timed_piece(path, t0, self.vehicle.speed_mps, |piece| {
+            crossed = self.moving_no_fly.iter().find(|z| {
+                z.motion
+                    .relative(piece, 0.0)
+                    .is_some_and(|rel| !z.polygon.stays_out_of_interior(&rel.line()))
+            });
+            crossed.is_none()
+        });
+        crossed.map(|z| z.id.as_str())
+    }
+
+    /// Exposure of a flown path from `t0` to the moving threats, metres.
+    #[must_use]
+    pub fn path_moving_exposure(&self, path: &[PathElement], t0: f64) -> f64 {
+        let mut total = 0.0;
+        if !self.moving.is_empty() {
+            for_each_timed_piece(path, t0, self.vehicle.speed_mps, |piece| {
+                total += self.moving_exposure(piece);
+                true
+            });
+        }
+        total
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::world::tests::{bounds, paper_vehicle, threat};
+
+    fn moving(id: &str, x: f64, y: f64, velocity: [f64; 2]) -> Threat {
+        Threat {
+            motion: Motion {
+                velocity_mps: Some(velocity),
+                ..Motion::default()
+            },
+            ..threat(id, x, y)
+        }
+    }
+
+    #[test]
+    fn a_leg_is_judged_against_where_the_threat_is_when_it_passes() {
+        // The paper's threat (lethal 4 km + Ru 5 km = 9 km) starts 30 km north of the leg
+        // and comes south at 50 m/s: at the leg (y = 10 km) after 600 s.
+        let mut vehicle = paper_vehicle();
+        vehicle.speed_mps = 100.0;
+        let world = World::new(
+            bounds(),
+            vehicle,
+            vec![moving("m", 50_000.0, 40_000.0, [0.0, -50.0])],
+        )
+        .unwrap();
+        assert!(world.has_time() && world.threats.is_empty());
+        // Flown at 100 m/s from x = 0: at x = 50 km at 500 s, when the threat's centre is
+        // at y = 15 km, 5 km from the leg: inside its lethal circle.
+        let early = TimedLeg::flown(
+            Point::new(0.0, 10_000.0),
+            Point::new(100_000.0, 10_000.0),
+            0.0,
+            100.0,
+        );
+        let hit = world.moving_hit(&early, 0.0, 0.0).unwrap();
+        assert_eq!(hit.id, "m");
+        assert!((hit.position.y - 10_000.0).abs() < 1e-9);
+        // Flown 1000 s later, the threat has passed south of the leg by 20 km.
+        let late = TimedLeg {
+            ta: 1000.0,
+            tb: 2000.0,
+            ..early
+        };
+        assert!(world.moving_hit(&late, 0.0, 0.0).is_none());
+        // Its window closed before the leg: no hit whenever it flies.
+        let gone = World::new(
+            bounds(),
+            vehicle,
+            vec![Threat {
+                motion: Motion {
+                    velocity_mps: Some([0.0, -50.0]),
+                    active_from_s: None,
+                    active_until_s: Some(100.0),
+                },
+                ..threat("m", 50_000.0, 40_000.0)
+            }],
+        )
+        .unwrap();
+        assert!(gone.moving_hit(&early, 0.0, 0.0).is_none());
+    }
+
+    #[test]
+    fn a_window_must_not_end_before_it_starts() {
+        let motion = Motion {
+            velocity_mps: None,
+            active_from_s: Some(10.0),
+            active_until_s: Some(5.0),
+        };
+        let err = motion.check("threats[0]").unwrap_err();
+        assert!(err.to_string().contains("threats[0].active_until_s"));
+        assert!(
+            Motion {
+                velocity_mps: Some([f64::NAN, 0.0]),
+                ..Motion::default()
+            }
+            .check("threats[1]")
+            .unwrap_err()
+            .to_string()
+            .contains("threats[1].velocity_mps[0]")
+        );
+    }
+}
