@@ -469,11 +469,12 @@ fn a_replan_goes_round_a_detected_zone_and_keeps_it() {
     now.start = pose.position;
     now.start_heading_deg = pose.heading_deg;
     now.no_fly_zones = answer.no_fly_zones.clone();
-    checker::check_route(
-        &serde_json::to_value(&answer.route).unwrap(),
-        &checker::expect_for(&serde_json::to_value(&now).unwrap()),
-    )
-    .unwrap_or_else(|e| panic!("unsafe replan: {e}"));
+    let expect = checker::Expect {
+        t0: 500.0,
+        ..checker::expect_for(&serde_json::to_value(&now).unwrap())
+    };
+    checker::check_route(&serde_json::to_value(&answer.route).unwrap(), &expect)
+        .unwrap_or_else(|e| panic!("unsafe replan: {e}"));
     // Reported again, it is known: nothing new, the route kept.
     now.start = mission.plan.start;
     let again = replan(&now, &answer.route.waypoints, &pose, &[zone]).unwrap();

@@ -999,6 +999,7 @@ fn a_qgroundcontrol_geofence_is_planned_around() {
         x: centre.x,
         y: centre.y,
         r: 4000.0,
+        motion: checker::Motion::STILL,
     });
     let mut route = result.route.clone();
     route.map_positions(&|p| frame.project(p));

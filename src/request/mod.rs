@@ -232,6 +232,8 @@ impl PlanRequest {
         let max_start_turn = world.vehicle.max_turn_per_step();
         world.check_endpoint("start", &self.start)?;
         world.check_endpoint("goal", &self.goal)?;
+        let earliest = (self.goal - self.start).norm() / world.vehicle.speed_mps;
+        world.check_goal_held_from(&self.goal, earliest)?;
         if self.start == self.goal {
             return Err(PlanError::invalid("goal", "must differ from the start"));
         }

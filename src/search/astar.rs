@@ -95,8 +95,13 @@ impl Node {
     }
 }
 
-/// Closed-set key: position cell and heading bin.
-type NodeKey = (i64, i64, i64);
+/// Closed-set key: position cell, heading bin and (where things move) time bin.
+type NodeKey = (i64, i64, i64, i64);
+
+/// Width of a closed-set time bin where threats or zones move, in steps flown: reaching a
+/// cell later is another state there (a window may have closed, a threat moved on), so a
+/// route may wait out a window by flying further.
+const TIME_BIN_STEPS: f64 = 4.0;
 
 /// Turn towards `target` at the full rate, one step at a time, until it is within one step's
 /// turn, then fly straight to it; a path that begins at `from` turns from there (through a
@@ -209,7 +214,7 @@ impl Lattice<'_> {
     /// shortening the route once it is smoothed.
     fn key(&self, pose: &Node) -> NodeKey {
         if pose.at_goal {
-            return (i64::MAX, i64::MAX, i64::MAX);
+            return (i64::MAX, i64::MAX, i64::MAX, i64::MAX);
         }
         #[allow(clippy::cast_possible_truncation)]
         let bin = pose.angle.map_or(-1, |a| {
@@ -217,7 +222,12 @@ impl Lattice<'_> {
         });
         #[allow(clippy::cast_possible_truncation)]
         let cell = |v: f64| (v / self.step).floor() as i64;
-        (cell(pose.position.x), cell(pose.position.y), bin)
+        let time_bin = if self.world.has_time() {
+            cell(pose.flown / TIME_BIN_STEPS)
+        } else {
+            0
+        };
+        (cell(pose.position.x), cell(pose.position.y), bin, time_bin)
     }
 
     /// The analytic shot from `pose` to the goal (see [`turn_and_shoot`]).

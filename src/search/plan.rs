@@ -44,7 +44,9 @@ pub fn plan_route(
         limits: problem.limits.from_now(),
         ..*problem
     };
-    let mut slack = world.vehicle.step_m / world.vehicle.speed_mps;
+    // A lattice corner cuts a few metres off the polyline: a quarter step's time covers
+    // many of them.
+    let mut slack = world.vehicle.step_m / (4.0 * world.vehicle.speed_mps);
     let mut expanded_before = 0;
     let mut attempt = 0;
     loop {

@@ -2,7 +2,9 @@
 //! planner's code: it reads a route's `path` as JSON, checks that its lines and arcs join up
 //! in position and heading, respect the turn radius, start and end where they must, stay in
 //! bounds and in the operating area, and, sampled every metre or so, keep the margin from
-//! every lethal circle, no-fly zone and the operating area's edges.
+//! every lethal circle, no-fly zone and the operating area's edges. Each sample has its time
+//! (distance flown at the cruise speed from the route's start time): moving and windowed
+//! threats and zones are judged where they are, and whether they exist, at that time.
 #![allow(dead_code, reason = "each test binary uses the part it needs")]
 #![allow(
     clippy::cast_precision_loss,
@@ -12,12 +14,58 @@
 use serde_json::Value;
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
-/// A lethal circle: centre and radius (radar range already added), metres.
+/// A lethal circle: centre (at t = 0) and radius (radar range already added), metres; its
+/// velocity, m/s, and the window it exists in, seconds.
 #[derive(Debug, Clone, Copy)]
 pub struct Circle {
     pub x: f64,
     pub y: f64,
     pub r: f64,
+    pub motion: Motion,
+}
+
+/// How a threat or zone moves and when it exists, as the contract gives it.
+#[derive(Debug, Clone, Copy)]
+pub struct Motion {
+    pub vx: f64,
+    pub vy: f64,
+    pub from: f64,
+    pub until: f64,
+}
+
+impl Motion {
+    /// Staying for ever.
+    pub const STILL: Motion = Motion {
+        vx: 0.0,
+        vy: 0.0,
+        from: f64::NEG_INFINITY,
+        until: f64::INFINITY,
+    };
+
+    /// Read from an item's `velocity_mps`, `active_from_s`, `active_until_s`.
+    #[must_use]
+    pub fn of(item: &Value) -> Motion {
+        let (vx, vy) = item.get("velocity_mps").map_or((0.0, 0.0), point);
+        Motion {
+            vx,
+            vy,
+            from: item["active_from_s"].as_f64().unwrap_or(f64::NEG_INFINITY),
+            until: item["active_until_s"].as_f64().unwrap_or(f64::INFINITY),
+        }
+    }
+
+    /// `p` as seen from the object at time `t` (where it was at t = 0 is its frame), or
+    /// `None` when it does not exist then.
+    fn seen(&self, p: (f64, f64), t: f64) -> Option<(f64, f64)> {
+        (self.from <= t && t <= self.until).then_some((p.0 - self.vx * t, p.1 - self.vy * t))
+    }
+}
+
+/// A no-fly zone's ring (where it is at t = 0) and motion.
+#[derive(Debug, Clone)]
+pub struct Zone {
+    pub ring: Vec<(f64, f64)>,
+    pub motion: Motion,
 }
 
 /// What a flown path must satisfy.
@@ -33,8 +81,12 @@ pub struct Expect {
     pub margin: f64,
     /// The operating area's vertices, when the path must stay inside it by the margin.
     pub area: Option<Vec<(f64, f64)>>,
-    /// No-fly zones' vertices: the path stays out of each by the margin.
-    pub zones: Vec<Vec<(f64, f64)>>,
+    /// No-fly zones: the path stays out of each by the margin.
+    pub zones: Vec<Zone>,
+    /// Cruise speed, m/s.
+    pub speed: f64,
+    /// Mission time at the start, seconds.
+    pub t0: f64,
 }
 
 /// Whether `p` is inside the polygon `ring` (crossing number; the ring open or closed).
@@ -215,21 +267,32 @@ pub fn check_route(route: &Value, expect: &Expect) -> Result<f64, String> {
             return Err(format!("a {kink}° kink between elements {k} and {}", k + 1));
         }
     }
+    check_times(route, path, &elements, expect)?;
     let ((x0, y0), (x1, y1)) = expect.bounds;
     let mut clearance = f64::INFINITY;
+    let mut flown = 0.0;
     for (k, e) in elements.iter().enumerate() {
+        let mut previous = e.points[0];
         for &p in &e.points {
+            flown += dist(previous, p);
+            previous = p;
+            let t = expect.t0 + flown / expect.speed;
             if p.0 < x0 - 1e-3 || p.0 > x1 + 1e-3 || p.1 < y0 - 1e-3 || p.1 > y1 + 1e-3 {
                 return Err(format!("element {k} leaves the bounds at {p:?}"));
             }
-            for (z, ring) in expect.zones.iter().enumerate() {
-                let edge = edge_distance(ring, p);
-                if inside_polygon(ring, p) && edge > 1e-3 {
-                    return Err(format!("element {k} enters no-fly zone {z} at {p:?}"));
+            for (z, zone) in expect.zones.iter().enumerate() {
+                let Some(q) = zone.motion.seen(p, t) else {
+                    continue;
+                };
+                let edge = edge_distance(&zone.ring, q);
+                if inside_polygon(&zone.ring, q) && edge > 1e-3 {
+                    return Err(format!(
+                        "element {k} enters no-fly zone {z} at {p:?} at t = {t:.2} s"
+                    ));
                 }
                 if edge < expect.margin - SAMPLE_SLACK {
                     return Err(format!(
-                        "element {k} passes {edge:.3} m from no-fly zone {z} at {p:?}"
+                        "element {k} passes {edge:.3} m from no-fly zone {z} at {p:?} at t = {t:.2} s"
                     ));
                 }
             }
@@ -245,11 +308,14 @@ pub fn check_route(route: &Value, expect: &Expect) -> Result<f64, String> {
                 }
             }
             for c in &expect.lethal {
-                let d = dist(p, (c.x, c.y)) - c.r;
+                let Some(q) = c.motion.seen(p, t) else {
+                    continue;
+                };
+                let d = dist(q, (c.x, c.y)) - c.r;
                 clearance = clearance.min(d);
                 if d < expect.margin - SAMPLE_SLACK {
                     return Err(format!(
-                        "element {k} passes {d:.3} m from the lethal circle at ({}, {}) (margin {})",
+                        "element {k} passes {d:.3} m from the lethal circle from ({}, {}) at {p:?} at t = {t:.2} s (margin {})",
                         c.x, c.y, expect.margin
                     ));
                 }
@@ -259,8 +325,44 @@ pub fn check_route(route: &Value, expect: &Expect) -> Result<f64, String> {
     Ok(clearance)
 }
 
-/// The lethal circles of threats given as JSON (`center`, `r_min_m`), with the radar range;
-/// items without a centre (zones among detections) are not threats.
+/// Checks the route's times: `eta_s` starts at the start time and ends at arrival (length
+/// over speed); each element's `t_start_s`/`t_end_s`, when given, are those the sampled
+/// lengths give (to a millisecond per kilometre), end to end.
+fn check_times(
+    route: &Value,
+    path: &[Value],
+    elements: &[Sampled],
+    expect: &Expect,
+) -> Result<(), String> {
+    let length = |e: &Sampled| e.points.windows(2).map(|w| dist(w[0], w[1])).sum::<f64>();
+    let total: f64 = elements.iter().map(length).sum();
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-3 * (1.0 + b.abs() / 1000.0) + total * 1e-6;
+    if let Some(eta) = route["eta_s"].as_array() {
+        let first = eta.first().and_then(Value::as_f64).ok_or("empty eta_s")?;
+        let last = eta.last().and_then(Value::as_f64).ok_or("empty eta_s")?;
+        if !close(first, expect.t0) || !close(last, expect.t0 + total / expect.speed) {
+            return Err(format!(
+                "eta_s runs {first}..{last}, not {}..{}",
+                expect.t0,
+                expect.t0 + total / expect.speed
+            ));
+        }
+    }
+    let mut t = expect.t0;
+    for (k, (json, e)) in path.iter().zip(elements).enumerate() {
+        let end = t + length(e) / expect.speed;
+        if let (Some(a), Some(b)) = (json["t_start_s"].as_f64(), json["t_end_s"].as_f64())
+            && (!close(a, t) || !close(b, end))
+        {
+            return Err(format!("element {k} is timed {a}..{b}, flown {t}..{end}"));
+        }
+        t = end;
+    }
+    Ok(())
+}
+
+/// The lethal circles of threats given as JSON (`center`, `r_min_m`, motion), with the radar
+/// range; items without a centre (zones among detections) are not threats.
 #[must_use]
 pub fn lethal_circles(threats: &Value, radar_range_m: f64) -> Vec<Circle> {
     threats
@@ -274,6 +376,7 @@ pub fn lethal_circles(threats: &Value, radar_range_m: f64) -> Vec<Circle> {
                         x,
                         y,
                         r: radar_range_m + t["r_min_m"].as_f64().unwrap(),
+                        motion: Motion::of(t),
                     }
                 })
                 .collect()
@@ -310,18 +413,23 @@ pub fn expect_for(request: &Value) -> Expect {
             .as_array()
             .map(|ring| ring.iter().map(point).collect()),
         zones: zones(&request["no_fly_zones"], v["cruise_altitude_m"].as_f64()),
+        speed: v["speed_mps"].as_f64().unwrap(),
+        t0: 0.0,
     }
 }
 
 /// The rings of the zones in a list (as JSON) that apply at `altitude`; items without a
 /// polygon (threats among detections) are not zones.
-fn zones(list: &Value, altitude: Option<f64>) -> Vec<Vec<(f64, f64)>> {
+fn zones(list: &Value, altitude: Option<f64>) -> Vec<Zone> {
     list.as_array()
         .map(|items| {
             items
                 .iter()
                 .filter(|z| z.get("polygon").is_some() && applies(z, altitude))
-                .map(|z| z["polygon"].as_array().unwrap().iter().map(point).collect())
+                .map(|z| Zone {
+                    ring: z["polygon"].as_array().unwrap().iter().map(point).collect(),
+                    motion: Motion::of(z),
+                })
                 .collect()
         })
         .unwrap_or_default()

@@ -328,6 +328,38 @@ impl World {
         !self.moving.is_empty() || !self.moving_no_fly.is_empty()
     }
 
+    /// Refuses a goal that a threat or zone holds from before the earliest arrival (at
+    /// `earliest_s`, straight there) and for ever after: it does not move, its window opens
+    /// by then and never closes, so no route can arrive.
+    ///
+    /// # Errors
+    /// `goal_in_threat` or `goal_in_zone`.
+    pub fn check_goal_held_from(&self, goal: &Point, earliest_s: f64) -> Result<(), PlanError> {
+        let for_good = |m: &Motion| {
+            m.velocity() == Vector2::zeros()
+                && m.active_until_s.is_none()
+                && m.active_from_s.is_none_or(|from| from <= earliest_s)
+        };
+        if let Some(m) = self.moving.iter().find(|m| {
+            for_good(&m.threat.motion) && (goal - m.zone.center).norm() < m.zone.keep_out_radius
+        }) {
+            return Err(PlanError::GoalInThreat {
+                threat_id: m.threat.id.clone(),
+            });
+        }
+        let margin = self.vehicle.safety_margin_m;
+        if let Some(z) = self
+            .moving_no_fly
+            .iter()
+            .find(|z| for_good(&z.motion) && !z.polygon.clear_of_point(goal, margin))
+        {
+            return Err(PlanError::GoalInZone {
+                zone_id: z.id.clone(),
+            });
+        }
+        Ok(())
+    }
+
     /// Every threat, those that stay and those that move.
     pub fn all_threats(&self) -> impl Iterator<Item = &Threat> {
         self.threats
