@@ -4,6 +4,8 @@
 //! 250, 100 and 25 m steps, end to end (`plan`: validation, search, smoothing, the gate), with
 //! exposure not costed and costed; two large worlds at 100 m; one replan. Prints, after the
 //! timings, the ratio table, each planner's successes against `grid_astar`, and peak heap.
+//! Time: the same 100 km corridor with 0, 10 and 100 threats crossing it at 5–20 m/s, and
+//! with those threats frozen where they are at t = 0, at 1000 and 250 m steps.
 
 use criterion::{BenchmarkId, Criterion};
 use pathfinding::prelude::astar;
@@ -244,6 +246,106 @@ fn bench_static(c: &mut Criterion) {
     group.finish();
 }
 
+/// A 100 km × 60 km corridor flown west to east at 50 m/s with `count` threats (lethal
+/// 1.5–2 km with the radar range) scattered over its middle, moving at 5–20 m/s in random
+/// directions, or `frozen` where they are at t = 0; those near the start or the goal over the
+/// flight are left out, so that every case has a route.
+fn traffic(count: usize, frozen: bool, step: f64) -> PlanRequest {
+    let mut next = uniform(11);
+    let mut request = scenario(1);
+    request.bounds.max = Point::new(100_000.0, 60_000.0);
+    request.start = Point::new(5000.0, 30_000.0);
+    request.goal = Point::new(95_000.0, 30_000.0);
+    request.start_heading_deg = None;
+    request.vehicle.speed_mps = 50.0;
+    request.vehicle.radar_range_m = 1000.0;
+    request.vehicle.min_turn_radius_m = 1500.0;
+    request.vehicle.step_m = step;
+    request.threats = Vec::new();
+    while request.threats.len() < count {
+        let r_min = 500.0 + 500.0 * next();
+        let center = Point::new(20_000.0 + 60_000.0 * next(), 5000.0 + 50_000.0 * next());
+        let heading = std::f64::consts::TAU * next();
+        let speed = 5.0 + 15.0 * next();
+        let velocity = [speed * heading.cos(), speed * heading.sin()];
+        // Clear of the start and the goal by 5 km over the first hour.
+        let clear = |p: &Point| {
+            (0..=36).all(|k| {
+                let t = f64::from(k) * 100.0;
+                let at = center + nalgebra::Vector2::new(velocity[0], velocity[1]) * t;
+                (at - p).norm() > 5000.0
+            })
+        };
+        if clear(&request.start) && clear(&request.goal) {
+            request.threats.push(Threat {
+                id: format!("m{}", request.threats.len()),
+                center,
+                r_min_m: r_min,
+                r_max_m: r_min + 1000.0,
+                motion: Motion {
+                    velocity_mps: (!frozen).then_some(velocity),
+                    ..Motion::default()
+                },
+            });
+        }
+    }
+    request
+}
+
+/// Threat counts and steps of the time benchmark.
+const TRAFFIC: [usize; 3] = [0, 10, 100];
+const TRAFFIC_STEPS: [f64; 2] = [1000.0, 250.0];
+
+fn bench_traffic(c: &mut Criterion) {
+    let mut group = c.benchmark_group("traffic");
+    for step in TRAFFIC_STEPS {
+        for count in TRAFFIC {
+            for (planner, frozen) in [("moving", false), ("frozen", true)] {
+                if count == 0 && !frozen {
+                    continue;
+                }
+                let request = traffic(count, frozen, step);
+                let id = format!("{count}@{step}m");
+                group.bench_with_input(BenchmarkId::new(planner, &id), &request, |b, r| {
+                    b.iter(|| plan(black_box(r)));
+                });
+            }
+        }
+    }
+    group.finish();
+}
+
+/// The time benchmark's table: each case's plan time moving and frozen, whether it found a
+/// route, and its expansions.
+fn traffic_report() {
+    println!(
+        "\n{:<12} {:>11} {:>8} {:>11} {:>8}",
+        "traffic", "frozen", "nodes", "moving", "nodes"
+    );
+    for step in TRAFFIC_STEPS {
+        for count in TRAFFIC {
+            let id = format!("{count}@{step}m");
+            let cell = |planner: &str, frozen: bool| {
+                let time = mean_ns("traffic", planner, &id)
+                    .map_or("-".to_owned(), |t| format!("{:.2}ms", t / 1e6));
+                let nodes = plan(&traffic(count, frozen, step)).map_or("failed".to_owned(), |p| {
+                    p.metrics.expanded_nodes.to_string()
+                });
+                (time, nodes)
+            };
+            let (frozen_ms, frozen_nodes) = cell("frozen", true);
+            let (moving_ms, moving_nodes) = if count == 0 {
+                ("-".to_owned(), "-".to_owned())
+            } else {
+                cell("moving", false)
+            };
+            println!(
+                "{id:<12} {frozen_ms:>11} {frozen_nodes:>8} {moving_ms:>11} {moving_nodes:>8}"
+            );
+        }
+    }
+}
+
 fn bench_large(c: &mut Criterion) {
     let mut group = c.benchmark_group("large");
     for (name, request) in [
@@ -405,7 +507,9 @@ fn main() {
     bench_static(&mut criterion);
     bench_large(&mut criterion);
     bench_replan(&mut criterion);
+    bench_traffic(&mut criterion);
     criterion.final_summary();
     report();
+    traffic_report();
     successes_and_memory();
 }

@@ -550,3 +550,88 @@ async fn zones_and_the_operating_area_go_out_to_geojson_qgc_and_svg() {
     assert_eq!(status, StatusCode::OK);
     assert_eq!(text.matches("<polygon").count(), 2, "the area and the zone");
 }
+
+#[tokio::test]
+async fn times_go_out_to_geojson_qgc_svg_and_the_session() {
+    let base = start().await;
+    let mut mission = geographic_scenario(1, CENTRE, 1.0);
+    mission["departure_time"] = json!("2026-12-15T09:30:00Z");
+    // The first known threat drifts east at 10 m/s.
+    mission["threats"][0]["velocity_mps"] = json!([10.0, 0.0]);
+    let mut plan = mission.clone();
+    plan["uav_id"] = json!("timed");
+    let (status, planned) = post(&base, "/v1/plan", &plan).await;
+    assert_eq!(status, StatusCode::OK, "{planned}");
+    let eta: Vec<f64> = planned["route"]["eta_s"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|t| t.as_f64().unwrap())
+        .collect();
+    assert!(eta[0].abs() < 1e-12, "departure at t = 0");
+    let (status, _, text) = fetch(&base, "/v1/sessions/timed/route.geojson").await;
+    assert_eq!(status, StatusCode::OK, "{text}");
+    let features = check_rfc7946(&serde_json::from_str(&text).unwrap(), CENTRE);
+    let route = of_kind(&features, "route")[0];
+    assert_eq!(
+        route["properties"]["departure_time"],
+        "2026-12-15T09:30:00Z"
+    );
+    let arrival = route["properties"]["arrival_s"].as_f64().unwrap();
+    assert!((arrival - eta.last().unwrap()).abs() < 1e-9);
+    let waypoints = of_kind(&features, "waypoint");
+    assert_eq!(waypoints.len(), eta.len());
+    // The second waypoint's date is the departure plus its eta_s, to the second.
+    let second = waypoints[1]["properties"]["eta"].as_str().unwrap();
+    let seconds = eta[1].floor();
+    #[allow(clippy::cast_possible_truncation)]
+    let expected = format!(
+        "2026-12-15T{:02}:{:02}:{:02}",
+        9 + (30 * 60 + seconds as i64) / 3600,
+        ((30 * 60 + seconds as i64) / 60) % 60,
+        (seconds as i64) % 60
+    );
+    assert!(second.starts_with(&expected), "{second} vs {expected}");
+    let tracks = of_kind(&features, "threat_track");
+    assert_eq!(tracks.len(), 1, "the drifting threat's track");
+    assert_eq!(
+        tracks[0]["properties"]["threat_id"],
+        mission["threats"][0]["id"]
+    );
+    // The QGC items carry when each is passed, in order, up to the arrival.
+    let (status, _, text) = fetch(&base, "/v1/sessions/timed/mission.plan").await;
+    assert_eq!(status, StatusCode::OK, "{text}");
+    let items = check_qgc_loads(&serde_json::from_str(&text).unwrap());
+    let times: Vec<f64> = items
+        .iter()
+        .filter_map(|i| i["uav_planner_eta_s"].as_f64())
+        .collect();
+    assert_eq!(times.len(), items.len());
+    assert!(times.windows(2).all(|w| w[0] < w[1]));
+    assert!((times.last().unwrap() - arrival).abs() < arrival * 1e-3);
+    // A replan at the second waypoint, 30 s behind its time: the session knows.
+    let at = planned["route"]["waypoints"][1].clone();
+    let replan = json!({
+        "uav_id": "timed",
+        "pose": {"position": at, "time_s": eta[1] + 30.0},
+        "detected_threats": [],
+    });
+    let (status, replanned) = post(&base, "/v1/replan", &replan).await;
+    assert_eq!(status, StatusCode::OK, "{replanned}");
+    let late = replanned["lateness_s"].as_f64().unwrap();
+    assert!((late - 30.0).abs() < 1.0, "{late}");
+    let (_, session) = get(&base, "/v1/sessions/timed").await;
+    assert_eq!(session["lateness_s"], replanned["lateness_s"]);
+    let first = replanned["route"]["path"][0]["t_start_s"].as_f64().unwrap();
+    assert!((first - (eta[1] + 30.0)).abs() < 1e-6);
+    // The mission's figure shows the track and where the threat was at closest approach.
+    let (status, _, text) = fetch(&base, "/v1/sessions/timed/map.svg").await;
+    assert_eq!(status, StatusCode::OK);
+    assert!(text.contains("closest"), "{text}");
+    // A departure time that is not RFC 3339 is refused, naming it.
+    let mut bad = mission.clone();
+    bad["departure_time"] = json!("tomorrow at nine");
+    let (status, problem) = post(&base, "/v1/plan", &bad).await;
+    assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY);
+    assert_eq!(problem["field"], "departure_time");
+}

@@ -250,6 +250,7 @@ proptest! {
             apf: ApfParams::default(),
             frame: Frame::Local,
             origin: None,
+            departure_time: None,
         };
         match plan(&request) {
             Ok(result) => assert_valid_route(&request, &result),
@@ -305,6 +306,7 @@ proptest! {
             apf: ApfParams::default(),
             frame: Frame::Local,
             origin: None,
+            departure_time: None,
         };
         let Ok((world, _)) = request.validate() else {
             return Ok(());
@@ -386,6 +388,7 @@ fn feasible_world(
         apf: ApfParams::default(),
         frame: Frame::Local,
         origin: None,
+        departure_time: None,
     }
 }
 

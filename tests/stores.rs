@@ -30,6 +30,7 @@ fn session(uav_id: &str, route_version: u64) -> Session {
         },
         request,
         last_pose: None,
+        lateness_s: None,
         history: Vec::new(),
         updated_at_ms: now_ms(),
         owner: None,

@@ -12,6 +12,8 @@ let projection = null;
 let following = null;
 let clicks = 0;
 let drawing = null; // the vertices of a zone being drawn, as positions
+let clock = 0; // the mission time drawn, seconds: moving threats and the aircraft are where they are then
+let playing = null; // the animation frame of a mission being played
 
 function setStatus(text, error = false) {
   $("status").textContent = text;
@@ -94,7 +96,11 @@ function marker(p, radius, attributes, parent, label) {
 function flownPoints(route, mission) {
   if (!route || !route.path || route.path.length === 0) return route ? route.waypoints : null;
   const points = [route.path[0].start];
+  // The time each point is flown, from the elements' t_start_s/t_end_s.
+  const times = [route.path[0].t_start_s ?? 0];
+  points.times = times;
   for (const e of route.path) {
+    const before = points.length;
     if (e.kind === "arc") {
       const k = mission.frame === "wgs84" ? Math.cos((e.center[1] * Math.PI) / 180) : 1;
       const rel = (p) => [(p[0] - e.center[0]) * k, p[1] - e.center[1]];
@@ -111,8 +117,74 @@ function flownPoints(route, mission) {
       }
     }
     points.push(e.end);
+    const added = points.length - before;
+    for (let i = 1; i <= added; i++) times.push((e.t_start_s ?? 0) + (((e.t_end_s ?? 0) - (e.t_start_s ?? 0)) * i) / added);
   }
   return points;
+}
+
+/** Where a timed route's aircraft is at time `t`: between the points flown either side. */
+function aircraftAt(points, t) {
+  const times = points && points.times;
+  if (!times || times.length < 2) return null;
+  if (t <= times[0]) return points[0];
+  for (let i = 1; i < points.length; i++) {
+    if (t <= times[i]) {
+      const u = (t - times[i - 1]) / Math.max(times[i] - times[i - 1], 1e-9);
+      return [0, 1].map((k) => points[i - 1][k] + (points[i][k] - points[i - 1][k]) * u);
+    }
+  }
+  return points.at(-1);
+}
+
+/** A moving threat or zone's offset at time `t`, in the mission's frame (metres, or degrees
+ * in `wgs84`), or null when it does not exist then. */
+function offsetAt(item, t, mission) {
+  if ((item.active_from_s ?? -Infinity) > t || (item.active_until_s ?? Infinity) < t) return null;
+  const [vx, vy] = item.velocity_mps || [0, 0];
+  if (mission.frame !== "wgs84") return [vx * t, vy * t];
+  const lat = ((item.center || ringOf(item.polygon)[0])[1] * Math.PI) / 180;
+  return [(vx * t) / (111320 * Math.cos(lat)), (vy * t) / 110540];
+}
+
+/** The item as it is at the clock: moved, or null when it does not exist then. */
+function asNow(item, mission) {
+  const off = offsetAt(item, clock, mission);
+  if (!off) return null;
+  const move = (p) => [p[0] + off[0], p[1] + off[1]];
+  if (item.center) return { ...item, center: move(item.center) };
+  return { ...item, polygon: ringOf(item.polygon).map(move) };
+}
+
+/** The times a view spans: its routes' first and last. */
+function span() {
+  const times = [view && view.flownRoute, view && view.staticRoute].map((r) => r && r.times).find((t) => t && t.length > 1);
+  return times ? [times[0], times.at(-1)] : [0, 0];
+}
+
+function setClock(t) {
+  clock = t;
+  const [from, until] = span();
+  $("clock").value = until > from ? Math.round((1000 * (t - from)) / (until - from)) : 0;
+  $("clock-label").textContent = `${t.toFixed(0)} s`;
+  draw();
+}
+
+function play() {
+  if (playing) {
+    cancelAnimationFrame(playing);
+    playing = null;
+    return;
+  }
+  const [from, until] = span();
+  const began = performance.now();
+  // The whole mission in ten seconds.
+  const frame = (now) => {
+    const t = Math.min(from + ((until - from) * (now - began)) / 10000, until);
+    setClock(t);
+    playing = t < until ? requestAnimationFrame(frame) : null;
+  };
+  playing = requestAnimationFrame(frame);
 }
 
 function drawThreat(t, radar, known, parent) {
@@ -159,10 +231,12 @@ function draw() {
     const points = ringOf(view.mission.operating_area).map((p) => s.at(p).join(",")).join(" ");
     element("polygon", { points, fill: "none", stroke: "#2e7d32", "stroke-width": 1.5, "stroke-dasharray": "10 4", "data-kind": "operating-area" }, map);
   }
-  for (const z of view.mission.no_fly_zones || []) drawZone(z, true, map);
-  const radar = view.mission.vehicle.radar_range_m;
-  for (const t of view.mission.threats || []) drawThreat(t, radar, true, map);
-  for (const d of view.unknown || []) drawDetection(d, radar, false, map);
+  const mission = view.mission;
+  const now = (items) => (items || []).map((item) => asNow(item, mission)).filter(Boolean);
+  for (const z of now(mission.no_fly_zones)) drawZone(z, true, map);
+  const radar = mission.vehicle.radar_range_m;
+  for (const t of now(mission.threats)) drawThreat(t, radar, true, map);
+  for (const d of now(view.unknown)) drawDetection(d, radar, false, map);
   if (view.staticRoute) polyline(view.staticRoute, { stroke: "#1565c0", "stroke-width": 2, "stroke-dasharray": "8 5", "data-kind": "static-route" }, map);
   if (view.flownRoute) polyline(view.flownRoute, { stroke: "#2e7d32", "stroke-width": 2.5, "data-kind": "flown-route" }, map);
   view.detours.forEach((d, i) => {
@@ -174,6 +248,8 @@ function draw() {
     polyline(drawing.concat([drawing[0]]), { stroke: "#b71c1c", "stroke-width": 1.5, "stroke-dasharray": "3 3", "data-kind": "drawn-zone" }, map);
     for (const p of drawing) marker(p, 3, { fill: "#b71c1c", "data-kind": "drawn-vertex" }, map);
   }
+  const aircraft = aircraftAt(view.flownRoute || view.staticRoute, clock);
+  if (aircraft) marker(aircraft, 5, { fill: "#0d47a1", stroke: "#fff", "data-kind": "aircraft" }, map);
   marker(view.mission.start, 6, { fill: "#000", "data-kind": "start" }, map, "start");
   marker(view.mission.goal, 6, { fill: "#fdd835", stroke: "#000", "data-kind": "goal" }, map, "goal");
 }
@@ -201,7 +277,7 @@ async function loadSample(n) {
   const mission = await response.json();
   $("mission").value = JSON.stringify(mission, null, 2);
   view = { mission, unknown: mission.unknown_threats || [], staticRoute: null, flownRoute: null, detours: [] };
-  draw();
+  setClock(0);
   setStatus(`paper mission ${n} loaded`);
 }
 
@@ -216,7 +292,7 @@ async function simulate() {
     flownRoute: flownPoints(report.flown_route, mission),
     detours: detoursOf(report.events),
   };
-  draw();
+  setClock(span()[0]);
   showMetrics({ outcome: report.outcome, detours: report.detours, ...report.metrics });
   setStatus(`simulated: ${report.outcome}, ${report.detours} detour(s)`);
 }
@@ -230,7 +306,7 @@ async function plan() {
   setStatus("planning…");
   const planned = await call("POST", "/v1/plan", body);
   view = { mission, unknown: mission.unknown_threats || [], staticRoute: flownPoints(planned.route, mission), flownRoute: null, detours: [] };
-  draw();
+  setClock(span()[0]);
   showMetrics({ algorithm: planned.algorithm, route_version: planned.route_version, ...planned.metrics });
   setStatus(`planned${uavId ? ` for ${uavId}, version ${planned.route_version}` : ""}`);
   await listSessions();
@@ -245,7 +321,9 @@ function sessionView(session) {
 async function showSession(uavId) {
   const session = await call("GET", `/v1/sessions/${encodeURIComponent(uavId)}`);
   view = sessionView(session);
-  draw();
+  // The clock stays where it was, within the route now in force.
+  const [from, until] = span();
+  setClock(Math.min(Math.max(clock, from), until));
   $("following").textContent = `following ${uavId}: route version ${session.route_version}, ${session.history.length} change(s)`;
   return session;
 }
@@ -287,7 +365,8 @@ async function replanWith(detection) {
   const replanned = await call("POST", "/v1/replan", {
     uav_id: uavId,
     route_version: session.route_version,
-    pose: { position: session.route.waypoints[0] },
+    // From where the route in force begins, at the time it begins.
+    pose: { position: session.route.waypoints[0], time_s: (session.route.eta_s || [0])[0] },
     detected_threats: [detection],
   });
   showMetrics({ route_version: replanned.route_version, detour: replanned.detour ? replanned.detour.method : "none", ...replanned.metrics });
@@ -335,6 +414,11 @@ function guarded(action) {
 
 $("sample").addEventListener("change", guarded(async (e) => { if (e.target.value) await loadSample(e.target.value); }));
 $("simulate").addEventListener("click", guarded(simulate));
+$("play").addEventListener("click", play);
+$("clock").addEventListener("input", (e) => {
+  const [from, until] = span();
+  setClock(from + ((until - from) * Number(e.target.value)) / 1000);
+});
 $("plan").addEventListener("click", guarded(plan));
 $("refresh").addEventListener("click", guarded(listSessions));
 $("map").addEventListener("click", guarded(clickMap));

@@ -96,27 +96,98 @@ fn area_ring(geo: &GeoFrame, plan: &PlanRequest) -> Vec<[f64; 2]> {
     )
 }
 
-fn threat_features(geo: &GeoFrame, t: &Threat, radar: f64, known: bool) -> [Feature; 2] {
+/// A threat's lethal circle and exposure ring where it is at t = 0 (with its motion as
+/// properties) and, when it moves, its track over `span` seconds (`threat_track`).
+fn threat_features(
+    geo: &GeoFrame,
+    t: &Threat,
+    radar: f64,
+    known: bool,
+    span: (f64, f64),
+) -> Vec<Feature> {
     let (lethal, exposure) = (t.lethal_radius(radar), t.exposure_radius(radar));
     let lethal_ring = circle_ring(geo, t.center, lethal, true);
     let hole = circle_ring(geo, t.center, lethal, false);
-    [
+    let motion = &t.motion;
+    let with_motion = |mut properties: Value| {
+        for (key, value) in [
+            ("velocity_mps", json!(motion.velocity_mps)),
+            ("active_from_s", json!(motion.active_from_s)),
+            ("active_until_s", json!(motion.active_until_s)),
+        ] {
+            if !value.is_null() {
+                properties[key] = value;
+            }
+        }
+        properties
+    };
+    let mut features = vec![
         feature(
             Geometry::new_polygon([lethal_ring]),
-            json!({"kind": "lethal", "threat_id": t.id, "radius_m": lethal, "known": known}),
+            with_motion(
+                json!({"kind": "lethal", "threat_id": t.id, "radius_m": lethal, "known": known}),
+            ),
         ),
         feature(
             Geometry::new_polygon([circle_ring(geo, t.center, exposure, true), hole]),
-            json!({"kind": "exposure", "threat_id": t.id, "inner_radius_m": lethal, "radius_m": exposure, "known": known}),
+            with_motion(
+                json!({"kind": "exposure", "threat_id": t.id, "inner_radius_m": lethal, "radius_m": exposure, "known": known}),
+            ),
         ),
-    ]
+    ];
+    if motion
+        .velocity_mps
+        .is_some_and(|[x, y]| x != 0.0 || y != 0.0)
+    {
+        let (from, until) = span;
+        features.push(feature(
+            Geometry::new_line_string(positions(geo, &[t.center_at(from), t.center_at(until)])),
+            json!({"kind": "threat_track", "threat_id": t.id, "from_s": from, "until_s": until}),
+        ));
+    }
+    features
+}
+
+/// A route's line (with its times, and dates from `departure`) and its waypoints (each with
+/// when it is passed).
+fn route_features(
+    geo: &GeoFrame,
+    name: &str,
+    route: &Route,
+    departure: Option<time::OffsetDateTime>,
+) -> Vec<Feature> {
+    let (first, last) = (route.eta_s.first(), route.eta_s.last());
+    let mut features = vec![feature(
+        Geometry::new_line_string(positions(geo, &densified(&route.path, ARC_STEP))),
+        json!({
+            "kind": "route", "name": name, "eta_s": route.eta_s,
+            "departure_s": first, "arrival_s": last,
+            "departure_time": first.and_then(|t| date_at(departure, *t)),
+            "arrival_time": last.and_then(|t| date_at(departure, *t)),
+        }),
+    )];
+    for (k, (p, eta)) in route.waypoints.iter().zip(&route.eta_s).enumerate() {
+        features.push(feature(
+            Geometry::new_point(position(geo, *p)),
+            json!({"kind": "waypoint", "route": name, "index": k, "eta_s": eta, "eta": date_at(departure, *eta)}),
+        ));
+    }
+    features
+}
+
+/// `t` seconds after the departure time, RFC 3339.
+fn date_at(departure: Option<time::OffsetDateTime>, t: f64) -> Option<String> {
+    let at = departure? + time::Duration::seconds_f64(t);
+    at.format(&time::format_description::well_known::Rfc3339)
+        .ok()
 }
 
 /// The mission's map as GeoJSON: `mission` and `report` on the local plane of `geo`, the
 /// flown (or current) route named `flown_name`. Features carry a `kind` property:
 /// `planning_area`, `operating_area`, `no_fly_zone`, `lethal`, `exposure` (a ring around the
-/// lethal circle), `route`, `start`, `goal`, `threat_sensed`, `detour`, `detour_entry`,
-/// `detour_exit`.
+/// lethal circle; both where a moving threat is at t = 0), `threat_track`, `route` (with its
+/// `eta_s`, and dates with a `departure_time`), `waypoint` (`eta_s`, `eta`), `start`, `goal`,
+/// `threat_sensed`, `detour`, `detour_entry`, `detour_exit`.
 #[must_use]
 pub fn feature_collection(
     geo: &GeoFrame,
@@ -143,12 +214,18 @@ pub fn feature_collection(
         )
     };
     features.extend(plan.no_fly_zones.iter().map(|z| zone_feature(z, true)));
+    // Moving threats' tracks over the flight.
+    let flown = &report.flown_route.eta_s;
+    let span = (
+        flown.first().copied().unwrap_or(0.0),
+        flown.last().copied().unwrap_or(0.0),
+    );
     for t in &plan.threats {
-        features.extend(threat_features(geo, t, radar, true));
+        features.extend(threat_features(geo, t, radar, true, span));
     }
     for detection in &mission.unknown_threats {
         match detection {
-            Detection::Threat(t) => features.extend(threat_features(geo, t, radar, false)),
+            Detection::Threat(t) => features.extend(threat_features(geo, t, radar, false, span)),
             Detection::Zone(z) => features.push(zone_feature(z, false)),
         }
     }
@@ -156,12 +233,10 @@ pub fn feature_collection(
         ("static_route", report.static_route.as_ref()),
         (flown_name, Some(&report.flown_route)),
     ];
+    let departure = plan.departure().ok().flatten();
     for (name, route) in routes {
         if let Some(route) = route.filter(|r| !r.path.is_empty()) {
-            features.push(feature(
-                Geometry::new_line_string(positions(geo, &densified(&route.path, ARC_STEP))),
-                json!({"kind": "route", "name": name}),
-            ));
+            features.extend(route_features(geo, name, route, departure));
         }
     }
     for (kind, p) in [("start", plan.start), ("goal", plan.goal)] {
@@ -397,10 +472,21 @@ pub fn qgc_plan(
             "the route was replanned in flight and starts at the aircraft's pose, not at the launch point",
         ));
     }
-    let points: Vec<Point> = densified(&route.path, ARC_STEP)
-        .into_iter()
-        .map(|p| geo.to_geographic(p))
+    let local = densified(&route.path, ARC_STEP);
+    // When the aircraft is at each point: along the chords from the route's start time.
+    let speed = request.vehicle.speed_mps;
+    let mut eta = route.eta_s.first().copied().unwrap_or(0.0);
+    let etas: Vec<f64> = local
+        .iter()
+        .enumerate()
+        .map(|(k, p)| {
+            if k > 0 {
+                eta += (p - local[k - 1]).norm() / speed;
+            }
+            eta
+        })
         .collect();
+    let points: Vec<Point> = local.into_iter().map(|p| geo.to_geographic(p)).collect();
     let altitude = file.altitude_m;
     let mut items = Vec::new();
     if file.takeoff {
@@ -412,12 +498,12 @@ pub fn qgc_plan(
         ));
     }
     // The aircraft is at the route's first point: the items fly from there.
-    items.extend(
-        points
-            .iter()
-            .skip(1)
-            .map(|p| nav_item(MAV_CMD_NAV_WAYPOINT, 0.0, *p, altitude)),
-    );
+    // Each waypoint says when it is planned to be passed (ground stations ignore the key).
+    items.extend(points.iter().zip(&etas).skip(1).map(|(p, eta)| {
+        let mut item = nav_item(MAV_CMD_NAV_WAYPOINT, 0.0, *p, altitude);
+        item["uav_planner_eta_s"] = json!(eta);
+        item
+    }));
     match file.finish {
         Finish::None => {}
         Finish::Land => {

@@ -1,7 +1,8 @@
 //! SVG figures of a simulated mission in the style of the paper's Fig. 7-10: bounds, the
 //! operating area and no-fly zones, lethal and exposure circles (unknown threats dashed),
-//! static and flown routes, numbered detour
-//! entry and exit points, start and goal, and the pure APF run with where it failed.
+//! static and flown routes, numbered detour entry and exit points, start and goal, and the
+//! pure APF run with where it failed; a moving threat's track, and its lethal circle where it
+//! was when sensed and at its closest approach.
 
 use crate::dynamic::mission::{MissionEvent, MissionOutcome, MissionReport};
 use crate::export::formats::ARC_STEP;
@@ -101,6 +102,112 @@ impl Canvas {
         );
         self.label(&t.center, &escape(&t.id), r##"fill="#4e342e""##);
     }
+
+    /// A moving threat: where it is at t = 0 (as [`Canvas::threat`]), its track over the
+    /// flight, and its lethal circle where it was when it was sensed and at its closest
+    /// approach to the flown path (`flown`: points with their times).
+    fn moving_threat(
+        &mut self,
+        t: &Threat,
+        radar: f64,
+        known: bool,
+        flown: &[(Point, f64)],
+        sensed_s: Option<f64>,
+    ) {
+        self.threat(t, radar, known);
+        let (Some(&(_, first)), Some(&(_, last))) = (flown.first(), flown.last()) else {
+            return;
+        };
+        self.polyline(
+            &[t.center_at(first), t.center_at(last)],
+            r##"stroke="#6d4c41" stroke-width="1.5" stroke-dasharray="2 3""##,
+        );
+        let lethal = t.lethal_radius(radar);
+        if let Some(at) = sensed_s {
+            let c = t.center_at(at);
+            self.circle(
+                &c,
+                lethal,
+                r##"fill="none" stroke="#ef6c00" stroke-width="1.5""##,
+            );
+            self.label(
+                &c,
+                &format!("{} sensed {at:.0} s", escape(&t.id)),
+                r##"fill="#ef6c00""##,
+            );
+        }
+        let closest = flown
+            .iter()
+            .filter(|(_, time)| t.motion.active_at(*time))
+            .map(|(p, time)| ((p - t.center_at(*time)).norm(), *time))
+            .min_by(|a, b| a.0.total_cmp(&b.0));
+        if let Some((distance, at)) = closest {
+            let c = t.center_at(at);
+            self.circle(
+                &c,
+                lethal,
+                r##"fill="none" stroke="#4e342e" stroke-width="1.5""##,
+            );
+            self.label(
+                &c,
+                &format!(
+                    "{} closest {:.0} m at {at:.0} s",
+                    escape(&t.id),
+                    distance - lethal
+                ),
+                r##"fill="#4e342e""##,
+            );
+        }
+    }
+}
+
+impl Canvas {
+    /// The mission's threats, known and unknown, moving ones with their tracks and where
+    /// they were when sensed and at their closest approach to the flown path.
+    fn threats(&mut self, mission: &Mission, report: &MissionReport) {
+        let radar = mission.plan.vehicle.radar_range_m;
+        let flown = timed_points(
+            &densified(&report.flown_route.path, ARC_STEP),
+            report.flown_route.eta_s.first().copied().unwrap_or(0.0),
+            mission.plan.vehicle.speed_mps,
+        );
+        let sensed = |id: &str| {
+            report.events.iter().find_map(|e| match e {
+                MissionEvent::ThreatSensed {
+                    threat_id, time_s, ..
+                } if threat_id == id => Some(*time_s),
+                _ => None,
+            })
+        };
+        let known = mission.plan.threats.iter().map(|t| (t, true));
+        let unknown = mission.unknown_threats.iter().filter_map(|d| match d {
+            Detection::Threat(t) => Some((t, false)),
+            Detection::Zone(_) => None,
+        });
+        for (t, known) in known.chain(unknown) {
+            if t.motion.is_static() {
+                self.threat(t, radar, known);
+            } else {
+                self.moving_threat(t, radar, known, &flown, sensed(&t.id));
+            }
+        }
+    }
+}
+
+/// The flown path's points (densified) with the times they are flown, at `speed_mps` from
+/// `t0`.
+fn timed_points(points: &[Point], t0: f64, speed_mps: f64) -> Vec<(Point, f64)> {
+    let mut t = t0;
+    points
+        .iter()
+        .enumerate()
+        .map(|(k, p)| {
+            if k > 0 {
+                t += (p - points[k - 1]).norm() / speed_mps;
+            }
+            (*p, t)
+        })
+        .collect()
 }
 
 impl Canvas {
@@ -173,14 +280,10 @@ pub fn render(
     for zone in &mission.plan.no_fly_zones {
         c.zone(zone, true);
     }
-    let radar = mission.plan.vehicle.radar_range_m;
-    for t in &mission.plan.threats {
-        c.threat(t, radar, true);
-    }
+    c.threats(mission, report);
     for detection in &mission.unknown_threats {
-        match detection {
-            Detection::Threat(t) => c.threat(t, radar, false),
-            Detection::Zone(z) => c.zone(z, false),
+        if let Detection::Zone(z) = detection {
+            c.zone(z, false);
         }
     }
     if let Some(route) = &report.static_route {

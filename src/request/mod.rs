@@ -91,9 +91,32 @@ pub struct PlanRequest {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[cfg_attr(feature = "service", schema(value_type = Option<Vec<f64>>, min_items = 2, max_items = 2))]
     pub origin: Option<Point>,
+    /// When t = 0 is, RFC 3339 (`2026-12-15T09:30:00Z`): it labels the route's times (a
+    /// route's exports show them as dates) and changes nothing in planning.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub departure_time: Option<String>,
 }
 
 impl PlanRequest {
+    /// The departure time, read.
+    ///
+    /// # Errors
+    /// `invalid_input` naming `departure_time` when it is not an RFC 3339 date and time.
+    pub fn departure(&self) -> Result<Option<time::OffsetDateTime>, PlanError> {
+        self.departure_time
+            .as_deref()
+            .map(|text| {
+                time::OffsetDateTime::parse(text, &time::format_description::well_known::Rfc3339)
+                    .map_err(|e| {
+                        PlanError::invalid(
+                            "departure_time",
+                            format!("must be an RFC 3339 date and time: {e}"),
+                        )
+                    })
+            })
+            .transpose()
+    }
+
     /// How many polygon vertices it gives: its operating area, zones and geofence.
     #[must_use]
     pub fn polygon_vertices(&self) -> usize {
@@ -228,6 +251,7 @@ impl PlanRequest {
             ));
         }
         let world = self.world()?;
+        self.departure()?;
         world.vehicle.check_work(&world.bounds, MAX_LATTICE_CELLS)?;
         let max_start_turn = world.vehicle.max_turn_per_step();
         world.check_endpoint("start", &self.start)?;

@@ -53,6 +53,42 @@ pub struct ReplanAnswer {
     pub metrics: RouteMetrics,
 }
 
+/// How late an aircraft at `pose` is against `route` (the route it was flying; both in
+/// `request`'s frame): the pose's `time_s` less the time the route planned for the point of
+/// its waypoints' polyline nearest the pose (read between the waypoints' `eta_s`); `None`
+/// when the pose has no time or the route no times.
+///
+/// # Errors
+/// Positions that cannot be placed in the frame.
+pub fn lateness_s(
+    request: &PlanRequest,
+    route: &Route,
+    pose: &PoseReport,
+) -> Result<Option<f64>, PlanError> {
+    let (Some(now), true) = (pose.time_s, route.eta_s.len() == route.waypoints.len()) else {
+        return Ok(None);
+    };
+    let (_, geo) = request.localised()?;
+    let local = |p: Point| geo.as_ref().map_or(p, |g| g.project(p));
+    let at = local(pose.position);
+    let waypoints: Vec<Point> = route.waypoints.iter().map(|p| local(*p)).collect();
+    let planned = waypoints
+        .windows(2)
+        .zip(route.eta_s.windows(2))
+        .map(|(w, eta)| {
+            let leg = w[1] - w[0];
+            let u = if leg.norm_squared() > 0.0 {
+                ((at - w[0]).dot(&leg) / leg.norm_squared()).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            ((w[0] + leg * u - at).norm(), eta[0] + (eta[1] - eta[0]) * u)
+        })
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+        .map_or(route.eta_s.first().copied().unwrap_or(0.0), |(_, t)| t);
+    Ok(Some(now - planned))
+}
+
 /// Replans `request`'s route `route` (both in the request's frame, local or `wgs84`) from
 /// `pose` around `detected` threats and zones.
 ///

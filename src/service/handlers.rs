@@ -18,7 +18,7 @@ use crate::dynamic::mission::MissionReport;
 use crate::model::route::{Route, RouteMetrics};
 use crate::model::world::Detection;
 use crate::request::mission::{Mission, simulate};
-use crate::request::replan::{PoseReport, replan};
+use crate::request::replan::{PoseReport, lateness_s, replan};
 use crate::request::{PlanRequest, plan};
 use crate::search::problem::Algorithm;
 use axum::Extension;
@@ -87,6 +87,10 @@ pub struct ReplanResponse {
     pub route: Route,
     /// Its metrics.
     pub metrics: RouteMetrics,
+    /// How late the aircraft is at the pose against the route it was flying, seconds
+    /// (negative: early); absent when the pose gives no `time_s`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lateness_s: Option<f64>,
 }
 
 /// A liveness or readiness answer.
@@ -198,9 +202,13 @@ pub async fn replan_route(
     let route = session.route.waypoints.clone();
     let detected = body.detected_threats.clone();
     let report = *pose;
-    let r = state
+    let flying = session.route.clone();
+    let (r, lateness_s) = state
         .pool
-        .run(move || replan(&request, &route, &report, &detected))
+        .run(move || {
+            let late = lateness_s(&request, &flying, &report)?;
+            replan(&request, &route, &report, &detected).map(|r| (r, late))
+        })
         .await??;
     state.check_route_length(r.route.waypoints.len())?;
     let metrics = r.metrics;
@@ -209,6 +217,7 @@ pub async fn replan_route(
     next.request.no_fly_zones.clone_from(&r.no_fly_zones);
     next.route = r.route;
     next.last_pose = Some(*pose);
+    next.lateness_s = lateness_s;
     next.updated_at_ms = now_ms();
     if r.changed {
         next.route_version += 1;
@@ -236,6 +245,7 @@ pub async fn replan_route(
         detour: r.detour,
         route: next.route,
         metrics,
+        lateness_s,
     }))
 }
 

@@ -339,6 +339,7 @@ impl AppState {
                     request,
                     route,
                     last_pose: None,
+                    lateness_s: None,
                     history,
                     updated_at_ms: now_ms(),
                     owner,

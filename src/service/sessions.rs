@@ -57,6 +57,11 @@ pub struct Session {
     pub route: Route,
     /// The last pose reported with a replan.
     pub last_pose: Option<PoseReport>,
+    /// How late the aircraft was at its last pose against the route it was flying, seconds
+    /// (negative: early): the pose's `time_s` less the time the route planned for the
+    /// route's point nearest the pose. `null` until a replan reports a time.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lateness_s: Option<f64>,
     /// The latest route changes, oldest first (bounded).
     pub history: Vec<HistoryEntry>,
     /// Last change, milliseconds since the Unix epoch.

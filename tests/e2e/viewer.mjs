@@ -1,5 +1,6 @@
 // The viewer end to end in headless Chromium: loads the page from a running server, runs paper
-// mission 1 and checks the drawn route and detour markers, then plans it as an aircraft,
+// mission 1 and checks the drawn route and detour markers and the clock (the aircraft and a
+// moving threat where they are at the time chosen), then plans it as an aircraft,
 // clicks a threat onto the route and draws a zone across it, and checks the replanned detours. Nothing may come from
 // another origin. Usage: node viewer.mjs BASE_URL [SCREENSHOT.png]
 import assert from "node:assert/strict";
@@ -25,6 +26,18 @@ async function polylinePoints(page, selector) {
 async function centre(page, selector) {
   const circle = page.locator(selector).first();
   return [Number(await circle.getAttribute("cx")), Number(await circle.getAttribute("cy"))];
+}
+
+/** Distance from `p` to the nearest segment of a polyline. */
+function distanceToPolyline(points, p) {
+  let best = Infinity;
+  for (let i = 1; i < points.length; i++) {
+    const [a, b] = [points[i - 1], points[i]];
+    const [dx, dy] = [b[0] - a[0], b[1] - a[1]];
+    const u = Math.max(0, Math.min(1, ((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / (dx * dx + dy * dy || 1)));
+    best = Math.min(best, Math.hypot(p[0] - a[0] - u * dx, p[1] - a[1] - u * dy));
+  }
+  return best;
 }
 
 function near(a, b, what) {
@@ -57,6 +70,26 @@ try {
   near(flown.at(-1), await centre(page, '[data-kind="goal"]'), "the flown route ends at the goal");
   assert.ok(await page.locator('[data-kind="static-route"]').count() === 1);
   assert.match(await page.textContent("#metrics"), /length_m/);
+  // The clock: at the start the aircraft is on the start; half way through the mission it
+  // is on the flown route, away from the start.
+  near(await centre(page, '[data-kind="aircraft"]'), await centre(page, '[data-kind="start"]'), "the aircraft at t = 0");
+  await page.locator("#clock").fill("500");
+  const halfway = await centre(page, '[data-kind="aircraft"]');
+  assert.match(await page.textContent("#clock-label"), /^\d+ s$/);
+  assert.ok(distanceToPolyline(flown, halfway) < 1, `the aircraft ${halfway} is on the flown route`);
+  assert.ok(Math.hypot(halfway[0] - flown[0][0], halfway[1] - flown[0][1]) > 50, "and has moved");
+  // A threat that moves is drawn where it is at the clock.
+  const moving = JSON.parse(await page.inputValue("#mission"));
+  moving.threats[0].velocity_mps = [0, 20];
+  await page.fill("#mission", JSON.stringify(moving));
+  await page.click("#simulate");
+  await page.waitForFunction(() => document.getElementById("status").textContent.startsWith("simulated"));
+  const at = (id) => centre(page, `[data-kind="lethal"][data-threat="${id}"]`);
+  const before = await at(moving.threats[0].id);
+  await page.locator("#clock").fill("1000");
+  const after = await at(moving.threats[0].id);
+  assert.ok(after[1] < before[1] - 10, `the threat moved north on the map: ${before} -> ${after}`);
+  await page.locator("#clock").fill("0");
   if (screenshot) await page.screenshot({ path: screenshot, fullPage: true });
 
   // As an aircraft: plan, then click a threat onto the route 40% along it.

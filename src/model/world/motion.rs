@@ -377,8 +377,20 @@ impl World {
     /// object drifts in `lead` seconds (for legs whose times are only known to `lead`).
     #[must_use]
     pub fn moving_hit(&self, leg: &TimedLeg, extra: f64, lead: f64) -> Option<Meeting> {
+        self.hit_among(leg, extra, lead, &self.moving, self.moving_no_fly.iter())
+    }
+
+    /// [`World::moving_hit`] among `threats` and `zones` only.
+    fn hit_among<'a>(
+        &self,
+        leg: &TimedLeg,
+        extra: f64,
+        lead: f64,
+        threats: impl IntoIterator<Item = &'a MovingThreat>,
+        zones: impl IntoIterator<Item = &'a Restriction>,
+    ) -> Option<Meeting> {
         let keep = self.vehicle.safety_margin_m + extra + leg.slack;
-        for moving in &self.moving {
+        for moving in threats {
             let motion = &moving.threat.motion;
             let Some(rel) = motion.relative(leg, lead) else {
                 continue;
@@ -394,7 +406,7 @@ impl World {
                 });
             }
         }
-        for zone in &self.moving_no_fly {
+        for zone in zones {
             let Some(rel) = zone.motion.relative(leg, lead) else {
                 continue;
             };
@@ -415,6 +427,53 @@ impl World {
             }
         }
         None
+    }
+
+    /// The moving threats and zones that may come within `reach` of `element` (plus their
+    /// lethal radius or extent) while it is flown from `ts` to `te`: the element's bounding
+    /// circle against the segment each one's centre sweeps meanwhile. The others need no
+    /// closer look.
+    fn near_element(
+        &self,
+        element: &PathElement,
+        ts: f64,
+        te: f64,
+        reach: f64,
+    ) -> (Vec<&MovingThreat>, Vec<&Restriction>) {
+        let (lo, hi) = element.bounding_box();
+        let (center, radius) = (nalgebra::center(&lo, &hi), (hi - lo).norm() / 2.0);
+        let swept_within = |motion: &Motion, from: Point, distance: f64| {
+            let (start, until) = motion.window();
+            let (t1, t2) = (ts.max(start), te.min(until));
+            t1 <= t2
+                && segment_point_distance(
+                    &(from + motion.offset_at(t1)),
+                    &(from + motion.offset_at(t2)),
+                    &center,
+                ) <= distance
+        };
+        let threats = self
+            .moving
+            .iter()
+            .filter(|m| {
+                let distance = radius + reach + m.zone.lethal_radius;
+                swept_within(&m.threat.motion, m.zone.center, distance)
+            })
+            .collect();
+        let zones = self
+            .moving_no_fly
+            .iter()
+            .filter(|z| {
+                let (zlo, zhi) = z.polygon.bounding_box();
+                let extent = (zhi - zlo).norm() / 2.0;
+                swept_within(
+                    &z.motion,
+                    nalgebra::center(&zlo, &zhi),
+                    radius + reach + extent,
+                )
+            })
+            .collect();
+        (threats, zones)
     }
 
     /// Length of `leg` inside the moving threats' exposure circles as they are while it is
@@ -448,12 +507,31 @@ impl World {
         if !self.has_time() {
             return None;
         }
-        let mut met = None;
-        for_each_timed_piece(path, t0, self.vehicle.speed_mps, |piece| {
-            met = self.moving_hit(piece, 0.0, 0.0);
-            met.is_none()
-        });
-        met
+        let speed = self.vehicle.speed_mps;
+        let reach = self.vehicle.safety_margin_m + MOVING_ARC_TOLERANCE_M;
+        let mut t = t0;
+        for element in path {
+            let te = t + element.length() / speed;
+            let (threats, zones) = self.near_element(element, t, te, reach);
+            if !threats.is_empty() || !zones.is_empty() {
+                let mut met = None;
+                for_each_timed_piece(std::slice::from_ref(element), t, speed, |piece| {
+                    met = self.hit_among(
+                        piece,
+                        0.0,
+                        0.0,
+                        threats.iter().copied(),
+                        zones.iter().copied(),
+                    );
+                    met.is_none()
+                });
+                if met.is_some() {
+                    return met;
+                }
+            }
+            t = te;
+        }
+        None
     }
 
     /// [`World::path_meets_moving`] for `waypoints` flown from `t0` leaving along
