@@ -1,12 +1,14 @@
 //! Arbitrary small worlds for the APF and the hybrid: a mission built from the bytes (start,
-//! goal, known and unknown threats on a 100 km map) must end with an outcome, never panic,
-//! and never report reaching the goal through a lethal circle.
+//! goal, known and unknown threats on a 100 km map, some moving) must end with an outcome,
+//! never panic, and never report reaching the goal through a lethal circle (a moving one's
+//! as it was when passed).
 #![no_main]
 
 use libfuzzer_sys::fuzz_target;
 use uav_planner::dynamic::mission::MissionOutcome;
 use uav_planner::{Mission, simulate};
-use uav_planner::{Algorithm, Detection, Point, Threat};
+use uav_planner::model::world::MOVING_ARC_TOLERANCE_M;
+use uav_planner::{Algorithm, Detection, Motion, Point, Threat};
 
 fn coordinate(b: &[u8]) -> f64 {
     f64::from(u16::from_le_bytes([b[0], b[1]])) / 65535.0 * 100_000.0
@@ -26,7 +28,7 @@ fuzz_target!(|data: &[u8]| {
     mission.plan.limits.max_expansions = 20_000;
     mission.plan.limits.timeout_ms = 200;
     let threats: Vec<Threat> = data[9..]
-        .chunks_exact(6)
+        .chunks_exact(8)
         .take(8)
         .enumerate()
         .map(|(i, c)| Threat {
@@ -34,6 +36,13 @@ fuzz_target!(|data: &[u8]| {
             center: Point::new(coordinate(&c[0..2]), coordinate(&c[2..4])),
             r_min_m: 500.0 + f64::from(c[4]) * 30.0,
             r_max_m: 500.0 + f64::from(c[4]) * 30.0 + f64::from(c[5]) * 20.0,
+            // Up to about 25 m/s each way; zero bytes keep it still.
+            motion: Motion {
+                velocity_mps: (c[6] != 0 || c[7] != 0).then(|| {
+                    [f64::from(c[6] as i8) * 0.2, f64::from(c[7] as i8) * 0.2]
+                }),
+                ..Motion::default()
+            },
         })
         .collect();
     let (known, unknown) = threats.split_at(threats.len() / 2);
@@ -45,7 +54,10 @@ fuzz_target!(|data: &[u8]| {
             assert!((end - mission.plan.goal).norm() <= 1e-3, "ends off the goal");
             // A flight that entered a lethal circle is never reported as reaching the goal.
             let clearance = report.metrics.min_clearance_m;
-            assert!(clearance.is_none_or(|c| c >= -1e-6), "reached the goal through a threat");
+            // Moving threats are measured on chords of the arcs, on the safe side by at most
+            // the chords' bulge.
+            let tolerance = 1e-6 + MOVING_ARC_TOLERANCE_M;
+            assert!(clearance.is_none_or(|c| c >= -tolerance), "reached the goal through a threat");
         }
     }
 });
