@@ -622,6 +622,22 @@ mod tests {
         }
     }
 
+    /// [`splice`] from t = 0 with the joins a replan tries.
+    fn spliced(
+        w: &World,
+        departure: Departure,
+        detour: &[Point],
+        tail: &[Point],
+    ) -> Option<(Vec<Point>, Vec<Point>)> {
+        splice(
+            w,
+            (departure, 0.0),
+            detour,
+            tail,
+            rejoin_distances(&w.vehicle),
+        )
+    }
+
     fn east(from: f64) -> Pose {
         Pose {
             position: Point::new(from, 50_000.0),
@@ -692,14 +708,7 @@ mod tests {
             Point::new(40_000.0, 50_000.0),
         ];
         let tail = [Point::new(40_000.0, 50_000.0), ROUTE[1]];
-        let (whole, joined) = splice(
-            &w,
-            (departure, 0.0),
-            &detour,
-            &tail,
-            rejoin_distances(&w.vehicle),
-        )
-        .expect("a flyable splice");
+        let (whole, joined) = spliced(&w, departure, &detour, &tail).expect("a flyable splice");
         assert_eq!(joined, detour);
         assert_eq!(whole.last(), Some(&ROUTE[1]));
         assert_eq!(whole.len(), detour.len() + 1);
@@ -723,14 +732,7 @@ mod tests {
             splice(&w, (departure, 0.0), &detour, &tail, std::iter::empty()).is_none(),
             "a right angle at B cannot be flown without room to turn"
         );
-        let (whole, joined) = splice(
-            &w,
-            (departure, 0.0),
-            &detour,
-            &tail,
-            rejoin_distances(&w.vehicle),
-        )
-        .expect("a join further on");
+        let (whole, joined) = spliced(&w, departure, &detour, &tail).expect("a join further on");
         let join = *joined.last().unwrap();
         assert!(
             join.x > 40_000.0 && (join.y - 50_000.0).abs() < 1e-6,
