@@ -569,6 +569,27 @@ async fn times_go_out_to_geojson_qgc_svg_and_the_session() {
         .map(|t| t.as_f64().unwrap())
         .collect();
     assert!(eta[0].abs() < 1e-12, "departure at t = 0");
+    // Each element is timed end to end, a line's time its length in metres at 50 m/s (to
+    // the tangent plane's 0.1% from the geodesic at 100 km).
+    let path = planned["route"]["path"].as_array().unwrap();
+    for (k, e) in path.iter().enumerate() {
+        let (start, end) = (
+            e["t_start_s"].as_f64().unwrap(),
+            e["t_end_s"].as_f64().unwrap(),
+        );
+        if k > 0 {
+            assert!((start - path[k - 1]["t_end_s"].as_f64().unwrap()).abs() < 1e-6);
+        }
+        if e["kind"] == "line" {
+            let metres = metres_apart(position(&e["start"]), position(&e["end"]));
+            assert!(
+                ((end - start) * 50.0 - metres).abs() < 1e-3 * metres + 1.0,
+                "line {k}: {e}"
+            );
+        }
+    }
+    let last = path.last().unwrap()["t_end_s"].as_f64().unwrap();
+    assert!((last - eta.last().unwrap()).abs() < 1e-6);
     let (status, _, text) = fetch(&base, "/v1/sessions/timed/route.geojson").await;
     assert_eq!(status, StatusCode::OK, "{text}");
     let features = check_rfc7946(&serde_json::from_str(&text).unwrap(), CENTRE);
@@ -622,6 +643,8 @@ async fn times_go_out_to_geojson_qgc_svg_and_the_session() {
     assert!((late - 30.0).abs() < 1.0, "{late}");
     let (_, session) = get(&base, "/v1/sessions/timed").await;
     assert_eq!(session["lateness_s"], replanned["lateness_s"]);
+    // The stored route keeps its times as they were answered.
+    assert_eq!(session["route"]["path"], replanned["route"]["path"]);
     let first = replanned["route"]["path"][0]["t_start_s"].as_f64().unwrap();
     assert!((first - (eta[1] + 30.0)).abs() < 1e-6);
     // The mission's figure shows the track and where the threat was at closest approach.

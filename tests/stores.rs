@@ -27,6 +27,7 @@ fn session(uav_id: &str, route_version: u64) -> Session {
             waypoints: vec![request.start, request.goal],
             path: Vec::new(),
             eta_s: Vec::new(),
+            path_times: Vec::new(),
         },
         request,
         last_pose: None,

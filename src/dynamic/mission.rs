@@ -239,6 +239,7 @@ pub fn fly(sortie: &Sortie, began: Instant) -> Result<MissionReport, PlanError> 
         },
         path: flown,
         eta_s: Vec::new(),
+        path_times: Vec::new(),
     }
     .timed(known.vehicle.speed_mps, problem.start_time_s);
     // The outcome is the truth's: whatever the planner believed, a flight that entered a

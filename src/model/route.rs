@@ -11,8 +11,9 @@ use serde::{Deserialize, Serialize, Serializer};
 
 /// A route from start to goal: the path the aircraft flies, and the corners of its lines.
 /// Each element of its `path` is written with the times it is flown (`t_start_s`,
-/// `t_end_s`), read from `eta_s` and the elements' lengths.
+/// `t_end_s`).
 #[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(from = "WrittenRoute")]
 #[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct Route {
     /// Waypoints `[x, y]` in metres (or `[lon, lat]` with `wgs84`), start first, goal last:
@@ -29,10 +30,14 @@ pub struct Route {
     /// at `vehicle.speed_mps`, passes closest to each waypoint.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub eta_s: Vec<f64>,
+    /// When each element of `path` is begun and ended, seconds (written on the elements;
+    /// timed on the plane, so they hold in every frame the route is written in).
+    #[serde(skip)]
+    pub path_times: Vec<[f64; 2]>,
 }
 
 /// A flown path element with the times it is flown, as routes are written.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct TimedPathElement {
     /// The line or arc.
@@ -61,6 +66,32 @@ impl Serialize for Route {
             eta_s: &self.eta_s,
         }
         .serialize(serializer)
+    }
+}
+
+/// A route as it is written, read back (a stored session's).
+#[derive(Deserialize)]
+struct WrittenRoute {
+    waypoints: Vec<Point>,
+    #[serde(default)]
+    path: Vec<TimedPathElement>,
+    #[serde(default)]
+    eta_s: Vec<f64>,
+}
+
+impl From<WrittenRoute> for Route {
+    fn from(written: WrittenRoute) -> Self {
+        let times: Option<Vec<[f64; 2]>> = written
+            .path
+            .iter()
+            .map(|e| Some([e.t_start_s?, e.t_end_s?]))
+            .collect();
+        Route {
+            waypoints: written.waypoints,
+            path: written.path.iter().map(|e| e.element).collect(),
+            eta_s: written.eta_s,
+            path_times: times.unwrap_or_default(),
+        }
     }
 }
 
@@ -103,6 +134,7 @@ impl Route {
                 waypoints,
                 path: Vec::new(),
                 eta_s: Vec::new(),
+                path_times: Vec::new(),
             }
             .timed(speed, t0_s));
         }
@@ -135,31 +167,22 @@ impl Route {
             waypoints,
             path,
             eta_s: Vec::new(),
+            path_times: Vec::new(),
         }
         .timed(speed, t0_s))
     }
 
-    /// The path with the times each element is flown: at constant speed from the first
-    /// `eta_s` to the last, in proportion to the length flown (no times without `eta_s`).
+    /// The path with the times each element is flown (none for a route not timed).
     #[must_use]
     pub fn timed_path(&self) -> Vec<TimedPathElement> {
-        let total = path_length(&self.path);
-        let span = match (self.eta_s.first(), self.eta_s.last()) {
-            (Some(&first), Some(&last)) if total > 0.0 => Some((first, last - first)),
-            _ => None,
-        };
-        let mut along = 0.0;
+        let timed = self.path_times.len() == self.path.len();
         self.path
             .iter()
-            .map(|&element| {
-                let start = along;
-                along += element.length();
-                let time = |s: f64| span.map(|(t0, duration)| t0 + duration * s / total);
-                TimedPathElement {
-                    element,
-                    t_start_s: time(start),
-                    t_end_s: time(along),
-                }
+            .enumerate()
+            .map(|(k, &element)| TimedPathElement {
+                element,
+                t_start_s: timed.then(|| self.path_times[k][0]),
+                t_end_s: timed.then(|| self.path_times[k][1]),
             })
             .collect()
     }
@@ -177,6 +200,11 @@ impl Route {
             starts.push(total);
             total += element.length();
         }
+        self.path_times = starts
+            .iter()
+            .zip(&self.path)
+            .map(|(s, e)| [t0_s + s / speed_mps, t0_s + (s + e.length()) / speed_mps])
+            .collect();
         let last = self.waypoints.len().saturating_sub(1);
         let (mut element, mut along) = (0, 0.0);
         self.eta_s = self
@@ -294,6 +322,7 @@ mod tests {
             waypoints,
             path,
             eta_s: Vec::new(),
+            path_times: Vec::new(),
         }
         .timed(10.0, 100.0);
         let arc = PI * 500.0 / 2.0;
