@@ -227,7 +227,8 @@ pub enum Unsafe {
         id: String,
         /// When, seconds.
         time_s: f64,
-        /// Where the aircraft is then, on the local plane.
+        /// Where the aircraft is then (on the local plane, or `[lon, lat]` in an answer to a
+        /// `wgs84` request).
         position: crate::model::geometry::Point,
     },
     /// It does not end at the goal.
@@ -258,12 +259,19 @@ impl std::fmt::Display for Unsafe {
                 position,
             } => write!(
                 f,
-                "its flown path meets {id} at t = {time_s:.1} s, at ({:.0}, {:.0}) on the local plane: inside its lethal circle or zone (or the safety margin) as it is then",
-                position.x, position.y
+                "its flown path meets {id} at t = {time_s:.1} s, at [{}, {}]: inside its lethal circle or zone (or the safety margin) as it is then",
+                trimmed(position.x),
+                trimmed(position.y)
             ),
             Unsafe::MissesGoal => f.write_str("it does not end at the goal"),
         }
     }
+}
+
+/// A coordinate to seven decimals (a centimetre in degrees), trailing zeros dropped.
+fn trimmed(value: f64) -> String {
+    let text = format!("{value:.7}");
+    text.trim_end_matches('0').trim_end_matches('.').to_owned()
 }
 
 /// A cell count as a whole number, or in words when it overflowed.
@@ -276,6 +284,31 @@ fn cell_count(cells: f64) -> String {
 }
 
 impl PlanError {
+    /// The moving threat or zone a refused route met: its id, when and where.
+    #[must_use]
+    pub fn blocked_by(&self) -> Option<(&str, f64, crate::model::geometry::Point)> {
+        match self {
+            PlanError::NoRoute {
+                reason:
+                    NoRouteReason::Refused {
+                        why:
+                            Unsafe::MeetsInTime {
+                                id,
+                                time_s,
+                                position,
+                            },
+                        ..
+                    }
+                    | NoRouteReason::NothingSafeFromPose(Unsafe::MeetsInTime {
+                        id,
+                        time_s,
+                        position,
+                    }),
+            } => Some((id, *time_s, *position)),
+            _ => None,
+        }
+    }
+
     /// The stable machine-readable code of this error (listed under "Errors" in the README;
     /// the service maps each to an HTTP status).
     #[must_use]

@@ -884,3 +884,33 @@ async fn a_replan_goes_round_a_detected_zone_and_the_session_keeps_it() {
     );
     assert_eq!(refused["field"], "detected_threats[1].polygon");
 }
+
+#[tokio::test]
+async fn a_refusal_names_the_moving_threat_it_met_when_and_where() {
+    let base = start().await;
+    // A convoy 20 km north of the route's middle comes south at 20 m/s and reaches the route
+    // at 1000 s, when the aircraft does; the grid baseline plans as if nothing moved.
+    let request = json!({
+        "bounds": {"min": [0.0, 0.0], "max": [100_000.0, 60_000.0]},
+        "start": [5000.0, 30_000.0], "goal": [95_000.0, 30_000.0],
+        "vehicle": {"speed_mps": 50.0, "min_turn_radius_m": 1500.0, "max_turn_angle_deg": 30.0,
+                    "step_m": 1000.0, "radar_range_m": 1000.0},
+        "threats": [{"id": "convoy", "center": [55_000.0, 50_000.0], "r_min_m": 2000.0,
+                     "r_max_m": 3000.0, "velocity_mps": [0.0, -20.0]}],
+        "algorithm": "grid_astar"
+    });
+    let (status, problem) = post(&base, "/v1/plan", &request).await;
+    assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY, "{problem}");
+    assert_eq!(problem["code"], "no_route");
+    let blocked = &problem["blocked_by"];
+    assert_eq!(blocked["id"], "convoy", "{problem}");
+    let t = blocked["time_s"].as_f64().unwrap();
+    let x = blocked["position"][0].as_f64().unwrap();
+    assert!((900.0..1100.0).contains(&t), "{problem}");
+    assert!((x - (5000.0 + 50.0 * t)).abs() < 10.0, "{problem}");
+    // The improved A* plans in space-time and goes round it.
+    let mut timed = request.clone();
+    timed["algorithm"] = json!("astar");
+    let (status, planned) = post(&base, "/v1/plan", &timed).await;
+    assert_eq!(status, StatusCode::OK, "{planned}");
+}

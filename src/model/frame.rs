@@ -3,7 +3,7 @@
 //! origin (`map_3d`'s ENU on the WGS84 ellipsoid, height dropped), and answers go back to
 //! longitude and latitude through [`Positions`].
 
-use crate::error::PlanError;
+use crate::error::{NoRouteReason, PlanError, Unsafe};
 use crate::model::geometry::Point;
 use crate::model::path::PathElement;
 use crate::model::polygon::Polygon;
@@ -155,11 +155,10 @@ impl GeoFrame {
     }
 
     /// A planner's answer on the plane in the request's frame: unchanged for a local request
-    /// (`geo` is `None`), else with its positions (also a failed APF run's trajectory) as
-    /// `[lon, lat]`.
+    /// (`geo` is `None`), else with its positions (also those an error names) as `[lon, lat]`.
     ///
     /// # Errors
-    /// The planner's error, reframed.
+    /// The planner's error, reframed ([`GeoFrame::error_in_frame`]).
     pub fn answer<T: Positions>(
         geo: Option<&GeoFrame>,
         planned: Result<T, PlanError>,
@@ -167,33 +166,38 @@ impl GeoFrame {
         let Some(geo) = geo else {
             return planned;
         };
-        let to_geographic = |p| geo.to_geographic(p);
         match planned {
             Ok(mut value) => {
-                value.map_positions(&to_geographic);
+                value.map_positions(&|p| geo.to_geographic(p));
                 Ok(value)
             }
-            Err(PlanError::Apf {
-                failure,
-                mut partial_route,
-            }) => {
-                partial_route.map_positions(&to_geographic);
-                Err(PlanError::Apf {
-                    failure,
-                    partial_route,
-                })
-            }
-            Err(mut e @ (PlanError::OutOfBounds { .. } | PlanError::OutOfOperatingArea { .. })) => {
-                if let PlanError::OutOfBounds { x, y, .. }
-                | PlanError::OutOfOperatingArea { x, y, .. } = &mut e
-                {
-                    let at = geo.to_geographic(Point::new(*x, *y));
-                    (*x, *y) = (at.x, at.y);
-                }
-                Err(e)
-            }
-            Err(other) => Err(other),
+            Err(e) => Err(geo.error_in_frame(e)),
         }
+    }
+
+    /// A planner's error with the positions it names as `[lon, lat]`: a failed APF run's
+    /// trajectory, a point out of bounds or of the operating area, where a refused route met
+    /// a moving threat.
+    #[must_use]
+    pub fn error_in_frame(&self, mut e: PlanError) -> PlanError {
+        let to_geographic = |p| self.to_geographic(p);
+        match &mut e {
+            PlanError::Apf { partial_route, .. } => partial_route.map_positions(&to_geographic),
+            PlanError::OutOfBounds { x, y, .. } | PlanError::OutOfOperatingArea { x, y, .. } => {
+                let at = self.to_geographic(Point::new(*x, *y));
+                (*x, *y) = (at.x, at.y);
+            }
+            PlanError::NoRoute {
+                reason:
+                    NoRouteReason::Refused {
+                        why: Unsafe::MeetsInTime { position, .. },
+                        ..
+                    }
+                    | NoRouteReason::NothingSafeFromPose(Unsafe::MeetsInTime { position, .. }),
+            } => *position = self.to_geographic(*position),
+            _ => {}
+        }
+        e
     }
 
     /// A true heading at `local` as a heading on the plane, degrees.

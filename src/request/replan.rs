@@ -152,7 +152,11 @@ pub fn replan(
         exposure_weight: local.exposure_weight,
         limits: local.limits,
     };
-    let r = hybrid::replan_route(&known, &local_route, &local_pose, &sightings, &settings)?;
+    let r = hybrid::replan_route(&known, &local_route, &local_pose, &sightings, &settings)
+        .map_err(|e| match &geo {
+            Some(g) => g.error_in_frame(e),
+            None => e,
+        })?;
     let metrics = measure(
         &r.world,
         &r.route,

@@ -35,6 +35,22 @@ pub struct Problem {
     #[serde(skip_serializing_if = "Option::is_none")]
     #[schema(value_type = Option<Vec<Vec<f64>>>)]
     pub partial_route: Option<Vec<crate::model::geometry::Point>>,
+    /// For `no_route` refused by the safety gate at a moving or windowed threat or zone:
+    /// which, when and where.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub blocked_by: Option<BlockedBy>,
+}
+
+/// The moving threat or zone a refused route met.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct BlockedBy {
+    /// Its id.
+    pub id: String,
+    /// When, seconds of mission time.
+    pub time_s: f64,
+    /// Where the aircraft would have been, in the request's frame.
+    #[schema(value_type = Vec<f64>, min_items = 2, max_items = 2)]
+    pub position: crate::model::geometry::Point,
 }
 
 /// An error on its way to the client.
@@ -45,6 +61,7 @@ pub struct ApiError {
     detail: String,
     field: Option<String>,
     partial_route: Option<Vec<crate::model::geometry::Point>>,
+    blocked_by: Option<Box<BlockedBy>>,
     retry_after_s: Option<u64>,
 }
 
@@ -58,6 +75,7 @@ impl ApiError {
             detail: detail.into(),
             field: None,
             partial_route: None,
+            blocked_by: None,
             retry_after_s: None,
         }
     }
@@ -113,6 +131,16 @@ impl From<PlanError> for ApiError {
         let detail = e.to_string();
         let code = e.code();
         let status = StatusCode::UNPROCESSABLE_ENTITY;
+        if let Some((id, time_s, position)) = e.blocked_by() {
+            return ApiError {
+                blocked_by: Some(Box::new(BlockedBy {
+                    id: id.to_owned(),
+                    time_s,
+                    position,
+                })),
+                ..ApiError::new(status, code, detail)
+            };
+        }
         match e {
             PlanError::InvalidInput { field, .. } => ApiError::invalid(field, detail),
             PlanError::Apf { partial_route, .. } => ApiError {
@@ -158,6 +186,7 @@ impl IntoResponse for ApiError {
             code: self.code.to_owned(),
             field: self.field,
             partial_route: self.partial_route,
+            blocked_by: self.blocked_by.map(|b| *b),
         };
         let mut response = (self.status, Json(problem)).into_response();
         let headers = response.headers_mut();
