@@ -315,3 +315,29 @@ fn a_mission_senses_a_moving_threat_where_it_is_and_flies_clear_of_it() {
     checker::check_route(&serde_json::to_value(&report.flown_route).unwrap(), &expect)
         .unwrap_or_else(|e| panic!("unsafe flight: {e}"));
 }
+
+#[test]
+fn a_known_moving_threat_stays_known_through_a_replan_round_a_new_one() {
+    // The convoy crosses the straight route at 1000 s; planned round it. At 200 s a threat
+    // is detected ahead on the planned route: the replan goes round it and still misses
+    // the convoy where it is then.
+    let convoy = crossing_threat("convoy", Crossing::RightAngles, 1000.0, 20.0, -1.0);
+    let value = corridor_request(&json!([convoy]));
+    let mission = request(&value);
+    let planned = plan(&mission).unwrap();
+    let pose = pose_at(15_000.0, 200.0);
+    let ahead = json!({"id": "ahead", "center": [30_000.0, 30_000.0], "r_min_m": 2000.0, "r_max_m": 3000.0});
+    let detected: Detection = serde_json::from_value(ahead.clone()).unwrap();
+    let answer = replan(&mission, &planned.route.waypoints, &pose, &[detected]).unwrap();
+    assert!(answer.changed, "the new threat is gone round");
+    let mut now = value.clone();
+    now["start"] = json!([15_000.0, 30_000.0]);
+    now["start_heading_deg"] = json!(90.0);
+    now["threats"] = json!([convoy, ahead]);
+    let expect = checker::Expect {
+        t0: 200.0,
+        ..checker::expect_for(&now)
+    };
+    checker::check_route(&serde_json::to_value(&answer.route).unwrap(), &expect)
+        .unwrap_or_else(|e| panic!("unsafe replan: {e}"));
+}

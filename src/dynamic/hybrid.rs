@@ -328,7 +328,9 @@ fn finer(world: &World) -> Option<World> {
     let mut vehicle = world.vehicle;
     vehicle.step_m /= 2.0;
     vehicle.check_work(&world.bounds, MAX_LATTICE_CELLS).ok()?;
-    world.rebuilt(vehicle, world.threats.clone()).ok()
+    world
+        .rebuilt(vehicle, world.all_threats().cloned().collect())
+        .ok()
 }
 
 /// Times a refused replan is tried again with the planning step halved.
@@ -477,8 +479,8 @@ fn merge_detections<'d>(
     let new: Vec<&Sighting> = detected
         .iter()
         .filter(|s| match s {
-            Sighting::Threat(t) => !known.threats.contains(t),
-            Sighting::Zone(z) => !known.no_fly.contains(z),
+            Sighting::Threat(t) => known.all_threats().all(|k| k != t),
+            Sighting::Zone(z) => known.all_no_fly().all(|k| k != z),
         })
         .collect();
     let world = known.with_sightings(new.iter().copied())?;

@@ -53,8 +53,8 @@ impl Mission {
         let (known, problem) = request.validate()?;
         let unknown = known.sightings("unknown_threats", &self.unknown_threats)?;
         let other_than_known = |s: &Sighting| match s {
-            Sighting::Threat(t) => known.threats.iter().any(|k| k.id == t.id && k != t),
-            Sighting::Zone(z) => known.no_fly.iter().any(|k| k.id == z.id && k != z),
+            Sighting::Threat(t) => known.all_threats().any(|k| k.id == t.id && k != t),
+            Sighting::Zone(z) => known.all_no_fly().any(|k| k.id == z.id && k != z),
         };
         if let Some(s) = unknown.iter().find(|s| other_than_known(s)) {
             // The same one again is a re-report; another one under a known id is not.

@@ -181,14 +181,12 @@ impl World {
         let sightings: Vec<&Sighting> = sightings.into_iter().collect();
         let told = |id: &str| sightings.iter().any(|s| s.id() == id);
         let mut threats: Vec<Threat> = self
-            .threats
-            .iter()
+            .all_threats()
             .filter(|t| !told(&t.id))
             .cloned()
             .collect();
         let mut zones: Vec<Restriction> = self
-            .no_fly
-            .iter()
+            .all_no_fly()
             .filter(|z| !told(&z.id))
             .cloned()
             .collect();
@@ -199,7 +197,11 @@ impl World {
             }
         }
         let mut merged = self.rebuilt(self.vehicle, threats)?;
-        merged.no_fly = zones;
+        merged.no_fly.clear();
+        merged.moving_no_fly.clear();
+        for zone in zones {
+            merged.add_zone(zone);
+        }
         Ok(merged)
     }
 

@@ -664,6 +664,22 @@ mod tests {
     }
 
     #[test]
+    fn merging_sightings_keeps_what_moves() {
+        let world = World::new(
+            bounds(),
+            paper_vehicle(),
+            vec![moving("m", 50_000.0, 40_000.0, [0.0, -50.0])],
+        )
+        .unwrap();
+        let sighted = crate::model::world::Sighting::Threat(threat("s", 20_000.0, 20_000.0));
+        let merged = world.with_sightings([&sighted]).unwrap();
+        assert_eq!(merged.moving.len(), 1, "the moving threat is still there");
+        assert_eq!(merged.threats.len(), 1, "and the sighted one stays still");
+        let finer = merged.rebuilt(merged.vehicle, merged.all_threats().cloned().collect());
+        assert_eq!(finer.unwrap().moving.len(), 1);
+    }
+
+    #[test]
     fn a_window_must_not_end_before_it_starts() {
         let motion = Motion {
             velocity_mps: None,
