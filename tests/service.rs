@@ -416,10 +416,13 @@ async fn a_full_queue_sheds_load_with_retry_after_and_health_stays_prompt() {
         ..ServiceConfig::default()
     })
     .await;
-    // Plans at 200 m steps take long enough that eight at once overflow a queue of one.
+    // The grid baseline at 200 m steps takes about 0.3 s a plan (the improved A* flies
+    // paper mission 1's guide in a fraction of a millisecond): eight at once overflow a
+    // queue of one.
     let mut slow = scenario(1);
     slow["vehicle"]["step_m"] = json!(200.0);
     slow["exposure_weight"] = json!(0.0);
+    slow["algorithm"] = json!("grid_astar");
     slow["limits"] = json!({"max_expansions": 5_000_000, "timeout_ms": 60_000});
     let client = Client::new();
     let requests: Vec<_> = (0..8)
