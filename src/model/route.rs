@@ -22,9 +22,10 @@ pub struct Route {
     pub waypoints: Vec<Point>,
     /// What the aircraft flies, in order: lines and arcs of at least the minimum turn
     /// radius, continuous and tangent-continuous, leaving the start along its heading (when
-    /// one is given) and ending at the goal. Empty when the start is the goal.
+    /// one is given) and ending at the goal. Empty when the start is the goal. Each element
+    /// also carries `t_start_s` and `t_end_s` (numbers): when the aircraft begins and ends
+    /// it, seconds (as `eta_s`).
     #[serde(default)]
-    #[cfg_attr(feature = "service", schema(value_type = Vec<TimedPathElement>))]
     pub path: Vec<PathElement>,
     /// Seconds from departure (a replan's from the pose's `time_s`) at which the flown path,
     /// at `vehicle.speed_mps`, passes closest to each waypoint.
@@ -36,9 +37,10 @@ pub struct Route {
     pub path_times: Vec<[f64; 2]>,
 }
 
-/// A flown path element with the times it is flown, as routes are written.
+/// A flown path element with the times it is flown, as routes are written (the OpenAPI
+/// document describes the times in `Route.path`'s text: generators cannot extend the
+/// element's `oneOf`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct TimedPathElement {
     /// The line or arc.
     #[serde(flatten)]
