@@ -175,6 +175,22 @@ fn route_features(
     features
 }
 
+/// Points of a flown path (densified) with the times they are flown, at `speed_mps` from
+/// `t0` along the chords.
+pub(crate) fn timed_points(points: &[Point], t0: f64, speed_mps: f64) -> Vec<(Point, f64)> {
+    let mut t = t0;
+    points
+        .iter()
+        .enumerate()
+        .map(|(k, p)| {
+            if k > 0 {
+                t += (p - points[k - 1]).norm() / speed_mps;
+            }
+            (*p, t)
+        })
+        .collect()
+}
+
 /// `t` seconds after the departure time, RFC 3339.
 fn date_at(departure: Option<time::OffsetDateTime>, t: f64) -> Option<String> {
     let at = departure? + time::Duration::seconds_f64(t);
@@ -472,21 +488,13 @@ pub fn qgc_plan(
             "the route was replanned in flight and starts at the aircraft's pose, not at the launch point",
         ));
     }
-    let local = densified(&route.path, ARC_STEP);
-    // When the aircraft is at each point: along the chords from the route's start time.
-    let speed = request.vehicle.speed_mps;
-    let mut eta = route.eta_s.first().copied().unwrap_or(0.0);
-    let etas: Vec<f64> = local
-        .iter()
-        .enumerate()
-        .map(|(k, p)| {
-            if k > 0 {
-                eta += (p - local[k - 1]).norm() / speed;
-            }
-            eta
-        })
-        .collect();
-    let points: Vec<Point> = local.into_iter().map(|p| geo.to_geographic(p)).collect();
+    let timed = timed_points(
+        &densified(&route.path, ARC_STEP),
+        route.eta_s.first().copied().unwrap_or(0.0),
+        request.vehicle.speed_mps,
+    );
+    let etas: Vec<f64> = timed.iter().map(|(_, t)| *t).collect();
+    let points: Vec<Point> = timed.iter().map(|(p, _)| geo.to_geographic(*p)).collect();
     let altitude = file.altitude_m;
     let mut items = Vec::new();
     if file.takeoff {

@@ -5,7 +5,7 @@
 //! was when sensed and at its closest approach.
 
 use crate::dynamic::mission::{MissionEvent, MissionOutcome, MissionReport};
-use crate::export::formats::ARC_STEP;
+use crate::export::formats::{ARC_STEP, timed_points};
 use crate::model::geometry::Point;
 use crate::model::path::densified;
 use crate::model::world::{Detection, NoFlyZone, Threat};
@@ -192,22 +192,6 @@ impl Canvas {
             }
         }
     }
-}
-
-/// The flown path's points (densified) with the times they are flown, at `speed_mps` from
-/// `t0`.
-fn timed_points(points: &[Point], t0: f64, speed_mps: f64) -> Vec<(Point, f64)> {
-    let mut t = t0;
-    points
-        .iter()
-        .enumerate()
-        .map(|(k, p)| {
-            if k > 0 {
-                t += (p - points[k - 1]).norm() / speed_mps;
-            }
-            (*p, t)
-        })
-        .collect()
 }
 
 impl Canvas {
