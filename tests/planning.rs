@@ -251,6 +251,7 @@ proptest! {
             frame: Frame::Local,
             origin: None,
             departure_time: None,
+            traffic: Vec::new(),
         };
         match plan(&request) {
             Ok(result) => assert_valid_route(&request, &result),
@@ -307,6 +308,7 @@ proptest! {
             frame: Frame::Local,
             origin: None,
             departure_time: None,
+            traffic: Vec::new(),
         };
         let Ok((world, _)) = request.validate() else {
             return Ok(());
@@ -389,6 +391,7 @@ fn feasible_world(
         frame: Frame::Local,
         origin: None,
         departure_time: None,
+        traffic: Vec::new(),
     }
 }
 

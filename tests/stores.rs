@@ -1,5 +1,6 @@
 //! One contract, every store: create, read, list, replace, conditional update, delete,
-//! expiry and concurrent conditional updates, run against the memory and embedded stores.
+//! expiry, concurrent conditional updates and airspace versions checked with the session in
+//! one atomic write, run against the memory, embedded and Redis stores.
 // Drives the service (its router, binary or stores): needs the `service` feature.
 #![cfg(feature = "service")]
 
@@ -8,9 +9,12 @@ mod common;
 use common::test_redis;
 use std::sync::Arc;
 use std::time::Duration;
+use uav_planner::service::airspace::Airspace;
 use uav_planner::service::embedded::EmbeddedStore;
 use uav_planner::service::redis_store::RedisStore;
-use uav_planner::service::sessions::{MemoryStore, Session, SessionStore, StoreError, now_ms};
+use uav_planner::service::sessions::{
+    Commit, MemoryStore, SeparationMinima, Session, SessionStore, StoreError, now_ms,
+};
 use uav_planner::{PlanRequest, Route};
 
 fn session(uav_id: &str, route_version: u64) -> Session {
@@ -35,13 +39,34 @@ fn session(uav_id: &str, route_version: u64) -> Session {
         history: Vec::new(),
         updated_at_ms: now_ms(),
         owner: None,
+        airspace: "default".to_owned(),
+        priority: 0,
+        separation: SeparationMinima::default(),
+        deconflict: false,
+        conflicts: Vec::new(),
     }
+}
+
+fn put(store: &dyn SessionStore, session: Session) -> Result<(), StoreError> {
+    store.commit(Commit {
+        session,
+        expected_version: None,
+        airspace: None,
+    })
+}
+
+fn update(store: &dyn SessionStore, session: Session, expected: u64) -> Result<(), StoreError> {
+    store.commit(Commit {
+        session,
+        expected_version: Some(expected),
+        airspace: None,
+    })
 }
 
 fn contract(store: &dyn SessionStore) {
     assert_eq!(store.get("a").unwrap(), None);
-    store.put(session("a", 1)).unwrap();
-    store.put(session("b", 1)).unwrap();
+    put(store, session("a", 1)).unwrap();
+    put(store, session("b", 1)).unwrap();
     assert_eq!(store.get("a").unwrap().unwrap().route_version, 1);
     let ids: Vec<String> = {
         let l = store.list(None, usize::MAX).unwrap();
@@ -62,10 +87,10 @@ fn contract(store: &dyn SessionStore) {
     assert!(page(Some("b"), 10).is_empty());
     assert_eq!(store.count().unwrap(), 2);
     // Replace unconditionally, then update conditionally.
-    store.put(session("a", 2)).unwrap();
-    store.update(session("a", 3), 2).unwrap();
+    put(store, session("a", 2)).unwrap();
+    update(store, session("a", 3), 2).unwrap();
     assert_eq!(
-        store.update(session("a", 4), 2),
+        update(store, session("a", 4), 2),
         Err(StoreError::VersionConflict {
             expected: 2,
             current: 3
@@ -73,22 +98,22 @@ fn contract(store: &dyn SessionStore) {
     );
     assert_eq!(store.get("a").unwrap().unwrap().route_version, 3);
     assert!(matches!(
-        store.update(session("zzz", 2), 1),
+        update(store, session("zzz", 2), 1),
         Err(StoreError::NotFound(_))
     ));
-    assert!(store.delete("b").unwrap());
-    assert!(!store.delete("b").unwrap());
+    assert!(store.withdraw("b", None).unwrap());
+    assert!(!store.withdraw("b", None).unwrap());
     assert_eq!(store.get("b").unwrap(), None);
     assert_eq!(store.count().unwrap(), 1);
 }
 
 /// Sixteen writers race to move one session from version 1 to 2: exactly one wins.
 fn concurrent_updates(store: &Arc<dyn SessionStore>) {
-    store.put(session("race", 1)).unwrap();
+    put(store.as_ref(), session("race", 1)).unwrap();
     let handles: Vec<_> = (0..16)
         .map(|_| {
             let store = store.clone();
-            std::thread::spawn(move || store.update(session("race", 2), 1))
+            std::thread::spawn(move || update(store.as_ref(), session("race", 2), 1))
         })
         .collect();
     let results: Vec<_> = handles.into_iter().map(|h| h.join().unwrap()).collect();
@@ -102,9 +127,70 @@ fn concurrent_updates(store: &Arc<dyn SessionStore>) {
     assert_eq!(store.get("race").unwrap().unwrap().route_version, 2);
 }
 
+/// Sixteen writers race to store sixteen aircraft in one airspace, each from the airspace's
+/// version 1: exactly one wins, the others learn the airspace changed and store nothing.
+fn airspace_races(store: &Arc<dyn SessionStore>) {
+    let first = Airspace::empty("shared").with_route("first", 1, 0, &[], |_| true);
+    store
+        .commit(Commit {
+            session: session("first", 1),
+            expected_version: None,
+            airspace: Some(first.clone()),
+        })
+        .unwrap();
+    assert_eq!(store.airspace("shared").unwrap(), first);
+    let handles: Vec<_> = (0..16)
+        .map(|i| {
+            let (store, first) = (store.clone(), first.clone());
+            std::thread::spawn(move || {
+                let id = format!("racer{i}");
+                store.commit(Commit {
+                    session: session(&id, 1),
+                    expected_version: None,
+                    airspace: Some(first.with_route(&id, 1, 0, &[], |_| true)),
+                })
+            })
+        })
+        .collect();
+    let results: Vec<_> = handles.into_iter().map(|h| h.join().unwrap()).collect();
+    assert_eq!(
+        results.iter().filter(|r| r.is_ok()).count(),
+        1,
+        "{results:?}"
+    );
+    assert!(results.iter().all(|r| r.is_ok()
+        || matches!(
+            r,
+            Err(StoreError::AirspaceChanged {
+                expected: 1,
+                current: 2,
+                ..
+            })
+        )));
+    let stored = store.airspace("shared").unwrap();
+    assert_eq!(stored.version, 2);
+    let racers: Vec<&String> = stored.aircraft.keys().filter(|k| *k != "first").collect();
+    assert_eq!(racers.len(), 1);
+    assert!(store.get(racers[0]).unwrap().is_some());
+    let losers = (0..16)
+        .map(|i| format!("racer{i}"))
+        .filter(|id| id != racers[0] && store.get(id).unwrap().is_some())
+        .count();
+    assert_eq!(losers, 0, "a losing write stored its session");
+    // A withdrawal from a stale airspace is refused too, and deletes nothing.
+    assert!(matches!(
+        store.withdraw("first", Some(&first.with_removed("first", |_| true))),
+        Err(StoreError::AirspaceChanged { .. })
+    ));
+    assert!(store.get("first").unwrap().is_some());
+    let gone = stored.with_removed("first", |_| true);
+    assert!(store.withdraw("first", Some(&gone)).unwrap());
+    assert_eq!(store.airspace("shared").unwrap(), gone);
+}
+
 /// Idle sessions expire: for a store with a 60 ms idle expiry.
 fn expiry(store: &dyn SessionStore) {
-    store.put(session("old", 1)).unwrap();
+    put(store, session("old", 1)).unwrap();
     std::thread::sleep(Duration::from_millis(120));
     assert_eq!(store.get("old").unwrap(), None, "idle sessions expire");
     assert!(store.list(None, usize::MAX).unwrap().is_empty());
@@ -113,9 +199,9 @@ fn expiry(store: &dyn SessionStore) {
 /// A full store refuses a new aircraft: for a store of two sessions that do not expire
 /// during the test (a short expiry would race a slow machine).
 fn limit(store: &dyn SessionStore) {
-    store.put(session("one", 1)).unwrap();
-    store.put(session("two", 1)).unwrap();
-    assert_eq!(store.put(session("three", 1)), Err(StoreError::Full(2)));
+    put(store, session("one", 1)).unwrap();
+    put(store, session("two", 1)).unwrap();
+    assert_eq!(put(store, session("three", 1)), Err(StoreError::Full(2)));
 }
 
 fn temp_dir(name: &str) -> std::path::PathBuf {
@@ -130,6 +216,9 @@ fn the_memory_store_keeps_the_contract() {
     concurrent_updates(
         &(Arc::new(MemoryStore::new(100, Duration::from_hours(1))) as Arc<dyn SessionStore>),
     );
+    airspace_races(
+        &(Arc::new(MemoryStore::new(100, Duration::from_hours(1))) as Arc<dyn SessionStore>),
+    );
     expiry(&MemoryStore::new(100, Duration::from_millis(60)));
     limit(&MemoryStore::new(2, Duration::from_hours(1)));
 }
@@ -141,6 +230,9 @@ fn the_embedded_store_keeps_the_contract() {
     concurrent_updates(
         &(Arc::new(open("race", 100, Duration::from_hours(1))) as Arc<dyn SessionStore>),
     );
+    airspace_races(
+        &(Arc::new(open("airspace", 100, Duration::from_hours(1))) as Arc<dyn SessionStore>),
+    );
     expiry(&open("expiry", 100, Duration::from_millis(60)));
     limit(&open("limit", 2, Duration::from_hours(1)));
 }
@@ -150,7 +242,7 @@ fn the_embedded_store_survives_reopening() {
     let dir = temp_dir("reopen");
     {
         let store = EmbeddedStore::open(&dir, 100, Duration::from_hours(1)).unwrap();
-        store.put(session("kept", 7)).unwrap();
+        put(&store, session("kept", 7)).unwrap();
     }
     let store = EmbeddedStore::open(&dir, 100, Duration::from_hours(1)).unwrap();
     assert_eq!(store.get("kept").unwrap().unwrap().route_version, 7);
@@ -183,6 +275,9 @@ fn the_redis_store_keeps_the_contract() {
     contract(&flushed(&url, 100, Duration::from_hours(1)));
     let store: Arc<dyn SessionStore> = Arc::new(flushed(&url, 100, Duration::from_hours(1)));
     concurrent_updates(&store);
+    airspace_races(
+        &(Arc::new(flushed(&url, 100, Duration::from_hours(1))) as Arc<dyn SessionStore>),
+    );
     expiry(&flushed(&url, 100, Duration::from_millis(60)));
     limit(&flushed(&url, 2, Duration::from_hours(1)));
 }

@@ -9,4 +9,5 @@ pub mod geometry;
 pub mod path;
 pub mod polygon;
 pub mod route;
+pub mod traffic;
 pub mod world;

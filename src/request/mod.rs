@@ -4,6 +4,7 @@
 //! [`replan::replan`] and [`mission::simulate`], which answer in the station's frame. Uses
 //! every core layer; knows nothing of HTTP.
 
+pub mod fleet;
 pub mod geofence;
 pub mod mission;
 pub mod replan;
@@ -14,7 +15,9 @@ use crate::model::flyability::Departure;
 use crate::model::frame::{Frame, GeoFrame};
 use crate::model::geometry::{Point, heading_deg_to_angle};
 use crate::model::polygon::Polygon;
-use crate::model::world::{Bounds, MAX_LATTICE_CELLS, NoFlyZone, Threat, Vehicle, World};
+use crate::model::world::{
+    Bounds, MAX_LATTICE_CELLS, NoFlyZone, Restriction, Threat, Vehicle, World,
+};
 use crate::search::bounded::SearchLimits;
 use crate::search::plan::{plan_route, route_search};
 use crate::search::problem::{Algorithm, Plan, Problem};
@@ -83,6 +86,11 @@ pub struct PlanRequest {
     /// Potential-field gains (pure APF runs and replanning detours).
     #[serde(default)]
     pub apf: ApfParams,
+    /// Other aircraft's separation zones, on the request's plane: set by the service when it
+    /// deconflicts, never read from a body or written.
+    #[serde(skip)]
+    #[cfg_attr(feature = "service", schema(ignore))]
+    pub traffic: Vec<Restriction>,
     /// How positions are given: `local` `[x, y]` metres, or `wgs84` `[lon, lat]` degrees
     /// (answers come back in the same frame).
     #[serde(default)]
@@ -224,10 +232,11 @@ impl PlanRequest {
                 polygon("operating_area", &self.operating_area)?,
             )?
             .with_no_fly_zones(&self.no_fly_zones)
+            .map(|world| world.with_restrictions(&self.traffic))
     }
 
     /// The tangent plane of a `wgs84` request, at its origin (the start when absent).
-    fn geo_frame(&self) -> Result<Option<GeoFrame>, PlanError> {
+    pub(crate) fn geo_frame(&self) -> Result<Option<GeoFrame>, PlanError> {
         match (self.frame, self.origin) {
             (Frame::Local, None) => Ok(None),
             (Frame::Local, Some(_)) => Err(PlanError::invalid(

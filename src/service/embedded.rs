@@ -1,8 +1,12 @@
 //! The default session store: redb, an embedded ACID key-value database, in one file under the
 //! data directory. Every change is committed durably before the call returns, and conditional
-//! updates compare versions inside the write transaction, so no update is lost.
+//! updates compare the session's and its airspace's versions inside the write transaction, so
+//! no update is lost.
 
-use super::sessions::{Session, SessionStore, SessionSummary, StoreError, now_ms};
+use super::airspace::Airspace;
+use super::sessions::{
+    Commit, Session, SessionStore, SessionSummary, StoreError, check_session, now_ms,
+};
 use redb::{Database, ReadableDatabase, ReadableTable, ReadableTableMetadata, TableDefinition};
 use std::ops::Bound;
 use std::path::Path;
@@ -10,6 +14,9 @@ use std::time::Duration;
 
 /// Sessions by aircraft id, as JSON.
 const SESSIONS: TableDefinition<&str, &str> = TableDefinition::new("sessions");
+
+/// Airspaces by name, as JSON.
+const AIRSPACES: TableDefinition<&str, &str> = TableDefinition::new("airspaces");
 
 /// File name of the database inside the data directory.
 pub const DATABASE_FILE: &str = "sessions.redb";
@@ -40,6 +47,7 @@ impl EmbeddedStore {
         // Create the table now, so that a read-only directory fails here and not later.
         let txn = db.begin_write().map_err(unavailable)?;
         txn.open_table(SESSIONS).map_err(unavailable)?;
+        txn.open_table(AIRSPACES).map_err(unavailable)?;
         txn.commit()
             .map_err(|e| unavailable(format!("cannot write {}: {e}", path.display())))?;
         Ok(EmbeddedStore {
@@ -58,14 +66,53 @@ impl EmbeddedStore {
         Ok(self.live(&session).then_some(session))
     }
 
-    /// Writes `session` in one durable transaction after `check` approves what is stored.
-    fn write(
-        &self,
-        session: &Session,
-        check: impl FnOnce(Option<Session>, usize) -> Result<(), StoreError>,
+    /// Checks `airspace` against the stored one and stores it, inside `txn`.
+    fn write_airspace(
+        txn: &redb::WriteTransaction,
+        airspace: Option<&Airspace>,
     ) -> Result<(), StoreError> {
+        let Some(next) = airspace else {
+            return Ok(());
+        };
+        let mut table = txn.open_table(AIRSPACES).map_err(unavailable)?;
+        let current = match table.get(next.name.as_str()).map_err(unavailable)? {
+            Some(json) => {
+                serde_json::from_str::<Airspace>(json.value())
+                    .map_err(unavailable)?
+                    .version
+            }
+            None => 0,
+        };
+        if current + 1 != next.version {
+            return Err(StoreError::AirspaceChanged {
+                name: next.name.clone(),
+                expected: next.version.saturating_sub(1),
+                current,
+            });
+        }
+        let json = serde_json::to_string(next).map_err(unavailable)?;
+        table
+            .insert(next.name.as_str(), json.as_str())
+            .map_err(unavailable)?;
+        Ok(())
+    }
+}
+
+impl SessionStore for EmbeddedStore {
+    fn get(&self, uav_id: &str) -> Result<Option<Session>, StoreError> {
+        let txn = self.db.begin_read().map_err(unavailable)?;
+        let table = txn.open_table(SESSIONS).map_err(unavailable)?;
+        match table.get(uav_id).map_err(unavailable)? {
+            Some(json) => self.decode(json.value()),
+            None => Ok(None),
+        }
+    }
+
+    fn commit(&self, change: Commit) -> Result<(), StoreError> {
+        let session = &change.session;
         let json = serde_json::to_string(session).map_err(unavailable)?;
         let txn = self.db.begin_write().map_err(unavailable)?;
+        Self::write_airspace(&txn, change.airspace.as_ref())?;
         {
             let mut table = txn.open_table(SESSIONS).map_err(unavailable)?;
             let stored = table
@@ -92,50 +139,23 @@ impl EmbeddedStore {
                 }
                 count -= expired.len();
             }
-            check(current, count)?;
+            check_session(
+                &session.uav_id,
+                current.map(|c| c.route_version),
+                change.expected_version,
+                count < self.max_sessions,
+                self.max_sessions,
+            )?;
             table
                 .insert(session.uav_id.as_str(), json.as_str())
                 .map_err(unavailable)?;
         }
         txn.commit().map_err(unavailable)
     }
-}
 
-impl SessionStore for EmbeddedStore {
-    fn get(&self, uav_id: &str) -> Result<Option<Session>, StoreError> {
-        let txn = self.db.begin_read().map_err(unavailable)?;
-        let table = txn.open_table(SESSIONS).map_err(unavailable)?;
-        match table.get(uav_id).map_err(unavailable)? {
-            Some(json) => self.decode(json.value()),
-            None => Ok(None),
-        }
-    }
-
-    fn put(&self, session: Session) -> Result<(), StoreError> {
-        let max = self.max_sessions;
-        self.write(&session, |current, count| {
-            if current.is_none() && count >= max {
-                Err(StoreError::Full(max))
-            } else {
-                Ok(())
-            }
-        })
-    }
-
-    fn update(&self, session: Session, expected_version: u64) -> Result<(), StoreError> {
-        let id = session.uav_id.clone();
-        self.write(&session, |current, _| match current {
-            None => Err(StoreError::NotFound(id)),
-            Some(c) if c.route_version != expected_version => Err(StoreError::VersionConflict {
-                expected: expected_version,
-                current: c.route_version,
-            }),
-            Some(_) => Ok(()),
-        })
-    }
-
-    fn delete(&self, uav_id: &str) -> Result<bool, StoreError> {
+    fn withdraw(&self, uav_id: &str, airspace: Option<&Airspace>) -> Result<bool, StoreError> {
         let txn = self.db.begin_write().map_err(unavailable)?;
+        Self::write_airspace(&txn, airspace)?;
         let removed = {
             let mut table = txn.open_table(SESSIONS).map_err(unavailable)?;
             let old = table.remove(uav_id).map_err(unavailable)?;
@@ -146,6 +166,15 @@ impl SessionStore for EmbeddedStore {
         };
         txn.commit().map_err(unavailable)?;
         Ok(removed)
+    }
+
+    fn airspace(&self, name: &str) -> Result<Airspace, StoreError> {
+        let txn = self.db.begin_read().map_err(unavailable)?;
+        let table = txn.open_table(AIRSPACES).map_err(unavailable)?;
+        match table.get(name).map_err(unavailable)? {
+            Some(json) => serde_json::from_str(json.value()).map_err(unavailable),
+            None => Ok(Airspace::empty(name)),
+        }
     }
 
     fn ping(&self) -> Result<(), StoreError> {

@@ -39,6 +39,10 @@ pub struct Problem {
     /// which, when and where.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub blocked_by: Option<BlockedBy>,
+    /// For `conflict`: the other aircraft the route cannot keep separation from, where and
+    /// when (from this aircraft's view).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub conflicts: Option<Vec<super::airspace::Conflict>>,
 }
 
 /// The moving threat or zone a refused route met.
@@ -53,6 +57,15 @@ pub struct BlockedBy {
     pub position: crate::model::geometry::Point,
 }
 
+/// What a route was refused at.
+#[derive(Debug, Clone)]
+enum Blocker {
+    /// A moving or windowed threat or zone.
+    Moving(BlockedBy),
+    /// Other aircraft it cannot keep separation from.
+    Aircraft(Vec<super::airspace::Conflict>),
+}
+
 /// An error on its way to the client.
 #[derive(Debug, Clone)]
 pub struct ApiError {
@@ -60,8 +73,10 @@ pub struct ApiError {
     code: &'static str,
     detail: String,
     field: Option<String>,
-    partial_route: Option<Vec<crate::model::geometry::Point>>,
-    blocked_by: Option<Box<BlockedBy>>,
+    // Boxed slices: the error travels in every handler's `Result`, kept small.
+    partial_route: Option<Box<[crate::model::geometry::Point]>>,
+    /// What blocked a refused route: rare, so boxed.
+    blocker: Option<Box<Blocker>>,
     retry_after_s: Option<u64>,
 }
 
@@ -75,8 +90,28 @@ impl ApiError {
             detail: detail.into(),
             field: None,
             partial_route: None,
-            blocked_by: None,
+            blocker: None,
             retry_after_s: None,
+        }
+    }
+
+    /// 409 `conflict`: the route cannot keep separation from these aircraft.
+    #[must_use]
+    pub fn conflict(conflicts: Vec<super::airspace::Conflict>) -> Self {
+        let ids: Vec<String> = conflicts
+            .iter()
+            .map(|c| format!("`{}`", c.uav_id))
+            .collect();
+        ApiError {
+            blocker: Some(Box::new(Blocker::Aircraft(conflicts))),
+            ..ApiError::new(
+                StatusCode::CONFLICT,
+                "conflict",
+                format!(
+                    "no route keeps separation from aircraft {} of the airspace",
+                    ids.join(", ")
+                ),
+            )
         }
     }
 
@@ -133,18 +168,18 @@ impl From<PlanError> for ApiError {
         let status = StatusCode::UNPROCESSABLE_ENTITY;
         if let Some((id, time_s, position)) = e.blocked_by() {
             return ApiError {
-                blocked_by: Some(Box::new(BlockedBy {
+                blocker: Some(Box::new(Blocker::Moving(BlockedBy {
                     id: id.to_owned(),
                     time_s,
                     position,
-                })),
+                }))),
                 ..ApiError::new(status, code, detail)
             };
         }
         match e {
             PlanError::InvalidInput { field, .. } => ApiError::invalid(field, detail),
             PlanError::Apf { partial_route, .. } => ApiError {
-                partial_route: Some(partial_route),
+                partial_route: Some(partial_route.into_boxed_slice()),
                 ..ApiError::new(status, code, detail)
             },
             _ => ApiError::new(status, code, detail),
@@ -156,7 +191,7 @@ impl From<StoreError> for ApiError {
     fn from(e: StoreError) -> Self {
         let detail = e.to_string();
         match e {
-            StoreError::VersionConflict { .. } => {
+            StoreError::VersionConflict { .. } | StoreError::AirspaceChanged { .. } => {
                 ApiError::new(StatusCode::CONFLICT, "version_conflict", detail)
             }
             StoreError::NotFound(id) => ApiError::session_not_found(&id),
@@ -185,8 +220,20 @@ impl IntoResponse for ApiError {
             detail: self.detail,
             code: self.code.to_owned(),
             field: self.field,
-            partial_route: self.partial_route,
-            blocked_by: self.blocked_by.map(|b| *b),
+            partial_route: self.partial_route.map(Vec::from),
+            blocked_by: None,
+            conflicts: None,
+        };
+        let problem = match self.blocker.map(|b| *b) {
+            Some(Blocker::Moving(b)) => Problem {
+                blocked_by: Some(b),
+                ..problem
+            },
+            Some(Blocker::Aircraft(c)) => Problem {
+                conflicts: Some(c),
+                ..problem
+            },
+            None => problem,
         };
         let mut response = (self.status, Json(problem)).into_response();
         let headers = response.headers_mut();
@@ -416,6 +463,25 @@ pub fn split_member<K: DeserializeOwned + Default, T: DeserializeOwned>(
         None => K::default(),
     };
     Ok((part, parse_as(value)?))
+}
+
+/// Splits members `keys` off a JSON object, reading them as one `K` (errors name the member).
+///
+/// # Errors
+/// 422 `invalid_input` naming the field.
+pub fn split_members<K: DeserializeOwned>(
+    mut value: serde_json::Value,
+    keys: &[&str],
+) -> Result<(K, serde_json::Value), ApiError> {
+    let mut part = serde_json::Map::new();
+    if let Some(object) = value.as_object_mut() {
+        for key in keys {
+            if let Some(member) = object.remove(*key) {
+                part.insert((*key).to_owned(), member);
+            }
+        }
+    }
+    Ok((read_under(serde_json::Value::Object(part), None)?, value))
 }
 
 fn reject_body(rejection: &BytesRejection) -> ApiError {

@@ -6,13 +6,18 @@
 )]
 
 use super::AppState;
+use super::airspace::{Airspace, Conflict};
 use super::auth::Caller;
 use super::error::{
     ApiError, ApiJson, BodyRejections, Problem, SessionRejections, UavId, split_member,
+    split_members,
+};
+use super::fleet::{
+    FLEET_MEMBERS, FleetOptions, MAX_ATTEMPTS, Pilot, Snapshot, check_name, plan_among,
 };
 use super::maps::simulate_figure;
 use super::maps::{Answer, SVG, geojson_answer, typed};
-use super::sessions::{HistoryEntry, Session, SessionSummary, StoreError, now_ms};
+use super::sessions::{Commit, HistoryEntry, Session, SessionSummary, StoreError, now_ms};
 use crate::dynamic::hybrid::Detour;
 use crate::dynamic::mission::MissionReport;
 use crate::model::route::{Route, RouteMetrics};
@@ -41,6 +46,9 @@ pub struct PlanBody {
     /// version).
     #[serde(default)]
     pub uav_id: Option<String>,
+    /// Where the aircraft flies among others.
+    #[serde(flatten)]
+    pub fleet: FleetOptions,
 }
 
 /// A planned route.
@@ -56,6 +64,10 @@ pub struct PlanResponse {
     pub route: Route,
     /// Its metrics.
     pub metrics: RouteMetrics,
+    /// Where the route breaks separation with other aircraft of the airspace (stored and
+    /// flagged without `deconflict`; with it, only lower-priority aircraft).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub conflicts: Vec<Conflict>,
 }
 
 /// Threats and zones the aircraft's radar reports, to be avoided from its current pose.
@@ -72,6 +84,9 @@ pub struct ReplanBody {
     /// `radar_range_m`); one already known with the same geometry is not new.
     #[serde(default)]
     pub detected_threats: Vec<Detection>,
+    /// Plan around the airspace's other aircraft (default: as the session's plan did).
+    #[serde(default)]
+    pub deconflict: Option<bool>,
 }
 
 /// The route after a replan.
@@ -91,6 +106,9 @@ pub struct ReplanResponse {
     /// (negative: early); absent when the pose gives no `time_s`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub lateness_s: Option<f64>,
+    /// Where the remaining route breaks separation with other aircraft of the airspace.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub conflicts: Vec<Conflict>,
 }
 
 /// A liveness or readiness answer.
@@ -112,43 +130,75 @@ pub async fn plan_route(
     Extension(caller): Extension<Caller>,
     ApiJson(body): ApiJson<serde_json::Value>,
 ) -> Result<Json<PlanResponse>, ApiError> {
+    let (options, body): (FleetOptions, _) = split_members(body, &FLEET_MEMBERS)?;
     let (uav_id, mut request): (Option<String>, PlanRequest) = split_member(body, "uav_id")?;
     state.admit(&mut request, &[])?;
     if let Some(id) = &uav_id {
         check_uav_id(id)?;
     }
-    let job = request.clone();
-    let planned = state.pool.run(move || plan(&job)).await?;
-    let algorithm = request.algorithm.name();
-    metrics::counter!("plans_total", "algorithm" => algorithm, "outcome" => outcome(&planned))
-        .increment(1);
-    let planned = planned?;
-    state.check_route_length(planned.route.waypoints.len())?;
-    let route_version = match uav_id.as_deref() {
-        Some(id) => {
-            let lock = state.session_lock(id);
-            let _serial = lock.lock().await;
-            Some(
-                state
-                    .store_plan(id, caller.0, request, &planned.route, &planned.metrics)
-                    .await?,
-            )
-        }
+    let pilot = Pilot::new(&caller, uav_id.as_deref(), &options)?;
+    // A plan that is not stored and names no airspace stays out of the airspaces.
+    let alone = uav_id.is_none() && options.airspace.is_none() && !options.deconflict;
+    let lock = uav_id.as_deref().map(|id| state.session_lock(id));
+    let _serial = match &lock {
+        Some(lock) => Some(lock.lock().await),
         None => None,
     };
-    Ok(Json(PlanResponse {
-        uav_id,
-        route_version,
-        algorithm: planned.algorithm,
-        route: planned.route,
-        metrics: planned.metrics,
-    }))
-}
-
-fn outcome<T>(result: &Result<T, crate::PlanError>) -> &'static str {
-    match result {
-        Ok(_) => "ok",
-        Err(e) => e.code(),
+    let mut attempt = 1;
+    loop {
+        let snapshot = if alone {
+            Snapshot {
+                airspace: Airspace::empty(&pilot.airspace),
+                others: Vec::new(),
+            }
+        } else {
+            state.snapshot(&pilot.airspace, &pilot.uav_id).await?
+        };
+        let (job, who) = (request.clone(), pilot.clone());
+        let (among, snapshot) = state
+            .pool
+            .run(move || {
+                let among = plan_among(&snapshot, &who, &job, plan, |p| &p.route);
+                (among, snapshot)
+            })
+            .await?;
+        let algorithm = request.algorithm.name();
+        let outcome = among.as_ref().map_or_else(ApiError::code, |_| "ok");
+        metrics::counter!("plans_total", "algorithm" => algorithm, "outcome" => outcome)
+            .increment(1);
+        let among = among?;
+        let planned = among.answer;
+        state.check_route_length(planned.route.waypoints.len())?;
+        let route_version = match uav_id.as_deref() {
+            Some(_) => {
+                let stored = state
+                    .store_plan(
+                        &pilot,
+                        caller.0.clone(),
+                        request.clone(),
+                        (&planned.route, &planned.metrics),
+                        &snapshot,
+                        &among.pairs,
+                    )
+                    .await;
+                match stored {
+                    Err(StoreError::AirspaceChanged { .. }) if attempt < MAX_ATTEMPTS => {
+                        attempt += 1;
+                        continue;
+                    }
+                    other => Some(other?),
+                }
+            }
+            None => None,
+        };
+        return Ok(Json(PlanResponse {
+            uav_id,
+            route_version,
+            algorithm: planned.algorithm,
+            route: planned.route,
+            metrics: planned.metrics,
+            conflicts: among.pairs.into_iter().map(|p| p.mine).collect(),
+        }));
     }
 }
 
@@ -186,67 +236,99 @@ pub async fn replan_route(
     // Replans of one aircraft run one at a time; different aircraft in parallel.
     let lock = state.session_lock(&body.uav_id);
     let _serial = lock.lock().await;
-    let session = state.visible_session(caller, &body.uav_id).await?;
-    if let Some(v) = body.route_version
-        && v != session.route_version
-    {
-        return Err(ApiError::from(StoreError::VersionConflict {
-            expected: v,
-            current: session.route_version,
+    let mut attempt = 1;
+    loop {
+        let session = state.visible_session(caller.clone(), &body.uav_id).await?;
+        if let Some(v) = body.route_version
+            && v != session.route_version
+        {
+            return Err(ApiError::from(StoreError::VersionConflict {
+                expected: v,
+                current: session.route_version,
+            }));
+        }
+        let pose = &body.pose;
+        check_pose(pose, &session.request)?;
+        let mut request = session.request.clone();
+        state.admit(&mut request, &body.detected_threats)?;
+        let pilot = Pilot::of(&session, body.deconflict);
+        let snapshot = state.snapshot(&pilot.airspace, &pilot.uav_id).await?;
+        let route = session.route.waypoints.clone();
+        let detected = body.detected_threats.clone();
+        let report = *pose;
+        let flying = session.route.clone();
+        let who = pilot.clone();
+        let (among, snapshot) = state
+            .pool
+            .run(move || {
+                let among = plan_among(
+                    &snapshot,
+                    &who,
+                    &request,
+                    |request| {
+                        let late = lateness_s(request, &flying, &report)?;
+                        replan(request, &route, &report, &detected).map(|r| (r, late))
+                    },
+                    |(r, _)| &r.route,
+                );
+                (among, snapshot)
+            })
+            .await?;
+        let among = among?;
+        let (r, lateness_s) = among.answer;
+        state.check_route_length(r.route.waypoints.len())?;
+        let metrics = r.metrics;
+        let mut next = session.clone();
+        next.request.threats.clone_from(&r.threats);
+        next.request.no_fly_zones.clone_from(&r.no_fly_zones);
+        next.route = r.route;
+        next.last_pose = Some(*pose);
+        next.lateness_s = lateness_s;
+        next.updated_at_ms = now_ms();
+        next.deconflict = pilot.deconflict;
+        if r.changed {
+            next.route_version += 1;
+        }
+        if let Some(d) = &r.detour {
+            next.history.push(HistoryEntry::Detoured {
+                route_version: next.route_version,
+                detour: d.clone(),
+            });
+        } else if r.changed {
+            next.history.push(HistoryEntry::Rejoined {
+                route_version: next.route_version,
+            });
+        } else if !r.new_threat_ids.is_empty() {
+            next.history.push(HistoryEntry::ThreatsNoted {
+                threat_ids: r.new_threat_ids.clone(),
+            });
+        }
+        state.trim_history(&mut next);
+        let airspace =
+            snapshot.after_route(&pilot, &next.request, next.route_version, &among.pairs);
+        let change = Commit {
+            session: next.clone(),
+            expected_version: Some(session.route_version),
+            airspace: Some(airspace),
+        };
+        match state.store_call(move |s| s.commit(change)).await {
+            Err(StoreError::AirspaceChanged { .. }) if attempt < MAX_ATTEMPTS => {
+                attempt += 1;
+                continue;
+            }
+            other => other?,
+        }
+        state.airspace_changed(&pilot.airspace);
+        return Ok(Json(ReplanResponse {
+            uav_id: next.uav_id,
+            route_version: next.route_version,
+            detour: r.detour,
+            route: next.route,
+            metrics,
+            lateness_s,
+            conflicts: among.pairs.into_iter().map(|p| p.mine).collect(),
         }));
     }
-    let pose = &body.pose;
-    check_pose(pose, &session.request)?;
-    let mut request = session.request.clone();
-    state.admit(&mut request, &body.detected_threats)?;
-    let route = session.route.waypoints.clone();
-    let detected = body.detected_threats.clone();
-    let report = *pose;
-    let flying = session.route.clone();
-    let (r, lateness_s) = state
-        .pool
-        .run(move || {
-            let late = lateness_s(&request, &flying, &report)?;
-            replan(&request, &route, &report, &detected).map(|r| (r, late))
-        })
-        .await??;
-    state.check_route_length(r.route.waypoints.len())?;
-    let metrics = r.metrics;
-    let mut next = session.clone();
-    next.request.threats.clone_from(&r.threats);
-    next.request.no_fly_zones.clone_from(&r.no_fly_zones);
-    next.route = r.route;
-    next.last_pose = Some(*pose);
-    next.lateness_s = lateness_s;
-    next.updated_at_ms = now_ms();
-    if r.changed {
-        next.route_version += 1;
-    }
-    if let Some(d) = &r.detour {
-        next.history.push(HistoryEntry::Detoured {
-            route_version: next.route_version,
-            detour: d.clone(),
-        });
-    } else if r.changed {
-        next.history.push(HistoryEntry::Rejoined {
-            route_version: next.route_version,
-        });
-    } else if !r.new_threat_ids.is_empty() {
-        next.history.push(HistoryEntry::ThreatsNoted {
-            threat_ids: r.new_threat_ids.clone(),
-        });
-    }
-    state.trim_history(&mut next);
-    let (stored, expected) = (next.clone(), session.route_version);
-    state.stored(move |s| s.update(stored, expected)).await?;
-    Ok(Json(ReplanResponse {
-        uav_id: next.uav_id,
-        route_version: next.route_version,
-        detour: r.detour,
-        route: next.route,
-        metrics,
-        lateness_s,
-    }))
 }
 
 fn check_pose(pose: &PoseReport, request: &PlanRequest) -> Result<(), ApiError> {
@@ -422,7 +504,15 @@ pub async fn get_session(
     Extension(caller): Extension<Caller>,
     UavId(uav_id): UavId,
 ) -> Result<Json<Session>, ApiError> {
-    state.visible_session(caller, &uav_id).await.map(Json)
+    let mut session = state.visible_session(caller, &uav_id).await?;
+    let name = session.airspace.clone();
+    let airspace = state.stored(move |s| s.airspace(&name)).await?;
+    session.conflicts = airspace
+        .aircraft
+        .get(&uav_id)
+        .map(|m| m.conflicts.clone())
+        .unwrap_or_default();
+    Ok(Json(session))
 }
 
 /// Deletes one aircraft's session.
@@ -437,17 +527,134 @@ pub async fn delete_session(
     Extension(caller): Extension<Caller>,
     UavId(uav_id): UavId,
 ) -> Result<StatusCode, ApiError> {
-    let id = uav_id.clone();
-    let owned = move |s: &dyn super::sessions::SessionStore| match s.get(&id)? {
-        Some(session) if caller.may_see(session.owner.as_ref()) => s.delete(&id),
-        _ => Ok(false),
-    };
-    if state.stored(owned).await? {
-        state.note_sessions().await;
-        Ok(StatusCode::NO_CONTENT)
-    } else {
-        Err(ApiError::session_not_found(&uav_id))
+    let mut attempt = 1;
+    loop {
+        let session = state.visible_session(caller.clone(), &uav_id).await?;
+        let next = state
+            .snapshot(&session.airspace, &uav_id)
+            .await?
+            .after_removal(&uav_id);
+        let id = uav_id.clone();
+        match state
+            .store_call(move |s| s.withdraw(&id, Some(&next)))
+            .await
+        {
+            Err(StoreError::AirspaceChanged { .. }) if attempt < MAX_ATTEMPTS => attempt += 1,
+            Ok(true) => {
+                state.airspace_changed(&session.airspace);
+                state.note_sessions().await;
+                return Ok(StatusCode::NO_CONTENT);
+            }
+            Ok(false) => return Err(ApiError::session_not_found(&uav_id)),
+            Err(e) => return Err(e.into()),
+        }
     }
+}
+
+/// An airspace name from the path.
+pub struct AirspaceName(pub String);
+
+impl<S: Send + Sync> axum::extract::FromRequestParts<S> for AirspaceName {
+    type Rejection = ApiError;
+
+    async fn from_request_parts(
+        parts: &mut axum::http::request::Parts,
+        state: &S,
+    ) -> Result<Self, ApiError> {
+        let UavId(name) = UavId::from_request_parts(parts, state).await?;
+        check_name(&name)?;
+        Ok(AirspaceName(name))
+    }
+}
+
+/// Reads an airspace: its aircraft, their route versions, priorities and conflicts, and its
+/// latest events.
+#[utoipa::path(get, path = "/v1/airspaces/{name}", security((), ("bearer" = [])), tag = "airspaces",
+    params(("name" = String, Path, description = "The airspace")),
+    responses(
+        (status = 200, description = "The airspace (an empty one, at version 0, when nothing was stored in it)", body = Airspace),
+        SessionRejections,
+    ))]
+pub async fn get_airspace(
+    State(state): State<AppState>,
+    AirspaceName(name): AirspaceName,
+) -> Result<Json<Airspace>, ApiError> {
+    state.stored(move |s| s.airspace(&name)).await.map(Json)
+}
+
+/// How often a stream looks at the store for changes made by other replicas.
+const EVENT_POLL: std::time::Duration = std::time::Duration::from_millis(500);
+
+/// Streams an airspace's changes as Server-Sent Events: `route` (`{uav_id, route_version}`,
+/// the version null when the session was deleted) and `conflict` (`{uav_id, conflicts}`),
+/// each with the airspace version as its `id`. The stream starts at the current version, or
+/// after the `Last-Event-ID` a reconnecting client sends; an airspace with no aircraft
+/// streams nothing.
+#[utoipa::path(get, path = "/v1/airspaces/{name}/events", security((), ("bearer" = [])), tag = "airspaces",
+    params(
+        ("name" = String, Path, description = "The airspace"),
+        ("Last-Event-ID" = Option<u64>, Header, description = "The last event id received: the stream resumes after it"),
+    ),
+    responses(
+        (status = 200, description = "An endless `text/event-stream` of `route` and `conflict` events (data: the event as JSON)", body = String, content_type = "text/event-stream"),
+        SessionRejections,
+    ))]
+pub async fn airspace_events(
+    State(state): State<AppState>,
+    headers: HeaderMap,
+    AirspaceName(name): AirspaceName,
+) -> Result<
+    axum::response::sse::Sse<
+        impl futures_util::Stream<Item = Result<axum::response::sse::Event, std::convert::Infallible>>,
+    >,
+    ApiError,
+> {
+    use axum::response::sse::{Event, KeepAlive, Sse};
+    // Subscribed before reading the version, so that no change in between goes unseen.
+    let wake = state.airspace_events.subscribe();
+    let read = name.clone();
+    let current = state.stored(move |s| s.airspace(&read)).await?.version;
+    let after = headers
+        .get("last-event-id")
+        .and_then(|v| v.to_str().ok())
+        .and_then(|v| v.trim().parse::<u64>().ok())
+        .unwrap_or(current);
+    let pending = std::collections::VecDeque::<Event>::new();
+    let stream = futures_util::stream::unfold(
+        (state, name, after, wake, pending),
+        |(state, name, mut after, mut wake, mut pending)| async move {
+            loop {
+                if let Some(event) = pending.pop_front() {
+                    return Some((Ok(event), (state, name, after, wake, pending)));
+                }
+                let read = name.clone();
+                if let Ok(airspace) = state.stored(move |s| s.airspace(&read)).await {
+                    for e in airspace.events_after(after) {
+                        let data = serde_json::to_string(&e.change).unwrap_or_default();
+                        pending.push_back(
+                            Event::default()
+                                .event(e.change.name())
+                                .id(e.id.to_string())
+                                .data(data),
+                        );
+                        after = e.id;
+                    }
+                }
+                if pending.is_empty() {
+                    let wait = async {
+                        loop {
+                            match wake.recv().await {
+                                Ok(changed) if changed != name => {}
+                                _ => break,
+                            }
+                        }
+                    };
+                    let _ = tokio::time::timeout(EVENT_POLL, wait).await;
+                }
+            }
+        },
+    );
+    Ok(Sse::new(stream).keep_alive(KeepAlive::default()))
 }
 
 /// Liveness: the process answers.

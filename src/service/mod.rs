@@ -4,9 +4,11 @@
 //! off the async runtime, and store the answer. The top layer: it may use every layer below,
 //! and nothing below uses it.
 
+pub mod airspace;
 pub mod auth;
 pub mod embedded;
 pub mod error;
+pub mod fleet;
 pub mod handlers;
 pub mod maps;
 pub mod redis_store;
@@ -25,7 +27,7 @@ use axum::middleware::{self, Next};
 use axum::response::{IntoResponse, Response};
 use error::ApiError;
 use metrics_exporter_prometheus::{PrometheusBuilder, PrometheusHandle};
-use sessions::{HistoryEntry, Session, SessionStore, StoreError, now_ms};
+use sessions::{Commit, HistoryEntry, Session, SessionStore, StoreError, now_ms};
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, OnceLock};
 use std::time::Instant;
@@ -161,6 +163,9 @@ pub struct AppState {
     /// Accepted bearer tokens; `None`: no authentication.
     pub tokens: Option<Arc<auth::Tokens>>,
     locks: Arc<Mutex<HashMap<String, Arc<tokio::sync::Mutex<()>>>>>,
+    /// Names of airspaces this replica just changed, for its event streams (other replicas'
+    /// changes are found by reading the store).
+    airspace_events: tokio::sync::broadcast::Sender<String>,
 }
 
 impl AppState {
@@ -177,6 +182,7 @@ impl AppState {
             metrics: metrics_handle(),
             tokens: None,
             locks: Arc::default(),
+            airspace_events: tokio::sync::broadcast::channel(64).0,
         }
     }
 
@@ -293,6 +299,14 @@ impl AppState {
         &self,
         call: impl FnOnce(&dyn SessionStore) -> Result<T, StoreError> + Send + 'static,
     ) -> Result<T, ApiError> {
+        Ok(self.store_call(call).await?)
+    }
+
+    /// [`AppState::stored`] keeping the store's error, for callers that retry on some.
+    async fn store_call<T: Send + 'static>(
+        &self,
+        call: impl FnOnce(&dyn SessionStore) -> Result<T, StoreError> + Send + 'static,
+    ) -> Result<T, StoreError> {
         let store = self.store.clone();
         let began = Instant::now();
         let result = tokio::task::spawn_blocking(move || call(store.as_ref()))
@@ -300,27 +314,55 @@ impl AppState {
             .map_err(|e| StoreError::Unavailable(format!("store call failed: {e}")))
             .and_then(|r| r);
         let outcome = match &result {
-            Ok(_) | Err(StoreError::VersionConflict { .. } | StoreError::NotFound(_)) => "ok",
+            Ok(_)
+            | Err(
+                StoreError::VersionConflict { .. }
+                | StoreError::AirspaceChanged { .. }
+                | StoreError::NotFound(_),
+            ) => "ok",
             Err(_) => "error",
         };
         metrics::histogram!("store_operation_seconds", "outcome" => outcome)
             .record(began.elapsed().as_secs_f64());
-        Ok(result?)
+        result
     }
 
-    /// Stores a freshly planned route as `uav_id`'s session; returns its version.
+    /// The airspace `name` and the live sessions of its aircraft other than `except`, read
+    /// in that order (see [`fleet::Snapshot`]).
+    async fn snapshot(&self, name: &str, except: &str) -> Result<fleet::Snapshot, ApiError> {
+        let (name, except) = (name.to_owned(), except.to_owned());
+        self.stored(move |store| {
+            let airspace = store.airspace(&name)?;
+            let mut others = Vec::with_capacity(airspace.aircraft.len());
+            for id in airspace.aircraft.keys().filter(|id| **id != except) {
+                if let Some(session) = store.get(id)?
+                    && session.airspace == name
+                {
+                    others.push(session);
+                }
+            }
+            Ok(fleet::Snapshot { airspace, others })
+        })
+        .await
+    }
+
+    /// Stores a freshly planned route as `pilot`'s session with its airspace, as read in
+    /// `snapshot`, in one atomic write; returns its version.
     async fn store_plan(
         &self,
-        uav_id: &str,
+        pilot: &fleet::Pilot,
         owner: Option<String>,
         request: PlanRequest,
-        route: &Route,
-        metrics: &RouteMetrics,
-    ) -> Result<u64, ApiError> {
-        let (id, route, length_m) = (uav_id.to_owned(), route.clone(), metrics.length_m);
+        planned: (&Route, &RouteMetrics),
+        snapshot: &fleet::Snapshot,
+        pairs: &[airspace::ConflictPair],
+    ) -> Result<u64, StoreError> {
+        let (id, route, length_m) = (pilot.uav_id.clone(), planned.0.clone(), planned.1.length_m);
         let history_len = self.config.history_len;
+        let (pilot, snapshot, pairs) = (pilot.clone(), snapshot.clone(), pairs.to_vec());
+        let name = pilot.airspace.clone();
         let version = self
-            .stored(move |store| {
+            .store_call(move |store| {
                 let previous = store.get(&id)?;
                 // Another token's aircraft is invisible: replacing it would be a takeover.
                 if previous.as_ref().is_some_and(|p| p.owner != owner) {
@@ -333,22 +375,39 @@ impl AppState {
                     length_m,
                 });
                 keep_last(&mut history, history_len);
-                store.put(Session {
-                    uav_id: id,
-                    route_version,
-                    request,
-                    route,
-                    last_pose: None,
-                    lateness_s: None,
-                    history,
-                    updated_at_ms: now_ms(),
-                    owner,
+                let airspace = snapshot.after_route(&pilot, &request, route_version, &pairs);
+                store.commit(Commit {
+                    session: Session {
+                        uav_id: id,
+                        route_version,
+                        request,
+                        route,
+                        last_pose: None,
+                        lateness_s: None,
+                        history,
+                        updated_at_ms: now_ms(),
+                        owner,
+                        airspace: pilot.airspace.clone(),
+                        priority: pilot.priority,
+                        separation: pilot.separation,
+                        deconflict: pilot.deconflict,
+                        conflicts: Vec::new(),
+                    },
+                    expected_version: None,
+                    airspace: Some(airspace),
                 })?;
                 Ok(route_version)
             })
             .await?;
+        self.airspace_changed(&name);
         self.note_sessions().await;
         Ok(version)
+    }
+
+    /// Wakes this replica's event streams of airspace `name`.
+    fn airspace_changed(&self, name: &str) {
+        // No subscriber is no error.
+        let _ = self.airspace_events.send(name.to_owned());
     }
 
     async fn note_sessions(&self) {
@@ -391,6 +450,7 @@ fn metrics_handle() -> PrometheusHandle {
     tags(
         (name = "planning", description = "Static routes, replanning and mission simulation"),
         (name = "sessions", description = "Per-aircraft sessions"),
+        (name = "airspaces", description = "Aircraft sharing an airspace: their conflicts and live events"),
         (name = "operations", description = "Health, readiness and metrics"),
     )
 )]
@@ -417,6 +477,8 @@ fn api_router() -> OpenApiRouter<AppState> {
         .routes(routes!(handlers::simulate_mission))
         .routes(routes!(handlers::list_sessions))
         .routes(routes!(handlers::get_session, handlers::delete_session))
+        .routes(routes!(handlers::get_airspace))
+        .routes(routes!(handlers::airspace_events))
         .routes(routes!(maps::session_geojson))
         .routes(routes!(maps::session_plan_file))
         .routes(routes!(maps::session_svg))

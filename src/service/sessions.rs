@@ -1,7 +1,8 @@
-//! Per-aircraft sessions: what the planner knows of each aircraft's mission, behind the
-//! [`SessionStore`] trait so that other stores can plug in; [`MemoryStore`] keeps them in
-//! process with a bound on their number and an idle expiry.
+//! Per-aircraft sessions: what the planner knows of each aircraft's mission, and the
+//! airspaces they share, behind the [`SessionStore`] trait so that other stores can plug in;
+//! [`MemoryStore`] keeps them in process with a bound on their number and an idle expiry.
 
+use super::airspace::{Airspace, Conflict};
 use crate::dynamic::hybrid::Detour;
 use crate::model::route::Route;
 use crate::request::PlanRequest;
@@ -69,6 +70,78 @@ pub struct Session {
     /// Name of the token that created the session, when authentication is on.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub owner: Option<String>,
+    /// The airspace the aircraft flies in.
+    #[serde(default = "default_airspace")]
+    pub airspace: String,
+    /// Its priority there (higher keeps its route).
+    #[serde(default)]
+    pub priority: i64,
+    /// The separation it keeps from the other aircraft there.
+    #[serde(default)]
+    pub separation: SeparationMinima,
+    /// Whether its plans and replans avoid the other aircraft.
+    #[serde(default)]
+    pub deconflict: bool,
+    /// Where its route breaks separation with other aircraft's, as the airspace holds it
+    /// when the session is read.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub conflicts: Vec<Conflict>,
+}
+
+/// The airspace of sessions stored before airspaces existed, and of callers without a token.
+pub const DEFAULT_AIRSPACE: &str = "default";
+
+fn default_airspace() -> String {
+    DEFAULT_AIRSPACE.to_owned()
+}
+
+fn default_separation_m() -> f64 {
+    1000.0
+}
+
+fn default_separation_s() -> f64 {
+    30.0
+}
+
+/// How far apart an aircraft keeps from the others of its airspace.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct SeparationMinima {
+    /// Horizontal distance, metres.
+    #[serde(default = "default_separation_m")]
+    pub separation_m: f64,
+    /// Time buffer either way, seconds.
+    #[serde(default = "default_separation_s")]
+    pub separation_s: f64,
+}
+
+impl Default for SeparationMinima {
+    fn default() -> Self {
+        SeparationMinima {
+            separation_m: default_separation_m(),
+            separation_s: default_separation_s(),
+        }
+    }
+}
+
+impl From<SeparationMinima> for crate::model::traffic::Separation {
+    fn from(s: SeparationMinima) -> Self {
+        crate::model::traffic::Separation {
+            distance_m: s.separation_m,
+            time_s: s.separation_s,
+        }
+    }
+}
+
+/// A session write, checked and made atomically with its airspace's.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Commit {
+    /// The session to store.
+    pub session: Session,
+    /// The session's version the write was made from; `None`: create or replace.
+    pub expected_version: Option<u64>,
+    /// The session's airspace after the write, one version after the one it was made from;
+    /// `None`: leave airspaces alone.
+    pub airspace: Option<Airspace>,
 }
 
 impl Session {
@@ -101,6 +174,18 @@ pub struct SessionSummary {
 /// Why a store refused.
 #[derive(Debug, Clone, PartialEq, Eq, Error)]
 pub enum StoreError {
+    /// The airspace changed since it was read: the write was planned against old routes.
+    #[error(
+        "airspace `{name}` changed while planning (version {expected} read, {current} stored); retry"
+    )]
+    AirspaceChanged {
+        /// The airspace.
+        name: String,
+        /// The version the write was made from.
+        expected: u64,
+        /// The version stored.
+        current: u64,
+    },
     /// The session was changed since it was read.
     #[error("route version {expected} is stale; the current version is {current}")]
     VersionConflict {
@@ -127,21 +212,26 @@ pub trait SessionStore: Send + Sync {
     /// # Errors
     /// Store failures.
     fn get(&self, uav_id: &str) -> Result<Option<Session>, StoreError>;
-    /// Creates or replaces a session unconditionally.
+    /// Stores `change.session` if, in one atomic step, its stored version is still the
+    /// expected one (when given) and its airspace's is still the one before
+    /// `change.airspace` (then stored too).
     ///
     /// # Errors
-    /// [`StoreError::Full`] for a new session in a full store.
-    fn put(&self, session: Session) -> Result<(), StoreError>;
-    /// Replaces a session only if its stored version is still `expected_version`.
+    /// [`StoreError::VersionConflict`], [`StoreError::NotFound`] (an expected version of a
+    /// session that is gone), [`StoreError::AirspaceChanged`], [`StoreError::Full`] for a new
+    /// session in a full store.
+    fn commit(&self, change: Commit) -> Result<(), StoreError>;
+    /// Deletes a session, storing `airspace` (one version after the stored one) with it;
+    /// `true` if there was one.
     ///
     /// # Errors
-    /// [`StoreError::VersionConflict`], [`StoreError::NotFound`].
-    fn update(&self, session: Session, expected_version: u64) -> Result<(), StoreError>;
-    /// Deletes a session; `true` if there was one.
+    /// [`StoreError::AirspaceChanged`]; store failures.
+    fn withdraw(&self, uav_id: &str, airspace: Option<&Airspace>) -> Result<bool, StoreError>;
+    /// The airspace `name` as stored; an empty one, at version 0, when nothing was.
     ///
     /// # Errors
     /// Store failures.
-    fn delete(&self, uav_id: &str) -> Result<bool, StoreError>;
+    fn airspace(&self, name: &str) -> Result<Airspace, StoreError>;
     /// Up to `limit` live sessions whose ids come after `after` (all when `None`), in id
     /// order: one page of a listing, read without reading the rest.
     ///
@@ -172,12 +262,64 @@ pub fn now_ms() -> u64 {
     u64::try_from(since.as_millis()).unwrap_or(u64::MAX)
 }
 
-/// Sessions in process memory: at most `max_sessions`, each dropped after `idle` without a
-/// change.
+/// Sessions and airspaces in process memory: at most `max_sessions` sessions, each dropped
+/// after `idle` without a change.
 pub struct MemoryStore {
-    sessions: Mutex<HashMap<String, Session>>,
+    state: Mutex<Held>,
     max_sessions: usize,
     idle: Duration,
+}
+
+/// What a [`MemoryStore`] holds, under one lock so that a commit is atomic.
+#[derive(Default)]
+struct Held {
+    sessions: HashMap<String, Session>,
+    airspaces: HashMap<String, Airspace>,
+}
+
+impl Held {
+    /// Refuses `airspace` unless the stored one is its predecessor.
+    fn check_airspace(&self, airspace: Option<&Airspace>) -> Result<(), StoreError> {
+        let Some(next) = airspace else {
+            return Ok(());
+        };
+        let current = self.airspaces.get(&next.name).map_or(0, |a| a.version);
+        if current + 1 == next.version {
+            Ok(())
+        } else {
+            Err(StoreError::AirspaceChanged {
+                name: next.name.clone(),
+                expected: next.version.saturating_sub(1),
+                current,
+            })
+        }
+    }
+
+    fn store_airspace(&mut self, airspace: Option<&Airspace>) {
+        if let Some(a) = airspace {
+            self.airspaces.insert(a.name.clone(), a.clone());
+        }
+    }
+}
+
+/// Refuses to write over `stored` what was made from `expected` (or to create a session
+/// beyond the limit when `expected` is `None`).
+pub(crate) fn check_session(
+    uav_id: &str,
+    stored: Option<u64>,
+    expected: Option<u64>,
+    room: bool,
+    max: usize,
+) -> Result<(), StoreError> {
+    match (expected, stored) {
+        (None, None) if !room => Err(StoreError::Full(max)),
+        (Some(_), None) => Err(StoreError::NotFound(uav_id.to_owned())),
+        (Some(e), Some(c)) if e != c => Err(StoreError::VersionConflict {
+            expected: e,
+            current: c,
+        }),
+        _ => Ok(()),
+    }
 }
 
 impl MemoryStore {
@@ -185,63 +327,63 @@ impl MemoryStore {
     #[must_use]
     pub fn new(max_sessions: usize, idle: Duration) -> Self {
         MemoryStore {
-            sessions: Mutex::new(HashMap::new()),
+            state: Mutex::new(Held::default()),
             max_sessions,
             idle,
         }
     }
 
-    /// The map with expired sessions dropped.
-    fn live(&self) -> std::sync::MutexGuard<'_, HashMap<String, Session>> {
-        // A panic while holding the lock leaves the map itself consistent.
-        let mut map = self
-            .sessions
+    /// What it holds, with expired sessions dropped.
+    fn live(&self) -> std::sync::MutexGuard<'_, Held> {
+        // A panic while holding the lock leaves the maps themselves consistent.
+        let mut held = self
+            .state
             .lock()
             .unwrap_or_else(std::sync::PoisonError::into_inner);
         let idle_ms = u64::try_from(self.idle.as_millis()).unwrap_or(u64::MAX);
         let cutoff = now_ms().saturating_sub(idle_ms);
-        map.retain(|_, s| s.updated_at_ms >= cutoff);
-        map
+        held.sessions.retain(|_, s| s.updated_at_ms >= cutoff);
+        held
     }
 }
 
 impl SessionStore for MemoryStore {
     fn get(&self, uav_id: &str) -> Result<Option<Session>, StoreError> {
-        Ok(self.live().get(uav_id).cloned())
+        Ok(self.live().sessions.get(uav_id).cloned())
     }
 
-    fn put(&self, session: Session) -> Result<(), StoreError> {
-        let mut map = self.live();
-        if !map.contains_key(&session.uav_id) && map.len() >= self.max_sessions {
-            return Err(StoreError::Full(self.max_sessions));
-        }
-        map.insert(session.uav_id.clone(), session);
+    fn commit(&self, change: Commit) -> Result<(), StoreError> {
+        let mut held = self.live();
+        held.check_airspace(change.airspace.as_ref())?;
+        let id = &change.session.uav_id;
+        let stored = held.sessions.get(id).map(|s| s.route_version);
+        let room = held.sessions.len() < self.max_sessions;
+        check_session(id, stored, change.expected_version, room, self.max_sessions)?;
+        held.store_airspace(change.airspace.as_ref());
+        held.sessions.insert(id.clone(), change.session);
         Ok(())
     }
 
-    fn update(&self, session: Session, expected_version: u64) -> Result<(), StoreError> {
-        let mut map = self.live();
-        let current = map
-            .get(&session.uav_id)
-            .ok_or_else(|| StoreError::NotFound(session.uav_id.clone()))?
-            .route_version;
-        if current != expected_version {
-            return Err(StoreError::VersionConflict {
-                expected: expected_version,
-                current,
-            });
-        }
-        map.insert(session.uav_id.clone(), session);
-        Ok(())
+    fn withdraw(&self, uav_id: &str, airspace: Option<&Airspace>) -> Result<bool, StoreError> {
+        let mut held = self.live();
+        held.check_airspace(airspace)?;
+        held.store_airspace(airspace);
+        Ok(held.sessions.remove(uav_id).is_some())
     }
 
-    fn delete(&self, uav_id: &str) -> Result<bool, StoreError> {
-        Ok(self.live().remove(uav_id).is_some())
+    fn airspace(&self, name: &str) -> Result<Airspace, StoreError> {
+        Ok(self
+            .live()
+            .airspaces
+            .get(name)
+            .cloned()
+            .unwrap_or_else(|| Airspace::empty(name)))
     }
 
     fn list(&self, after: Option<&str>, limit: usize) -> Result<Vec<SessionSummary>, StoreError> {
         let live = self.live();
         let mut ids: Vec<&String> = live
+            .sessions
             .keys()
             .filter(|id| after.is_none_or(|a| id.as_str() > a))
             .collect();
@@ -249,11 +391,11 @@ impl SessionStore for MemoryStore {
         Ok(ids
             .into_iter()
             .take(limit)
-            .map(|id| live[id].summary())
+            .map(|id| live.sessions[id].summary())
             .collect())
     }
 
     fn count(&self) -> Result<usize, StoreError> {
-        Ok(self.live().len())
+        Ok(self.live().sessions.len())
     }
 }

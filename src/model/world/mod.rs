@@ -13,7 +13,8 @@ use crate::model::polygon::Polygon;
 pub use detection::{Detection, Sighting};
 use index::ThreatIndex;
 pub use motion::{
-    MOVING_ARC_TOLERANCE_M, Meeting, Motion, MovingThreat, TimedLeg, for_each_timed_piece,
+    MOVING_ARC_TOLERANCE_M, Meeting, Motion, MovingThreat, TimedLeg, for_each_timed_chord,
+    for_each_timed_piece,
 };
 use nalgebra::Vector2;
 use rustc_hash::FxHashMap;
@@ -589,6 +590,16 @@ impl World {
     }
 
     /// Adds an applicable zone to those that stay or those that change with time.
+    /// The world with `zones` (validated already, in its plane) added: other aircraft's
+    /// separation zones.
+    #[must_use]
+    pub fn with_restrictions(mut self, zones: &[Restriction]) -> Self {
+        for zone in zones {
+            self.add_zone(zone.clone());
+        }
+        self
+    }
+
     fn add_zone(&mut self, zone: Restriction) {
         if zone.motion.is_static() {
             self.no_fly.push(zone);

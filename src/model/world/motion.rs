@@ -201,6 +201,18 @@ pub fn for_each_timed_piece(
     path: &[PathElement],
     t0: f64,
     speed_mps: f64,
+    visit: impl FnMut(&TimedLeg) -> bool,
+) -> bool {
+    for_each_timed_chord(path, t0, speed_mps, MOVING_ARC_TOLERANCE_M, visit)
+}
+
+/// [`for_each_timed_piece`] with arcs as chords bulging at most `tolerance_m`; `false` when
+/// `visit` stopped it.
+pub fn for_each_timed_chord(
+    path: &[PathElement],
+    t0: f64,
+    speed_mps: f64,
+    tolerance_m: f64,
     mut visit: impl FnMut(&TimedLeg) -> bool,
 ) -> bool {
     let mut t = t0;
@@ -214,7 +226,7 @@ pub fn for_each_timed_piece(
             }
             PathElement::Arc { radius_m, .. } => {
                 let sweep = element.sweep();
-                let piece_turn = (8.0 * MOVING_ARC_TOLERANCE_M / radius_m).sqrt();
+                let piece_turn = (8.0 * tolerance_m / radius_m).sqrt();
                 #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
                 let pieces = (sweep / piece_turn).ceil().max(1.0) as usize;
                 #[allow(clippy::cast_precision_loss)]

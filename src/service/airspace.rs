@@ -1,0 +1,261 @@
+//! Airspaces: the aircraft that share one, the conflicts between their stored routes, the
+//! airspace's version (bumped with every route change, in the same atomic write, so that a
+//! plan made against an older airspace is refused rather than stored beside a conflict) and
+//! its recent events, which `GET /v1/airspaces/{name}/events` streams.
+
+use crate::model::geometry::Point;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use utoipa::ToSchema;
+
+/// Events an airspace keeps for its streams: a subscriber further behind misses the oldest.
+pub const MAX_EVENTS: usize = 256;
+
+/// One airspace as stored.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct Airspace {
+    /// Its name.
+    pub name: String,
+    /// Bumped with every route stored or removed in it (0: nothing ever was).
+    pub version: u64,
+    /// The airspace's t = 0, RFC 3339: the `departure_time` of the first plan that gave one;
+    /// each aircraft's times are on it shifted by its own `departure_time` (plans without one
+    /// depart at the epoch).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub epoch: Option<String>,
+    /// The aircraft in it, by id.
+    #[serde(default)]
+    pub aircraft: BTreeMap<String, Member>,
+    /// The latest events, oldest first (at most [`MAX_EVENTS`]).
+    #[serde(default)]
+    pub events: Vec<AirspaceEvent>,
+}
+
+/// An aircraft in an airspace.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct Member {
+    /// Its current route version.
+    pub route_version: u64,
+    /// Its priority: a deconflicting plan avoids aircraft of its own priority and higher.
+    pub priority: i64,
+    /// Where its stored route comes too close to another's.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub conflicts: Vec<Conflict>,
+}
+
+/// Where and when one aircraft's route breaks separation with another's, from the first
+/// aircraft's view.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct Conflict {
+    /// The other aircraft.
+    pub uav_id: String,
+    /// Where this aircraft is then, in its request's frame.
+    #[schema(value_type = Vec<f64>, min_items = 2, max_items = 2)]
+    pub position: Point,
+    /// When, seconds on this aircraft's clock (as its route's times).
+    pub time_s: f64,
+}
+
+/// A change in an airspace, numbered by the airspace version it made.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct AirspaceEvent {
+    /// The airspace version after it (the stream's event id).
+    pub id: u64,
+    /// What happened.
+    #[serde(flatten)]
+    pub change: Change,
+}
+
+/// What happened in an airspace.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(tag = "event", rename_all = "snake_case")]
+pub enum Change {
+    /// An aircraft's route was stored (`route_version`) or removed (`null`).
+    Route {
+        /// The aircraft.
+        uav_id: String,
+        /// Its new route version; null when its session was deleted.
+        route_version: Option<u64>,
+    },
+    /// An aircraft's route now conflicts with others'.
+    Conflict {
+        /// The aircraft.
+        uav_id: String,
+        /// All its conflicts now.
+        conflicts: Vec<Conflict>,
+    },
+}
+
+impl Change {
+    /// The event's name in a stream.
+    #[must_use]
+    pub fn name(&self) -> &'static str {
+        match self {
+            Change::Route { .. } => "route",
+            Change::Conflict { .. } => "conflict",
+        }
+    }
+}
+
+/// Both views of a conflict between the aircraft storing a route and another.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ConflictPair {
+    /// The storing aircraft's view (naming the other).
+    pub mine: Conflict,
+    /// The other's view (naming the storing aircraft).
+    pub theirs: Conflict,
+}
+
+impl Airspace {
+    /// An airspace nothing was stored in yet.
+    #[must_use]
+    pub fn empty(name: &str) -> Self {
+        Airspace {
+            name: name.to_owned(),
+            ..Airspace::default()
+        }
+    }
+
+    /// The airspace after `uav_id` stores `route_version` at `priority`, conflicting with
+    /// the aircraft in `pairs` (and no others any more); `keep` says which other members are
+    /// still there (their sessions live, in this airspace). One version later, with a
+    /// `route` event and a `conflict` event for each aircraft whose conflicts grew.
+    #[must_use]
+    pub fn with_route(
+        &self,
+        uav_id: &str,
+        route_version: u64,
+        priority: i64,
+        pairs: &[ConflictPair],
+        keep: impl Fn(&str) -> bool,
+    ) -> Airspace {
+        let mut next = self.without_member(uav_id, keep);
+        let mine: Vec<Conflict> = pairs.iter().map(|p| p.mine.clone()).collect();
+        for pair in pairs {
+            if let Some(other) = next.aircraft.get_mut(&pair.mine.uav_id) {
+                other.conflicts.push(pair.theirs.clone());
+            }
+        }
+        next.aircraft.insert(
+            uav_id.to_owned(),
+            Member {
+                route_version,
+                priority,
+                conflicts: mine,
+            },
+        );
+        if self.aircraft.get(uav_id).map(|m| m.route_version) != Some(route_version) {
+            next.push(Change::Route {
+                uav_id: uav_id.to_owned(),
+                route_version: Some(route_version),
+            });
+        }
+        let grown: Vec<(String, Vec<Conflict>)> = next
+            .aircraft
+            .iter()
+            .filter(|(id, m)| {
+                let before = self.aircraft.get(*id).map_or(&[][..], |b| &b.conflicts[..]);
+                m.conflicts
+                    .iter()
+                    .any(|c| !before.iter().any(|b| b.uav_id == c.uav_id))
+            })
+            .map(|(id, m)| (id.clone(), m.conflicts.clone()))
+            .collect();
+        for (id, conflicts) in grown {
+            next.push(Change::Conflict {
+                uav_id: id,
+                conflicts,
+            });
+        }
+        next
+    }
+
+    /// The airspace after `uav_id`'s session is deleted: one version later, with a `route`
+    /// event whose version is null.
+    #[must_use]
+    pub fn with_removed(&self, uav_id: &str, keep: impl Fn(&str) -> bool) -> Airspace {
+        let mut next = self.without_member(uav_id, keep);
+        next.push(Change::Route {
+            uav_id: uav_id.to_owned(),
+            route_version: None,
+        });
+        next
+    }
+
+    /// One version later, without `uav_id`, the members `keep` rejects, or any conflict
+    /// with them.
+    fn without_member(&self, uav_id: &str, keep: impl Fn(&str) -> bool) -> Airspace {
+        let mut next = self.clone();
+        next.version += 1;
+        next.aircraft.retain(|id, _| id != uav_id && keep(id));
+        let present: Vec<String> = next.aircraft.keys().cloned().collect();
+        for member in next.aircraft.values_mut() {
+            member
+                .conflicts
+                .retain(|c| c.uav_id != uav_id && present.contains(&c.uav_id));
+        }
+        next
+    }
+
+    fn push(&mut self, change: Change) {
+        self.events.push(AirspaceEvent {
+            id: self.version,
+            change,
+        });
+        let excess = self.events.len().saturating_sub(MAX_EVENTS);
+        self.events.drain(..excess);
+    }
+
+    /// The events after `id`, oldest first.
+    pub fn events_after(&self, id: u64) -> impl Iterator<Item = &AirspaceEvent> {
+        self.events.iter().filter(move |e| e.id > id)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn pair(me: &str, other: &str) -> ConflictPair {
+        let at = |id: &str| Conflict {
+            uav_id: id.to_owned(),
+            position: Point::new(1.0, 2.0),
+            time_s: 10.0,
+        };
+        ConflictPair {
+            mine: at(other),
+            theirs: at(me),
+        }
+    }
+
+    #[test]
+    fn conflicts_are_kept_on_both_sides_and_cleared_with_the_route() {
+        let keep = |_: &str| true;
+        let a = Airspace::empty("x").with_route("a", 1, 0, &[], keep);
+        let b = a.with_route("b", 1, 0, &[pair("b", "a")], keep);
+        assert_eq!(b.version, 2);
+        assert_eq!(b.aircraft["a"].conflicts[0].uav_id, "b");
+        assert_eq!(b.aircraft["b"].conflicts[0].uav_id, "a");
+        let names: Vec<&str> = b.events_after(1).map(|e| e.change.name()).collect();
+        assert_eq!(names, ["route", "conflict", "conflict"]);
+        // b replans clear of a: both lose the conflict, and no conflict event is sent.
+        let clear = b.with_route("b", 2, 0, &[], keep);
+        assert!(clear.aircraft.values().all(|m| m.conflicts.is_empty()));
+        assert_eq!(clear.events_after(2).count(), 1);
+        // a is deleted: b keeps no conflict with it.
+        let gone = b.with_removed("a", keep);
+        assert!(gone.aircraft["b"].conflicts.is_empty());
+        assert!(!gone.aircraft.contains_key("a"));
+    }
+
+    #[test]
+    fn members_whose_sessions_are_gone_are_dropped() {
+        let keep = |_: &str| true;
+        let both = Airspace::empty("x")
+            .with_route("a", 1, 0, &[], keep)
+            .with_route("b", 1, 0, &[pair("b", "a")], keep);
+        let next = both.with_route("c", 1, 0, &[], |id| id != "a");
+        assert_eq!(next.aircraft.keys().collect::<Vec<_>>(), ["b", "c"]);
+        assert!(next.aircraft["b"].conflicts.is_empty());
+    }
+}

@@ -1,0 +1,346 @@
+//! Planning among the other aircraft of an airspace: who an aircraft is there ([`Pilot`]),
+//! the airspace as read for one plan ([`Snapshot`]), planning with their routes as moving
+//! zones when asked and finding the conflicts of what was planned ([`plan_among`]). Storing
+//! the result with the airspace's version is the store's atomic commit.
+
+use super::airspace::{Airspace, Conflict, ConflictPair};
+use super::auth::Caller;
+use super::error::ApiError;
+use super::sessions::{DEFAULT_AIRSPACE, SeparationMinima, Session};
+use crate::error::PlanError;
+use crate::model::route::Route;
+use crate::model::traffic::{Separation, Track, first_encounter};
+use crate::request::PlanRequest;
+use crate::request::fleet::{Flight, Plane};
+use serde::Deserialize;
+use time::OffsetDateTime;
+use time::format_description::well_known::Rfc3339;
+use utoipa::ToSchema;
+
+/// Times a plan is made again when other writes to its airspace keep winning the race to
+/// store; then the request is refused with 409 `version_conflict`.
+pub const MAX_ATTEMPTS: usize = 4;
+
+/// How a plan request places its aircraft in an airspace (members of the plan body).
+#[derive(Debug, Clone, Default, Deserialize, ToSchema)]
+pub struct FleetOptions {
+    /// The airspace (default: one per token, `default` without authentication): its other
+    /// aircraft are the ones separated from.
+    #[serde(default)]
+    pub airspace: Option<String>,
+    /// Plan around the other aircraft of the airspace of this priority and higher, their
+    /// stored paths at their times widened by the separation; one that cannot be avoided is
+    /// 409 `conflict`. Without it, a conflicting route is stored and flagged.
+    #[serde(default)]
+    pub deconflict: bool,
+    /// Separation distance, metres (default 1000).
+    #[serde(default)]
+    #[schema(minimum = 0.0)]
+    pub separation_m: Option<f64>,
+    /// Time buffer each way, seconds (default 30).
+    #[serde(default)]
+    #[schema(minimum = 0.0)]
+    pub separation_s: Option<f64>,
+    /// Priority (default 0): a higher-priority aircraft keeps its route; lower ones must
+    /// avoid it.
+    #[serde(default)]
+    pub priority: Option<i64>,
+}
+
+/// Members of a plan body that [`FleetOptions`] reads.
+pub const FLEET_MEMBERS: [&str; 5] = [
+    "airspace",
+    "deconflict",
+    "separation_m",
+    "separation_s",
+    "priority",
+];
+
+/// An aircraft as it plans in its airspace.
+#[derive(Debug, Clone)]
+pub struct Pilot {
+    /// The aircraft (empty for a plan that is not stored).
+    pub uav_id: String,
+    /// Its airspace.
+    pub airspace: String,
+    /// Its priority.
+    pub priority: i64,
+    /// The separation it keeps.
+    pub separation: SeparationMinima,
+    /// Whether it plans around the others.
+    pub deconflict: bool,
+}
+
+impl Pilot {
+    /// The pilot a plan body describes, for `caller`.
+    ///
+    /// # Errors
+    /// `invalid_input` naming `airspace`, `separation_m` or `separation_s`.
+    pub fn new(
+        caller: &Caller,
+        uav_id: Option<&str>,
+        options: &FleetOptions,
+    ) -> Result<Self, ApiError> {
+        let airspace = match &options.airspace {
+            Some(name) => {
+                check_name(name)?;
+                name.clone()
+            }
+            None => caller
+                .0
+                .clone()
+                .unwrap_or_else(|| DEFAULT_AIRSPACE.to_owned()),
+        };
+        let defaults = SeparationMinima::default();
+        let separation = SeparationMinima {
+            separation_m: non_negative("separation_m", options.separation_m)?
+                .unwrap_or(defaults.separation_m),
+            separation_s: non_negative("separation_s", options.separation_s)?
+                .unwrap_or(defaults.separation_s),
+        };
+        Ok(Pilot {
+            uav_id: uav_id.unwrap_or_default().to_owned(),
+            airspace,
+            priority: options.priority.unwrap_or(0),
+            separation,
+            deconflict: options.deconflict,
+        })
+    }
+
+    /// The pilot of a stored session, deconflicting as `deconflict` says (the session's
+    /// choice when `None`).
+    #[must_use]
+    pub fn of(session: &Session, deconflict: Option<bool>) -> Self {
+        Pilot {
+            uav_id: session.uav_id.clone(),
+            airspace: session.airspace.clone(),
+            priority: session.priority,
+            separation: session.separation,
+            deconflict: deconflict.unwrap_or(session.deconflict),
+        }
+    }
+}
+
+/// Airspace names are path segments: the characters of aircraft ids.
+///
+/// # Errors
+/// `invalid_input` naming `airspace`.
+pub fn check_name(name: &str) -> Result<(), ApiError> {
+    let fine = !name.is_empty()
+        && name.len() <= 128
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || "-_.:".contains(c));
+    if fine {
+        Ok(())
+    } else {
+        Err(ApiError::invalid(
+            "airspace",
+            "must be 1-128 characters of letters, digits, '-', '_', '.' or ':'",
+        ))
+    }
+}
+
+fn non_negative(field: &str, value: Option<f64>) -> Result<Option<f64>, ApiError> {
+    match value {
+        Some(v) if !v.is_finite() || v < 0.0 => Err(ApiError::invalid(
+            field,
+            "must be a finite number, not negative",
+        )),
+        other => Ok(other),
+    }
+}
+
+/// An airspace as read for one plan: its record, read first, then the live sessions of its
+/// other aircraft (so that any later change to them bumps the version read).
+#[derive(Debug, Clone)]
+pub struct Snapshot {
+    /// The record.
+    pub airspace: Airspace,
+    /// The other aircraft's sessions, live and in this airspace.
+    pub others: Vec<Session>,
+}
+
+impl Snapshot {
+    /// The airspace's t = 0: its epoch, or (none yet) the departure of `request`.
+    fn epoch(&self, request: &PlanRequest) -> Result<Option<OffsetDateTime>, PlanError> {
+        match &self.airspace.epoch {
+            Some(text) => Ok(OffsetDateTime::parse(text, &Rfc3339).ok()),
+            None => request.departure(),
+        }
+    }
+
+    /// The airspace after `pilot` stores `route_version` with `pairs`, its epoch set by
+    /// `request` when it had none.
+    #[must_use]
+    pub fn after_route(
+        &self,
+        pilot: &Pilot,
+        request: &PlanRequest,
+        route_version: u64,
+        pairs: &[ConflictPair],
+    ) -> Airspace {
+        let mut next =
+            self.airspace
+                .with_route(&pilot.uav_id, route_version, pilot.priority, pairs, |id| {
+                    self.others.iter().any(|s| s.uav_id == id)
+                });
+        if next.epoch.is_none() {
+            next.epoch.clone_from(&request.departure_time);
+        }
+        next
+    }
+
+    /// The airspace after `uav_id`'s session is deleted.
+    #[must_use]
+    pub fn after_removal(&self, uav_id: &str) -> Airspace {
+        self.airspace
+            .with_removed(uav_id, |id| self.others.iter().any(|s| s.uav_id == id))
+    }
+}
+
+/// Seconds from `epoch` to `departure` (0 when either is missing).
+fn clock_s(epoch: Option<OffsetDateTime>, departure: Option<OffsetDateTime>) -> f64 {
+    match (epoch, departure) {
+        (Some(e), Some(d)) => (d - e).as_seconds_f64(),
+        _ => 0.0,
+    }
+}
+
+/// A plan made among an airspace's aircraft, with the conflicts it has.
+#[derive(Debug)]
+pub struct Among<T> {
+    /// The answer.
+    pub answer: T,
+    /// Its conflicts with the other aircraft (with deconfliction, only lower-priority ones).
+    pub pairs: Vec<ConflictPair>,
+}
+
+/// The other aircraft placed on one request's plane and clock.
+struct Traffic<'a> {
+    plane: Plane,
+    clock_s: f64,
+    tracks: Vec<(Track, Separation, &'a Session, f64)>,
+}
+
+impl<'a> Traffic<'a> {
+    fn new(
+        snapshot: &'a Snapshot,
+        pilot: &Pilot,
+        request: &PlanRequest,
+    ) -> Result<Self, PlanError> {
+        let epoch = snapshot.epoch(request)?;
+        let clock = clock_s(epoch, request.departure()?);
+        let plane = Plane::of(request)?;
+        let mut tracks = Vec::with_capacity(snapshot.others.len());
+        for other in &snapshot.others {
+            let their_clock = clock_s(epoch, other.request.departure()?);
+            let flight = Flight {
+                id: &other.uav_id,
+                request: &other.request,
+                route: &other.route,
+                clock_s: their_clock,
+            };
+            let separation =
+                Separation::from(pilot.separation).stricter(Separation::from(other.separation));
+            tracks.push((plane.track(&flight, clock)?, separation, other, their_clock));
+        }
+        Ok(Traffic {
+            plane,
+            clock_s: clock,
+            tracks,
+        })
+    }
+
+    /// The separation zones of the aircraft `pilot` must avoid: its priority and higher.
+    fn zones(&self, pilot: &Pilot) -> Vec<crate::model::world::Restriction> {
+        self.tracks
+            .iter()
+            .filter(|(_, _, s, _)| s.priority >= pilot.priority)
+            .flat_map(|(track, separation, _, _)| track.separation_zones(separation))
+            .collect()
+    }
+
+    /// The conflicts of `route` (answered for `request`) with every other aircraft.
+    fn conflicts(
+        &self,
+        pilot: &Pilot,
+        request: &PlanRequest,
+        route: &Route,
+    ) -> Result<Vec<ConflictPair>, PlanError> {
+        let mine = self.plane.track(
+            &Flight {
+                id: &pilot.uav_id,
+                request,
+                route,
+                clock_s: self.clock_s,
+            },
+            self.clock_s,
+        )?;
+        Ok(self
+            .tracks
+            .iter()
+            .filter_map(|(theirs, separation, other, their_clock)| {
+                let e = first_encounter(&mine, theirs, separation)?;
+                Some(ConflictPair {
+                    mine: Conflict {
+                        uav_id: other.uav_id.clone(),
+                        position: self.plane.in_frame(e.position),
+                        time_s: e.time_s,
+                    },
+                    theirs: Conflict {
+                        uav_id: pilot.uav_id.clone(),
+                        position: self.plane.in_frame(e.other_position),
+                        time_s: e.other_time_s + self.clock_s - their_clock,
+                    },
+                })
+            })
+            .collect())
+    }
+}
+
+/// Plans `request` with `job` among `snapshot`'s aircraft as `pilot`: with deconfliction
+/// around those of its priority and higher. When that fails but the plan without them
+/// succeeds, they are what it cannot avoid: 409 `conflict` listing them.
+///
+/// # Errors
+/// `job`'s errors; 409 `conflict`.
+pub fn plan_among<T>(
+    snapshot: &Snapshot,
+    pilot: &Pilot,
+    request: &PlanRequest,
+    job: impl Fn(&PlanRequest) -> Result<T, PlanError>,
+    route_of: impl Fn(&T) -> &Route,
+) -> Result<Among<T>, ApiError> {
+    let traffic = Traffic::new(snapshot, pilot, request)?;
+    let mut planning = request.clone();
+    if pilot.deconflict {
+        planning.traffic = traffic.zones(pilot);
+    }
+    let answer = match job(&planning) {
+        Ok(answer) => answer,
+        Err(e) if !planning.traffic.is_empty() => {
+            let Ok(free) = job(request) else {
+                return Err(e.into());
+            };
+            let blocking: Vec<Conflict> = traffic
+                .conflicts(pilot, request, route_of(&free))?
+                .into_iter()
+                .map(|p| p.mine)
+                .filter(|c| {
+                    snapshot
+                        .others
+                        .iter()
+                        .any(|s| s.uav_id == c.uav_id && s.priority >= pilot.priority)
+                })
+                .collect();
+            if blocking.is_empty() {
+                return Err(e.into());
+            }
+            return Err(ApiError::conflict(blocking));
+        }
+        Err(e) => return Err(e.into()),
+    };
+    let pairs = traffic.conflicts(pilot, request, route_of(&answer))?;
+    Ok(Among { answer, pairs })
+}
