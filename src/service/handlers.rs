@@ -630,12 +630,16 @@ pub async fn airspace_events(
                 let read = name.clone();
                 if let Ok(airspace) = state.stored(move |s| s.airspace(&read)).await {
                     for e in airspace.events_after(after) {
-                        let data = serde_json::to_string(&e.change).unwrap_or_default();
+                        // The event's name is the stream's `event:`; the data is the rest.
+                        let mut data = serde_json::to_value(&e.change).unwrap_or_default();
+                        if let Some(fields) = data.as_object_mut() {
+                            fields.remove("event");
+                        }
                         pending.push_back(
                             Event::default()
                                 .event(e.change.name())
                                 .id(e.id.to_string())
-                                .data(data),
+                                .data(data.to_string()),
                         );
                         after = e.id;
                     }
