@@ -6,6 +6,8 @@
 //! timings, the ratio table, each planner's successes against `grid_astar`, and peak heap.
 //! Time: the same 100 km corridor with 0, 10 and 100 threats crossing it at 5–20 m/s, and
 //! with those threats frozen where they are at t = 0, at 1000 and 250 m steps.
+//! Fleet: the corridor with 1, 10 and 100 aircraft already crossing it (their separation
+//! zones planned around), and the exact separation test of a route against them.
 
 use criterion::{BenchmarkId, Criterion};
 use pathfinding::prelude::astar;
@@ -17,6 +19,8 @@ use std::time::Duration;
 use uav_planner::Motion;
 use uav_planner::dynamic::hybrid::{Pose, ReplanSettings, replan_route};
 use uav_planner::model::geometry::{direction, split_along};
+use uav_planner::model::path::PathElement;
+use uav_planner::model::traffic::{Separation, Track, first_encounter};
 use uav_planner::model::world::Sighting;
 use uav_planner::search::grid_astar::NEIGHBOURS;
 use uav_planner::{Algorithm, PlanRequest, Point, Threat, World, plan};
@@ -498,6 +502,109 @@ fn successes_and_memory() {
     }
 }
 
+/// Aircraft counts of the fleet benchmark.
+const FLEET: [usize; 3] = [1, 10, 100];
+
+/// The separation the fleet benchmark keeps (the service's defaults).
+const SEPARATION: Separation = Separation {
+    distance_m: 1000.0,
+    time_s: 30.0,
+};
+
+/// `count` aircraft flying straight across the time benchmark's corridor, north or south at
+/// 40–80 m/s, departing over the half hour around the corridor's own departure, crossing it
+/// 15–85 km along (clear of its start and goal).
+fn fleet(count: usize) -> Vec<Track> {
+    let mut next = uniform(23);
+    (0..count)
+        .map(|k| {
+            let (x0, x1) = (15_000.0 + 70_000.0 * next(), 15_000.0 + 70_000.0 * next());
+            let (y0, y1) = if next() < 0.5 {
+                (0.0, 60_000.0)
+            } else {
+                (60_000.0, 0.0)
+            };
+            let path = [PathElement::Line {
+                start: Point::new(x0, y0),
+                end: Point::new(x1, y1),
+            }];
+            Track::flown(
+                &format!("uav{k}"),
+                &path,
+                -600.0 + 1800.0 * next(),
+                40.0 + 40.0 * next(),
+            )
+        })
+        .collect()
+}
+
+/// The corridor, planned among `tracks`' separation zones.
+fn among(tracks: &[Track]) -> PlanRequest {
+    let mut request = traffic(0, true, 1000.0);
+    request.traffic = tracks
+        .iter()
+        .flat_map(|t| t.separation_zones(&SEPARATION))
+        .collect();
+    request
+}
+
+fn bench_fleet(c: &mut Criterion) {
+    let mut group = c.benchmark_group("fleet");
+    for count in FLEET {
+        let tracks = fleet(count);
+        let request = among(&tracks);
+        group.bench_with_input(BenchmarkId::new("plan", count), &request, |b, r| {
+            b.iter(|| plan(black_box(r)));
+        });
+        let Ok(planned) = plan(&request) else {
+            continue;
+        };
+        let mine = Track::flown("me", &planned.route.path, 0.0, 50.0);
+        group.bench_with_input(
+            BenchmarkId::new("conflicts", count),
+            &tracks,
+            |b, tracks| {
+                b.iter(|| {
+                    tracks
+                        .iter()
+                        .filter(|t| first_encounter(&mine, t, &SEPARATION).is_some())
+                        .count()
+                });
+            },
+        );
+    }
+    group.finish();
+}
+
+/// The fleet table: plan time, nodes, zones and the separation test's time per count.
+fn fleet_report() {
+    println!(
+        "\n{:<10} {:>7} {:>11} {:>8} {:>11} {:>10}",
+        "aircraft", "zones", "plan", "nodes", "conflicts", "detour"
+    );
+    let direct = traffic(0, true, 1000.0);
+    let straight = plan(&direct).map_or(f64::NAN, |p| p.metrics.length_m);
+    for count in FLEET {
+        let request = among(&fleet(count));
+        let ms = |planner: &str| {
+            mean_ns("fleet", planner, &count.to_string())
+                .map_or("-".to_owned(), |t| format!("{:.2}ms", t / 1e6))
+        };
+        let (nodes, detour) = plan(&request).map_or(("failed".to_owned(), "-".to_owned()), |p| {
+            (
+                p.metrics.expanded_nodes.to_string(),
+                format!("{:.0}m", p.metrics.length_m - straight),
+            )
+        });
+        println!(
+            "{count:<10} {:>7} {:>11} {nodes:>8} {:>11} {detour:>10}",
+            request.traffic.len(),
+            ms("plan"),
+            ms("conflicts")
+        );
+    }
+}
+
 fn main() {
     let mut criterion = Criterion::default()
         .sample_size(10)
@@ -508,8 +615,10 @@ fn main() {
     bench_large(&mut criterion);
     bench_replan(&mut criterion);
     bench_traffic(&mut criterion);
+    bench_fleet(&mut criterion);
     criterion.final_summary();
     report();
     traffic_report();
+    fleet_report();
     successes_and_memory();
 }

@@ -2,7 +2,7 @@
 //! and overtaking are planned with deconfliction and their flown paths, sampled at their
 //! times, keep the separation (this file's own sampler, not the service's test); conflicts
 //! are flagged when not avoided, refused with 409 naming the right aircraft when they cannot
-//! be; fifty racing plans on two replicas sharing Redis never store two conflicting routes;
+//! be, and replanned away from; fifty racing plans on two replicas sharing Redis never store two conflicting routes;
 //! two event-stream subscribers see the same changes in the same order.
 // Drives the service (its router, binary or stores): needs the `service` feature.
 #![cfg(feature = "service")]
@@ -226,6 +226,49 @@ async fn an_unavoidable_aircraft_is_a_409_naming_it_and_priority_decides_who_kee
     assert_eq!(deleted.status(), StatusCode::NO_CONTENT);
     let (_, session) = get(&base, "/v1/sessions/first").await;
     assert!(session.get("conflicts").is_none(), "{session}");
+}
+
+/// An aircraft flagged in conflict replans with deconfliction from where it is: the rest of
+/// its route keeps the separation, and neither session shows the conflict any more.
+#[tokio::test]
+async fn a_flagged_aircraft_replans_clear_of_the_other() {
+    let base = serve_memory(1000, uav_planner::service::ServiceConfig::default()).await;
+    let mut east = aircraft(
+        "east",
+        "replan",
+        [5000.0, 30000.0],
+        [55000.0, 30000.0],
+        50.0,
+    );
+    east["deconflict"] = json!(false);
+    let (_, first) = post(&base, "/v1/plan", &east).await;
+    let mut north = aircraft(
+        "north",
+        "replan",
+        [30000.0, 5000.0],
+        [30000.0, 55000.0],
+        50.0,
+    );
+    north["deconflict"] = json!(false);
+    let (status, flagged) = post(&base, "/v1/plan", &north).await;
+    assert_eq!(status, StatusCode::OK, "{flagged}");
+    assert_eq!(flagged["conflicts"][0]["uav_id"], "east", "{flagged}");
+    let (_, session) = get(&base, "/v1/sessions/east").await;
+    assert_eq!(session["conflicts"][0]["uav_id"], "north", "{session}");
+    let replan = json!({
+        "uav_id": "north", "deconflict": true,
+        "pose": {"position": [30000.0, 6000.0], "heading_deg": 0.0, "time_s": 20.0},
+    });
+    let (status, answer) = post(&base, "/v1/replan", &replan).await;
+    assert_eq!(status, StatusCode::OK, "{answer}");
+    assert!(answer.get("conflicts").is_none(), "{answer}");
+    assert_eq!(answer["route_version"], 2, "{answer}");
+    let least = least_separation(&path_of(&answer), &path_of(&first));
+    assert!(least >= SEPARATION_M - 10.0, "{least}");
+    for id in ["east", "north"] {
+        let (_, session) = get(&base, &format!("/v1/sessions/{id}")).await;
+        assert!(session.get("conflicts").is_none(), "{session}");
+    }
 }
 
 /// Fifty plans in one airspace at once, split across two replicas on one Redis: ten

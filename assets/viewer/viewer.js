@@ -248,10 +248,39 @@ function draw() {
     polyline(drawing.concat([drawing[0]]), { stroke: "#b71c1c", "stroke-width": 1.5, "stroke-dasharray": "3 3", "data-kind": "drawn-zone" }, map);
     for (const p of drawing) marker(p, 3, { fill: "#b71c1c", "data-kind": "drawn-vertex" }, map);
   }
+  drawFleet(map);
   const aircraft = aircraftAt(view.flownRoute || view.staticRoute, clock);
   if (aircraft) marker(aircraft, 5, { fill: "#0d47a1", stroke: "#fff", "data-kind": "aircraft" }, map);
   marker(view.mission.start, 6, { fill: "#000", "data-kind": "start" }, map, "start");
   marker(view.mission.goal, 6, { fill: "#fdd835", stroke: "#000", "data-kind": "goal" }, map, "goal");
+}
+
+/** The other aircraft of the followed session's airspace: their routes, where they are at the
+ * clock (on the followed aircraft's clock: shifted by their departure times), and where the
+ * followed route conflicts with them. */
+function drawFleet(map) {
+  for (const other of (view && view.fleet) || []) {
+    polyline(other.points, { stroke: "#6a1b9a", "stroke-width": 1.5, "stroke-opacity": 0.7, "data-kind": "fleet-route", "data-uav": other.uavId }, map);
+    const at = aircraftAt(other.points, clock - other.shift);
+    if (at) marker(at, 4, { fill: "#6a1b9a", stroke: "#fff", "data-kind": "fleet-aircraft", "data-uav": other.uavId }, map, other.uavId);
+  }
+  for (const c of (view && view.conflicts) || []) {
+    marker(c.position, 7, { fill: "none", stroke: "#d50000", "stroke-width": 2.5, "data-kind": "conflict", "data-uav": c.uav_id }, map, `⚠ ${c.uav_id} ${c.time_s.toFixed(0)} s`);
+  }
+}
+
+/** Seconds from `mine`'s departure to `theirs'` (0 unless both give one). */
+function departureShift(mine, theirs) {
+  if (!mine.departure_time || !theirs.departure_time) return 0;
+  return (Date.parse(theirs.departure_time) - Date.parse(mine.departure_time)) / 1000;
+}
+
+/** The other aircraft of `session`'s airspace, read from the service. */
+async function fleetOf(session) {
+  const airspace = await call("GET", `/v1/airspaces/${encodeURIComponent(session.airspace)}`);
+  const others = Object.keys(airspace.aircraft).filter((id) => id !== session.uav_id);
+  const sessions = await Promise.all(others.map((id) => call("GET", `/v1/sessions/${encodeURIComponent(id)}`).catch(() => null)));
+  return sessions.filter(Boolean).map((s) => ({ uavId: s.uav_id, points: flownPoints(s.route, s.request), shift: departureShift(session.request, s.request) }));
 }
 
 function showMetrics(rows) {
@@ -320,18 +349,35 @@ function sessionView(session) {
 
 async function showSession(uavId) {
   const session = await call("GET", `/v1/sessions/${encodeURIComponent(uavId)}`);
-  view = sessionView(session);
+  view = { ...sessionView(session), fleet: await fleetOf(session), conflicts: session.conflicts || [] };
   // The clock stays where it was, within the route now in force.
   const [from, until] = span();
   setClock(Math.min(Math.max(clock, from), until));
-  $("following").textContent = `following ${uavId}: route version ${session.route_version}, ${session.history.length} change(s)`;
+  const fleet = view.fleet.length ? `; airspace ${session.airspace}: ${view.fleet.length} other aircraft, ${view.conflicts.length} conflict(s)` : "";
+  $("following").textContent = `following ${uavId}: route version ${session.route_version}, ${session.history.length} change(s)${fleet}`;
   return session;
 }
 
 function follow(uavId) {
-  if (following) clearInterval(following.timer);
-  following = { uavId, timer: setInterval(() => showSession(uavId).catch((e) => setStatus(e.message, true)), 1000) };
-  return showSession(uavId);
+  if (following) {
+    clearInterval(following.timer);
+    if (following.events) following.events.close();
+  }
+  const refresh = () => showSession(uavId).catch((e) => setStatus(e.message, true));
+  following = { uavId };
+  return showSession(uavId).then((session) => {
+    if (!following || following.uavId !== uavId) return session;
+    if ($("token").value || typeof EventSource === "undefined") {
+      // EventSource cannot send a bearer token: look every second instead.
+      following.timer = setInterval(refresh, 1000);
+    } else {
+      // The airspace's event stream says when any of its routes changed.
+      following.events = new EventSource(`/v1/airspaces/${encodeURIComponent(session.airspace)}/events`);
+      following.events.addEventListener("route", refresh);
+      following.events.addEventListener("conflict", refresh);
+    }
+    return session;
+  });
 }
 
 async function listSessions() {

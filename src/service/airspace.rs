@@ -61,8 +61,8 @@ pub struct Conflict {
 pub struct AirspaceEvent {
     /// The airspace version after it (the stream's event id).
     pub id: u64,
-    /// What happened.
-    #[serde(flatten)]
+    /// What happened (its `event` names it, as in the stream).
+    // Nested, not flattened: an `allOf` over a `oneOf` breaks client generators.
     pub change: Change,
 }
 

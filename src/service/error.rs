@@ -500,6 +500,27 @@ fn reject_body(rejection: &BytesRejection) -> ApiError {
     }
 }
 
+/// Refuses an identifier that cannot be a path segment as it is (aircraft ids, airspace
+/// names): 1–128 letters, digits, `-`, `_`, `.` or `:`.
+///
+/// # Errors
+/// 422 `invalid_input` naming `field`.
+pub fn check_identifier(field: &str, value: &str) -> Result<(), ApiError> {
+    let fine = !value.is_empty()
+        && value.len() <= 128
+        && value
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || "-_.:".contains(c));
+    if fine {
+        Ok(())
+    } else {
+        Err(ApiError::invalid(
+            field,
+            "must be 1-128 characters of letters, digits, '-', '_', '.' or ':'",
+        ))
+    }
+}
+
 /// The `{uav_id}` of a session's route. A path segment that does not decode (invalid
 /// percent-encoding or UTF-8) is 400 `invalid_path` as a problem document, not axum's
 /// plain-text refusal.

@@ -5,7 +5,7 @@
 
 use super::airspace::{Airspace, Conflict, ConflictPair};
 use super::auth::Caller;
-use super::error::ApiError;
+use super::error::{ApiError, check_identifier};
 use super::sessions::{DEFAULT_AIRSPACE, SeparationMinima, Session};
 use crate::error::PlanError;
 use crate::model::route::Route;
@@ -83,7 +83,7 @@ impl Pilot {
     ) -> Result<Self, ApiError> {
         let airspace = match &options.airspace {
             Some(name) => {
-                check_name(name)?;
+                check_identifier("airspace", name)?;
                 name.clone()
             }
             None => caller
@@ -118,26 +118,6 @@ impl Pilot {
             separation: session.separation,
             deconflict: deconflict.unwrap_or(session.deconflict),
         }
-    }
-}
-
-/// Airspace names are path segments: the characters of aircraft ids.
-///
-/// # Errors
-/// `invalid_input` naming `airspace`.
-pub fn check_name(name: &str) -> Result<(), ApiError> {
-    let fine = !name.is_empty()
-        && name.len() <= 128
-        && name
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || "-_.:".contains(c));
-    if fine {
-        Ok(())
-    } else {
-        Err(ApiError::invalid(
-            "airspace",
-            "must be 1-128 characters of letters, digits, '-', '_', '.' or ':'",
-        ))
     }
 }
 

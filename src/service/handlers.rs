@@ -9,12 +9,10 @@ use super::AppState;
 use super::airspace::{Airspace, Conflict};
 use super::auth::Caller;
 use super::error::{
-    ApiError, ApiJson, BodyRejections, Problem, SessionRejections, UavId, split_member,
-    split_members,
+    ApiError, ApiJson, BodyRejections, Problem, SessionRejections, UavId, check_identifier,
+    split_member, split_members,
 };
-use super::fleet::{
-    FLEET_MEMBERS, FleetOptions, MAX_ATTEMPTS, Pilot, Snapshot, check_name, plan_among,
-};
+use super::fleet::{FLEET_MEMBERS, FleetOptions, MAX_ATTEMPTS, Pilot, Snapshot, plan_among};
 use super::maps::simulate_figure;
 use super::maps::{Answer, SVG, geojson_answer, typed};
 use super::sessions::{Commit, HistoryEntry, Session, SessionSummary, StoreError, now_ms};
@@ -134,7 +132,7 @@ pub async fn plan_route(
     let (uav_id, mut request): (Option<String>, PlanRequest) = split_member(body, "uav_id")?;
     state.admit(&mut request, &[])?;
     if let Some(id) = &uav_id {
-        check_uav_id(id)?;
+        check_identifier("uav_id", id)?;
     }
     let pilot = Pilot::new(&caller, uav_id.as_deref(), &options)?;
     // A plan that is not stored and names no airspace stays out of the airspaces.
@@ -202,22 +200,6 @@ pub async fn plan_route(
     }
 }
 
-fn check_uav_id(id: &str) -> Result<(), ApiError> {
-    let fine = !id.is_empty()
-        && id.len() <= 128
-        && id
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || "-_.:".contains(c));
-    if fine {
-        Ok(())
-    } else {
-        Err(ApiError::invalid(
-            "uav_id",
-            "must be 1-128 characters of letters, digits, '-', '_', '.' or ':'",
-        ))
-    }
-}
-
 /// Replans an aircraft's route around threats its radar just detected.
 #[utoipa::path(post, path = "/v1/replan", security((), ("bearer" = [])), tag = "planning",
     request_body = ReplanBody,
@@ -232,7 +214,7 @@ pub async fn replan_route(
     Extension(caller): Extension<Caller>,
     ApiJson(body): ApiJson<ReplanBody>,
 ) -> Result<Json<ReplanResponse>, ApiError> {
-    check_uav_id(&body.uav_id)?;
+    check_identifier("uav_id", &body.uav_id)?;
     // Replans of one aircraft run one at a time; different aircraft in parallel.
     let lock = state.session_lock(&body.uav_id);
     let _serial = lock.lock().await;
@@ -551,7 +533,7 @@ pub async fn delete_session(
     }
 }
 
-/// An airspace name from the path.
+/// An airspace name from the path (400 `invalid_path` for one no plan could give).
 pub struct AirspaceName(pub String);
 
 impl<S: Send + Sync> axum::extract::FromRequestParts<S> for AirspaceName {
@@ -562,7 +544,14 @@ impl<S: Send + Sync> axum::extract::FromRequestParts<S> for AirspaceName {
         state: &S,
     ) -> Result<Self, ApiError> {
         let UavId(name) = UavId::from_request_parts(parts, state).await?;
-        check_name(&name)?;
+        // A name no plan could give is a malformed path, as an undecodable segment is.
+        check_identifier("airspace", &name).map_err(|_| {
+            ApiError::new(
+                StatusCode::BAD_REQUEST,
+                "invalid_path",
+                "an airspace name is 1-128 characters of letters, digits, '-', '_', '.' or ':'",
+            )
+        })?;
         Ok(AirspaceName(name))
     }
 }

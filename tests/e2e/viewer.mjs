@@ -1,8 +1,9 @@
 // The viewer end to end in headless Chromium: loads the page from a running server, runs paper
 // mission 1 and checks the drawn route and detour markers and the clock (the aircraft and a
 // moving threat where they are at the time chosen), then plans it as an aircraft,
-// clicks a threat onto the route and draws a zone across it, and checks the replanned detours. Nothing may come from
-// another origin. Usage: node viewer.mjs BASE_URL [SCREENSHOT.png]
+// clicks a threat onto the route and draws a zone across it, and checks the replanned detours;
+// then another aircraft of the airspace is planned and must be drawn from the airspace's event
+// stream. Nothing may come from another origin. Usage: node viewer.mjs BASE_URL [SCREENSHOT.png]
 import assert from "node:assert/strict";
 import { chromium } from "playwright-core";
 
@@ -102,7 +103,8 @@ try {
   const box = await page.locator("#map").boundingBox();
   await page.mouse.click(box.x + (x / 800) * box.width, box.y + (y / 800) * box.height);
   await page.waitForSelector('[data-kind="detour-entry"]');
-  assert.match(await page.textContent("#status"), /detour by/);
+  // The airspace's event stream may redraw the session before the replan's answer is in.
+  await page.waitForFunction(() => /detour by/.test(document.getElementById("status").textContent));
   assert.match(await page.textContent("#following"), /route version 2/);
   assert.ok(await page.locator('[data-threat="clicked-1"]').count() === 1, "the clicked threat is drawn");
 
@@ -116,11 +118,29 @@ try {
   assert.equal(await page.locator('[data-kind="drawn-vertex"]').count(), 4, "the vertices are drawn");
   await page.click("#zone");
   await page.waitForFunction(() => document.getElementById("following").textContent.includes("route version 3"));
-  assert.match(await page.textContent("#status"), /detour by/);
+  // The airspace's event stream may redraw the session before the replan's answer is in.
+  await page.waitForFunction(() => /detour by/.test(document.getElementById("status").textContent));
   assert.equal(await page.locator('[data-kind="no-fly-zone"][data-zone="drawn-2"]').count(), 1, "the zone is drawn");
 
+  // Another aircraft of the airspace, planned by another station: the airspace's event
+  // stream makes the viewer draw it (no polling without a token), where it is at the clock.
+  const other = JSON.parse(await page.inputValue("#mission"));
+  delete other.unknown_threats;
+  [other.start, other.goal] = [other.goal, other.start];
+  delete other.start_heading_deg;
+  other.uav_id = "e2e-other";
+  const planned = await page.evaluate(async (body) => {
+    const response = await fetch("/v1/plan", { method: "POST", headers: { "content-type": "application/json" }, body: JSON.stringify(body) });
+    return response.status;
+  }, other);
+  assert.equal(planned, 200);
+  await page.waitForSelector('[data-kind="fleet-route"][data-uav="e2e-other"]', { timeout: 10000 });
+  assert.match(await page.textContent("#following"), /other aircraft/);
+  await page.locator("#clock").fill("300");
+  assert.equal(await page.locator('[data-kind="fleet-aircraft"][data-uav="e2e-other"]').count(), 1, "the other aircraft is drawn at the clock");
+
   assert.deepEqual(problems, []);
-  console.log("viewer e2e: paper mission 1 drawn with 2 detours; a clicked threat and a drawn zone replanned");
+  console.log("viewer e2e: paper mission 1 drawn with 2 detours; a clicked threat and a drawn zone replanned; another aircraft of the airspace drawn from its event stream");
 } finally {
   await browser.close();
 }

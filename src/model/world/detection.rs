@@ -197,8 +197,7 @@ impl World {
             }
         }
         let mut merged = self.rebuilt(self.vehicle, threats)?;
-        merged.no_fly.clear();
-        merged.moving_no_fly.clear();
+        merged.clear_zones();
         for zone in zones {
             merged.add_zone(zone);
         }

@@ -360,6 +360,8 @@ pub struct World {
     /// The threats that move or exist only for a window: checked at the times they are met.
     pub moving: Vec<MovingThreat>,
     index: ThreatIndex,
+    /// `moving_no_fly` by time; emptied whenever that changes.
+    zone_times: std::sync::OnceLock<motion::TimeIndex>,
 }
 
 pub(crate) fn finite(field: &str, value: f64) -> Result<f64, PlanError> {
@@ -545,6 +547,7 @@ impl World {
             zones,
             moving,
             index,
+            zone_times: std::sync::OnceLock::new(),
         })
     }
 
@@ -605,7 +608,15 @@ impl World {
             self.no_fly.push(zone);
         } else {
             self.moving_no_fly.push(zone);
+            self.zone_times = std::sync::OnceLock::new();
         }
+    }
+
+    /// The world without its no-fly zones, those that stay and those that move.
+    pub(crate) fn clear_zones(&mut self) {
+        self.no_fly.clear();
+        self.moving_no_fly.clear();
+        self.zone_times = std::sync::OnceLock::new();
     }
 
     /// Validates `zone` (errors naming `at.polygon`, `at.floor_m`, …) into the restriction

@@ -257,6 +257,94 @@ pub fn for_each_timed_chord(
     true
 }
 
+/// The moving and windowed zones by the times they exist, so that a check at some time looks
+/// only at the zones that exist then (other aircraft's separation zones are thousands, each
+/// existing for a minute or two): zones with a bounded window in buckets of
+/// [`TimeIndex::BUCKET_S`] seconds, the others in a list of their own.
+#[derive(Debug, Clone, Default)]
+pub struct TimeIndex {
+    origin: f64,
+    bucket_s: f64,
+    buckets: Vec<Vec<usize>>,
+    first_bucket: Vec<usize>,
+    unbounded: Vec<usize>,
+}
+
+impl TimeIndex {
+    /// Bucket width, seconds (wider when the windows span more than [`TimeIndex::MAX_BUCKETS`]).
+    const BUCKET_S: f64 = 60.0;
+    /// Most buckets.
+    const MAX_BUCKETS: f64 = 100_000.0;
+
+    fn new(zones: &[Restriction]) -> Self {
+        let bounded = |m: &Motion| {
+            let (from, until) = m.window();
+            (from.is_finite() && until.is_finite()).then_some((from, until))
+        };
+        let windows: Vec<Option<(f64, f64)>> = zones.iter().map(|z| bounded(&z.motion)).collect();
+        let origin = windows
+            .iter()
+            .flatten()
+            .map(|w| w.0)
+            .fold(f64::INFINITY, f64::min);
+        let end = windows
+            .iter()
+            .flatten()
+            .map(|w| w.1)
+            .fold(f64::NEG_INFINITY, f64::max);
+        let mut index = TimeIndex {
+            origin,
+            bucket_s: Self::BUCKET_S.max((end - origin) / Self::MAX_BUCKETS),
+            ..TimeIndex::default()
+        };
+        index.first_bucket = vec![0; zones.len()];
+        for (i, window) in windows.iter().enumerate() {
+            match window {
+                Some((from, until)) => {
+                    let (b0, b1) = (index.bucket(*from), index.bucket(*until));
+                    if index.buckets.len() <= b1 {
+                        index.buckets.resize(b1 + 1, Vec::new());
+                    }
+                    for bucket in &mut index.buckets[b0..=b1] {
+                        bucket.push(i);
+                    }
+                    index.first_bucket[i] = b0;
+                }
+                None => index.unbounded.push(i),
+            }
+        }
+        index
+    }
+
+    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+    fn bucket(&self, t: f64) -> usize {
+        ((t - self.origin) / self.bucket_s).floor().max(0.0) as usize
+    }
+
+    /// The zones that may exist at some time in `[t1, t2]`, each once.
+    fn existing(&self, t1: f64, t2: f64) -> impl Iterator<Item = usize> + '_ {
+        let (b1, b2) = if self.buckets.is_empty() || t2 < self.origin {
+            (1, 0)
+        } else {
+            (self.bucket(t1), self.bucket(t2).min(self.buckets.len() - 1))
+        };
+        let bucketed = self
+            .buckets
+            .get(b1..=b2)
+            .unwrap_or_default()
+            .iter()
+            .enumerate()
+            // A zone in several buckets is reported from the first of them the query holds.
+            .flat_map(move |(k, bucket)| {
+                bucket
+                    .iter()
+                    .copied()
+                    .filter(move |&i| self.first_bucket[i].max(b1) == b1 + k)
+            });
+        self.unbounded.iter().copied().chain(bucketed)
+    }
+}
+
 /// A threat that moves or has a window, with its circles (centred where it is at t = 0).
 #[derive(Debug, Clone, PartialEq)]
 pub struct MovingThreat {
@@ -372,6 +460,12 @@ impl World {
         Ok(())
     }
 
+    /// The index of the moving and windowed zones by time, built when first asked for.
+    fn zone_times(&self) -> &TimeIndex {
+        self.zone_times
+            .get_or_init(|| TimeIndex::new(&self.moving_no_fly))
+    }
+
     /// Every threat, those that stay and those that move.
     pub fn all_threats(&self) -> impl Iterator<Item = &Threat> {
         self.threats
@@ -389,7 +483,11 @@ impl World {
     /// object drifts in `lead` seconds (for legs whose times are only known to `lead`).
     #[must_use]
     pub fn moving_hit(&self, leg: &TimedLeg, extra: f64, lead: f64) -> Option<Meeting> {
-        self.hit_among(leg, extra, lead, &self.moving, self.moving_no_fly.iter())
+        let zones = self
+            .zone_times()
+            .existing(leg.ta - lead, leg.tb + lead)
+            .map(|i| &self.moving_no_fly[i]);
+        self.hit_among(leg, extra, lead, &self.moving, zones)
     }
 
     /// [`World::moving_hit`] among `threats` and `zones` only.
@@ -423,6 +521,14 @@ impl World {
                 continue;
             };
             let margin = keep + zone.motion.drift(lead);
+            // Most zones are far from the leg: their bounding circle says so at once.
+            let (lo, hi) = zone.polygon.bounding_box();
+            let extent = (hi - lo).norm() / 2.0;
+            if segment_point_distance(&rel.start, &rel.end, &nalgebra::center(&lo, &hi))
+                > extent + margin
+            {
+                continue;
+            }
             let line = rel.line();
             if !zone
                 .polygon
@@ -473,8 +579,9 @@ impl World {
             })
             .collect();
         let zones = self
-            .moving_no_fly
-            .iter()
+            .zone_times()
+            .existing(ts, te)
+            .map(|i| &self.moving_no_fly[i])
             .filter(|z| {
                 let (zlo, zhi) = z.polygon.bounding_box();
                 let extent = (zhi - zlo).norm() / 2.0;
