@@ -408,7 +408,7 @@ async fn read_events(mut response: reqwest::Response, count: usize) -> Vec<(Stri
 
 /// Two stations subscribe to an airspace, then three aircraft are planned (two of them in
 /// conflict, flagged) and one deleted: both get the same events, in order, numbered by the
-/// airspace's version.
+/// airspace's version; a third resuming after the first event gets the rest.
 #[tokio::test]
 async fn two_subscribers_get_the_same_events_in_order() {
     let base = serve_memory(1000, uav_planner::service::ServiceConfig::default()).await;
@@ -455,6 +455,14 @@ async fn two_subscribers_get_the_same_events_in_order() {
     assert_eq!(first[5].2, json!({"uav_id": "c", "route_version": null}));
     let conflicted: Vec<&Value> = first[2..4].iter().map(|(_, _, d)| &d["uav_id"]).collect();
     assert_eq!(conflicted, [&json!("a"), &json!("b")]);
+    // A station reconnecting after the first event gets the five after it, the same.
+    let resumed = reqwest::Client::new()
+        .get(format!("{base}/v1/airspaces/live/events"))
+        .header("last-event-id", first[0].1.to_string())
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(read_events(resumed, 5).await, first[1..]);
     // An airspace with no aircraft streams nothing (but answers).
     let quiet = reqwest::Client::new()
         .get(format!("{base}/v1/airspaces/empty/events"))
