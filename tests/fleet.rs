@@ -17,6 +17,15 @@ use serde_json::{Value, json};
 const SEPARATION_M: f64 = 1000.0;
 const SEPARATION_S: f64 = 30.0;
 
+/// The service's configuration with room for debug builds: plans among other aircraft search
+/// in space-time, tens of times slower unoptimised than the default 2 s deadline allows.
+fn patient() -> uav_planner::service::ServiceConfig {
+    uav_planner::service::ServiceConfig {
+        max_planning_ms: 60_000,
+        ..uav_planner::service::ServiceConfig::default()
+    }
+}
+
 /// A plan body for `uav_id` from `start` to `goal` at `speed` in airspace `airspace`.
 fn aircraft(uav_id: &str, airspace: &str, start: [f64; 2], goal: [f64; 2], speed: f64) -> Value {
     let heading = (goal[0] - start[0]).atan2(goal[1] - start[1]).to_degrees();
@@ -105,7 +114,7 @@ fn path_of(answer: &Value) -> Vec<Value> {
 /// every pair keeps the separation; planned without, the last one is flagged.
 #[tokio::test]
 async fn aircraft_crossing_head_on_at_right_angles_and_overtaking_keep_their_separation() {
-    let base = serve_memory(1000, uav_planner::service::ServiceConfig::default()).await;
+    let base = serve_memory(1000, patient()).await;
     let east = ("east", [5000.0, 30000.0], [55000.0, 30000.0], 50.0);
     let west = ("west", [55000.0, 30000.0], [5000.0, 30000.0], 50.0);
     let north = ("north", [30000.0, 5000.0], [30000.0, 55000.0], 50.0);
@@ -173,7 +182,7 @@ async fn aircraft_crossing_head_on_at_right_angles_and_overtaking_keep_their_sep
 /// both sessions show the conflict.
 #[tokio::test]
 async fn an_unavoidable_aircraft_is_a_409_naming_it_and_priority_decides_who_keeps_the_route() {
-    let base = serve_memory(1000, uav_planner::service::ServiceConfig::default()).await;
+    let base = serve_memory(1000, patient()).await;
     let mut first = aircraft(
         "first",
         "field",
@@ -232,7 +241,7 @@ async fn an_unavoidable_aircraft_is_a_409_naming_it_and_priority_decides_who_kee
 /// its route keeps the separation, and neither session shows the conflict any more.
 #[tokio::test]
 async fn a_flagged_aircraft_replans_clear_of_the_other() {
-    let base = serve_memory(1000, uav_planner::service::ServiceConfig::default()).await;
+    let base = serve_memory(1000, patient()).await;
     let mut east = aircraft(
         "east",
         "replan",
@@ -411,7 +420,7 @@ async fn read_events(mut response: reqwest::Response, count: usize) -> Vec<(Stri
 /// airspace's version; a third resuming after the first event gets the rest.
 #[tokio::test]
 async fn two_subscribers_get_the_same_events_in_order() {
-    let base = serve_memory(1000, uav_planner::service::ServiceConfig::default()).await;
+    let base = serve_memory(1000, patient()).await;
     let subscribe = || async {
         let response = reqwest::Client::new()
             .get(format!("{base}/v1/airspaces/live/events"))
