@@ -43,7 +43,7 @@ fn aircraft(uav_id: &str, airspace: &str, start: [f64; 2], goal: [f64; 2], speed
 /// Where a flown path is at time `t` (`None` outside its times): from the JSON elements'
 /// geometry and `t_start_s`/`t_end_s`, uniformly along each element.
 fn position_at(path: &[Value], t: f64) -> Option<(f64, f64)> {
-    let p = |v: &Value| (v[0].as_f64().unwrap(), v[1].as_f64().unwrap());
+    let p = |v: &Value| metres((v[0].as_f64().unwrap(), v[1].as_f64().unwrap()));
     for e in path {
         let (ts, te) = (e["t_start_s"].as_f64()?, e["t_end_s"].as_f64()?);
         if t < ts || t > te {
@@ -67,6 +67,35 @@ fn position_at(path: &[Value], t: f64) -> Option<(f64, f64)> {
         return Some((c.0 + r * angle.cos(), c.1 + r * angle.sin()));
     }
     None
+}
+
+/// Where the geographic tests fly: `[lon, lat]` of their centre.
+const GEO_CENTRE: (f64, f64) = (8.5, 47.4);
+
+/// A position in metres: local ones as they are, `[lon, lat]` ones (told apart by their size)
+/// on the tangent plane at [`GEO_CENTRE`] (east, north of its orthographic projection on the
+/// WGS84 ellipsoid) — the geographic tests' `origin`, so their paths are straight there.
+fn metres(p: (f64, f64)) -> (f64, f64) {
+    if p.0.abs() > 180.0 || p.1.abs() > 90.0 {
+        return p;
+    }
+    let ecef = |lon: f64, lat: f64| {
+        let (a, e2) = (6_378_137.0_f64, 6.694_379_990_14e-3_f64);
+        let (lon, lat) = (lon.to_radians(), lat.to_radians());
+        let n = a / (1.0 - e2 * lat.sin().powi(2)).sqrt();
+        [
+            n * lat.cos() * lon.cos(),
+            n * lat.cos() * lon.sin(),
+            n * (1.0 - e2) * lat.sin(),
+        ]
+    };
+    let (o, q) = (ecef(GEO_CENTRE.0, GEO_CENTRE.1), ecef(p.0, p.1));
+    let d = [q[0] - o[0], q[1] - o[1], q[2] - o[2]];
+    let (lon0, lat0) = (GEO_CENTRE.0.to_radians(), GEO_CENTRE.1.to_radians());
+    let east = -lon0.sin() * d[0] + lon0.cos() * d[1];
+    let north =
+        -lat0.sin() * lon0.cos() * d[0] - lat0.sin() * lon0.sin() * d[1] + lat0.cos() * d[2];
+    (east, north)
 }
 
 /// The times a path is flown: its first start and last end.
@@ -278,6 +307,50 @@ async fn a_flagged_aircraft_replans_clear_of_the_other() {
         let (_, session) = get(&base, &format!("/v1/sessions/{id}")).await;
         assert!(session.get("conflicts").is_none(), "{session}");
     }
+}
+
+/// Two `wgs84` aircraft head-on, 40 km apart east and west of [`GEO_CENTRE`] (their common
+/// origin: the paths are straight on its tangent plane, where the sampler measures them),
+/// deconflicted; a local-frame aircraft in the same airspace is no one's
+/// conflict (a local frame has no place on the Earth).
+#[tokio::test]
+async fn geographic_aircraft_are_separated_and_local_ones_left_apart() {
+    let base = serve_memory(1000, patient()).await;
+    let (lon, lat) = GEO_CENTRE;
+    let geo = |id: &str, from: f64, to: f64| {
+        let mut body = aircraft(id, "alps", [lon + from, lat], [lon + to, lat], 50.0);
+        body["frame"] = json!("wgs84");
+        body["origin"] = json!([lon, lat]);
+        body["bounds"] = json!({"min": [lon - 0.4, lat - 0.2], "max": [lon + 0.4, lat + 0.2]});
+        body.as_object_mut().unwrap().remove("start_heading_deg");
+        body
+    };
+    let local = aircraft("local", "alps", [5000.0, 30000.0], [55000.0, 30000.0], 50.0);
+    assert_eq!(post(&base, "/v1/plan", &local).await.0, StatusCode::OK);
+    let (status, east) = post(&base, "/v1/plan", &geo("east", -0.27, 0.27)).await;
+    assert_eq!(status, StatusCode::OK, "{east}");
+    let mut flagged = geo("west-raw", 0.27, -0.27);
+    flagged["deconflict"] = json!(false);
+    let (_, raw) = post(&base, "/v1/plan", &flagged).await;
+    assert_eq!(raw["conflicts"][0]["uav_id"], "east", "{raw}");
+    let named: Vec<&Value> = raw["conflicts"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| &c["uav_id"])
+        .collect();
+    assert!(!named.contains(&&json!("local")), "{raw}");
+    let deleted = reqwest::Client::new()
+        .delete(format!("{base}/v1/sessions/west-raw"))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(deleted.status(), StatusCode::NO_CONTENT);
+    let (status, west) = post(&base, "/v1/plan", &geo("west", 0.27, -0.27)).await;
+    assert_eq!(status, StatusCode::OK, "{west}");
+    assert!(west.get("conflicts").is_none(), "{west}");
+    let least = least_separation(&path_of(&west), &path_of(&east));
+    assert!(least >= SEPARATION_M - 10.0, "{least}");
 }
 
 /// Fifty plans in one airspace at once, split across two replicas on one Redis: ten

@@ -41,13 +41,16 @@ impl Plane {
     }
 
     /// `flight`'s track on this plane, timed on the clock of a flight whose t = 0 falls at
-    /// `clock_s` on the airspace's.
+    /// `clock_s` on the airspace's; `None` when one of the two is `local` and the other
+    /// `wgs84`: a local frame has no place on the Earth, so such routes never meet.
     ///
     /// # Errors
-    /// `invalid_input` naming `frame` when one of the two is `local` and the other `wgs84`:
-    /// they cannot be placed on one plane.
-    pub fn track(&self, flight: &Flight, clock_s: f64) -> Result<Track, PlanError> {
+    /// An origin of `flight`'s that cannot be a tangent plane's.
+    pub fn track(&self, flight: &Flight, clock_s: f64) -> Result<Option<Track>, PlanError> {
         let theirs = Plane::of(flight.request)?;
+        if self.geo.is_some() != theirs.geo.is_some() {
+            return Ok(None);
+        }
         let path: Vec<PathElement> = match &theirs.geo {
             Some(g) => flight
                 .route
@@ -64,17 +67,10 @@ impl Plane {
             t0 + flight.clock_s - clock_s,
             flight.request.vehicle.speed_mps,
         );
-        match (&self.geo, &theirs.geo) {
-            (None, None) => Ok(track),
-            (Some(mine), Some(g)) => Ok(track.mapped(|p| mine.project(g.to_geographic(p)))),
-            _ => Err(PlanError::invalid(
-                "frame",
-                format!(
-                    "aircraft `{}` of this airspace plans in the other frame: local and wgs84 routes cannot be compared",
-                    flight.id
-                ),
-            )),
-        }
+        Ok(Some(match (&self.geo, &theirs.geo) {
+            (Some(mine), Some(g)) => track.mapped(|p| mine.project(g.to_geographic(p))),
+            _ => track,
+        }))
     }
 
     /// A point of this plane in the request's frame.

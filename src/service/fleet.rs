@@ -223,7 +223,9 @@ impl<'a> Traffic<'a> {
             };
             let separation =
                 Separation::from(pilot.separation).stricter(Separation::from(other.separation));
-            tracks.push((plane.track(&flight, clock)?, separation, other, their_clock));
+            if let Some(track) = plane.track(&flight, clock)? {
+                tracks.push((track, separation, other, their_clock));
+            }
         }
         Ok(Traffic {
             plane,
@@ -248,15 +250,15 @@ impl<'a> Traffic<'a> {
         request: &PlanRequest,
         route: &Route,
     ) -> Result<Vec<ConflictPair>, PlanError> {
-        let mine = self.plane.track(
-            &Flight {
-                id: &pilot.uav_id,
-                request,
-                route,
-                clock_s: self.clock_s,
-            },
-            self.clock_s,
-        )?;
+        let flight = Flight {
+            id: &pilot.uav_id,
+            request,
+            route,
+            clock_s: self.clock_s,
+        };
+        let Some(mine) = self.plane.track(&flight, self.clock_s)? else {
+            return Ok(Vec::new());
+        };
         Ok(self
             .tracks
             .iter()
