@@ -121,6 +121,7 @@ pub struct Health {
     request_body = PlanBody,
     responses(
         (status = 200, description = "The route and its metrics", body = PlanResponse),
+        (status = 409, description = "With `deconflict`, no route keeps separation from aircraft it must avoid (`conflict`, listing them in `conflicts`); or the airspace kept changing while planning (`version_conflict`)", body = Problem, content_type = "application/problem+json"),
         BodyRejections,
     ))]
 pub async fn plan_route(
@@ -206,7 +207,7 @@ pub async fn plan_route(
     responses(
         (status = 200, description = "The remaining route, with the detour when one was needed", body = ReplanResponse),
         (status = 404, description = "No session for this aircraft (`session_not_found`)", body = Problem, content_type = "application/problem+json"),
-        (status = 409, description = "The route version is stale (`version_conflict`)", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "The route version is stale, or the airspace kept changing while replanning (`version_conflict`); with `deconflict`, no route keeps separation from aircraft it must avoid (`conflict`)", body = Problem, content_type = "application/problem+json"),
         BodyRejections,
     ))]
 pub async fn replan_route(
