@@ -9,7 +9,7 @@
 
 mod common;
 
-use common::{get, post, serve_memory, start_server, test_redis};
+use common::{delete, get, post, serve_memory, start_server, test_redis};
 use reqwest::StatusCode;
 use serde_json::{Value, json};
 
@@ -256,12 +256,10 @@ async fn an_unavoidable_aircraft_is_a_409_naming_it_and_priority_decides_who_kee
     let (_, session) = get(&base, "/v1/sessions/far").await;
     assert!(session.get("conflicts").is_none(), "{session}");
     // Deleting the second clears the first's conflict.
-    let deleted = reqwest::Client::new()
-        .delete(format!("{base}/v1/sessions/second"))
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(deleted.status(), StatusCode::NO_CONTENT);
+    assert_eq!(
+        delete(&base, "/v1/sessions/second").await,
+        StatusCode::NO_CONTENT
+    );
     let (_, session) = get(&base, "/v1/sessions/first").await;
     assert!(session.get("conflicts").is_none(), "{session}");
 }
@@ -340,12 +338,10 @@ async fn geographic_aircraft_are_separated_and_local_ones_left_apart() {
         .map(|c| &c["uav_id"])
         .collect();
     assert!(!named.contains(&&json!("local")), "{raw}");
-    let deleted = reqwest::Client::new()
-        .delete(format!("{base}/v1/sessions/west-raw"))
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(deleted.status(), StatusCode::NO_CONTENT);
+    assert_eq!(
+        delete(&base, "/v1/sessions/west-raw").await,
+        StatusCode::NO_CONTENT
+    );
     let (status, west) = post(&base, "/v1/plan", &geo("west", 0.27, -0.27)).await;
     assert_eq!(status, StatusCode::OK, "{west}");
     assert!(west.get("conflicts").is_none(), "{west}");
@@ -518,12 +514,10 @@ async fn two_subscribers_get_the_same_events_in_order() {
     assert_eq!(post(&base, "/v1/plan", &other).await.0, StatusCode::OK);
     let apart = aircraft("c", "live", [5000.0, 55000.0], [55000.0, 55000.0], 50.0);
     assert_eq!(post(&base, "/v1/plan", &apart).await.0, StatusCode::OK);
-    let deleted = reqwest::Client::new()
-        .delete(format!("{base}/v1/sessions/c"))
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(deleted.status(), StatusCode::NO_CONTENT);
+    assert_eq!(
+        delete(&base, "/v1/sessions/c").await,
+        StatusCode::NO_CONTENT
+    );
     // a's route, b's route and the conflicts of a and b, c's route, c's removal.
     let (first, second) = tokio::join!(read_events(one, 6), read_events(two, 6));
     assert_eq!(first, second);

@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::{get, post, scenario, serve_memory};
+use common::{delete, get, post, scenario, serve_memory};
 use reqwest::{Client, StatusCode};
 use serde_json::{Value, json};
 use uav_planner::model::path::PathElement;
@@ -229,12 +229,10 @@ async fn sessions_are_listed_read_and_deleted_and_stale_versions_are_refused() {
     assert_eq!(status, StatusCode::OK, "{body}");
     assert_eq!(body["route_version"], 2);
     assert!(body["detour"].is_null());
-    let response = Client::new()
-        .delete(format!("{base}/v1/sessions/uav-7"))
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(response.status(), StatusCode::NO_CONTENT);
+    assert_eq!(
+        delete(&base, "/v1/sessions/uav-7").await,
+        StatusCode::NO_CONTENT
+    );
     let (status, body) = get(&base, "/v1/sessions/uav-7").await;
     assert_problem(status, &body, StatusCode::NOT_FOUND, "session_not_found");
 }

@@ -176,7 +176,7 @@ pub async fn plan_route(
                         caller.0.clone(),
                         request.clone(),
                         (&planned.route, &planned.metrics),
-                        &snapshot,
+                        snapshot,
                         &among.pairs,
                     )
                     .await;

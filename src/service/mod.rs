@@ -354,12 +354,12 @@ impl AppState {
         owner: Option<String>,
         request: PlanRequest,
         planned: (&Route, &RouteMetrics),
-        snapshot: &fleet::Snapshot,
+        snapshot: fleet::Snapshot,
         pairs: &[airspace::ConflictPair],
     ) -> Result<u64, StoreError> {
         let (id, route, length_m) = (pilot.uav_id.clone(), planned.0.clone(), planned.1.length_m);
         let history_len = self.config.history_len;
-        let (pilot, snapshot, pairs) = (pilot.clone(), snapshot.clone(), pairs.to_vec());
+        let (pilot, pairs) = (pilot.clone(), pairs.to_vec());
         let name = pilot.airspace.clone();
         let version = self
             .store_call(move |store| {

@@ -91,6 +91,16 @@ pub async fn get(base: &str, path: &str) -> (StatusCode, Value) {
     )
 }
 
+/// DELETEs; returns the status.
+pub async fn delete(base: &str, path: &str) -> StatusCode {
+    Client::new()
+        .delete(format!("{base}{path}"))
+        .send()
+        .await
+        .unwrap()
+        .status()
+}
+
 /// The paper scenario `n` as JSON, asking for the most planning time the test servers
 /// allow (an unoptimised build on a busy machine; these tests judge answers, not speed).
 pub fn scenario(n: u32) -> Value {
