@@ -6,7 +6,7 @@
 use super::airspace::{Airspace, Conflict, ConflictPair};
 use super::auth::Caller;
 use super::error::{ApiError, check_identifier};
-use super::sessions::{DEFAULT_AIRSPACE, SeparationMinima, Session};
+use super::sessions::{DEFAULT_AIRSPACE, SeparationMinima, Session, StoreError};
 use crate::error::PlanError;
 use crate::model::route::Route;
 use crate::model::traffic::{Separation, Track, first_encounter};
@@ -20,6 +20,52 @@ use utoipa::ToSchema;
 /// Times a plan is made again when other writes to its airspace keep winning the race to
 /// store; then the request is refused with 409 `version_conflict`.
 pub const MAX_ATTEMPTS: usize = 4;
+
+/// Why one try at writing to an airspace ended without an answer.
+#[derive(Debug)]
+pub enum Attempt {
+    /// Refused: the answer.
+    Failed(ApiError),
+    /// Another write to the airspace landed between this one's read and its commit
+    /// ([`StoreError::AirspaceChanged`]): read and plan again.
+    Raced(StoreError),
+}
+
+impl From<ApiError> for Attempt {
+    fn from(e: ApiError) -> Self {
+        Attempt::Failed(e)
+    }
+}
+
+impl From<StoreError> for Attempt {
+    fn from(e: StoreError) -> Self {
+        match e {
+            StoreError::AirspaceChanged { .. } => Attempt::Raced(e),
+            other => Attempt::Failed(other.into()),
+        }
+    }
+}
+
+/// Runs `attempt` (read the airspace, plan, commit with its version) again while other writes
+/// win the race, [`MAX_ATTEMPTS`] times in all; the last race lost is 409 `version_conflict`.
+///
+/// # Errors
+/// The attempt's refusal.
+pub async fn until_committed<T, F: Future<Output = Result<T, Attempt>>>(
+    mut attempt: impl FnMut() -> F,
+) -> Result<T, ApiError> {
+    for _ in 1..MAX_ATTEMPTS {
+        match attempt().await {
+            Err(Attempt::Raced(_)) => {}
+            Err(Attempt::Failed(e)) => return Err(e),
+            Ok(answer) => return Ok(answer),
+        }
+    }
+    attempt().await.map_err(|e| match e {
+        Attempt::Failed(e) => e,
+        Attempt::Raced(e) => e.into(),
+    })
+}
 
 /// How a plan request places its aircraft in an airspace (members of the plan body).
 #[derive(Debug, Clone, Default, Deserialize, ToSchema)]

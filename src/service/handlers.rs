@@ -12,7 +12,7 @@ use super::error::{
     ApiError, ApiJson, BodyRejections, Problem, SessionRejections, UavId, check_identifier,
     split_member, split_members,
 };
-use super::fleet::{FLEET_MEMBERS, FleetOptions, MAX_ATTEMPTS, Pilot, Snapshot, plan_among};
+use super::fleet::{FLEET_MEMBERS, FleetOptions, Pilot, Snapshot, plan_among, until_committed};
 use super::maps::simulate_figure;
 use super::maps::{Answer, SVG, geojson_answer, typed};
 use super::sessions::{Commit, HistoryEntry, Session, SessionSummary, StoreError, now_ms};
@@ -143,8 +143,8 @@ pub async fn plan_route(
         Some(lock) => Some(lock.lock().await),
         None => None,
     };
-    let mut attempt = 1;
-    loop {
+    let (state, caller, uav_id, request, pilot) = (&state, &caller, &uav_id, &request, &pilot);
+    until_committed(|| async move {
         let snapshot = if alone {
             Snapshot {
                 airspace: Airspace::empty(&pilot.airspace),
@@ -169,36 +169,30 @@ pub async fn plan_route(
         let planned = among.answer;
         state.check_route_length(planned.route.waypoints.len())?;
         let route_version = match uav_id.as_deref() {
-            Some(_) => {
-                let stored = state
+            Some(_) => Some(
+                state
                     .store_plan(
-                        &pilot,
+                        pilot,
                         caller.0.clone(),
                         request.clone(),
                         (&planned.route, &planned.metrics),
                         snapshot,
                         &among.pairs,
                     )
-                    .await;
-                match stored {
-                    Err(StoreError::AirspaceChanged { .. }) if attempt < MAX_ATTEMPTS => {
-                        attempt += 1;
-                        continue;
-                    }
-                    other => Some(other?),
-                }
-            }
+                    .await?,
+            ),
             None => None,
         };
-        return Ok(Json(PlanResponse {
-            uav_id,
+        Ok(Json(PlanResponse {
+            uav_id: uav_id.clone(),
             route_version,
             algorithm: planned.algorithm,
             route: planned.route,
             metrics: planned.metrics,
             conflicts: among.pairs.into_iter().map(|p| p.mine).collect(),
-        }));
-    }
+        }))
+    })
+    .await
 }
 
 /// Replans an aircraft's route around threats its radar just detected.
@@ -219,16 +213,17 @@ pub async fn replan_route(
     // Replans of one aircraft run one at a time; different aircraft in parallel.
     let lock = state.session_lock(&body.uav_id);
     let _serial = lock.lock().await;
-    let mut attempt = 1;
-    loop {
+    let (state, caller, body) = (&state, &caller, &body);
+    until_committed(|| async move {
         let session = state.visible_session(caller.clone(), &body.uav_id).await?;
         if let Some(v) = body.route_version
             && v != session.route_version
         {
-            return Err(ApiError::from(StoreError::VersionConflict {
+            return Err(StoreError::VersionConflict {
                 expected: v,
                 current: session.route_version,
-            }));
+            }
+            .into());
         }
         let pose = &body.pose;
         check_pose(pose, &session.request)?;
@@ -294,15 +289,9 @@ pub async fn replan_route(
             expected_version: Some(session.route_version),
             airspace: Some(airspace),
         };
-        match state.store_call(move |s| s.commit(change)).await {
-            Err(StoreError::AirspaceChanged { .. }) if attempt < MAX_ATTEMPTS => {
-                attempt += 1;
-                continue;
-            }
-            other => other?,
-        }
+        state.store_call(move |s| s.commit(change)).await?;
         state.airspace_changed(&pilot.airspace);
-        return Ok(Json(ReplanResponse {
+        Ok(Json(ReplanResponse {
             uav_id: next.uav_id,
             route_version: next.route_version,
             detour: r.detour,
@@ -310,8 +299,9 @@ pub async fn replan_route(
             metrics,
             lateness_s,
             conflicts: among.pairs.into_iter().map(|p| p.mine).collect(),
-        }));
-    }
+        }))
+    })
+    .await
 }
 
 fn check_pose(pose: &PoseReport, request: &PlanRequest) -> Result<(), ApiError> {
@@ -510,28 +500,25 @@ pub async fn delete_session(
     Extension(caller): Extension<Caller>,
     UavId(uav_id): UavId,
 ) -> Result<StatusCode, ApiError> {
-    let mut attempt = 1;
-    loop {
-        let session = state.visible_session(caller.clone(), &uav_id).await?;
+    let (state, caller, uav_id) = (&state, &caller, &uav_id);
+    until_committed(|| async move {
+        let session = state.visible_session(caller.clone(), uav_id).await?;
         let next = state
-            .snapshot(&session.airspace, &uav_id)
+            .snapshot(&session.airspace, uav_id)
             .await?
-            .after_removal(&uav_id);
+            .after_removal(uav_id);
         let id = uav_id.clone();
-        match state
+        if !state
             .store_call(move |s| s.withdraw(&id, Some(&next)))
-            .await
+            .await?
         {
-            Err(StoreError::AirspaceChanged { .. }) if attempt < MAX_ATTEMPTS => attempt += 1,
-            Ok(true) => {
-                state.airspace_changed(&session.airspace);
-                state.note_sessions().await;
-                return Ok(StatusCode::NO_CONTENT);
-            }
-            Ok(false) => return Err(ApiError::session_not_found(&uav_id)),
-            Err(e) => return Err(e.into()),
+            return Err(ApiError::session_not_found(uav_id).into());
         }
-    }
+        state.airspace_changed(&session.airspace);
+        state.note_sessions().await;
+        Ok(StatusCode::NO_CONTENT)
+    })
+    .await
 }
 
 /// An airspace name from the path (400 `invalid_path` for one no plan could give).
