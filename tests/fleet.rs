@@ -452,36 +452,59 @@ impl Drop for Servers {
     }
 }
 
-/// Reads server-sent events from `response` until `count` have arrived: (event, id, data).
-async fn read_events(mut response: reqwest::Response, count: usize) -> Vec<(String, u64, Value)> {
-    let mut text = String::new();
-    let mut events = Vec::new();
-    while events.len() < count {
-        let chunk = tokio::time::timeout(std::time::Duration::from_secs(30), response.chunk())
-            .await
-            .expect("events arrive")
-            .unwrap()
-            .expect("the stream stays open");
-        text.push_str(&String::from_utf8_lossy(&chunk));
-        while let Some(end) = text.find("\n\n") {
-            let block: String = text.drain(..end + 2).collect();
-            let field = |name: &str| {
-                block
-                    .lines()
-                    .find_map(|l| l.strip_prefix(name).map(str::trim).map(str::to_owned))
-            };
-            if let (Some(event), Some(id), Some(data)) =
-                (field("event:"), field("id:"), field("data:"))
-            {
-                events.push((
-                    event,
-                    id.parse().unwrap(),
-                    serde_json::from_str(&data).unwrap(),
-                ));
+/// Server-sent events as they arrive on one response.
+struct EventStream {
+    response: reqwest::Response,
+    text: String,
+}
+
+impl EventStream {
+    /// The next `count` events: (event, id, data).
+    async fn take(&mut self, count: usize) -> Vec<(String, u64, Value)> {
+        let mut events = Vec::new();
+        loop {
+            while let Some(end) = self.text.find("\n\n") {
+                if events.len() == count {
+                    return events;
+                }
+                let block: String = self.text.drain(..end + 2).collect();
+                let field = |name: &str| {
+                    block
+                        .lines()
+                        .find_map(|l| l.strip_prefix(name).map(str::trim).map(str::to_owned))
+                };
+                if let (Some(event), Some(id), Some(data)) =
+                    (field("event:"), field("id:"), field("data:"))
+                {
+                    events.push((
+                        event,
+                        id.parse().unwrap(),
+                        serde_json::from_str(&data).unwrap(),
+                    ));
+                }
             }
+            if events.len() == count {
+                return events;
+            }
+            let chunk =
+                tokio::time::timeout(std::time::Duration::from_secs(30), self.response.chunk())
+                    .await
+                    .expect("events arrive")
+                    .unwrap()
+                    .expect("the stream stays open");
+            self.text.push_str(&String::from_utf8_lossy(&chunk));
         }
     }
-    events
+}
+
+/// The first `count` server-sent events of `response`: (event, id, data).
+async fn read_events(response: reqwest::Response, count: usize) -> Vec<(String, u64, Value)> {
+    EventStream {
+        response,
+        text: String::new(),
+    }
+    .take(count)
+    .await
 }
 
 /// Two stations subscribe to an airspace, then three aircraft are planned (two of them in
@@ -546,4 +569,46 @@ async fn two_subscribers_get_the_same_events_in_order() {
         .await
         .unwrap();
     assert_eq!(quiet.status(), StatusCode::OK);
+}
+
+/// A station that comes back after more changes than the airspace keeps events for is told
+/// to read the airspace afresh (`resync`, with its version), then streamed what follows; so
+/// is one whose last id the airspace never reached (it was streamed by a store since emptied).
+#[tokio::test]
+async fn a_station_too_far_behind_is_told_to_resync() {
+    let base = serve_memory(1000, patient()).await;
+    let short = aircraft("a", "busy", [5000.0, 30000.0], [9000.0, 30000.0], 50.0);
+    // One route event per plan: more plans than the airspace keeps events.
+    let plans = u64::try_from(uav_planner::service::airspace::MAX_EVENTS).unwrap() + 4;
+    for _ in 0..plans {
+        assert_eq!(post(&base, "/v1/plan", &short).await.0, StatusCode::OK);
+    }
+    let resume = |last: u64| {
+        reqwest::Client::new()
+            .get(format!("{base}/v1/airspaces/busy/events"))
+            .header("last-event-id", last.to_string())
+            .send()
+    };
+    let mut streams = Vec::new();
+    for last in [1, plans + 100] {
+        let mut stream = EventStream {
+            response: resume(last).await.unwrap(),
+            text: String::new(),
+        };
+        let told = stream.take(1).await;
+        assert_eq!(
+            told,
+            [("resync".to_owned(), plans, json!({"version": plans}))]
+        );
+        streams.push(stream);
+    }
+    assert_eq!(post(&base, "/v1/plan", &short).await.0, StatusCode::OK);
+    let next = json!({"uav_id": "a", "route_version": plans + 1});
+    for mut stream in streams {
+        let events = stream.take(1).await;
+        assert_eq!(events, [("route".to_owned(), plans + 1, next.clone())]);
+    }
+    // A station that kept up resumes without one.
+    let caught_up = read_events(resume(plans).await.unwrap(), 1).await;
+    assert_eq!(caught_up[0], ("route".to_owned(), plans + 1, next));
 }

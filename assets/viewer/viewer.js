@@ -375,6 +375,8 @@ function follow(uavId) {
       following.events = new EventSource(`/v1/airspaces/${encodeURIComponent(session.airspace)}/events`);
       following.events.addEventListener("route", refresh);
       following.events.addEventListener("conflict", refresh);
+      // Fallen too far behind for the events kept: read everything afresh.
+      following.events.addEventListener("resync", refresh);
     }
     return session;
   });

@@ -29,6 +29,15 @@ pub struct Airspace {
     /// The latest events, oldest first (at most [`MAX_EVENTS`]).
     #[serde(default)]
     pub events: Vec<AirspaceEvent>,
+    /// The latest version some of whose events are no longer kept (0: none dropped yet): a
+    /// stream that saw less than it has missed some.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub events_dropped_through: u64,
+}
+
+#[allow(clippy::trivially_copy_pass_by_ref)] // serde's `skip_serializing_if` passes a reference
+fn is_zero(n: &u64) -> bool {
+    *n == 0
 }
 
 /// An aircraft in an airspace.
@@ -203,12 +212,23 @@ impl Airspace {
             change,
         });
         let excess = self.events.len().saturating_sub(MAX_EVENTS);
-        self.events.drain(..excess);
+        if excess > 0 {
+            self.events_dropped_through = self.events[excess - 1].id;
+            self.events.drain(..excess);
+        }
     }
 
     /// The events after `id`, oldest first.
     pub fn events_after(&self, id: u64) -> impl Iterator<Item = &AirspaceEvent> {
         self.events.iter().filter(move |e| e.id > id)
+    }
+
+    /// Whether a stream that has every event through version `id` can go on from the kept
+    /// ones: not when some after it were dropped, nor when `id` is past this airspace's
+    /// version (an id from a store that has since been emptied, say).
+    #[must_use]
+    pub fn resumes_after(&self, id: u64) -> bool {
+        (self.events_dropped_through..=self.version).contains(&id)
     }
 }
 
@@ -246,6 +266,30 @@ mod tests {
         let gone = b.with_removed("a", keep);
         assert!(gone.aircraft["b"].conflicts.is_empty());
         assert!(!gone.aircraft.contains_key("a"));
+    }
+
+    #[test]
+    fn a_stream_resumes_only_where_no_event_was_dropped() {
+        let keep = |_: &str| true;
+        let mut airspace = Airspace::empty("x");
+        assert!(airspace.resumes_after(0));
+        // Each store with a conflict is three events of one version: a route event and
+        // both aircraft's conflicts.
+        airspace = airspace.with_route("a", 1, 0, &[], keep);
+        for version in 1..=100 {
+            airspace = airspace.with_route("b", version, 0, &[pair("b", "a")], keep);
+            airspace = airspace.with_route("b", version, 0, &[], keep);
+        }
+        assert_eq!(airspace.version, 201);
+        assert_eq!(airspace.events.len(), MAX_EVENTS);
+        let oldest = airspace.events[0].id;
+        // The oldest version kept lost some of its events, so a stream must have seen it.
+        assert_eq!(airspace.events_dropped_through, oldest);
+        assert!(airspace.resumes_after(oldest));
+        assert!(!airspace.resumes_after(oldest - 1));
+        assert!(airspace.resumes_after(airspace.version));
+        assert!(!airspace.resumes_after(airspace.version + 1));
+        assert!(!Airspace::empty("y").resumes_after(3));
     }
 
     #[test]

@@ -565,15 +565,17 @@ const EVENT_POLL: std::time::Duration = std::time::Duration::from_millis(500);
 /// Streams an airspace's changes as Server-Sent Events: `route` (`{uav_id, route_version}`,
 /// the version null when the session was deleted) and `conflict` (`{uav_id, conflicts}`),
 /// each with the airspace version as its `id`. The stream starts at the current version, or
-/// after the `Last-Event-ID` a reconnecting client sends; an airspace with no aircraft
-/// streams nothing.
+/// after the `Last-Event-ID` a reconnecting client sends; a client so far behind that events
+/// it missed are no longer kept (or with an id the airspace never reached) gets `resync`
+/// (`{version}`: read the airspace afresh; the stream goes on after that version). An
+/// airspace with no aircraft streams nothing.
 #[utoipa::path(get, path = "/v1/airspaces/{name}/events", security((), ("bearer" = [])), tag = "airspaces",
     params(
         ("name" = String, Path, description = "The airspace"),
         ("Last-Event-ID" = Option<u64>, Header, description = "The last event id received: the stream resumes after it"),
     ),
     responses(
-        (status = 200, description = "An endless `text/event-stream` of `route` and `conflict` events (data: the event as JSON)", body = String, content_type = "text/event-stream"),
+        (status = 200, description = "An endless `text/event-stream` of `route`, `conflict` and `resync` events (data: the event as JSON)", body = String, content_type = "text/event-stream"),
         SessionRejections,
     ))]
 pub async fn airspace_events(
@@ -606,6 +608,18 @@ pub async fn airspace_events(
                 }
                 let read = name.clone();
                 if let Ok(airspace) = state.stored(move |s| s.airspace(&read)).await {
+                    if !airspace.resumes_after(after) {
+                        // What was missed is gone: the station reads the airspace afresh.
+                        pending.push_back(
+                            Event::default()
+                                .event("resync")
+                                .id(airspace.version.to_string())
+                                .data(
+                                    serde_json::json!({ "version": airspace.version }).to_string(),
+                                ),
+                        );
+                        after = airspace.version;
+                    }
                     for e in airspace.events_after(after) {
                         // The event's name is the stream's `event:`; the data is the rest.
                         let mut data = serde_json::to_value(&e.change).unwrap_or_default();
