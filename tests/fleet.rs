@@ -439,6 +439,45 @@ async fn fifty_racing_plans_on_two_replicas_never_store_two_conflicting_routes()
     }
 }
 
+/// An aircraft planned again into another airspace leaves the first at once, in the same
+/// write: gone from it with its conflicts, and its stations told (`route`, version null).
+#[tokio::test]
+async fn an_aircraft_planned_into_another_airspace_leaves_the_first() {
+    let base = serve_memory(1000, patient()).await;
+    let west = aircraft("x", "one", [5000.0, 30000.0], [55000.0, 30000.0], 50.0);
+    assert_eq!(post(&base, "/v1/plan", &west).await.0, StatusCode::OK);
+    let mut east = aircraft("m", "one", [55000.0, 30000.0], [5000.0, 30000.0], 50.0);
+    east["deconflict"] = json!(false);
+    let (status, flagged) = post(&base, "/v1/plan", &east).await;
+    assert_eq!(status, StatusCode::OK);
+    assert_eq!(flagged["conflicts"][0]["uav_id"], "x", "{flagged}");
+    let (_, x) = get(&base, "/v1/sessions/x").await;
+    assert_eq!(x["conflicts"][0]["uav_id"], "m", "{x}");
+    let stream = reqwest::Client::new()
+        .get(format!("{base}/v1/airspaces/one/events"))
+        .send()
+        .await
+        .unwrap();
+    east["airspace"] = json!("two");
+    let (status, moved) = post(&base, "/v1/plan", &east).await;
+    assert_eq!(status, StatusCode::OK, "{moved}");
+    assert!(moved.get("conflicts").is_none(), "{moved}");
+    let (_, one) = get(&base, "/v1/airspaces/one").await;
+    let members: Vec<&String> = one["aircraft"].as_object().unwrap().keys().collect();
+    assert_eq!(members, ["x"], "{one}");
+    assert!(one["aircraft"]["x"].get("conflicts").is_none(), "{one}");
+    let (_, x) = get(&base, "/v1/sessions/x").await;
+    assert!(x.get("conflicts").is_none(), "{x}");
+    let (_, two) = get(&base, "/v1/airspaces/two").await;
+    assert_eq!(two["aircraft"]["m"]["route_version"], 2, "{two}");
+    let left = read_events(stream, 1).await;
+    assert_eq!(
+        left[0].2,
+        json!({"uav_id": "m", "route_version": null}),
+        "{left:?}"
+    );
+}
+
 /// Server processes killed when the test ends, passed or not (a panicking test would leave
 /// them running, holding the test harness's output open).
 struct Servers(Vec<std::process::Child>);

@@ -51,7 +51,7 @@ fn put(store: &dyn SessionStore, session: Session) -> Result<(), StoreError> {
     store.commit(Commit {
         session,
         expected_version: None,
-        airspace: None,
+        airspaces: Vec::new(),
     })
 }
 
@@ -59,7 +59,7 @@ fn update(store: &dyn SessionStore, session: Session, expected: u64) -> Result<(
     store.commit(Commit {
         session,
         expected_version: Some(expected),
-        airspace: None,
+        airspaces: Vec::new(),
     })
 }
 
@@ -101,8 +101,8 @@ fn contract(store: &dyn SessionStore) {
         update(store, session("zzz", 2), 1),
         Err(StoreError::NotFound(_))
     ));
-    assert!(store.withdraw("b", None).unwrap());
-    assert!(!store.withdraw("b", None).unwrap());
+    assert!(store.withdraw("b", &[]).unwrap());
+    assert!(!store.withdraw("b", &[]).unwrap());
     assert_eq!(store.get("b").unwrap(), None);
     assert_eq!(store.count().unwrap(), 1);
 }
@@ -135,7 +135,7 @@ fn airspace_races(store: &Arc<dyn SessionStore>) {
         .commit(Commit {
             session: session("first", 1),
             expected_version: None,
-            airspace: Some(first.clone()),
+            airspaces: vec![first.clone()],
         })
         .unwrap();
     assert_eq!(store.airspace("shared").unwrap(), first);
@@ -147,7 +147,7 @@ fn airspace_races(store: &Arc<dyn SessionStore>) {
                 store.commit(Commit {
                     session: session(&id, 1),
                     expected_version: None,
-                    airspace: Some(first.with_route(&id, 1, 0, &[], |_| true)),
+                    airspaces: vec![first.with_route(&id, 1, 0, &[], |_| true)],
                 })
             })
         })
@@ -177,14 +177,42 @@ fn airspace_races(store: &Arc<dyn SessionStore>) {
         .filter(|id| id != racers[0] && store.get(id).unwrap().is_some())
         .count();
     assert_eq!(losers, 0, "a losing write stored its session");
+    // The winner moves to another airspace, leaving this one in the same write: refused
+    // whole while this one is stale, stored whole once it is not.
+    let winner = racers[0].clone();
+    let elsewhere = Airspace::empty("elsewhere").with_route(&winner, 2, 0, &[], |_| true);
+    let moved = |from: &Airspace| Commit {
+        session: Session {
+            airspace: "elsewhere".to_owned(),
+            ..session(&winner, 2)
+        },
+        expected_version: None,
+        airspaces: vec![elsewhere.clone(), from.with_removed(&winner, |_| true)],
+    };
+    assert!(matches!(
+        store.commit(moved(&first)),
+        Err(StoreError::AirspaceChanged { name, expected: 1, current: 2 }) if name == "shared"
+    ));
+    assert_eq!(store.airspace("elsewhere").unwrap().version, 0);
+    assert_eq!(store.get(&winner).unwrap().unwrap().route_version, 1);
+    store.commit(moved(&stored)).unwrap();
+    assert_eq!(store.airspace("elsewhere").unwrap(), elsewhere);
+    let stored = store.airspace("shared").unwrap();
+    assert_eq!(stored.version, 3);
+    assert!(!stored.aircraft.contains_key(&winner));
+    assert_eq!(store.get(&winner).unwrap().unwrap().airspace, "elsewhere");
     // A withdrawal from a stale airspace is refused too, and deletes nothing.
     assert!(matches!(
-        store.withdraw("first", Some(&first.with_removed("first", |_| true))),
+        store.withdraw("first", &[first.with_removed("first", |_| true)]),
         Err(StoreError::AirspaceChanged { .. })
     ));
     assert!(store.get("first").unwrap().is_some());
     let gone = stored.with_removed("first", |_| true);
-    assert!(store.withdraw("first", Some(&gone)).unwrap());
+    assert!(
+        store
+            .withdraw("first", std::slice::from_ref(&gone))
+            .unwrap()
+    );
     assert_eq!(store.airspace("shared").unwrap(), gone);
 }
 

@@ -3,6 +3,7 @@
 //! plan made against an older airspace is refused rather than stored beside a conflict) and
 //! its recent events, which `GET /v1/airspaces/{name}/events` streams.
 
+use super::sessions::StoreError;
 use crate::model::geometry::Point;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -221,6 +222,23 @@ impl Airspace {
     /// The events after `id`, oldest first.
     pub fn events_after(&self, id: u64) -> impl Iterator<Item = &AirspaceEvent> {
         self.events.iter().filter(move |e| e.id > id)
+    }
+
+    /// Whether this airspace may be stored over one at version `stored`: it must be the one
+    /// right after it.
+    ///
+    /// # Errors
+    /// [`StoreError::AirspaceChanged`].
+    pub fn follows(&self, stored: u64) -> Result<(), StoreError> {
+        if stored + 1 == self.version {
+            Ok(())
+        } else {
+            Err(StoreError::AirspaceChanged {
+                name: self.name.clone(),
+                expected: self.version.saturating_sub(1),
+                current: stored,
+            })
+        }
     }
 
     /// Whether a stream that has every event through version `id` can go on from the kept

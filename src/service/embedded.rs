@@ -1,6 +1,6 @@
 //! The default session store: redb, an embedded ACID key-value database, in one file under the
 //! data directory. Every change is committed durably before the call returns, and conditional
-//! updates compare the session's and its airspace's versions inside the write transaction, so
+//! updates compare the session's and its airspaces' versions inside the write transaction, so
 //! no update is lost.
 
 use super::airspace::Airspace;
@@ -66,34 +66,27 @@ impl EmbeddedStore {
         Ok(self.live(&session).then_some(session))
     }
 
-    /// Checks `airspace` against the stored one and stores it, inside `txn`.
-    fn write_airspace(
+    /// Checks and writes `airspaces` in `txn` (which a refusal leaves uncommitted).
+    fn write_airspaces(
         txn: &redb::WriteTransaction,
-        airspace: Option<&Airspace>,
+        airspaces: &[Airspace],
     ) -> Result<(), StoreError> {
-        let Some(next) = airspace else {
-            return Ok(());
-        };
         let mut table = txn.open_table(AIRSPACES).map_err(unavailable)?;
-        let current = match table.get(next.name.as_str()).map_err(unavailable)? {
-            Some(json) => {
-                serde_json::from_str::<Airspace>(json.value())
-                    .map_err(unavailable)?
-                    .version
-            }
-            None => 0,
-        };
-        if current + 1 != next.version {
-            return Err(StoreError::AirspaceChanged {
-                name: next.name.clone(),
-                expected: next.version.saturating_sub(1),
-                current,
-            });
+        for next in airspaces {
+            let current = match table.get(next.name.as_str()).map_err(unavailable)? {
+                Some(json) => {
+                    serde_json::from_str::<Airspace>(json.value())
+                        .map_err(unavailable)?
+                        .version
+                }
+                None => 0,
+            };
+            next.follows(current)?;
+            let json = serde_json::to_string(next).map_err(unavailable)?;
+            table
+                .insert(next.name.as_str(), json.as_str())
+                .map_err(unavailable)?;
         }
-        let json = serde_json::to_string(next).map_err(unavailable)?;
-        table
-            .insert(next.name.as_str(), json.as_str())
-            .map_err(unavailable)?;
         Ok(())
     }
 }
@@ -112,7 +105,7 @@ impl SessionStore for EmbeddedStore {
         let session = &change.session;
         let json = serde_json::to_string(session).map_err(unavailable)?;
         let txn = self.db.begin_write().map_err(unavailable)?;
-        Self::write_airspace(&txn, change.airspace.as_ref())?;
+        Self::write_airspaces(&txn, &change.airspaces)?;
         {
             let mut table = txn.open_table(SESSIONS).map_err(unavailable)?;
             let stored = table
@@ -153,9 +146,9 @@ impl SessionStore for EmbeddedStore {
         txn.commit().map_err(unavailable)
     }
 
-    fn withdraw(&self, uav_id: &str, airspace: Option<&Airspace>) -> Result<bool, StoreError> {
+    fn withdraw(&self, uav_id: &str, airspaces: &[Airspace]) -> Result<bool, StoreError> {
         let txn = self.db.begin_write().map_err(unavailable)?;
-        Self::write_airspace(&txn, airspace)?;
+        Self::write_airspaces(&txn, airspaces)?;
         let removed = {
             let mut table = txn.open_table(SESSIONS).map_err(unavailable)?;
             let old = table.remove(uav_id).map_err(unavailable)?;

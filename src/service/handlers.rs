@@ -287,7 +287,7 @@ pub async fn replan_route(
         let change = Commit {
             session: next.clone(),
             expected_version: Some(session.route_version),
-            airspace: Some(airspace),
+            airspaces: vec![airspace],
         };
         state.store_call(move |s| s.commit(change)).await?;
         state.airspace_changed(&pilot.airspace);
@@ -508,10 +508,7 @@ pub async fn delete_session(
             .await?
             .after_removal(uav_id);
         let id = uav_id.clone();
-        if !state
-            .store_call(move |s| s.withdraw(&id, Some(&next)))
-            .await?
-        {
+        if !state.store_call(move |s| s.withdraw(&id, &[next])).await? {
             return Err(ApiError::session_not_found(uav_id).into());
         }
         state.airspace_changed(&session.airspace);

@@ -347,7 +347,8 @@ impl AppState {
     }
 
     /// Stores a freshly planned route as `pilot`'s session with its airspace, as read in
-    /// `snapshot`, in one atomic write; returns its version.
+    /// `snapshot`, in one atomic write (with the airspace the aircraft leaves, when it was in
+    /// another); returns its version.
     async fn store_plan(
         &self,
         pilot: &fleet::Pilot,
@@ -361,7 +362,7 @@ impl AppState {
         let history_len = self.config.history_len;
         let (pilot, pairs) = (pilot.clone(), pairs.to_vec());
         let name = pilot.airspace.clone();
-        let version = self
+        let (version, left) = self
             .store_call(move |store| {
                 let previous = store.get(&id)?;
                 // Another token's aircraft is invisible: replacing it would be a takeover.
@@ -369,13 +370,26 @@ impl AppState {
                     return Err(StoreError::NotFound(id));
                 }
                 let route_version = previous.as_ref().map_or(1, |s| s.route_version + 1);
+                let mut airspaces =
+                    vec![snapshot.after_route(&pilot, &request, route_version, &pairs)];
+                // An aircraft planned into another airspace leaves its old one in the same
+                // write, so that no station sees it (or a conflict with it) there any more.
+                let left = previous
+                    .as_ref()
+                    .map(|p| p.airspace.clone())
+                    .filter(|old| *old != pilot.airspace);
+                if let Some(old) = &left {
+                    let old = store.airspace(old)?;
+                    if old.aircraft.contains_key(&id) {
+                        airspaces.push(old.with_removed(&id, |_| true));
+                    }
+                }
                 let mut history = previous.map(|s| s.history).unwrap_or_default();
                 history.push(HistoryEntry::Planned {
                     route_version,
                     length_m,
                 });
                 keep_last(&mut history, history_len);
-                let airspace = snapshot.after_route(&pilot, &request, route_version, &pairs);
                 store.commit(Commit {
                     session: Session {
                         uav_id: id,
@@ -394,12 +408,15 @@ impl AppState {
                         conflicts: Vec::new(),
                     },
                     expected_version: None,
-                    airspace: Some(airspace),
+                    airspaces,
                 })?;
-                Ok(route_version)
+                Ok((route_version, left))
             })
             .await?;
         self.airspace_changed(&name);
+        if let Some(old) = &left {
+            self.airspace_changed(old);
+        }
         self.note_sessions().await;
         Ok(version)
     }

@@ -1,5 +1,5 @@
 //! The shared session store for several replicas: Redis. Every change is one Lua script, so
-//! version checks (the session's and its airspace's) are atomic across replicas: of two
+//! version checks (the session's and its airspaces') are atomic across replicas: of two
 //! racing writes one wins, the other gets a conflict. Idle expiry is Redis's own TTL.
 
 use super::airspace::Airspace;
@@ -13,18 +13,41 @@ const PREFIX: &str = "uav-planner";
 /// How long a call may wait on Redis before the store reports itself unavailable.
 const IO_TIMEOUT: Duration = Duration::from_secs(2);
 
-/// Checks and stores the airspace, then creates or replaces the session (when no version is
-/// expected) unless that would exceed the limit, or replaces it at the expected version.
-/// KEYS: session hash, index, airspace hash (or the session hash again when none);
-/// ARGV: id, expected version ('' for none), version, json, now, expiry, max, ttl ms, owner,
-/// airspace version before ('' for none), airspace json.
-/// Returns {0} on success, {1} when full, {2} when the expected session is missing,
-/// {3, stored} on a stale session version, {4, stored} on a stale airspace.
-const COMMIT: &str = r"
-if ARGV[10] ~= '' then
-  local av = tonumber(redis.call('HGET', KEYS[3], 'v') or '0')
-  if av ~= tonumber(ARGV[10]) then return {4, av} end
+/// Lua both scripts share: the airspaces a write stores are `KEYS[3..]`, each with its
+/// version before and its JSON as two of the `ARGV`s from `first` on.
+macro_rules! airspaces_lua {
+    () => {
+        r"
+local function stale_airspace(first)
+  for i = 3, #KEYS do
+    local av = tonumber(redis.call('HGET', KEYS[i], 'v') or '0')
+    if av ~= tonumber(ARGV[first + 2 * (i - 3)]) then return {4, av, i - 2} end
+  end
+  return nil
 end
+local function store_airspaces(first)
+  for i = 3, #KEYS do
+    local at = first + 2 * (i - 3)
+    redis.call('HSET', KEYS[i], 'v', tonumber(ARGV[at]) + 1, 'j', ARGV[at + 1])
+  end
+end
+"
+    };
+}
+
+/// Checks the airspaces, then creates or replaces the session (when no version is expected)
+/// unless that would exceed the limit, or replaces it at the expected version, and stores
+/// the airspaces with it.
+/// KEYS: session hash, index, airspace hashes; ARGV: id, expected version ('' for none),
+/// version, json, now, expiry, max, ttl ms, owner, then each airspace's version before and
+/// json.
+/// Returns {0} on success, {1} when full, {2} when the expected session is missing,
+/// {3, stored} on a stale session version, {4, stored, which} on a stale airspace.
+const COMMIT: &str = concat!(
+    airspaces_lua!(),
+    r"
+local stale = stale_airspace(10)
+if stale then return stale end
 redis.call('ZREMRANGEBYSCORE', KEYS[2], '-inf', ARGV[5])
 if ARGV[2] == '' then
   if redis.call('EXISTS', KEYS[1]) == 0 and redis.call('ZCARD', KEYS[2]) >= tonumber(ARGV[7]) then
@@ -35,29 +58,29 @@ else
   if not current then return {2} end
   if tonumber(current) ~= tonumber(ARGV[2]) then return {3, tonumber(current)} end
 end
-if ARGV[10] ~= '' then
-  redis.call('HSET', KEYS[3], 'v', tonumber(ARGV[10]) + 1, 'j', ARGV[11])
-end
+store_airspaces(10)
 redis.call('HSET', KEYS[1], 'v', ARGV[3], 'u', ARGV[5], 'j', ARGV[4], 'o', ARGV[9])
 redis.call('PEXPIRE', KEYS[1], ARGV[8])
 redis.call('ZADD', KEYS[2], ARGV[6], ARGV[1])
 return {0}
-";
+"
+);
 
-/// Checks and stores the airspace, then deletes the session.
-/// KEYS: session hash, index, airspace hash (or the session hash again when none);
-/// ARGV: id, airspace version before ('' for none), airspace json.
-/// Returns {1} or {0} (whether a session was deleted), {4, stored} on a stale airspace.
-const WITHDRAW: &str = r"
-if ARGV[2] ~= '' then
-  local av = tonumber(redis.call('HGET', KEYS[3], 'v') or '0')
-  if av ~= tonumber(ARGV[2]) then return {4, av} end
-  redis.call('HSET', KEYS[3], 'v', av + 1, 'j', ARGV[3])
-end
+/// Checks and stores the airspaces, then deletes the session.
+/// KEYS: session hash, index, airspace hashes; ARGV: id, then each airspace's version before
+/// and json.
+/// Returns {1} or {0} (whether a session was deleted), {4, stored, which} on a stale airspace.
+const WITHDRAW: &str = concat!(
+    airspaces_lua!(),
+    r"
+local stale = stale_airspace(2)
+if stale then return stale end
+store_airspaces(2)
 local removed = redis.call('DEL', KEYS[1])
 redis.call('ZREM', KEYS[2], ARGV[1])
 return {removed}
-";
+"
+);
 
 /// A session hash's version, update time and owner, as `HMGET` returns them.
 type SummaryFields = (Option<u64>, Option<u64>, Option<String>);
@@ -136,39 +159,35 @@ impl RedisStore {
         format!("{PREFIX}:sessions")
     }
 
-    /// The airspace's hash, or (without one) a key the scripts do not touch for it.
-    fn airspace_key(airspace: Option<&Airspace>, uav_id: &str) -> String {
-        airspace.map_or_else(
-            || Self::key(uav_id),
-            |a| format!("{PREFIX}:airspace:{}", a.name),
-        )
+    /// Adds `airspaces` to a script's call: their hashes as keys, their versions before
+    /// and JSON as arguments.
+    fn with_airspaces(
+        call: &mut redis::ScriptInvocation<'_>,
+        airspaces: &[Airspace],
+    ) -> Result<(), StoreError> {
+        for a in airspaces {
+            call.key(format!("{PREFIX}:airspace:{}", a.name))
+                .arg(a.version.saturating_sub(1))
+                .arg(serde_json::to_string(a).map_err(unavailable)?);
+        }
+        Ok(())
     }
 
-    /// The airspace's version before and JSON, as the scripts take them ('' without one).
-    fn airspace_args(airspace: Option<&Airspace>) -> Result<(String, String), StoreError> {
-        airspace.map_or(Ok((String::new(), String::new())), |a| {
-            Ok((
-                a.version.saturating_sub(1).to_string(),
-                serde_json::to_string(a).map_err(unavailable)?,
-            ))
-        })
+    /// A script's answer `{4, stored, which}`: the stale one of `airspaces`.
+    fn airspace_changed(airspaces: &[Airspace], outcome: &[i64]) -> StoreError {
+        let at = |i: usize| u64::try_from(outcome.get(i).copied().unwrap_or(0)).unwrap_or(0);
+        let stale = usize::try_from(at(2).saturating_sub(1))
+            .ok()
+            .and_then(|i| airspaces.get(i));
+        StoreError::AirspaceChanged {
+            name: stale.map(|a| a.name.clone()).unwrap_or_default(),
+            expected: stale.map_or(0, |a| a.version.saturating_sub(1)),
+            current: at(1),
+        }
     }
 
     fn encode(session: &Session) -> Result<String, StoreError> {
         serde_json::to_string(session).map_err(unavailable)
-    }
-}
-
-impl RedisStore {
-    fn airspace_changed(airspace: Option<&Airspace>, current: u64) -> StoreError {
-        let (name, expected) = airspace.map_or((String::new(), 0), |a| {
-            (a.name.clone(), a.version.saturating_sub(1))
-        });
-        StoreError::AirspaceChanged {
-            name,
-            expected,
-            current,
-        }
     }
 }
 
@@ -183,32 +202,26 @@ impl SessionStore for RedisStore {
     fn commit(&self, change: Commit) -> Result<(), StoreError> {
         let session = &change.session;
         let json = Self::encode(session)?;
-        let airspace = change.airspace.as_ref();
-        let (before, airspace_json) = Self::airspace_args(airspace)?;
         let now = now_ms();
-        let outcome: Vec<i64> = self.with(|c| {
-            self.commit
-                .key(Self::key(&session.uav_id))
-                .key(Self::index())
-                .key(Self::airspace_key(airspace, &session.uav_id))
-                .arg(&session.uav_id)
-                .arg(
-                    change
-                        .expected_version
-                        .map(|v| v.to_string())
-                        .unwrap_or_default(),
-                )
-                .arg(session.route_version)
-                .arg(&json)
-                .arg(now)
-                .arg(now.saturating_add(self.idle_ms))
-                .arg(self.max_sessions)
-                .arg(self.idle_ms)
-                .arg(session.owner.as_deref().unwrap_or(""))
-                .arg(&before)
-                .arg(&airspace_json)
-                .invoke(c)
-        })?;
+        let mut call = self.commit.prepare_invoke();
+        call.key(Self::key(&session.uav_id))
+            .key(Self::index())
+            .arg(&session.uav_id)
+            .arg(
+                change
+                    .expected_version
+                    .map(|v| v.to_string())
+                    .unwrap_or_default(),
+            )
+            .arg(session.route_version)
+            .arg(&json)
+            .arg(now)
+            .arg(now.saturating_add(self.idle_ms))
+            .arg(self.max_sessions)
+            .arg(self.idle_ms)
+            .arg(session.owner.as_deref().unwrap_or(""));
+        Self::with_airspaces(&mut call, &change.airspaces)?;
+        let outcome: Vec<i64> = self.with(|c| call.invoke(c))?;
         let stored = || u64::try_from(outcome.get(1).copied().unwrap_or(0)).unwrap_or(0);
         match outcome.first().copied() {
             Some(0) => Ok(()),
@@ -218,28 +231,18 @@ impl SessionStore for RedisStore {
                 expected: change.expected_version.unwrap_or_default(),
                 current: stored(),
             }),
-            _ => Err(Self::airspace_changed(airspace, stored())),
+            _ => Err(Self::airspace_changed(&change.airspaces, &outcome)),
         }
     }
 
-    fn withdraw(&self, uav_id: &str, airspace: Option<&Airspace>) -> Result<bool, StoreError> {
-        let (before, airspace_json) = Self::airspace_args(airspace)?;
-        let outcome: Vec<i64> = self.with(|c| {
-            self.withdraw
-                .key(Self::key(uav_id))
-                .key(Self::index())
-                .key(Self::airspace_key(airspace, uav_id))
-                .arg(uav_id)
-                .arg(&before)
-                .arg(&airspace_json)
-                .invoke(c)
-        })?;
+    fn withdraw(&self, uav_id: &str, airspaces: &[Airspace]) -> Result<bool, StoreError> {
+        let mut call = self.withdraw.prepare_invoke();
+        call.key(Self::key(uav_id)).key(Self::index()).arg(uav_id);
+        Self::with_airspaces(&mut call, airspaces)?;
+        let outcome: Vec<i64> = self.with(|c| call.invoke(c))?;
         match outcome[..] {
             [removed] => Ok(removed > 0),
-            _ => Err(Self::airspace_changed(
-                airspace,
-                u64::try_from(outcome.get(1).copied().unwrap_or(0)).unwrap_or(0),
-            )),
+            _ => Err(Self::airspace_changed(airspaces, &outcome)),
         }
     }
 

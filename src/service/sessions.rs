@@ -139,9 +139,9 @@ pub struct Commit {
     pub session: Session,
     /// The session's version the write was made from; `None`: create or replace.
     pub expected_version: Option<u64>,
-    /// The session's airspace after the write, one version after the one it was made from;
-    /// `None`: leave airspaces alone.
-    pub airspace: Option<Airspace>,
+    /// The airspaces after the write, each one version after the one it was made from: the
+    /// session's, and the one it left when it moved; none: leave airspaces alone.
+    pub airspaces: Vec<Airspace>,
 }
 
 impl Session {
@@ -213,20 +213,20 @@ pub trait SessionStore: Send + Sync {
     /// Store failures.
     fn get(&self, uav_id: &str) -> Result<Option<Session>, StoreError>;
     /// Stores `change.session` if, in one atomic step, its stored version is still the
-    /// expected one (when given) and its airspace's is still the one before
-    /// `change.airspace` (then stored too).
+    /// expected one (when given) and each of `change.airspaces` still follows the stored one
+    /// (then stored too).
     ///
     /// # Errors
     /// [`StoreError::VersionConflict`], [`StoreError::NotFound`] (an expected version of a
     /// session that is gone), [`StoreError::AirspaceChanged`], [`StoreError::Full`] for a new
     /// session in a full store.
     fn commit(&self, change: Commit) -> Result<(), StoreError>;
-    /// Deletes a session, storing `airspace` (one version after the stored one) with it;
-    /// `true` if there was one.
+    /// Deletes a session, storing `airspaces` (each one version after the stored one) with
+    /// it; `true` if there was one.
     ///
     /// # Errors
     /// [`StoreError::AirspaceChanged`]; store failures.
-    fn withdraw(&self, uav_id: &str, airspace: Option<&Airspace>) -> Result<bool, StoreError>;
+    fn withdraw(&self, uav_id: &str, airspaces: &[Airspace]) -> Result<bool, StoreError>;
     /// The airspace `name` as stored; an empty one, at version 0, when nothing was.
     ///
     /// # Errors
@@ -278,25 +278,17 @@ struct Held {
 }
 
 impl Held {
-    /// Refuses `airspace` unless the stored one is its predecessor.
-    fn check_airspace(&self, airspace: Option<&Airspace>) -> Result<(), StoreError> {
-        let Some(next) = airspace else {
-            return Ok(());
-        };
-        let current = self.airspaces.get(&next.name).map_or(0, |a| a.version);
-        if current + 1 == next.version {
-            Ok(())
-        } else {
-            Err(StoreError::AirspaceChanged {
-                name: next.name.clone(),
-                expected: next.version.saturating_sub(1),
-                current,
-            })
+    /// Refuses `airspaces` unless each stored one is its predecessor.
+    fn check_airspaces(&self, airspaces: &[Airspace]) -> Result<(), StoreError> {
+        for next in airspaces {
+            let current = self.airspaces.get(&next.name).map_or(0, |a| a.version);
+            next.follows(current)?;
         }
+        Ok(())
     }
 
-    fn store_airspace(&mut self, airspace: Option<&Airspace>) {
-        if let Some(a) = airspace {
+    fn store_airspaces(&mut self, airspaces: &[Airspace]) {
+        for a in airspaces {
             self.airspaces.insert(a.name.clone(), a.clone());
         }
     }
@@ -354,20 +346,20 @@ impl SessionStore for MemoryStore {
 
     fn commit(&self, change: Commit) -> Result<(), StoreError> {
         let mut held = self.live();
-        held.check_airspace(change.airspace.as_ref())?;
+        held.check_airspaces(&change.airspaces)?;
         let id = &change.session.uav_id;
         let stored = held.sessions.get(id).map(|s| s.route_version);
         let room = held.sessions.len() < self.max_sessions;
         check_session(id, stored, change.expected_version, room, self.max_sessions)?;
-        held.store_airspace(change.airspace.as_ref());
+        held.store_airspaces(&change.airspaces);
         held.sessions.insert(id.clone(), change.session);
         Ok(())
     }
 
-    fn withdraw(&self, uav_id: &str, airspace: Option<&Airspace>) -> Result<bool, StoreError> {
+    fn withdraw(&self, uav_id: &str, airspaces: &[Airspace]) -> Result<bool, StoreError> {
         let mut held = self.live();
-        held.check_airspace(airspace)?;
-        held.store_airspace(airspace);
+        held.check_airspaces(airspaces)?;
+        held.store_airspaces(airspaces);
         Ok(held.sessions.remove(uav_id).is_some())
     }
 
