@@ -20,7 +20,7 @@ use uav_planner::Motion;
 use uav_planner::dynamic::hybrid::{Pose, ReplanSettings, replan_route};
 use uav_planner::model::geometry::{direction, split_along};
 use uav_planner::model::path::PathElement;
-use uav_planner::model::traffic::{Separation, Track, first_encounter};
+use uav_planner::model::traffic::{Separation, Track, first_encounter, separation_zones};
 use uav_planner::model::world::Sighting;
 use uav_planner::search::grid_astar::NEIGHBOURS;
 use uav_planner::{Algorithm, PlanRequest, Point, Threat, World, plan};
@@ -541,10 +541,8 @@ fn fleet(count: usize) -> Vec<Track> {
 /// The corridor, planned among `tracks`' separation zones.
 fn among(tracks: &[Track]) -> PlanRequest {
     let mut request = traffic(0, true, 1000.0);
-    request.traffic = tracks
-        .iter()
-        .flat_map(|t| t.separation_zones(&SEPARATION))
-        .collect();
+    let avoided: Vec<(&Track, Separation)> = tracks.iter().map(|t| (t, SEPARATION)).collect();
+    request.traffic = separation_zones(&avoided);
     request
 }
 

@@ -9,7 +9,7 @@
 
 mod common;
 
-use common::{delete, get, post, serve_memory, start_server, test_redis};
+use common::{Servers, delete, get, post, serve_memory, start_server, test_redis};
 use reqwest::StatusCode;
 use serde_json::{Value, json};
 
@@ -476,19 +476,6 @@ async fn an_aircraft_planned_into_another_airspace_leaves_the_first() {
         json!({"uav_id": "m", "route_version": null}),
         "{left:?}"
     );
-}
-
-/// Server processes killed when the test ends, passed or not (a panicking test would leave
-/// them running, holding the test harness's output open).
-struct Servers(Vec<std::process::Child>);
-
-impl Drop for Servers {
-    fn drop(&mut self) {
-        for child in &mut self.0 {
-            let _ = child.kill();
-            let _ = child.wait();
-        }
-    }
 }
 
 /// Server-sent events as they arrive on one response.

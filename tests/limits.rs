@@ -70,6 +70,34 @@ fn turn_parameters_that_exploded_the_lattice_are_refused_with_their_code() {
     }
 }
 
+/// Aircraft that keep no separation at all (0 m, 0 s) cut each other's tracks into pieces of
+/// no length, without end, when they deconflicted: a server under the cap plans three of them
+/// crossing, answers each, and lives.
+#[tokio::test]
+async fn aircraft_that_keep_no_separation_are_planned_within_the_cap() {
+    let (child, base) =
+        common::start_server_capped(Some(CAP_KIB), &["--store".as_ref(), "memory".as_ref()]);
+    let _server = common::Servers(vec![child]);
+    let flights = [
+        ("a", [5000.0, 30000.0], [55000.0, 30000.0]),
+        ("b", [55000.0, 30000.0], [5000.0, 30000.0]),
+        ("c", [30000.0, 5000.0], [30000.0, 55000.0]),
+    ];
+    for (uav_id, start, goal) in flights {
+        let body = json!({
+            "uav_id": uav_id, "airspace": "none-kept", "deconflict": true,
+            "separation_m": 0, "separation_s": 0,
+            "bounds": {"min": [0, 0], "max": [60000, 60000]}, "start": start, "goal": goal,
+            "vehicle": {"speed_mps": 50, "min_turn_radius_m": 1000, "max_turn_angle_deg": 30,
+                        "step_m": 1000, "radar_range_m": 0},
+        });
+        let (status, answer) = common::post(&base, "/v1/plan", &body).await;
+        assert_eq!(status, reqwest::StatusCode::OK, "{uav_id}: {answer}");
+    }
+    let (status, _) = common::get(&base, "/healthz").await;
+    assert_eq!(status, reqwest::StatusCode::OK);
+}
+
 #[test]
 fn the_worst_admitted_search_ends_on_its_budget_within_the_cap() {
     let request = common::cup_of_threats(500_000, 600_000);

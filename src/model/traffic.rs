@@ -36,6 +36,33 @@ pub const TRACK_TOLERANCE_M: f64 = 1.0;
 /// Vertices on each half circle of a separation zone's polygon (which circumscribes it).
 const CAP_VERTICES: usize = 8;
 
+/// Most separation zones [`separation_zones`] makes beyond one per chord: past it pieces are
+/// lengthened (more room kept, never less), so that any number of aircraft at any separation
+/// (a zero one cut pieces of no length, without end) costs bounded memory.
+pub const MAX_SEPARATION_ZONES: usize = 20_000;
+
+/// Shortest piece of a track one separation zone covers, metres.
+pub const MIN_ZONE_PIECE_M: f64 = 10.0;
+
+/// The zones that hold the separation volumes of `tracks` (each with the separation kept
+/// from it) at every time: [`Track`]'s pieces of at most a buffer's flight (or half the
+/// distance), but no shorter than [`MIN_ZONE_PIECE_M`] nor than it takes to keep their
+/// number within [`MAX_SEPARATION_ZONES`] and one per chord.
+#[must_use]
+pub fn separation_zones(tracks: &[(&Track, Separation)]) -> Vec<Restriction> {
+    let length: f64 = tracks
+        .iter()
+        .flat_map(|(t, _)| &t.legs)
+        .map(|leg| (leg.b - leg.a).norm())
+        .sum();
+    #[allow(clippy::cast_precision_loss)]
+    let shortest = MIN_ZONE_PIECE_M.max(length / MAX_SEPARATION_ZONES as f64);
+    tracks
+        .iter()
+        .flat_map(|(track, separation)| track.separation_zones(separation, shortest))
+        .collect()
+}
+
 /// An aircraft's flown path in space and time, as straight timed pieces (arcs as chords
 /// within [`TRACK_TOLERANCE_M`], their slack).
 #[derive(Debug, Clone, PartialEq)]
@@ -73,13 +100,12 @@ impl Track {
     }
 
     /// The zones that hold this aircraft's separation volume at every time: one per piece of
-    /// at most a buffer's flight (or half the distance), the piece's stadium widened by the
-    /// distance (and the chords' slack, twice [`TRACK_TOLERANCE_M`] on top so that a path
+    /// at most a buffer's flight (or half the distance; but at least `shortest_m`), the
+    /// piece's stadium widened by the distance (and the chords' slack, twice [`TRACK_TOLERANCE_M`] on top so that a path
     /// clear of them is clear by [`first_encounter`] too), existing from the buffer before
     /// the piece is flown to the buffer after. Zone ids are the aircraft's id. They hold more
     /// than the volume (up to a piece's length along the track), never less.
-    #[must_use]
-    pub fn separation_zones(&self, separation: &Separation) -> Vec<Restriction> {
+    fn separation_zones(&self, separation: &Separation, shortest_m: f64) -> Vec<Restriction> {
         let mut zones = Vec::new();
         for leg in &self.legs {
             let duration = leg.tb - leg.ta;
@@ -89,7 +115,9 @@ impl Track {
             } else {
                 0.0
             };
-            let piece = (speed * separation.time_s).max(separation.distance_m / 2.0);
+            let piece = (speed * separation.time_s)
+                .max(separation.distance_m / 2.0)
+                .max(shortest_m);
             #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
             let pieces = (length / piece).ceil().max(1.0) as usize;
             let radius = separation.distance_m + leg.slack + 2.0 * TRACK_TOLERANCE_M;
@@ -394,9 +422,54 @@ mod tests {
     }
 
     #[test]
+    fn no_separation_and_many_aircraft_make_a_bounded_number_of_zones_that_still_hold_them() {
+        let none = Separation {
+            distance_m: 0.0,
+            time_s: 0.0,
+        };
+        // A zero separation cut pieces of no length: the shortest piece bounds them.
+        let b = line("b", [0.0, 0.0], [30_000.0, 0.0], 0.0, 50.0);
+        let zones = separation_zones(&[(&b, none)]);
+        assert_eq!(zones.len(), 3000);
+        for k in 0..=600 {
+            let u = f64::from(k);
+            let at = b.legs[0].at(u);
+            assert!(
+                zones
+                    .iter()
+                    .any(|z| z.motion.active_at(u) && z.polygon.contains(&at)),
+                "b at {u} s"
+            );
+        }
+        // Many long tracks: lengthened pieces keep the total within the bound.
+        let fleet: Vec<Track> = (0..50)
+            .map(|i| line("f", [0.0, f64::from(i)], [1e6, f64::from(i)], 0.0, 50.0))
+            .collect();
+        let avoided: Vec<(&Track, Separation)> = fleet.iter().map(|t| (t, none)).collect();
+        let zones = separation_zones(&avoided);
+        let chords: usize = fleet.iter().map(|t| t.legs.len()).sum();
+        assert!(
+            zones.len() <= MAX_SEPARATION_ZONES + chords,
+            "{}",
+            zones.len()
+        );
+        let last = &fleet[49].legs[0];
+        for k in 0..=200 {
+            let u = f64::from(k) * 100.0;
+            let at = last.at(u);
+            assert!(
+                zones
+                    .iter()
+                    .any(|z| z.motion.active_at(u) && z.polygon.contains(&at)),
+                "at {u} s"
+            );
+        }
+    }
+
+    #[test]
     fn separation_zones_hold_the_other_aircraft_with_its_buffer() {
         let b = line("b", [0.0, 0.0], [30_000.0, 0.0], 0.0, 50.0);
-        let zones = b.separation_zones(&SEP);
+        let zones = separation_zones(&[(&b, SEP)]);
         assert!(zones.iter().all(|z| z.id == "b"));
         // Wherever b is at u, every point within the distance of it is in a zone existing at
         // every t within the buffer of u.

@@ -9,7 +9,7 @@ use super::error::{ApiError, check_identifier};
 use super::sessions::{DEFAULT_AIRSPACE, SeparationMinima, Session, StoreError};
 use crate::error::PlanError;
 use crate::model::route::Route;
-use crate::model::traffic::{Separation, Track, first_encounter};
+use crate::model::traffic::{Separation, Track, first_encounter, separation_zones};
 use crate::request::PlanRequest;
 use crate::request::fleet::{Flight, Plane};
 use serde::Deserialize;
@@ -282,11 +282,13 @@ impl<'a> Traffic<'a> {
 
     /// The separation zones of the aircraft `pilot` must avoid: its priority and higher.
     fn zones(&self, pilot: &Pilot) -> Vec<crate::model::world::Restriction> {
-        self.tracks
+        let avoided: Vec<(&Track, Separation)> = self
+            .tracks
             .iter()
             .filter(|(_, _, s, _)| s.priority >= pilot.priority)
-            .flat_map(|(track, separation, _, _)| track.separation_zones(separation))
-            .collect()
+            .map(|(track, separation, _, _)| (track, *separation))
+            .collect();
+        separation_zones(&avoided)
     }
 
     /// The conflicts of `route` (answered for `request`) with every other aircraft.

@@ -13,7 +13,25 @@ use std::process::{Child, Command, Stdio};
 /// Starts `uav-planner serve` on a free loopback port with `args` (the store settings);
 /// returns the process and its base URL, read from its JSON log.
 pub fn start_server(args: &[&std::ffi::OsStr]) -> (Child, String) {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_uav-planner"))
+    start_server_capped(None, args)
+}
+
+/// [`start_server`], under an address-space cap (`ulimit -v`, RLIMIT_AS) of `cap_kib` when
+/// given: memory it cannot get fails the server, never the machine.
+pub fn start_server_capped(cap_kib: Option<u64>, args: &[&std::ffi::OsStr]) -> (Child, String) {
+    let binary = env!("CARGO_BIN_EXE_uav-planner");
+    let mut command = match cap_kib {
+        Some(cap) => {
+            let mut shell = Command::new("sh");
+            shell
+                .arg("-c")
+                .arg(format!("ulimit -v {cap} && exec \"$0\" \"$@\""))
+                .arg(binary);
+            shell
+        }
+        None => Command::new(binary),
+    };
+    let mut child = command
         .args(["serve", "--addr", "127.0.0.1:0", "--log-format", "json"])
         .args(args)
         .stdout(Stdio::piped())
@@ -34,6 +52,19 @@ pub fn start_server(args: &[&std::ffi::OsStr]) -> (Child, String) {
     // Keep draining the log so the server never blocks on a full pipe.
     std::thread::spawn(move || lines.for_each(drop));
     (child, format!("http://{addr}"))
+}
+
+/// Server processes killed when the test ends, passed or not (a panicking test would leave
+/// them running, holding the test harness's output open).
+pub struct Servers(pub Vec<Child>);
+
+impl Drop for Servers {
+    fn drop(&mut self) {
+        for child in &mut self.0 {
+            let _ = child.kill();
+            let _ = child.wait();
+        }
+    }
 }
 
 /// Serves `state`'s app in this process on a free loopback port; returns the base URL.
