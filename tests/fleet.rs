@@ -439,6 +439,31 @@ async fn fifty_racing_plans_on_two_replicas_never_store_two_conflicting_routes()
     }
 }
 
+/// Separations out of range are refused naming the member: negative, or beyond what a
+/// minimum between aircraft can mean (a buffer of days would compare every piece of two
+/// tracks with every other).
+#[tokio::test]
+async fn separations_out_of_range_are_refused_naming_the_member() {
+    let base = serve_memory(1000, patient()).await;
+    for (member, value) in [
+        ("separation_m", -1.0),
+        ("separation_m", 100_001.0),
+        ("separation_s", -0.5),
+        ("separation_s", 86_400.0),
+    ] {
+        let mut body = aircraft("x", "ranges", [5000.0, 30000.0], [55000.0, 30000.0], 50.0);
+        body[member] = json!(value);
+        let (status, problem) = post(&base, "/v1/plan", &body).await;
+        assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY, "{member} {value}");
+        assert_eq!(problem["code"], "invalid_input", "{problem}");
+        assert_eq!(problem["field"], member, "{problem}");
+    }
+    let mut widest = aircraft("x", "ranges", [5000.0, 30000.0], [55000.0, 30000.0], 50.0);
+    widest["separation_m"] = json!(100_000.0);
+    widest["separation_s"] = json!(3600.0);
+    assert_eq!(post(&base, "/v1/plan", &widest).await.0, StatusCode::OK);
+}
+
 /// An aircraft planned again into another airspace leaves the first at once, in the same
 /// write: gone from it with its conflicts, and its stations told (`route`, version null).
 #[tokio::test]

@@ -81,11 +81,11 @@ pub struct FleetOptions {
     pub deconflict: bool,
     /// Separation distance, metres (default 1000).
     #[serde(default)]
-    #[schema(minimum = 0.0)]
+    #[schema(minimum = 0.0, maximum = 100_000.0)]
     pub separation_m: Option<f64>,
     /// Time buffer each way, seconds (default 30).
     #[serde(default)]
-    #[schema(minimum = 0.0)]
+    #[schema(minimum = 0.0, maximum = 3_600.0)]
     pub separation_s: Option<f64>,
     /// Priority (default 0): a higher-priority aircraft keeps its route; lower ones must
     /// avoid it.
@@ -139,9 +139,9 @@ impl Pilot {
         };
         let defaults = SeparationMinima::default();
         let separation = SeparationMinima {
-            separation_m: non_negative("separation_m", options.separation_m)?
+            separation_m: within("separation_m", options.separation_m, MAX_SEPARATION_M)?
                 .unwrap_or(defaults.separation_m),
-            separation_s: non_negative("separation_s", options.separation_s)?
+            separation_s: within("separation_s", options.separation_s, MAX_SEPARATION_S)?
                 .unwrap_or(defaults.separation_s),
         };
         Ok(Pilot {
@@ -167,11 +167,20 @@ impl Pilot {
     }
 }
 
-fn non_negative(field: &str, value: Option<f64>) -> Result<Option<f64>, ApiError> {
+/// Largest separation distance a plan may ask for, metres: more is no minimum between
+/// aircraft but a ban on sharing the airspace.
+pub const MAX_SEPARATION_M: f64 = 100_000.0;
+
+/// Largest time buffer a plan may ask for, seconds. Conflict tests compare every piece of
+/// two tracks flown within the buffer of each other, so a buffer of days would compare every
+/// piece with every other.
+pub const MAX_SEPARATION_S: f64 = 3_600.0;
+
+fn within(field: &str, value: Option<f64>, max: f64) -> Result<Option<f64>, ApiError> {
     match value {
-        Some(v) if !v.is_finite() || v < 0.0 => Err(ApiError::invalid(
+        Some(v) if !(0.0..=max).contains(&v) => Err(ApiError::invalid(
             field,
-            "must be a finite number, not negative",
+            format!("must be a number from 0 to {max}"),
         )),
         other => Ok(other),
     }
