@@ -689,6 +689,36 @@ fn comb(teeth: &[(f64, f64, f64)]) -> Vec<Point> {
     south
 }
 
+/// The comb request the property below plans, for `teeth` (thickness, reach).
+fn comb_request(teeth: &[(f64, f64)], step: f64, margin: f64, heading: Option<f64>) -> PlanRequest {
+    let placed: Vec<(f64, f64, f64)> = teeth
+        .iter()
+        .zip([20e3, 42e3, 64e3])
+        .map(|(&(thickness, reach), x)| (x, thickness, reach))
+        .collect();
+    let mut request = zone_request(Vec::new());
+    request.start_heading_deg = heading;
+    request.vehicle.step_m = step;
+    request.vehicle.safety_margin_m = margin;
+    request.exposure_weight = 0.0;
+    request.operating_area = Some(comb(&placed));
+    request
+}
+
+/// Found by the property below in CI: leaving westward, away from the goal, the departure
+/// turn ended past the guide's arc round the first tooth's corner, the guide went all the way
+/// round that corner again (a sweep of 354°, into the tooth), gave up, and the lattice search
+/// at 250 m ran out of its budget. Every heading from west to north-west is planned.
+#[test]
+fn a_departure_turn_ending_past_the_guides_first_arc_does_not_go_round_it_again() {
+    let teeth = [(2000.0, 30000.0), (2000.0, 34885.6), (2000.0, 34604.1)];
+    for heading in [269.5, 270.0, 280.0, 290.0, 300.0] {
+        let request = comb_request(&teeth, 250.0, 402.2, Some(heading));
+        let result = plan(&request).unwrap_or_else(|e| panic!("heading {heading}: {e}"));
+        assert_valid_route(&request, &result);
+    }
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(48))]
     /// Routes through a comb-shaped operating area (built to be flyable: gaps far wider than
@@ -701,22 +731,7 @@ proptest! {
         margin in 0.0..500.0f64,
         heading in prop::option::of(0.0..360.0f64),
     ) {
-        let placed: Vec<(f64, f64, f64)> = teeth
-            .iter()
-            .zip([20e3, 42e3, 64e3])
-            .map(|(&(thickness, reach), x)| (x, thickness, reach))
-            .collect();
-        let mut request = scenario(1);
-        request.bounds = Bounds { min: Point::origin(), max: Point::new(100e3, 60e3) };
-        request.threats.clear();
-        request.start = Point::new(5e3, 30e3);
-        request.start_heading_deg = heading;
-        request.goal = Point::new(95e3, 30e3);
-        request.vehicle.step_m = step;
-        request.vehicle.min_turn_radius_m = 1000.0;
-        request.vehicle.safety_margin_m = margin;
-        request.exposure_weight = 0.0;
-        request.operating_area = Some(comb(&placed));
+        let request = comb_request(&teeth, step, margin, heading);
         let result = plan(&request).map_err(|e| TestCaseError::fail(format!("{e}")))?;
         assert_valid_route(&request, &result);
     }

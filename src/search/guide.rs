@@ -236,6 +236,7 @@ impl Guide {
         while k < nodes.len() {
             let at = if k == 1 { first } else { point(nodes[k]) };
             out.push(at);
+            let node = point(nodes[k]);
             let Some((circle, mut end_angle, sense)) = self.arc(&nodes, k) else {
                 k += 1;
                 continue;
@@ -250,12 +251,20 @@ impl Guide {
                 k += 1;
             }
             let c = self.circles[circle];
-            let from_angle = direction(&c.center, &at);
-            let sweep = if sense > 0.0 {
-                (end_angle - from_angle).rem_euclid(TAU)
-            } else {
-                -(from_angle - end_angle).rem_euclid(TAU)
+            let swept = |from: f64| {
+                if sense > 0.0 {
+                    (end_angle - from).rem_euclid(TAU)
+                } else {
+                    -(from - end_angle).rem_euclid(TAU)
+                }
             };
+            let from_angle = direction(&c.center, &at);
+            let sweep = swept(from_angle);
+            // A departure turn can end past the arc's end: the way then leaves the circle
+            // where the turn reaches it, not after going all the way round it again.
+            if sweep.abs() - swept(direction(&c.center, &node)).abs() > PI {
+                continue;
+            }
             out.extend(polygon(c, from_angle, sweep, r_min));
             sweeps.push((circle, sweep));
         }
