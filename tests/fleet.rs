@@ -510,6 +510,13 @@ struct EventStream {
 }
 
 impl EventStream {
+    fn new(response: reqwest::Response) -> Self {
+        EventStream {
+            response,
+            text: String::new(),
+        }
+    }
+
     /// The next `count` events: (event, id, data).
     async fn take(&mut self, count: usize) -> Vec<(String, u64, Value)> {
         let mut events = Vec::new();
@@ -550,12 +557,7 @@ impl EventStream {
 
 /// The first `count` server-sent events of `response`: (event, id, data).
 async fn read_events(response: reqwest::Response, count: usize) -> Vec<(String, u64, Value)> {
-    EventStream {
-        response,
-        text: String::new(),
-    }
-    .take(count)
-    .await
+    EventStream::new(response).take(count).await
 }
 
 /// Two stations subscribe to an airspace, then three aircraft are planned (two of them in
@@ -642,10 +644,7 @@ async fn a_station_too_far_behind_is_told_to_resync() {
     };
     let mut streams = Vec::new();
     for last in [1, plans + 100] {
-        let mut stream = EventStream {
-            response: resume(last).await.unwrap(),
-            text: String::new(),
-        };
+        let mut stream = EventStream::new(resume(last).await.unwrap());
         let told = stream.take(1).await;
         assert_eq!(
             told,

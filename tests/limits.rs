@@ -7,7 +7,6 @@
 mod common;
 
 use serde_json::{Value, json};
-use std::process::Command;
 
 /// The address-space cap, KiB: 1 GiB, several times the measured peak of the worst
 /// admitted request (about 120 MB resident).
@@ -19,10 +18,8 @@ fn plan_capped(name: &str, request: &Value) -> (Option<i32>, String) {
     std::fs::create_dir_all(&dir).unwrap();
     let file = dir.join(format!("{name}.json"));
     std::fs::write(&file, request.to_string()).unwrap();
-    let out = Command::new("sh")
-        .arg("-c")
-        .arg(format!("ulimit -v {CAP_KIB} && exec \"$0\" plan \"$1\""))
-        .arg(env!("CARGO_BIN_EXE_uav-planner"))
+    let out = common::capped(CAP_KIB)
+        .arg("plan")
         .arg(&file)
         .output()
         .unwrap();

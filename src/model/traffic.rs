@@ -101,8 +101,9 @@ impl Track {
 
     /// The zones that hold this aircraft's separation volume at every time: one per piece of
     /// at most a buffer's flight (or half the distance; but at least `shortest_m`), the
-    /// piece's stadium widened by the distance (and the chords' slack, twice [`TRACK_TOLERANCE_M`] on top so that a path
-    /// clear of them is clear by [`first_encounter`] too), existing from the buffer before
+    /// piece's stadium widened by the distance (and the chords' slack, twice
+    /// [`TRACK_TOLERANCE_M`] on top so that a path clear of them is clear by
+    /// [`first_encounter`] too), existing from the buffer before
     /// the piece is flown to the buffer after. Zone ids are the aircraft's id. They hold more
     /// than the volume (up to a piece's length along the track), never less.
     fn separation_zones(&self, separation: &Separation, shortest_m: f64) -> Vec<Restriction> {

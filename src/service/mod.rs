@@ -374,14 +374,14 @@ impl AppState {
                     vec![snapshot.after_route(&pilot, &request, route_version, &pairs)];
                 // An aircraft planned into another airspace leaves its old one in the same
                 // write, so that no station sees it (or a conflict with it) there any more.
-                let left = previous
-                    .as_ref()
-                    .map(|p| p.airspace.clone())
-                    .filter(|old| *old != pilot.airspace);
-                if let Some(old) = &left {
+                let mut left = None;
+                if let Some(old) = previous.as_ref().map(|p| &p.airspace)
+                    && *old != pilot.airspace
+                {
                     let old = store.airspace(old)?;
                     if old.aircraft.contains_key(&id) {
                         airspaces.push(old.with_removed(&id, |_| true));
+                        left = Some(old.name);
                     }
                 }
                 let mut history = previous.map(|s| s.history).unwrap_or_default();

@@ -16,20 +16,23 @@ pub fn start_server(args: &[&std::ffi::OsStr]) -> (Child, String) {
     start_server_capped(None, args)
 }
 
-/// [`start_server`], under an address-space cap (`ulimit -v`, RLIMIT_AS) of `cap_kib` when
-/// given: memory it cannot get fails the server, never the machine.
+/// The `uav-planner` binary as a command run under an address-space cap of `cap_kib`
+/// (`ulimit -v`, RLIMIT_AS): memory it cannot get fails it, never the machine. Its own
+/// arguments follow.
+pub fn capped(cap_kib: u64) -> Command {
+    let mut shell = Command::new("sh");
+    shell
+        .arg("-c")
+        .arg(format!("ulimit -v {cap_kib} && exec \"$0\" \"$@\""))
+        .arg(env!("CARGO_BIN_EXE_uav-planner"));
+    shell
+}
+
+/// [`start_server`], under the address-space cap of [`capped`] when `cap_kib` is given.
 pub fn start_server_capped(cap_kib: Option<u64>, args: &[&std::ffi::OsStr]) -> (Child, String) {
-    let binary = env!("CARGO_BIN_EXE_uav-planner");
     let mut command = match cap_kib {
-        Some(cap) => {
-            let mut shell = Command::new("sh");
-            shell
-                .arg("-c")
-                .arg(format!("ulimit -v {cap} && exec \"$0\" \"$@\""))
-                .arg(binary);
-            shell
-        }
-        None => Command::new(binary),
+        Some(cap) => capped(cap),
+        None => Command::new(env!("CARGO_BIN_EXE_uav-planner")),
     };
     let mut child = command
         .args(["serve", "--addr", "127.0.0.1:0", "--log-format", "json"])
