@@ -138,6 +138,15 @@ struct ServeArgs {
     /// `Authorization: Bearer TOKEN`, and sessions belong to the token that created them.
     #[arg(long, env = "UAV_PLANNER_TOKENS_FILE")]
     tokens_file: Option<PathBuf>,
+    /// Most airspace event streams open at once; the next is 503 `overloaded`. Below
+    /// --max-connections, so that other requests always find a connection.
+    #[arg(long, env = "UAV_PLANNER_MAX_EVENT_STREAMS", default_value_t = 256)]
+    max_event_streams: usize,
+    /// Airspace every token may plan in (repeat, or comma-separate): each tenant sees the
+    /// others' aircraft there only by opaque ids, and streams only its own aircraft's
+    /// events. Every other airspace (and a plan's default one) is private to its token.
+    #[arg(long, env = "UAV_PLANNER_SHARED_AIRSPACES", value_delimiter = ',')]
+    shared_airspace: Vec<String>,
     /// Origin allowed to call from a browser (repeat, or comma-separate; `*` for any).
     #[arg(long, env = "UAV_PLANNER_CORS_ORIGINS", value_delimiter = ',')]
     cors_origin: Vec<String>,
@@ -162,6 +171,26 @@ enum LogFormat {
     Json,
 }
 
+/// The stream cap below the connection cap, and shared airspaces with names a plan can give.
+fn check_fleet_settings(args: &ServeArgs) -> Result<(), String> {
+    if args.max_event_streams >= args.max_connections {
+        return Err(format!(
+            "--max-event-streams ({}) must be below --max-connections ({}): streams hold their connections",
+            args.max_event_streams, args.max_connections
+        ));
+    }
+    if let Some(bad) = args
+        .shared_airspace
+        .iter()
+        .find(|name| uav_planner::service::error::check_identifier("airspace", name).is_err())
+    {
+        return Err(format!(
+            "--shared-airspace `{bad}`: an airspace name is 1-128 characters of letters, digits, '-', '_', '.' or ':'"
+        ));
+    }
+    Ok(())
+}
+
 fn serve(args: &ServeArgs) -> ExitCode {
     let filter = tracing_subscriber::EnvFilter::try_from_default_env()
         .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info,tower_http=info"));
@@ -184,7 +213,13 @@ fn serve(args: &ServeArgs) -> ExitCode {
         cors_origins: args.cors_origin.clone(),
         max_route_waypoints: args.max_route_waypoints,
         body_read_timeout: Duration::from_secs(args.body_read_timeout_secs),
+        shared_airspaces: args.shared_airspace.clone(),
+        max_event_streams: args.max_event_streams,
     };
+    if let Err(e) = check_fleet_settings(args) {
+        eprintln!("error: {e}");
+        return ExitCode::from(EXIT_BAD_INPUT);
+    }
     let connections = ConnectionLimits {
         header_read: Duration::from_secs(args.header_read_timeout_secs),
         max_connections: args.max_connections,

@@ -87,7 +87,7 @@ async fn v1_routes_need_a_valid_token_and_health_checks_do_not() {
 }
 
 #[tokio::test]
-async fn sessions_belong_to_their_token_and_others_get_404() {
+async fn sessions_belong_to_their_token_and_others_get_404_or_their_own() {
     let base = start(true).await;
     let mut plan = common::scenario(4);
     plan["uav_id"] = json!("alpha-1");
@@ -129,25 +129,33 @@ async fn sessions_belong_to_their_token_and_others_get_404() {
     )
     .await;
     assert_eq!(status, StatusCode::NOT_FOUND);
-    // Bravo can neither take the id over nor delete it.
-    let (status, _, _) = call(
+    // Bravo's `alpha-1` is an aircraft of its own: planning and deleting it leaves alpha's.
+    let (status, _, mine) = call(reqwest::Method::GET, url.clone(), alpha, None).await;
+    assert_eq!(status, StatusCode::OK);
+    let (status, _, body) = call(
         reqwest::Method::POST,
         format!("{base}/v1/plan"),
         bravo,
         Some(&plan),
     )
     .await;
-    assert_eq!(status, StatusCode::NOT_FOUND);
+    assert_eq!(status, StatusCode::OK, "{body}");
+    assert_eq!(body["route_version"], 1, "{body}");
+    assert_eq!(
+        call(reqwest::Method::DELETE, url.clone(), bravo, None)
+            .await
+            .0,
+        StatusCode::NO_CONTENT
+    );
     assert_eq!(
         call(reqwest::Method::DELETE, url.clone(), bravo, None)
             .await
             .0,
         StatusCode::NOT_FOUND
     );
-    assert_eq!(
-        call(reqwest::Method::GET, url.clone(), alpha, None).await.0,
-        StatusCode::OK
-    );
+    let (status, _, again) = call(reqwest::Method::GET, url.clone(), alpha, None).await;
+    assert_eq!(status, StatusCode::OK);
+    assert_eq!(again, mine);
     // Metrics are protected on request.
     assert_eq!(
         call(reqwest::Method::GET, format!("{base}/metrics"), None, None)

@@ -8,10 +8,14 @@
 #![cfg(feature = "service")]
 
 mod common;
+mod traffic;
 
-use common::{Servers, delete, get, post, serve_memory, start_server, test_redis};
+use common::{
+    EventStream, Servers, delete, get, post, read_events, serve_memory, start_server, test_redis,
+};
 use reqwest::StatusCode;
 use serde_json::{Value, json};
+use traffic::{Flown, GEO_CENTRE, aircraft, judge, least_between};
 
 /// Separation distance and buffer the tests plan with (the service's defaults).
 const SEPARATION_M: f64 = 1000.0;
@@ -26,113 +30,18 @@ fn patient() -> uav_planner::service::ServiceConfig {
     }
 }
 
-/// A plan body for `uav_id` from `start` to `goal` at `speed` in airspace `airspace`.
-fn aircraft(uav_id: &str, airspace: &str, start: [f64; 2], goal: [f64; 2], speed: f64) -> Value {
-    let heading = (goal[0] - start[0]).atan2(goal[1] - start[1]).to_degrees();
-    json!({
-        "uav_id": uav_id, "airspace": airspace, "deconflict": true,
-        "bounds": {"min": [0.0, 0.0], "max": [60000.0, 60000.0]},
-        "start": start, "start_heading_deg": heading.rem_euclid(360.0), "goal": goal,
-        "vehicle": {"speed_mps": speed, "min_turn_radius_m": 1000.0, "max_turn_angle_deg": 30.0,
-                    "step_m": 1000.0, "radar_range_m": 0.0},
-        "threats": [],
-        "limits": {"timeout_ms": 20000},
-    })
-}
-
-/// Where a flown path is at time `t` (`None` outside its times): from the JSON elements'
-/// geometry and `t_start_s`/`t_end_s`, uniformly along each element.
-fn position_at(path: &[Value], t: f64) -> Option<(f64, f64)> {
-    let p = |v: &Value| metres((v[0].as_f64().unwrap(), v[1].as_f64().unwrap()));
-    for e in path {
-        let (ts, te) = (e["t_start_s"].as_f64()?, e["t_end_s"].as_f64()?);
-        if t < ts || t > te {
-            continue;
-        }
-        let f = if te > ts { (t - ts) / (te - ts) } else { 0.0 };
-        let (a, b) = (p(&e["start"]), p(&e["end"]));
-        if e["kind"] == "line" {
-            return Some((a.0 + (b.0 - a.0) * f, a.1 + (b.1 - a.1) * f));
-        }
-        let c = p(&e["center"]);
-        let r = e["radius_m"].as_f64().unwrap();
-        let (a0, a1) = ((a.1 - c.1).atan2(a.0 - c.0), (b.1 - c.1).atan2(b.0 - c.0));
-        let tau = std::f64::consts::TAU;
-        let sweep = if e["direction"] == "left" {
-            (a1 - a0).rem_euclid(tau)
-        } else {
-            -(a0 - a1).rem_euclid(tau)
-        };
-        let angle = a0 + sweep * f;
-        return Some((c.0 + r * angle.cos(), c.1 + r * angle.sin()));
-    }
-    None
-}
-
-/// Where the geographic tests fly: `[lon, lat]` of their centre.
-const GEO_CENTRE: (f64, f64) = (8.5, 47.4);
-
-/// A position in metres: local ones as they are, `[lon, lat]` ones (told apart by their size)
-/// on the tangent plane at [`GEO_CENTRE`] (east, north of its orthographic projection on the
-/// WGS84 ellipsoid) — the geographic tests' `origin`, so their paths are straight there.
-fn metres(p: (f64, f64)) -> (f64, f64) {
-    if p.0.abs() > 180.0 || p.1.abs() > 90.0 {
-        return p;
-    }
-    let ecef = |lon: f64, lat: f64| {
-        let (a, e2) = (6_378_137.0_f64, 6.694_379_990_14e-3_f64);
-        let (lon, lat) = (lon.to_radians(), lat.to_radians());
-        let n = a / (1.0 - e2 * lat.sin().powi(2)).sqrt();
-        [
-            n * lat.cos() * lon.cos(),
-            n * lat.cos() * lon.sin(),
-            n * (1.0 - e2) * lat.sin(),
-        ]
-    };
-    let (o, q) = (ecef(GEO_CENTRE.0, GEO_CENTRE.1), ecef(p.0, p.1));
-    let d = [q[0] - o[0], q[1] - o[1], q[2] - o[2]];
-    let (lon0, lat0) = (GEO_CENTRE.0.to_radians(), GEO_CENTRE.1.to_radians());
-    let east = -lon0.sin() * d[0] + lon0.cos() * d[1];
-    let north =
-        -lat0.sin() * lon0.cos() * d[0] - lat0.sin() * lon0.sin() * d[1] + lat0.cos() * d[2];
-    (east, north)
-}
-
-/// The times a path is flown: its first start and last end.
-fn span(path: &[Value]) -> (f64, f64) {
-    (
-        path[0]["t_start_s"].as_f64().unwrap(),
-        path[path.len() - 1]["t_end_s"].as_f64().unwrap(),
-    )
-}
-
-/// The least distance between `a` at `t` and `b` at `u` with `|t − u|` within the buffer,
-/// sampled every 0.2 s (10 m at 50 m/s: the true least distance is at most a few metres
-/// less).
+/// The least distance between two paths flown from the same t = 0, within the tests' buffer
+/// (the judge's sampler every 0.2 s: 10 m at 50 m/s, so the true least distance is at most a
+/// few metres less).
 fn least_separation(a: &[Value], b: &[Value]) -> f64 {
-    let step = 0.2;
-    let (a0, a1) = span(a);
-    let (b0, b1) = span(b);
-    let samples = |from: f64, to: f64| {
-        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
-        let n = ((to - from) / step).ceil() as u32;
-        (0..=n).map(move |k| (from + step * f64::from(k)).min(to))
+    let flown = |path: &[Value]| Flown {
+        id: String::new(),
+        path: path.to_vec(),
+        departs_s: 0.0,
+        separation_m: SEPARATION_M,
+        separation_s: SEPARATION_S,
     };
-    let theirs: Vec<(f64, (f64, f64))> = samples(b0, b1)
-        .map(|u| (u, position_at(b, u).unwrap()))
-        .collect();
-    let mut least = f64::INFINITY;
-    for t in samples(a0, a1) {
-        let p = position_at(a, t).unwrap();
-        let lo = theirs.partition_point(|(u, _)| *u < t - SEPARATION_S);
-        for (u, q) in &theirs[lo..] {
-            if *u > t + SEPARATION_S {
-                break;
-            }
-            least = least.min(((p.0 - q.0).powi(2) + (p.1 - q.1).powi(2)).sqrt());
-        }
-    }
-    least
+    least_between(&flown(a), &flown(b), SEPARATION_S, 0.2).0
 }
 
 fn path_of(answer: &Value) -> Vec<Value> {
@@ -503,66 +412,9 @@ async fn an_aircraft_planned_into_another_airspace_leaves_the_first() {
     );
 }
 
-/// Server-sent events as they arrive on one response.
-struct EventStream {
-    response: reqwest::Response,
-    text: String,
-}
-
-impl EventStream {
-    fn new(response: reqwest::Response) -> Self {
-        EventStream {
-            response,
-            text: String::new(),
-        }
-    }
-
-    /// The next `count` events: (event, id, data).
-    async fn take(&mut self, count: usize) -> Vec<(String, u64, Value)> {
-        let mut events = Vec::new();
-        loop {
-            while let Some(end) = self.text.find("\n\n") {
-                if events.len() == count {
-                    return events;
-                }
-                let block: String = self.text.drain(..end + 2).collect();
-                let field = |name: &str| {
-                    block
-                        .lines()
-                        .find_map(|l| l.strip_prefix(name).map(str::trim).map(str::to_owned))
-                };
-                if let (Some(event), Some(id), Some(data)) =
-                    (field("event:"), field("id:"), field("data:"))
-                {
-                    events.push((
-                        event,
-                        id.parse().unwrap(),
-                        serde_json::from_str(&data).unwrap(),
-                    ));
-                }
-            }
-            if events.len() == count {
-                return events;
-            }
-            let chunk =
-                tokio::time::timeout(std::time::Duration::from_secs(30), self.response.chunk())
-                    .await
-                    .expect("events arrive")
-                    .unwrap()
-                    .expect("the stream stays open");
-            self.text.push_str(&String::from_utf8_lossy(&chunk));
-        }
-    }
-}
-
-/// The first `count` server-sent events of `response`: (event, id, data).
-async fn read_events(response: reqwest::Response, count: usize) -> Vec<(String, u64, Value)> {
-    EventStream::new(response).take(count).await
-}
-
 /// Two stations subscribe to an airspace, then three aircraft are planned (two of them in
-/// conflict, flagged) and one deleted: both get the same events, in order, numbered by the
-/// airspace's version; a third resuming after the first event gets the rest.
+/// conflict, flagged) and one deleted: both get the same events, in order, each with its own
+/// id; a station resuming after any of them gets exactly the ones after it.
 #[tokio::test]
 async fn two_subscribers_get_the_same_events_in_order() {
     let base = serve_memory(1000, patient()).await;
@@ -602,7 +454,8 @@ async fn two_subscribers_get_the_same_events_in_order() {
         names,
         ["route", "route", "conflict", "conflict", "route", "route"]
     );
-    assert!(first.windows(2).all(|w| w[0].1 <= w[1].1), "{first:?}");
+    // Every event its own id, each one more than the one before.
+    assert!(first.windows(2).all(|w| w[1].1 == w[0].1 + 1), "{first:?}");
     assert_eq!(first[0].2, json!({"uav_id": "a", "route_version": 1}));
     assert_eq!(first[5].2, json!({"uav_id": "c", "route_version": null}));
     let conflicted: Vec<&Value> = first[2..4].iter().map(|(_, _, d)| &d["uav_id"]).collect();
@@ -615,6 +468,32 @@ async fn two_subscribers_get_the_same_events_in_order() {
         .await
         .unwrap();
     assert_eq!(read_events(resumed, 5).await, first[1..]);
+    // From the middle of one write's events (b's route and both conflicts): the rest, once.
+    for k in 1..5 {
+        let resumed = reqwest::Client::new()
+            .get(format!("{base}/v1/airspaces/live/events"))
+            .header("last-event-id", first[k].1.to_string())
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(
+            read_events(resumed, 5 - k).await,
+            first[k + 1..],
+            "after {k}"
+        );
+    }
+    // An id that is no event id is refused, and the airspace is as it was.
+    for garbage in ["x", "-1", "1.5", "18446744073709551616", " "] {
+        let refused = reqwest::Client::new()
+            .get(format!("{base}/v1/airspaces/live/events"))
+            .header("last-event-id", garbage)
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(refused.status(), StatusCode::BAD_REQUEST, "{garbage:?}");
+        let problem: Value = refused.json().await.unwrap();
+        assert_eq!(problem["code"], "invalid_header", "{garbage:?}");
+    }
     // An airspace with no aircraft streams nothing (but answers).
     let quiet = reqwest::Client::new()
         .get(format!("{base}/v1/airspaces/empty/events"))
@@ -661,4 +540,313 @@ async fn a_station_too_far_behind_is_told_to_resync() {
     // A station that kept up resumes without one.
     let caught_up = read_events(resume(plans).await.unwrap(), 1).await;
     assert_eq!(caught_up[0], ("route".to_owned(), plans + 1, next));
+}
+
+/// A small deterministic generator for the random fleets (no dependency, same fleets on every
+/// run).
+struct Lcg(u64);
+
+impl Lcg {
+    /// A number in `[0, 1)`.
+    fn unit(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        #[allow(clippy::cast_precision_loss)]
+        let high = (self.0 >> 11) as f64;
+        high / 9_007_199_254_740_992.0
+    }
+
+    fn between(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.unit()
+    }
+
+    fn pick<T: Copy>(&mut self, options: &[T]) -> T {
+        #[allow(
+            clippy::cast_possible_truncation,
+            clippy::cast_sign_loss,
+            clippy::cast_precision_loss
+        )]
+        let i = (self.unit() * options.len() as f64) as usize;
+        options[i.min(options.len() - 1)]
+    }
+}
+
+/// The random fleets' shared clock: t = 0 is 10:00 on this date; an aircraft departs
+/// `offset` seconds later.
+fn departure_time(offset: u32) -> String {
+    format!("2026-12-23T10:{:02}:{:02}Z", offset / 60, offset % 60)
+}
+
+/// Seconds after 10:00 of an RFC 3339 time on the random fleets' day, in UTC (a
+/// [`departure_time`], or a conflict's `time`, fractions included).
+fn clock_of(time: &str) -> f64 {
+    assert!(
+        time.starts_with("2026-12-23T") && time.ends_with('Z'),
+        "{time}"
+    );
+    let hours: f64 = time[11..13].parse().unwrap();
+    let minutes: f64 = time[14..16].parse().unwrap();
+    let seconds: f64 = time[17..time.len() - 1].parse().unwrap();
+    (hours - 10.0) * 3600.0 + minutes * 60.0 + seconds
+}
+
+/// An aircraft crossing the middle of the map in some direction, at some speed, departing
+/// at some time (or, one in five, at the airspace's epoch), with its own separation and
+/// priority.
+fn random_aircraft(rng: &mut Lcg, uav_id: &str, airspace: &str, deconflict: bool) -> Value {
+    let centre = [
+        rng.between(25_000.0, 35_000.0),
+        rng.between(25_000.0, 35_000.0),
+    ];
+    let (from, to) = (
+        rng.between(0.0, std::f64::consts::TAU),
+        rng.between(-0.4, 0.4),
+    );
+    let (out, back) = (
+        rng.between(14_000.0, 22_000.0),
+        rng.between(14_000.0, 22_000.0),
+    );
+    let start = [centre[0] + out * from.cos(), centre[1] + out * from.sin()];
+    let away = from + std::f64::consts::PI + to;
+    let goal = [centre[0] + back * away.cos(), centre[1] + back * away.sin()];
+    let mut body = aircraft(uav_id, airspace, start, goal, rng.between(30.0, 70.0));
+    body["deconflict"] = json!(deconflict);
+    body["separation_m"] = json!(rng.pick(&[500.0, 1000.0, 1500.0]));
+    body["separation_s"] = json!(rng.pick(&[0.0, 10.0, 30.0]));
+    body["priority"] = json!(rng.pick(&[0, 1, 2]));
+    if rng.unit() < 0.8 {
+        body["departure_time"] = json!(departure_time(rng.pick(&[0, 45, 120, 200, 330, 400])));
+    }
+    body
+}
+
+/// The aircraft `ids` of `airspace` as stored: each flown path on the shared clock and the
+/// conflicts its session reports.
+async fn stored_fleet(
+    base: &str,
+    airspace: &str,
+    ids: &[String],
+) -> (Vec<Flown>, Vec<(String, Vec<Value>)>) {
+    let (_, record) = get(base, &format!("/v1/airspaces/{airspace}")).await;
+    let epoch = record["epoch"].as_str().map_or(0.0, clock_of);
+    let (mut fleet, mut reported) = (Vec::new(), Vec::new());
+    for id in ids {
+        let (status, session) = get(base, &format!("/v1/sessions/{id}")).await;
+        assert_eq!(status, StatusCode::OK, "{session}");
+        fleet.push(Flown {
+            id: id.clone(),
+            path: path_of(&session),
+            departs_s: session["request"]["departure_time"]
+                .as_str()
+                .map_or(epoch, clock_of),
+            separation_m: session["separation"]["separation_m"].as_f64().unwrap(),
+            separation_s: session["separation"]["separation_s"].as_f64().unwrap(),
+        });
+        let conflicts = session["conflicts"].as_array().cloned().unwrap_or_default();
+        // A conflict's date (given once the airspace had one when it was found) is its time
+        // on this aircraft's clock, from its departure.
+        let departs = fleet.last().map_or(0.0, |f: &Flown| f.departs_s);
+        for c in &conflicts {
+            if let Some(time) = c["time"].as_str() {
+                let expected = departs + c["time_s"].as_f64().unwrap();
+                assert!((clock_of(time) - expected).abs() < 1e-3, "{id}: {c}");
+            }
+        }
+        reported.push((id.clone(), conflicts));
+    }
+    (fleet, reported)
+}
+
+/// Random fleets of 2 to 50 aircraft crossing the middle of one map from every direction, at
+/// different speeds, departure times, separations and priorities, with and without
+/// deconfliction, some replanning from the middle of their routes: judged from outside by
+/// the space-time judge (`tests/traffic`), every conflict the sessions report is real (the
+/// aircraft is where and when it says, the other within the separation of it within the
+/// buffer) and named on both sessions, and every pair that really breaks separation is.
+#[tokio::test]
+async fn every_reported_conflict_is_real_and_every_real_one_is_on_both_sessions() {
+    let base = serve_memory(10_000, patient()).await;
+    let mut rng = Lcg(0x00c0_ffee);
+    let fleets = [
+        (2, true),
+        (3, false),
+        (5, true),
+        (8, false),
+        (12, true),
+        (20, false),
+        (20, true),
+        (50, false),
+    ];
+    let mut failures = Vec::new();
+    for (n, (size, deconflict)) in fleets.into_iter().enumerate() {
+        let airspace = format!("random-{n}");
+        let mut ids = Vec::new();
+        for k in 0..size {
+            let id = format!("r{n}-{k}");
+            let body = random_aircraft(&mut rng, &id, &airspace, deconflict);
+            let (status, answer) = post(&base, "/v1/plan", &body).await;
+            match status {
+                StatusCode::OK => ids.push(id),
+                StatusCode::CONFLICT if deconflict => {}
+                _ => panic!("{airspace} {id}: {status} {answer}"),
+            }
+        }
+        // A quarter of them report from the middle of their routes and are replanned there.
+        for id in ids.iter().step_by(4) {
+            let (_, session) = get(&base, &format!("/v1/sessions/{id}")).await;
+            let path = path_of(&session);
+            let (t0, t1) = traffic::span(&path);
+            let t = t0 + (t1 - t0) * rng.between(0.2, 0.6);
+            let (here, ahead) = (
+                traffic::position_at(&path, t).unwrap(),
+                traffic::position_at(&path, t + 1.0).unwrap(),
+            );
+            let heading = (ahead.0 - here.0).atan2(ahead.1 - here.1).to_degrees();
+            let replan = json!({
+                "uav_id": id,
+                "pose": {"position": [here.0, here.1], "heading_deg": heading.rem_euclid(360.0), "time_s": t},
+            });
+            let (status, answer) = post(&base, "/v1/replan", &replan).await;
+            assert!(
+                status == StatusCode::OK || (deconflict && status == StatusCode::CONFLICT),
+                "{airspace} {id}: {status} {answer}"
+            );
+        }
+        let (fleet, reported) = stored_fleet(&base, &airspace, &ids).await;
+        failures.extend(
+            judge(&fleet, &reported)
+                .into_iter()
+                .map(|f| format!("{airspace}: {f}")),
+        );
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// The separation volume decides a start, not the zones the search uses for it: a start
+/// outside another aircraft's volume at departure (3162 m from it under 3000 m, though within
+/// 3000 m of where it flies a few seconds later), flying beside it and bound across its track,
+/// where the shortest way would cut in ahead of it, is planned round it and keeps the
+/// separation; one inside (2693 m) is
+/// 409 `conflict` naming it, never a no-fly zone.
+#[tokio::test]
+async fn a_start_is_refused_only_inside_another_aircrafts_separation_volume() {
+    let base = serve_memory(1000, patient()).await;
+    let separated = |mut body: Value| {
+        body["separation_m"] = json!(3000.0);
+        body["separation_s"] = json!(0.0);
+        body
+    };
+    let mut other = separated(aircraft(
+        "other",
+        "volume",
+        [20000.0, 30000.0],
+        [55000.0, 30000.0],
+        50.0,
+    ));
+    other["deconflict"] = json!(false);
+    let (status, first) = post(&base, "/v1/plan", &other).await;
+    assert_eq!(status, StatusCode::OK, "{first}");
+    let mut outside = separated(aircraft(
+        "outside",
+        "volume",
+        [21000.0, 33000.0],
+        [21000.0, 5000.0],
+        50.0,
+    ));
+    // Flying beside it at first: the shortest turn south would cut in ahead of it.
+    outside["start_heading_deg"] = json!(90.0);
+    let (status, answer) = post(&base, "/v1/plan", &outside).await;
+    assert_eq!(status, StatusCode::OK, "{answer}");
+    assert!(answer.get("conflicts").is_none(), "{answer}");
+    let flown = |id: &str, path: Vec<Value>| Flown {
+        id: id.to_owned(),
+        path,
+        departs_s: 0.0,
+        separation_m: 3000.0,
+        separation_s: 0.0,
+    };
+    let (least, _) = least_between(
+        &flown("outside", path_of(&answer)),
+        &flown("other", path_of(&first)),
+        0.0,
+        0.1,
+    );
+    assert!(least >= 3000.0 - traffic::CHORD_SLACK_M, "{least}");
+    let inside = separated(aircraft(
+        "inside",
+        "volume",
+        [21000.0, 32500.0],
+        [21000.0, 58000.0],
+        50.0,
+    ));
+    let (status, problem) = post(&base, "/v1/plan", &inside).await;
+    assert_eq!(status, StatusCode::CONFLICT, "{problem}");
+    assert_eq!(problem["code"], "conflict", "{problem}");
+    assert_eq!(problem["conflicts"][0]["uav_id"], "other", "{problem}");
+}
+
+/// Open event streams are capped below the connection cap: past it a new stream is 503
+/// `overloaded` with `Retry-After`, while health checks and plans are answered; a stream
+/// that ends gives its place back, and once all have ended no watcher is left.
+#[tokio::test]
+async fn streams_are_capped_and_give_their_place_back() {
+    use std::sync::Arc;
+    use uav_planner::service::AppState;
+    use uav_planner::service::sessions::MemoryStore;
+    let config = uav_planner::service::ServiceConfig {
+        max_event_streams: 3,
+        ..patient()
+    };
+    let store = Arc::new(MemoryStore::new(1000, std::time::Duration::from_hours(1)));
+    let state = AppState::new(store, config);
+    let base = common::serve_state(state.clone()).await;
+    let subscribe = || {
+        reqwest::Client::new()
+            .get(format!("{base}/v1/airspaces/capped/events"))
+            .send()
+    };
+    let mut open = Vec::new();
+    for _ in 0..3 {
+        let response = subscribe().await.unwrap();
+        assert_eq!(response.status(), StatusCode::OK);
+        open.push(response);
+    }
+    let refused = subscribe().await.unwrap();
+    assert_eq!(refused.status(), StatusCode::SERVICE_UNAVAILABLE);
+    assert_eq!(refused.headers()["retry-after"], "1");
+    let problem: Value = refused.json().await.unwrap();
+    assert_eq!(problem["code"], "overloaded");
+    assert_eq!(get(&base, "/healthz").await.0, StatusCode::OK);
+    let body = aircraft("p", "capped", [5000.0, 30000.0], [15000.0, 30000.0], 50.0);
+    assert_eq!(post(&base, "/v1/plan", &body).await.0, StatusCode::OK);
+    // One station leaves; the next write finds its connection closed and frees its place.
+    drop(open.pop());
+    let mut admitted = None;
+    for _ in 0..50 {
+        assert_eq!(post(&base, "/v1/plan", &body).await.0, StatusCode::OK);
+        let response = subscribe().await.unwrap();
+        if response.status() == StatusCode::OK {
+            admitted = Some(response);
+            break;
+        }
+        tokio::time::sleep(std::time::Duration::from_millis(100)).await;
+    }
+    assert!(admitted.is_some(), "a place was given back");
+    assert_eq!(state.streams.watched(), 1);
+    drop(open);
+    drop(admitted);
+    for _ in 0..50 {
+        assert_eq!(post(&base, "/v1/plan", &body).await.0, StatusCode::OK);
+        if state.streams.watched() == 0 {
+            break;
+        }
+        tokio::time::sleep(std::time::Duration::from_millis(100)).await;
+    }
+    assert_eq!(
+        state.streams.watched(),
+        0,
+        "the watcher ended with its last subscriber"
+    );
 }

@@ -47,9 +47,15 @@ pub const MIN_ZONE_PIECE_M: f64 = 10.0;
 /// The zones that hold the separation volumes of `tracks` (each with the separation kept
 /// from it) at every time: [`Track`]'s pieces of at most a buffer's flight (or half the
 /// distance), but no shorter than [`MIN_ZONE_PIECE_M`] nor than it takes to keep their
-/// number within [`MAX_SEPARATION_ZONES`] and one per chord.
+/// number within [`MAX_SEPARATION_ZONES`] and one per chord. A piece whose zone would hold
+/// `departure` (a point at a time: where the planned aircraft begins) is cut finer (at most
+/// [`MAX_REFINED_PIECES`] pieces), so that a start outside the true volumes is not held by
+/// their over-approximation.
 #[must_use]
-pub fn separation_zones(tracks: &[(&Track, Separation)]) -> Vec<Restriction> {
+pub fn separation_zones(
+    tracks: &[(&Track, Separation)],
+    departure: Option<(Point, f64)>,
+) -> Vec<Restriction> {
     let length: f64 = tracks
         .iter()
         .flat_map(|(t, _)| &t.legs)
@@ -59,8 +65,30 @@ pub fn separation_zones(tracks: &[(&Track, Separation)]) -> Vec<Restriction> {
     let shortest = MIN_ZONE_PIECE_M.max(length / MAX_SEPARATION_ZONES as f64);
     tracks
         .iter()
-        .flat_map(|(track, separation)| track.separation_zones(separation, shortest))
+        .flat_map(|(track, separation)| track.separation_zones(separation, shortest, departure))
         .collect()
+}
+
+/// Most pieces one piece holding the departure point is cut into.
+pub const MAX_REFINED_PIECES: usize = 256;
+
+/// Whether `departure` lies within the separation volume of `track` (it is there when, within
+/// the buffer of its time, the other aircraft comes nearer than the distance): exactly, on
+/// the chords.
+#[must_use]
+pub fn holds_departure(track: &Track, separation: &Separation, departure: (Point, f64)) -> bool {
+    let (p, t) = departure;
+    let point = Track {
+        id: String::new(),
+        legs: vec![TimedLeg {
+            a: p,
+            b: p,
+            ta: t,
+            tb: t,
+            slack: 0.0,
+        }],
+    };
+    first_encounter(&point, track, separation).is_some()
 }
 
 /// An aircraft's flown path in space and time, as straight timed pieces (arcs as chords
@@ -105,8 +133,15 @@ impl Track {
     /// [`TRACK_TOLERANCE_M`] on top so that a path clear of them is clear by
     /// [`first_encounter`] too), existing from the buffer before
     /// the piece is flown to the buffer after. Zone ids are the aircraft's id. They hold more
-    /// than the volume (up to a piece's length along the track), never less.
-    fn separation_zones(&self, separation: &Separation, shortest_m: f64) -> Vec<Restriction> {
+    /// than the volume (up to a piece's length along the track), never less; a piece whose
+    /// zone holds `departure` is cut into pieces of [`MIN_ZONE_PIECE_M`] (at most
+    /// [`MAX_REFINED_PIECES`]).
+    fn separation_zones(
+        &self,
+        separation: &Separation,
+        shortest_m: f64,
+        departure: Option<(Point, f64)>,
+    ) -> Vec<Restriction> {
         let mut zones = Vec::new();
         for leg in &self.legs {
             let duration = leg.tb - leg.ta;
@@ -119,30 +154,65 @@ impl Track {
             let piece = (speed * separation.time_s)
                 .max(separation.distance_m / 2.0)
                 .max(shortest_m);
-            #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
-            let pieces = (length / piece).ceil().max(1.0) as usize;
             let radius = separation.distance_m + leg.slack + 2.0 * TRACK_TOLERANCE_M;
-            for k in 0..pieces {
-                #[allow(clippy::cast_precision_loss)]
-                let (u0, u1) = (k as f64 / pieces as f64, (k + 1) as f64 / pieces as f64);
-                let (ta, tb) = (leg.ta + duration * u0, leg.ta + duration * u1);
-                let (a, b) = (leg.at(ta), leg.at(tb));
-                let Ok(polygon) = Polygon::new(&self.id, &stadium(a, b, radius)) else {
+            for (ta, tb) in cuts(leg.ta, duration, length, piece, usize::MAX) {
+                let Some(zone) = self.zone(leg, (ta, tb), radius, separation) else {
                     continue;
                 };
-                zones.push(Restriction {
-                    id: self.id.clone(),
-                    polygon,
-                    motion: Motion {
-                        velocity_mps: None,
-                        active_from_s: Some(ta - separation.time_s),
-                        active_until_s: Some(tb + separation.time_s),
-                    },
-                });
+                let holds = departure
+                    .is_some_and(|(p, t)| zone.motion.active_at(t) && zone.polygon.contains(&p));
+                if !holds {
+                    zones.push(zone);
+                    continue;
+                }
+                let within = length * (tb - ta) / duration.max(f64::MIN_POSITIVE);
+                zones.extend(
+                    cuts(ta, tb - ta, within, MIN_ZONE_PIECE_M, MAX_REFINED_PIECES)
+                        .filter_map(|times| self.zone(leg, times, radius, separation)),
+                );
             }
         }
         zones
     }
+
+    /// The zone of `leg`'s piece flown from `times.0` to `times.1`: its stadium of `radius`,
+    /// existing from the buffer before to the buffer after.
+    fn zone(
+        &self,
+        leg: &TimedLeg,
+        (ta, tb): (f64, f64),
+        radius: f64,
+        separation: &Separation,
+    ) -> Option<Restriction> {
+        let polygon = Polygon::new(&self.id, &stadium(leg.at(ta), leg.at(tb), radius)).ok()?;
+        Some(Restriction {
+            id: self.id.clone(),
+            polygon,
+            motion: Motion {
+                velocity_mps: None,
+                active_from_s: Some(ta - separation.time_s),
+                active_until_s: Some(tb + separation.time_s),
+            },
+        })
+    }
+}
+
+/// The times of the pieces, each at most `piece_m` long (at most `most` of them), that a
+/// stretch of `length_m` flown from `t0` for `duration_s` is cut into.
+fn cuts(
+    t0: f64,
+    duration_s: f64,
+    length_m: f64,
+    piece_m: f64,
+    most: usize,
+) -> impl Iterator<Item = (f64, f64)> {
+    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+    let pieces = ((length_m / piece_m).ceil().max(1.0) as usize).min(most);
+    (0..pieces).map(move |k| {
+        #[allow(clippy::cast_precision_loss)]
+        let (u0, u1) = (k as f64 / pieces as f64, (k + 1) as f64 / pieces as f64);
+        (t0 + duration_s * u0, t0 + duration_s * u1)
+    })
 }
 
 /// A convex polygon holding every point within `radius` of segment `a`–`b`: each half circle
@@ -215,10 +285,18 @@ pub fn first_encounter(mine: &Track, other: &Track, separation: &Separation) -> 
     None
 }
 
+/// How much wider than asked the time band of [`closest_approach`] is, seconds: a zero
+/// buffer makes the band a line, which clipping and rounding can lose or extend; a
+/// nanosecond keeps it a region, and moves no aircraft by more than a micrometre.
+const BAND_SLACK_S: f64 = 1e-9;
+
 /// The least distance between `mine` at `t` and `theirs` at `u` over their times with
-/// `|t − u| ≤ buffer`: a convex quadratic over a convex polygon of `(t, u)`, least at its
-/// stationary point when inside, else on an edge.
+/// `|t − u| ≤ buffer`: a convex quadratic over a convex polygon of `(t, u)` (the legs'
+/// rectangle cut to the band), least at its stationary point when that is feasible, else on
+/// an edge. Every answer's times lie within both legs' and the band, and its positions are
+/// where each aircraft is then.
 fn closest_approach(mine: &TimedLeg, theirs: &TimedLeg, buffer: f64) -> Option<Encounter> {
+    let band = buffer + BAND_SLACK_S;
     let corners = clip_band(
         [
             (mine.ta, theirs.ta),
@@ -226,12 +304,19 @@ fn closest_approach(mine: &TimedLeg, theirs: &TimedLeg, buffer: f64) -> Option<E
             (mine.tb, theirs.tb),
             (mine.ta, theirs.tb),
         ],
-        buffer,
+        band,
     );
     if corners.is_empty() {
         return None;
     }
+    let feasible = |(t, u): (f64, f64)| {
+        (mine.ta..=mine.tb).contains(&t)
+            && (theirs.ta..=theirs.tb).contains(&u)
+            && (t - u).abs() <= band
+    };
     let encounter = |(t, u): (f64, f64)| {
+        // Clipping rounds: the times are brought back onto the legs.
+        let (t, u) = (t.clamp(mine.ta, mine.tb), u.clamp(theirs.ta, theirs.tb));
         let (p, o) = (mine.at(t), theirs.at(u));
         Encounter {
             time_s: t,
@@ -266,7 +351,7 @@ fn closest_approach(mine: &TimedLeg, theirs: &TimedLeg, buffer: f64) -> Option<E
         let dt = (bv * ww + vw * bw) / det;
         let du = (vw * bv + vv * bw) / det;
         let tu = (mine.ta + dt, theirs.ta + du);
-        if inside(&corners, tu) {
+        if feasible(tu) {
             consider(tu);
         }
     }
@@ -310,24 +395,6 @@ fn clip_band(corners: [(f64, f64); 4], buffer: f64) -> Vec<(f64, f64)> {
         }
     }
     ring
-}
-
-/// Whether `p` lies in the convex ring `ring` (either orientation), edges included.
-fn inside(ring: &[(f64, f64)], p: (f64, f64)) -> bool {
-    let mut sign = 0.0_f64;
-    for i in 0..ring.len() {
-        let (a, b) = (ring[i], ring[(i + 1) % ring.len()]);
-        let cross = (b.0 - a.0) * (p.1 - a.1) - (b.1 - a.1) * (p.0 - a.0);
-        if cross.abs() <= 1e-12 {
-            continue;
-        }
-        if sign == 0.0 {
-            sign = cross.signum();
-        } else if cross * sign < 0.0 {
-            return false;
-        }
-    }
-    true
 }
 
 #[cfg(test)]
@@ -388,6 +455,44 @@ mod tests {
     }
 
     #[test]
+    fn without_a_buffer_aircraft_are_compared_at_the_same_times_only() {
+        // b arrives where a ended 100 s after a has landed there: they never fly at once.
+        let a = line("a", [0.0, 0.0], [10_000.0, 0.0], 0.0, 50.0);
+        let b = line("b", [10_000.0, 500.0], [10_000.0, 10_000.0], 300.0, 50.0);
+        let none = Separation { time_s: 0.0, ..SEP };
+        assert_eq!(first_encounter(&a, &b, &none), None);
+        assert_eq!(first_encounter(&b, &a, &none), None);
+        // Crossing 100 s apart: 3.5 km at the nearest, but met within a 100 s buffer.
+        let a = line("a", [0.0, 0.0], [20_000.0, 0.0], 0.0, 50.0);
+        let b = line("b", [10_000.0, -15_000.0], [10_000.0, 15_000.0], 0.0, 50.0);
+        assert_eq!(first_encounter(&a, &b, &none), None);
+        let e = first_encounter(
+            &a,
+            &b,
+            &Separation {
+                time_s: 100.0,
+                ..SEP
+            },
+        )
+        .expect("met");
+        assert!(e.distance_m < 1e-6, "{e:?}");
+        // Whatever the buffer, an encounter's times are on the legs and within the buffer,
+        // and its positions are where each aircraft is then.
+        for buffer in [0.0, 10.0, 100.0] {
+            let sep = Separation {
+                distance_m: 1e9,
+                time_s: buffer,
+            };
+            let e = first_encounter(&a, &b, &sep).expect("within 1e9");
+            assert!((0.0..=400.0).contains(&e.time_s), "{e:?}");
+            assert!((0.0..=600.0).contains(&e.other_time_s), "{e:?}");
+            assert!((e.time_s - e.other_time_s).abs() <= buffer + 1e-6, "{e:?}");
+            assert!((a.legs[0].at(e.time_s) - e.position).norm() < 1e-9, "{e:?}");
+            assert!((b.legs[0].at(e.other_time_s) - e.other_position).norm() < 1e-9);
+        }
+    }
+
+    #[test]
     fn parallel_tracks_beyond_the_distance_do_not_conflict() {
         let a = line("a", [0.0, 0.0], [20_000.0, 0.0], 0.0, 50.0);
         let b = line("b", [0.0, 1200.0], [20_000.0, 1200.0], 10.0, 60.0);
@@ -430,7 +535,7 @@ mod tests {
         };
         // A zero separation cut pieces of no length: the shortest piece bounds them.
         let b = line("b", [0.0, 0.0], [30_000.0, 0.0], 0.0, 50.0);
-        let zones = separation_zones(&[(&b, none)]);
+        let zones = separation_zones(&[(&b, none)], None);
         assert_eq!(zones.len(), 3000);
         for k in 0..=600 {
             let u = f64::from(k);
@@ -447,7 +552,7 @@ mod tests {
             .map(|i| line("f", [0.0, f64::from(i)], [1e6, f64::from(i)], 0.0, 50.0))
             .collect();
         let avoided: Vec<(&Track, Separation)> = fleet.iter().map(|t| (t, none)).collect();
-        let zones = separation_zones(&avoided);
+        let zones = separation_zones(&avoided, None);
         let chords: usize = fleet.iter().map(|t| t.legs.len()).sum();
         assert!(
             zones.len() <= MAX_SEPARATION_ZONES + chords,
@@ -470,7 +575,7 @@ mod tests {
     #[test]
     fn separation_zones_hold_the_other_aircraft_with_its_buffer() {
         let b = line("b", [0.0, 0.0], [30_000.0, 0.0], 0.0, 50.0);
-        let zones = separation_zones(&[(&b, SEP)]);
+        let zones = separation_zones(&[(&b, SEP)], None);
         assert!(zones.iter().all(|z| z.id == "b"));
         // Wherever b is at u, every point within the distance of it is in a zone existing at
         // every t within the buffer of u.

@@ -73,6 +73,12 @@ impl Plane {
         }))
     }
 
+    /// A point of the request's frame on this plane.
+    #[must_use]
+    pub fn local(&self, p: Point) -> Point {
+        self.geo.as_ref().map_or(p, |g| g.project(p))
+    }
+
     /// A point of this plane in the request's frame.
     #[must_use]
     pub fn in_frame(&self, p: Point) -> Point {

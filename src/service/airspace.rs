@@ -30,10 +30,14 @@ pub struct Airspace {
     /// The latest events, oldest first (at most [`MAX_EVENTS`]).
     #[serde(default)]
     pub events: Vec<AirspaceEvent>,
-    /// The latest version some of whose events are no longer kept (0: none dropped yet): a
-    /// stream that saw less than it has missed some.
+    /// The id of the latest event no longer kept (0: none dropped yet): a stream that saw
+    /// less than it has missed some.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub events_dropped_through: u64,
+    /// The id of the latest event (0: none yet); each event's is one more than the one
+    /// before.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub last_event_id: u64,
 }
 
 #[allow(clippy::trivially_copy_pass_by_ref)] // serde's `skip_serializing_if` passes a reference
@@ -62,14 +66,19 @@ pub struct Conflict {
     /// Where this aircraft is then, in its request's frame.
     #[schema(value_type = Vec<f64>, min_items = 2, max_items = 2)]
     pub position: Point,
-    /// When, seconds on this aircraft's clock (as its route's times).
+    /// When, seconds on this aircraft's clock (as its route's times: t = 0 at its own
+    /// departure).
     pub time_s: f64,
+    /// When, as an RFC 3339 date and time, when the airspace has a date (an aircraft in it
+    /// gave a `departure_time`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time: Option<String>,
 }
 
-/// A change in an airspace, numbered by the airspace version it made.
+/// A change in an airspace, with its own number.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct AirspaceEvent {
-    /// The airspace version after it (the stream's event id).
+    /// Its id (the stream's): one more than the event before it in the airspace.
     pub id: u64,
     /// What happened (its `event` names it, as in the stream).
     // Nested, not flattened: an `allOf` over a `oneOf` breaks client generators.
@@ -208,8 +217,10 @@ impl Airspace {
     }
 
     fn push(&mut self, change: Change) {
+        // Records written before events had ids of their own numbered them by version.
+        self.last_event_id = self.last_event() + 1;
         self.events.push(AirspaceEvent {
-            id: self.version,
+            id: self.last_event_id,
             change,
         });
         let excess = self.events.len().saturating_sub(MAX_EVENTS);
@@ -241,12 +252,19 @@ impl Airspace {
         }
     }
 
-    /// Whether a stream that has every event through version `id` can go on from the kept
-    /// ones: not when some after it were dropped, nor when `id` is past this airspace's
-    /// version (an id from a store that has since been emptied, say).
+    /// The id of the latest event (0: none yet).
+    #[must_use]
+    pub fn last_event(&self) -> u64 {
+        self.last_event_id
+            .max(self.events.last().map_or(0, |e| e.id))
+    }
+
+    /// Whether a stream that has every event through `id` can go on from the kept ones: not
+    /// when some after it were dropped, nor when `id` is past this airspace's latest (an id
+    /// from a store that has since been emptied, say).
     #[must_use]
     pub fn resumes_after(&self, id: u64) -> bool {
-        (self.events_dropped_through..=self.version).contains(&id)
+        (self.events_dropped_through..=self.last_event()).contains(&id)
     }
 }
 
@@ -259,6 +277,7 @@ mod tests {
             uav_id: id.to_owned(),
             position: Point::new(1.0, 2.0),
             time_s: 10.0,
+            time: None,
         };
         ConflictPair {
             mine: at(other),
@@ -279,7 +298,7 @@ mod tests {
         // b replans clear of a: both lose the conflict, and no conflict event is sent.
         let clear = b.with_route("b", 2, 0, &[], keep);
         assert!(clear.aircraft.values().all(|m| m.conflicts.is_empty()));
-        assert_eq!(clear.events_after(2).count(), 1);
+        assert_eq!(clear.events_after(b.last_event()).count(), 1);
         // a is deleted: b keeps no conflict with it.
         let gone = b.with_removed("a", keep);
         assert!(gone.aircraft["b"].conflicts.is_empty());
@@ -292,7 +311,7 @@ mod tests {
         let mut airspace = Airspace::empty("x");
         assert!(airspace.resumes_after(0));
         // Each store with a conflict is three events of one version: a route event and
-        // both aircraft's conflicts.
+        // both aircraft's conflicts, each with its own id.
         airspace = airspace.with_route("a", 1, 0, &[], keep);
         for version in 1..=100 {
             airspace = airspace.with_route("b", version, 0, &[pair("b", "a")], keep);
@@ -300,14 +319,35 @@ mod tests {
         }
         assert_eq!(airspace.version, 201);
         assert_eq!(airspace.events.len(), MAX_EVENTS);
+        assert!(airspace.events.windows(2).all(|w| w[1].id == w[0].id + 1));
         let oldest = airspace.events[0].id;
-        // The oldest version kept lost some of its events, so a stream must have seen it.
-        assert_eq!(airspace.events_dropped_through, oldest);
-        assert!(airspace.resumes_after(oldest));
-        assert!(!airspace.resumes_after(oldest - 1));
-        assert!(airspace.resumes_after(airspace.version));
-        assert!(!airspace.resumes_after(airspace.version + 1));
+        let latest = airspace.last_event();
+        assert_eq!(latest, airspace.events[MAX_EVENTS - 1].id);
+        assert_eq!(airspace.events_dropped_through, oldest - 1);
+        assert!(airspace.resumes_after(oldest - 1));
+        assert!(!airspace.resumes_after(oldest - 2));
+        assert!(airspace.resumes_after(latest));
+        assert!(!airspace.resumes_after(latest + 1));
         assert!(!Airspace::empty("y").resumes_after(3));
+    }
+
+    #[test]
+    fn events_of_one_write_have_ids_of_their_own() {
+        let keep = |_: &str| true;
+        let b = Airspace::empty("x")
+            .with_route("a", 1, 0, &[], keep)
+            .with_route("b", 1, 0, &[pair("b", "a")], keep);
+        let ids: Vec<u64> = b.events.iter().map(|e| e.id).collect();
+        assert_eq!(ids, [1, 2, 3, 4]);
+        assert_eq!(b.events_after(2).count(), 2);
+        // A record from before numbered its events by version: new ones follow them.
+        let mut old = b.clone();
+        old.last_event_id = 0;
+        for e in &mut old.events {
+            e.id = 2;
+        }
+        let next = old.with_route("c", 1, 0, &[], keep);
+        assert_eq!(next.events.last().map(|e| e.id), Some(3));
     }
 
     #[test]

@@ -79,6 +79,21 @@ impl Tokens {
         })
     }
 
+    /// A digest of every name and token: a secret that replicas reading the same file share
+    /// (it salts the opaque ids of other tenants' aircraft).
+    #[must_use]
+    pub fn fingerprint(&self) -> Vec<u8> {
+        use sha2::{Digest, Sha256};
+        let mut digest = Sha256::new();
+        for (name, token) in &self.entries {
+            digest.update(name.as_bytes());
+            digest.update([0]);
+            digest.update(token);
+            digest.update([0]);
+        }
+        digest.finalize().to_vec()
+    }
+
     /// The name of `presented`, checking every token in constant time.
     fn identify(&self, presented: &[u8]) -> Option<String> {
         let mut found = None;

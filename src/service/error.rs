@@ -115,6 +115,21 @@ impl ApiError {
         }
     }
 
+    /// This error with the conflicts it lists (a 409 `conflict`'s) mapped by `f`.
+    #[must_use]
+    pub fn with_conflicts(
+        self,
+        f: impl Fn(&super::airspace::Conflict) -> super::airspace::Conflict,
+    ) -> Self {
+        match self.blocker.as_deref() {
+            // The detail names them too.
+            Some(Blocker::Aircraft(conflicts)) => {
+                ApiError::conflict(conflicts.iter().map(f).collect())
+            }
+            _ => self,
+        }
+    }
+
     /// 422 `invalid_input` naming `field`.
     #[must_use]
     pub fn invalid(field: impl Into<String>, detail: impl Into<String>) -> Self {

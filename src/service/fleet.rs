@@ -7,9 +7,13 @@ use super::airspace::{Airspace, Conflict, ConflictPair};
 use super::auth::Caller;
 use super::error::{ApiError, check_identifier};
 use super::sessions::{DEFAULT_AIRSPACE, SeparationMinima, Session, StoreError};
+use super::tenancy::Tenancy;
 use crate::error::PlanError;
+use crate::model::geometry::Point;
 use crate::model::route::Route;
-use crate::model::traffic::{Separation, Track, first_encounter, separation_zones};
+use crate::model::traffic::{
+    Separation, Track, first_encounter, holds_departure, separation_zones,
+};
 use crate::request::PlanRequest;
 use crate::request::fleet::{Flight, Plane};
 use serde::Deserialize;
@@ -70,8 +74,9 @@ pub async fn until_committed<T, F: Future<Output = Result<T, Attempt>>>(
 /// How a plan request places its aircraft in an airspace (members of the plan body).
 #[derive(Debug, Clone, Default, Deserialize, ToSchema)]
 pub struct FleetOptions {
-    /// The airspace (default: one per token, `default` without authentication): its other
-    /// aircraft are the ones separated from.
+    /// The airspace: its other aircraft are the ones separated from. Private to the token
+    /// unless the operator declared it shared (`--shared-airspace`); default `default`, the
+    /// token's own.
     #[serde(default)]
     pub airspace: Option<String>,
     /// Plan around the other aircraft of the airspace of this priority and higher, their
@@ -105,9 +110,9 @@ pub const FLEET_MEMBERS: [&str; 5] = [
 /// An aircraft as it plans in its airspace.
 #[derive(Debug, Clone)]
 pub struct Pilot {
-    /// The aircraft (empty for a plan that is not stored).
+    /// The aircraft, by the store's name (empty for a plan that is not stored).
     pub uav_id: String,
-    /// Its airspace.
+    /// Its airspace, by the store's name.
     pub airspace: String,
     /// Its priority.
     pub priority: i64,
@@ -118,25 +123,25 @@ pub struct Pilot {
 }
 
 impl Pilot {
-    /// The pilot a plan body describes, for `caller`.
+    /// The pilot a plan body describes, for `caller`: its aircraft and airspace by the
+    /// store's names (the airspace a plan names, or the caller's default one).
     ///
     /// # Errors
     /// `invalid_input` naming `airspace`, `separation_m` or `separation_s`.
     pub fn new(
+        tenancy: &Tenancy,
         caller: &Caller,
         uav_id: Option<&str>,
         options: &FleetOptions,
     ) -> Result<Self, ApiError> {
-        let airspace = match &options.airspace {
+        let name = match &options.airspace {
             Some(name) => {
                 check_identifier("airspace", name)?;
-                name.clone()
+                name.as_str()
             }
-            None => caller
-                .0
-                .clone()
-                .unwrap_or_else(|| DEFAULT_AIRSPACE.to_owned()),
+            None => DEFAULT_AIRSPACE,
         };
+        let airspace = tenancy.airspace(caller, name);
         let defaults = SeparationMinima::default();
         let separation = SeparationMinima {
             separation_m: within("separation_m", options.separation_m, MAX_SEPARATION_M)?
@@ -145,7 +150,7 @@ impl Pilot {
                 .unwrap_or(defaults.separation_s),
         };
         Ok(Pilot {
-            uav_id: uav_id.unwrap_or_default().to_owned(),
+            uav_id: uav_id.map_or_else(String::new, |id| tenancy.aircraft(caller, id)),
             airspace,
             priority: options.priority.unwrap_or(0),
             separation,
@@ -254,6 +259,7 @@ pub struct Among<T> {
 /// The other aircraft placed on one request's plane and clock.
 struct Traffic<'a> {
     plane: Plane,
+    epoch: Option<OffsetDateTime>,
     clock_s: f64,
     tracks: Vec<(Track, Separation, &'a Session, f64)>,
 }
@@ -284,20 +290,54 @@ impl<'a> Traffic<'a> {
         }
         Ok(Traffic {
             plane,
+            epoch,
             clock_s: clock,
             tracks,
         })
     }
 
-    /// The separation zones of the aircraft `pilot` must avoid: its priority and higher.
-    fn zones(&self, pilot: &Pilot) -> Vec<crate::model::world::Restriction> {
-        let avoided: Vec<(&Track, Separation)> = self
-            .tracks
+    /// The date and time of `t_s` on the request's clock, when the airspace has a date.
+    fn dated(&self, t_s: f64) -> Option<String> {
+        let since = time::Duration::checked_seconds_f64(self.clock_s + t_s)?;
+        self.epoch?.checked_add(since)?.format(&Rfc3339).ok()
+    }
+
+    /// The aircraft `pilot` must avoid: its priority and higher.
+    fn avoided<'t>(
+        &'t self,
+        pilot: &'t Pilot,
+    ) -> impl Iterator<Item = &'t (Track, Separation, &'a Session, f64)> {
+        self.tracks
             .iter()
             .filter(|(_, _, s, _)| s.priority >= pilot.priority)
+    }
+
+    /// The separation zones of the aircraft `pilot` must avoid, cut fine where they would
+    /// hold `departure` (on this plane).
+    fn zones(
+        &self,
+        pilot: &Pilot,
+        departure: (Point, f64),
+    ) -> Vec<crate::model::world::Restriction> {
+        let avoided: Vec<(&Track, Separation)> = self
+            .avoided(pilot)
             .map(|(track, separation, _, _)| (track, *separation))
             .collect();
-        separation_zones(&avoided)
+        separation_zones(&avoided, Some(departure))
+    }
+
+    /// The aircraft `pilot` must avoid whose separation volume holds `departure` (on this
+    /// plane), each with where and when (in the request's frame, on its clock).
+    fn holding(&self, pilot: &Pilot, departure: (Point, f64)) -> Vec<Conflict> {
+        self.avoided(pilot)
+            .filter(|(track, separation, _, _)| holds_departure(track, separation, departure))
+            .map(|(_, _, other, _)| Conflict {
+                uav_id: other.uav_id.clone(),
+                position: self.plane.in_frame(departure.0),
+                time_s: departure.1,
+                time: self.dated(departure.1),
+            })
+            .collect()
     }
 
     /// The conflicts of `route` (answered for `request`) with every other aircraft.
@@ -326,11 +366,13 @@ impl<'a> Traffic<'a> {
                         uav_id: other.uav_id.clone(),
                         position: self.plane.in_frame(e.position),
                         time_s: e.time_s,
+                        time: self.dated(e.time_s),
                     },
                     theirs: Conflict {
                         uav_id: pilot.uav_id.clone(),
                         position: self.plane.in_frame(e.other_position),
                         time_s: e.other_time_s + self.clock_s - their_clock,
+                        time: self.dated(e.other_time_s),
                     },
                 })
             })
@@ -338,9 +380,15 @@ impl<'a> Traffic<'a> {
     }
 }
 
-/// Plans `request` with `job` among `snapshot`'s aircraft as `pilot`: with deconfliction
-/// around those of its priority and higher. When that fails but the plan without them
-/// succeeds, they are what it cannot avoid: 409 `conflict` listing them.
+/// Plans `request` with `job` among `snapshot`'s aircraft as `pilot`, who begins at
+/// `departure` (a point of the request's frame, at a time on its clock: the start at 0, or a
+/// replan's pose at its time). With deconfliction: a departure inside the separation volume
+/// of an aircraft it must avoid is 409 `conflict` naming them; else it plans around them. When
+/// that fails but the plan without them succeeds, the route without them is the answer if it
+/// keeps separation from them all (the search's zones hold more than their volumes), and
+/// otherwise they are what it cannot avoid: 409 `conflict` listing them. An error never names
+/// another aircraft but in `conflict`'s list (whose ids the caller maps to what the station
+/// may know).
 ///
 /// # Errors
 /// `job`'s errors; 409 `conflict`.
@@ -348,20 +396,29 @@ pub fn plan_among<T>(
     snapshot: &Snapshot,
     pilot: &Pilot,
     request: &PlanRequest,
+    departure: (Point, f64),
     job: impl Fn(&PlanRequest) -> Result<T, PlanError>,
     route_of: impl Fn(&T) -> &Route,
 ) -> Result<Among<T>, ApiError> {
     let traffic = Traffic::new(snapshot, pilot, request)?;
-    let mut planning = request.clone();
-    if pilot.deconflict {
-        planning.traffic = traffic.zones(pilot);
+    if !pilot.deconflict {
+        let answer = job(request)?;
+        let pairs = traffic.conflicts(pilot, request, route_of(&answer))?;
+        return Ok(Among { answer, pairs });
     }
+    let departure = (traffic.plane.local(departure.0), departure.1);
+    let held = traffic.holding(pilot, departure);
+    if !held.is_empty() {
+        return Err(ApiError::conflict(held));
+    }
+    let mut planning = request.clone();
+    planning.traffic = traffic.zones(pilot, departure);
     let answer = match job(&planning) {
         Ok(answer) => answer,
-        Err(e) if !planning.traffic.is_empty() => {
-            let Ok(free) = job(request) else {
-                return Err(e.into());
-            };
+        Err(_) if !planning.traffic.is_empty() => {
+            // Refused among them: the plan without them says whether they are the reason
+            // (and its error, if it has one, names none of them).
+            let free = job(request)?;
             let blocking: Vec<Conflict> = traffic
                 .conflicts(pilot, request, route_of(&free))?
                 .into_iter()
@@ -373,10 +430,10 @@ pub fn plan_among<T>(
                         .any(|s| s.uav_id == c.uav_id && s.priority >= pilot.priority)
                 })
                 .collect();
-            if blocking.is_empty() {
-                return Err(e.into());
+            if !blocking.is_empty() {
+                return Err(ApiError::conflict(blocking));
             }
-            return Err(ApiError::conflict(blocking));
+            free
         }
         Err(e) => return Err(e.into()),
     };

@@ -6,7 +6,7 @@
 )]
 
 use super::AppState;
-use super::airspace::{Airspace, Conflict};
+use super::airspace::{Airspace, AirspaceEvent, Conflict};
 use super::auth::Caller;
 use super::error::{
     ApiError, ApiJson, BodyRejections, Problem, SessionRejections, UavId, check_identifier,
@@ -16,6 +16,7 @@ use super::fleet::{FLEET_MEMBERS, FleetOptions, Pilot, Snapshot, plan_among, unt
 use super::maps::simulate_figure;
 use super::maps::{Answer, SVG, geojson_answer, typed};
 use super::sessions::{Commit, HistoryEntry, Session, SessionSummary, StoreError, now_ms};
+use super::tenancy::Tenancy;
 use crate::dynamic::hybrid::Detour;
 use crate::dynamic::mission::MissionReport;
 use crate::model::route::{Route, RouteMetrics};
@@ -135,10 +136,10 @@ pub async fn plan_route(
     if let Some(id) = &uav_id {
         check_identifier("uav_id", id)?;
     }
-    let pilot = Pilot::new(&caller, uav_id.as_deref(), &options)?;
+    let pilot = Pilot::new(&state.tenancy, &caller, uav_id.as_deref(), &options)?;
     // A plan that is not stored and names no airspace stays out of the airspaces.
     let alone = uav_id.is_none() && options.airspace.is_none() && !options.deconflict;
-    let lock = uav_id.as_deref().map(|id| state.session_lock(id));
+    let lock = uav_id.as_ref().map(|_| state.session_lock(&pilot.uav_id));
     let _serial = match &lock {
         Some(lock) => Some(lock.lock().await),
         None => None,
@@ -157,7 +158,8 @@ pub async fn plan_route(
         let (among, snapshot) = state
             .pool
             .run(move || {
-                let among = plan_among(&snapshot, &who, &job, plan, |p| &p.route);
+                let departure = (job.start, 0.0);
+                let among = plan_among(&snapshot, &who, &job, departure, plan, |p| &p.route);
                 (among, snapshot)
             })
             .await?;
@@ -165,7 +167,7 @@ pub async fn plan_route(
         let outcome = among.as_ref().map_or_else(ApiError::code, |_| "ok");
         metrics::counter!("plans_total", "algorithm" => algorithm, "outcome" => outcome)
             .increment(1);
-        let among = among?;
+        let among = among.map_err(|e| state.seen_by(caller, e))?;
         let planned = among.answer;
         state.check_route_length(planned.route.waypoints.len())?;
         let route_version = match uav_id.as_deref() {
@@ -189,7 +191,11 @@ pub async fn plan_route(
             algorithm: planned.algorithm,
             route: planned.route,
             metrics: planned.metrics,
-            conflicts: among.pairs.into_iter().map(|p| p.mine).collect(),
+            conflicts: among
+                .pairs
+                .iter()
+                .map(|p| state.tenancy.conflict_seen(caller, &p.mine))
+                .collect(),
         }))
     })
     .await
@@ -211,7 +217,7 @@ pub async fn replan_route(
 ) -> Result<Json<ReplanResponse>, ApiError> {
     check_identifier("uav_id", &body.uav_id)?;
     // Replans of one aircraft run one at a time; different aircraft in parallel.
-    let lock = state.session_lock(&body.uav_id);
+    let lock = state.session_lock(&state.tenancy.aircraft(&caller, &body.uav_id));
     let _serial = lock.lock().await;
     let (state, caller, body) = (&state, &caller, &body);
     until_committed(|| async move {
@@ -239,10 +245,12 @@ pub async fn replan_route(
         let (among, snapshot) = state
             .pool
             .run(move || {
+                let departure = (report.position, report.time_s.unwrap_or(0.0));
                 let among = plan_among(
                     &snapshot,
                     &who,
                     &request,
+                    departure,
                     |request| {
                         let late = lateness_s(request, &flying, &report)?;
                         replan(request, &route, &report, &detected).map(|r| (r, late))
@@ -252,7 +260,7 @@ pub async fn replan_route(
                 (among, snapshot)
             })
             .await?;
-        let among = among?;
+        let among = among.map_err(|e| state.seen_by(caller, e))?;
         let (r, lateness_s) = among.answer;
         state.check_route_length(r.route.waypoints.len())?;
         let metrics = r.metrics;
@@ -292,13 +300,17 @@ pub async fn replan_route(
         state.store_call(move |s| s.commit(change)).await?;
         state.airspace_changed(&pilot.airspace);
         Ok(Json(ReplanResponse {
-            uav_id: next.uav_id,
+            uav_id: body.uav_id.clone(),
             route_version: next.route_version,
             detour: r.detour,
             route: next.route,
             metrics,
             lateness_s,
-            conflicts: among.pairs.into_iter().map(|p| p.mine).collect(),
+            conflicts: among
+                .pairs
+                .iter()
+                .map(|p| state.tenancy.conflict_seen(caller, &p.mine))
+                .collect(),
         }))
     })
     .await
@@ -431,11 +443,21 @@ pub async fn list_sessions(
             "limit must be between 1 and {MAX_PAGE}"
         )));
     }
-    let after = query.after.clone();
+    // A tenant's sessions are the store's names under its prefix, contiguous in id order.
+    let prefix = Tenancy::prefix(&caller);
+    let after = match (&query.after, prefix.is_empty()) {
+        (Some(id), _) => Some(format!("{prefix}{id}")),
+        (None, false) => Some(prefix.clone()),
+        (None, true) => None,
+    };
     // One more than the page tells whether another page follows.
     let mut page = state
         .stored(move |s| s.list(after.as_deref(), limit + 1))
         .await?;
+    page.retain(|s| caller.may_see(s.owner.as_ref()) && Tenancy::owns(&caller, &s.uav_id));
+    for summary in &mut page {
+        summary.uav_id = state.tenancy.aircraft_seen(&caller, &summary.uav_id);
+    }
     let more = page.len() > limit;
     page.truncate(limit);
     let next = page.last().filter(|_| more).map(|last| {
@@ -444,7 +466,6 @@ pub async fn list_sessions(
             percent_encode(&last.uav_id)
         )
     });
-    page.retain(|s| caller.may_see(s.owner.as_ref()));
     let mut response = Json(page).into_response();
     if let Some(link) = next.and_then(|l| HeaderValue::from_str(&l).ok()) {
         response.headers_mut().insert(header::LINK, link);
@@ -477,14 +498,17 @@ pub async fn get_session(
     Extension(caller): Extension<Caller>,
     UavId(uav_id): UavId,
 ) -> Result<Json<Session>, ApiError> {
-    let mut session = state.visible_session(caller, &uav_id).await?;
+    let mut session = state.visible_session(caller.clone(), &uav_id).await?;
     let name = session.airspace.clone();
     let airspace = state.stored(move |s| s.airspace(&name)).await?;
-    session.conflicts = airspace
+    let conflicts = airspace
         .aircraft
-        .get(&uav_id)
-        .map(|m| m.conflicts.clone())
+        .get(&session.uav_id)
+        .map(|m| m.conflicts.as_slice())
         .unwrap_or_default();
+    session.conflicts = state.tenancy.conflicts_seen(&caller, conflicts);
+    session.airspace = state.tenancy.airspace_seen(&caller, &session.airspace);
+    session.uav_id = uav_id;
     Ok(Json(session))
 }
 
@@ -503,12 +527,12 @@ pub async fn delete_session(
     let (state, caller, uav_id) = (&state, &caller, &uav_id);
     until_committed(|| async move {
         let session = state.visible_session(caller.clone(), uav_id).await?;
+        let key = session.uav_id.clone();
         let next = state
-            .snapshot(&session.airspace, uav_id)
+            .snapshot(&session.airspace, &key)
             .await?
-            .after_removal(uav_id);
-        let id = uav_id.clone();
-        if !state.store_call(move |s| s.withdraw(&id, &[next])).await? {
+            .after_removal(&key);
+        if !state.store_call(move |s| s.withdraw(&key, &[next])).await? {
             return Err(ApiError::session_not_found(uav_id).into());
         }
         state.airspace_changed(&session.airspace);
@@ -542,7 +566,10 @@ impl<S: Send + Sync> axum::extract::FromRequestParts<S> for AirspaceName {
 }
 
 /// Reads an airspace: its aircraft, their route versions, priorities and conflicts, and its
-/// latest events.
+/// latest events. An airspace the operator did not declare shared is the caller's own (no
+/// other token reaches it by any name); in a shared one, other tenants' aircraft appear by
+/// opaque ids with their priority and their conflicts with the caller's aircraft only, and
+/// the events are those about the caller's aircraft.
 #[utoipa::path(get, path = "/v1/airspaces/{name}", security((), ("bearer" = [])), tag = "airspaces",
     params(("name" = String, Path, description = "The airspace")),
     responses(
@@ -551,32 +578,38 @@ impl<S: Send + Sync> axum::extract::FromRequestParts<S> for AirspaceName {
     ))]
 pub async fn get_airspace(
     State(state): State<AppState>,
+    Extension(caller): Extension<Caller>,
     AirspaceName(name): AirspaceName,
 ) -> Result<Json<Airspace>, ApiError> {
-    state.stored(move |s| s.airspace(&name)).await.map(Json)
+    let key = state.tenancy.airspace(&caller, &name);
+    let airspace = state.stored(move |s| s.airspace(&key)).await?;
+    Ok(Json(state.tenancy.airspace_view(&caller, &airspace)))
 }
-
-/// How often a stream looks at the store for changes made by other replicas.
-const EVENT_POLL: std::time::Duration = std::time::Duration::from_millis(500);
 
 /// Streams an airspace's changes as Server-Sent Events: `route` (`{uav_id, route_version}`,
 /// the version null when the session was deleted) and `conflict` (`{uav_id, conflicts}`),
-/// each with the airspace version as its `id`. The stream starts at the current version, or
-/// after the `Last-Event-ID` a reconnecting client sends; a client so far behind that events
-/// it missed are no longer kept (or with an id the airspace never reached) gets `resync`
-/// (`{version}`: read the airspace afresh; the stream goes on after that version). An
-/// airspace with no aircraft streams nothing.
+/// each with its own `id`, a decimal integer, one more than the airspace's event before it
+/// (a tenant of a shared airspace sees only those about its own aircraft, so its ids may
+/// skip). The stream starts after the latest event, or after the `Last-Event-ID` a
+/// reconnecting client sends, and delivers every later event once; a client so far behind
+/// that events it missed are no longer kept (or with an id the airspace never reached), or
+/// that reads so slowly that the events passed it by, gets `resync` (`{version}`: read the
+/// airspace afresh; the stream goes on after it, its id). Open streams are capped: past the
+/// cap, 503 `overloaded` with `Retry-After`.
 #[utoipa::path(get, path = "/v1/airspaces/{name}/events", security((), ("bearer" = [])), tag = "airspaces",
     params(
         ("name" = String, Path, description = "The airspace"),
-        ("Last-Event-ID" = Option<u64>, Header, description = "The last event id received: the stream resumes after it"),
+        ("Last-Event-ID" = Option<String>, Header, description = "The last event id received (a decimal integer): the stream resumes after it"),
     ),
     responses(
         (status = 200, description = "An endless `text/event-stream` of `route`, `conflict` and `resync` events (data: the event as JSON)", body = String, content_type = "text/event-stream"),
+        (status = 400, description = "A `Last-Event-ID` that is not a decimal event id (`invalid_header`)", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "As many streams are open as the service allows (`overloaded`); retry after the `Retry-After` seconds", body = Problem, content_type = "application/problem+json"),
         SessionRejections,
     ))]
 pub async fn airspace_events(
     State(state): State<AppState>,
+    Extension(caller): Extension<Caller>,
     headers: HeaderMap,
     AirspaceName(name): AirspaceName,
 ) -> Result<
@@ -585,63 +618,93 @@ pub async fn airspace_events(
     >,
     ApiError,
 > {
+    use super::streams::Fanned;
     use axum::response::sse::{Event, KeepAlive, Sse};
-    // Subscribed before reading the version, so that no change in between goes unseen.
-    let wake = state.airspace_events.subscribe();
-    let read = name.clone();
-    let current = state.stored(move |s| s.airspace(&read)).await?.version;
-    let after = headers
-        .get("last-event-id")
-        .and_then(|v| v.to_str().ok())
-        .and_then(|v| v.trim().parse::<u64>().ok())
-        .unwrap_or(current);
-    let pending = std::collections::VecDeque::<Event>::new();
+    let resume = match headers.get("last-event-id") {
+        None => None,
+        Some(v) => Some(
+            v.to_str()
+                .ok()
+                .map(str::trim)
+                .filter(|v| !v.is_empty() && v.bytes().all(|b| b.is_ascii_digit()))
+                .and_then(|v| v.parse::<u64>().ok())
+                .ok_or_else(|| {
+                    ApiError::new(
+                        StatusCode::BAD_REQUEST,
+                        "invalid_header",
+                        "Last-Event-ID must be an event id: a decimal integer below 2^64",
+                    )
+                })?,
+        ),
+    };
+    let key = state.tenancy.airspace(&caller, &name);
+    let read = key.clone();
+    let before = state.stored(move |s| s.airspace(&read)).await?;
+    let subscription = state
+        .streams
+        .subscribe(&state.store, &key, &before)
+        .ok_or_else(ApiError::overloaded)?;
+    // Read again once subscribed: every event the watcher has not sent it is in this read,
+    // every later one it sends (those in both are told apart by id).
+    let read = key.clone();
+    let now = state.stored(move |s| s.airspace(&read)).await?;
+    let resync = |through: u64, version: u64| {
+        Event::default()
+            .event("resync")
+            .id(through.to_string())
+            .data(serde_json::json!({ "version": version }).to_string())
+    };
+    let seen = |tenancy: &super::tenancy::Tenancy, caller: &Caller, e: &AirspaceEvent| {
+        let e = tenancy.event_view(caller, e)?;
+        // The event's name is the stream's `event:`; the data is the rest.
+        let mut data = serde_json::to_value(&e.change).unwrap_or_default();
+        if let Some(fields) = data.as_object_mut() {
+            fields.remove("event");
+        }
+        Some(
+            Event::default()
+                .event(e.change.name())
+                .id(e.id.to_string())
+                .data(data.to_string()),
+        )
+    };
+    let mut backlog = std::collections::VecDeque::new();
+    let mut last = resume.unwrap_or_else(|| now.last_event());
+    if !now.resumes_after(last) {
+        backlog.push_back(resync(now.last_event(), now.version));
+        last = now.last_event();
+    }
+    for e in now.events_after(last) {
+        backlog.extend(seen(&state.tenancy, &caller, e));
+    }
+    last = last.max(now.last_event());
     let stream = futures_util::stream::unfold(
-        (state, name, after, wake, pending),
-        |(state, name, mut after, mut wake, mut pending)| async move {
+        (state, key, caller, subscription, backlog, last),
+        move |(state, key, caller, mut subscription, mut backlog, mut last)| async move {
             loop {
-                if let Some(event) = pending.pop_front() {
-                    return Some((Ok(event), (state, name, after, wake, pending)));
+                if let Some(event) = backlog.pop_front() {
+                    return Some((Ok(event), (state, key, caller, subscription, backlog, last)));
                 }
-                let read = name.clone();
-                if let Ok(airspace) = state.stored(move |s| s.airspace(&read)).await {
-                    if !airspace.resumes_after(after) {
-                        // What was missed is gone: the station reads the airspace afresh.
-                        pending.push_back(
-                            Event::default()
-                                .event("resync")
-                                .id(airspace.version.to_string())
-                                .data(
-                                    serde_json::json!({ "version": airspace.version }).to_string(),
-                                ),
-                        );
-                        after = airspace.version;
+                match subscription.events.recv().await {
+                    Ok(Fanned::Event(e)) if e.id > last => {
+                        last = e.id;
+                        backlog.extend(seen(&state.tenancy, &caller, &e));
                     }
-                    for e in airspace.events_after(after) {
-                        // The event's name is the stream's `event:`; the data is the rest.
-                        let mut data = serde_json::to_value(&e.change).unwrap_or_default();
-                        if let Some(fields) = data.as_object_mut() {
-                            fields.remove("event");
-                        }
-                        pending.push_back(
-                            Event::default()
-                                .event(e.change.name())
-                                .id(e.id.to_string())
-                                .data(data.to_string()),
-                        );
-                        after = e.id;
+                    Ok(Fanned::Resync { through, version }) if through > last => {
+                        last = through;
+                        backlog.push_back(resync(through, version));
                     }
-                }
-                if pending.is_empty() {
-                    let wait = async {
-                        loop {
-                            match wake.recv().await {
-                                Ok(changed) if changed != name => {}
-                                _ => break,
-                            }
+                    Ok(_) => {}
+                    Err(tokio::sync::broadcast::error::RecvError::Lagged(_)) => {
+                        // Read too slowly: the ring moved past this stream. It alone reads
+                        // the airspace to say where to go on from.
+                        let read = key.clone();
+                        if let Ok(now) = state.stored(move |s| s.airspace(&read)).await {
+                            last = now.last_event();
+                            backlog.push_back(resync(last, now.version));
                         }
-                    };
-                    let _ = tokio::time::timeout(EVENT_POLL, wait).await;
+                    }
+                    Err(tokio::sync::broadcast::error::RecvError::Closed) => return None,
                 }
             }
         },

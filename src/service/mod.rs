@@ -14,6 +14,8 @@ pub mod maps;
 pub mod redis_store;
 pub mod server;
 pub mod sessions;
+pub mod streams;
+pub mod tenancy;
 pub mod viewer;
 
 use crate::model::route::{Route, RouteMetrics};
@@ -69,6 +71,12 @@ pub struct ServiceConfig {
     pub max_route_waypoints: usize,
     /// Time a client has to send a request's whole body once its headers are in.
     pub body_read_timeout: std::time::Duration,
+    /// Most airspace event streams open at once (each holds a connection: keep it well
+    /// below the connection cap, so that other requests always find room).
+    pub max_event_streams: usize,
+    /// Airspaces every token may plan in (each tenant seeing the others' aircraft only by
+    /// opaque ids); every other airspace is private to the token that names it.
+    pub shared_airspaces: Vec<String>,
 }
 
 impl Default for ServiceConfig {
@@ -93,6 +101,9 @@ impl Default for ServiceConfig {
             max_route_waypoints: 20_000,
             // A megabyte over a 300 kbit/s link, with room to spare.
             body_read_timeout: std::time::Duration::from_secs(30),
+            shared_airspaces: Vec::new(),
+            // A quarter of the default connection cap.
+            max_event_streams: 256,
         }
     }
 }
@@ -162,10 +173,12 @@ pub struct AppState {
     pub metrics: PrometheusHandle,
     /// Accepted bearer tokens; `None`: no authentication.
     pub tokens: Option<Arc<auth::Tokens>>,
+    /// How callers' names of aircraft and airspaces map to the store's.
+    pub tenancy: Arc<tenancy::Tenancy>,
     locks: Arc<Mutex<HashMap<String, Arc<tokio::sync::Mutex<()>>>>>,
-    /// Names of airspaces this replica just changed, for its event streams (other replicas'
-    /// changes are found by reading the store).
-    airspace_events: tokio::sync::broadcast::Sender<String>,
+    /// The airspaces' event streams (woken by this replica's changes; other replicas' are
+    /// found by reading the store).
+    pub streams: Arc<streams::StreamHub>,
 }
 
 impl AppState {
@@ -178,11 +191,12 @@ impl AppState {
                 config.planning_workers,
                 config.max_queued_plans,
             )),
+            tenancy: Arc::new(tenancy::Tenancy::new(&config.shared_airspaces, Vec::new())),
+            streams: Arc::new(streams::StreamHub::new(config.max_event_streams)),
             config: Arc::new(config),
             metrics: metrics_handle(),
             tokens: None,
             locks: Arc::default(),
-            airspace_events: tokio::sync::broadcast::channel(64).0,
         }
     }
 
@@ -190,6 +204,10 @@ impl AppState {
     #[must_use]
     pub fn with_tokens(self, tokens: auth::Tokens) -> Self {
         AppState {
+            tenancy: Arc::new(tenancy::Tenancy::new(
+                &self.config.shared_airspaces,
+                tokens.fingerprint(),
+            )),
             tokens: Some(Arc::new(tokens)),
             ..self
         }
@@ -276,17 +294,23 @@ impl AppState {
         Ok(())
     }
 
-    /// The session of `uav_id` if `caller` may see it; another token's is not found.
+    /// The session of `caller`'s aircraft `uav_id` (its `uav_id` the store's name); another
+    /// token's is not found, whatever its id.
     async fn visible_session(
         &self,
         caller: auth::Caller,
         uav_id: &str,
     ) -> Result<Session, ApiError> {
-        let id = uav_id.to_owned();
-        self.stored(move |s| s.get(&id))
+        let key = self.tenancy.aircraft(&caller, uav_id);
+        self.stored(move |s| s.get(&key))
             .await?
             .filter(|s| caller.may_see(s.owner.as_ref()))
             .ok_or_else(|| ApiError::session_not_found(uav_id))
+    }
+
+    /// `error` as `caller` may read it: the aircraft it names by the ids the caller knows.
+    fn seen_by(&self, caller: &auth::Caller, error: ApiError) -> ApiError {
+        error.with_conflicts(|c| self.tenancy.conflict_seen(caller, c))
     }
 
     fn trim_history(&self, session: &mut Session) {
@@ -423,8 +447,7 @@ impl AppState {
 
     /// Wakes this replica's event streams of airspace `name`.
     fn airspace_changed(&self, name: &str) {
-        // No subscriber is no error.
-        let _ = self.airspace_events.send(name.to_owned());
+        self.streams.changed(name);
     }
 
     async fn note_sessions(&self) {

@@ -264,3 +264,77 @@ pub fn geographic_scenario(n: u32, centre: [f64; 2], scale: f64) -> Value {
     mission["origin"] = serde_json::json!(centre);
     mission
 }
+
+/// Server-sent events as they arrive on one response.
+pub struct EventStream {
+    response: reqwest::Response,
+    text: String,
+}
+
+impl EventStream {
+    pub fn new(response: reqwest::Response) -> Self {
+        EventStream {
+            response,
+            text: String::new(),
+        }
+    }
+
+    /// The next `count` events: (event, id, data).
+    pub async fn take(&mut self, count: usize) -> Vec<(String, u64, Value)> {
+        let mut events = Vec::new();
+        loop {
+            self.parse(&mut events, count);
+            if events.len() == count {
+                return events;
+            }
+            let chunk =
+                tokio::time::timeout(std::time::Duration::from_secs(30), self.response.chunk())
+                    .await
+                    .expect("events arrive")
+                    .unwrap()
+                    .expect("the stream stays open");
+            self.text.push_str(&String::from_utf8_lossy(&chunk));
+        }
+    }
+
+    /// Every event that arrives within `wait`.
+    pub async fn within(&mut self, wait: std::time::Duration) -> Vec<(String, u64, Value)> {
+        let mut events = Vec::new();
+        let until = tokio::time::Instant::now() + wait;
+        while let Ok(chunk) = tokio::time::timeout_at(until, self.response.chunk()).await {
+            let Some(chunk) = chunk.unwrap() else { break };
+            self.text.push_str(&String::from_utf8_lossy(&chunk));
+        }
+        self.parse(&mut events, usize::MAX);
+        events
+    }
+
+    /// Moves the whole events received into `events`, up to `count` in all.
+    fn parse(&mut self, events: &mut Vec<(String, u64, Value)>, count: usize) {
+        while let Some(end) = self.text.find("\n\n") {
+            if events.len() == count {
+                return;
+            }
+            let block: String = self.text.drain(..end + 2).collect();
+            let field = |name: &str| {
+                block
+                    .lines()
+                    .find_map(|l| l.strip_prefix(name).map(str::trim).map(str::to_owned))
+            };
+            if let (Some(event), Some(id), Some(data)) =
+                (field("event:"), field("id:"), field("data:"))
+            {
+                events.push((
+                    event,
+                    id.parse().unwrap(),
+                    serde_json::from_str(&data).unwrap(),
+                ));
+            }
+        }
+    }
+}
+
+/// The first `count` server-sent events of `response`: (event, id, data).
+pub async fn read_events(response: reqwest::Response, count: usize) -> Vec<(String, u64, Value)> {
+    EventStream::new(response).take(count).await
+}
