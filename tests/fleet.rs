@@ -850,3 +850,67 @@ async fn streams_are_capped_and_give_their_place_back() {
         "the watcher ended with its last subscriber"
     );
 }
+
+/// Eight stations plan at once, three times each, every one its own aircraft on a lane of its
+/// own in one airspace (lanes 6 km apart: no two can meet), half of them deconflicting: no
+/// plan is refused `version_conflict` — a write waits only on writes that change what it was
+/// planned against — on the memory, embedded and Redis stores.
+#[tokio::test]
+async fn writers_of_disjoint_routes_in_one_airspace_never_refuse_each_other() {
+    use std::sync::Arc;
+    use uav_planner::service::AppState;
+    use uav_planner::service::embedded::EmbeddedStore;
+    use uav_planner::service::redis_store::RedisStore;
+    use uav_planner::service::sessions::{MemoryStore, SessionStore};
+    let idle = std::time::Duration::from_hours(1);
+    let dir = std::env::temp_dir().join(format!("uav-planner-lanes-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let mut stores: Vec<(&str, Arc<dyn SessionStore>)> = vec![
+        ("memory", Arc::new(MemoryStore::new(1000, idle))),
+        (
+            "embedded",
+            Arc::new(EmbeddedStore::open(&dir, 1000, idle).unwrap()),
+        ),
+    ];
+    if let Some(url) = test_redis(3) {
+        let client = redis::Client::open(url.as_str()).unwrap();
+        let mut c = client.get_connection().unwrap();
+        redis::cmd("FLUSHDB").query::<()>(&mut c).unwrap();
+        stores.push((
+            "redis",
+            Arc::new(RedisStore::open(&url, 1000, idle).unwrap()),
+        ));
+    }
+    for (kind, store) in stores {
+        let base = common::serve_state(AppState::new(store, patient())).await;
+        let writers: Vec<_> = (0..8_u32)
+            .map(|lane| {
+                let base = base.clone();
+                tokio::spawn(async move {
+                    let y = 5000.0 + 6000.0 * f64::from(lane);
+                    let mut body = aircraft(
+                        &format!("lane-{lane}"),
+                        "lanes",
+                        [5000.0, y],
+                        [55000.0, y],
+                        50.0,
+                    );
+                    body["deconflict"] = json!(lane % 2 == 0);
+                    let mut answers = Vec::new();
+                    for _ in 0..3 {
+                        answers.push(post(&base, "/v1/plan", &body).await);
+                    }
+                    answers
+                })
+            })
+            .collect();
+        for (lane, writer) in writers.into_iter().enumerate() {
+            for (status, answer) in writer.await.unwrap() {
+                assert_eq!(status, StatusCode::OK, "{kind}, lane {lane}: {answer}");
+                assert!(answer.get("conflicts").is_none(), "{kind}: {answer}");
+            }
+        }
+        let (_, airspace) = get(&base, "/v1/airspaces/lanes").await;
+        assert_eq!(airspace["version"], 24, "{kind}: every write stored once");
+    }
+}

@@ -4,7 +4,8 @@
 //! its recent events, which `GET /v1/airspaces/{name}/events` streams.
 
 use super::sessions::StoreError;
-use crate::model::geometry::Point;
+use crate::request::fleet::Footprint;
+pub use crate::request::fleet::{Conflict, ConflictPair};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use utoipa::ToSchema;
@@ -55,24 +56,11 @@ pub struct Member {
     /// Where its stored route comes too close to another's.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub conflicts: Vec<Conflict>,
-}
-
-/// Where and when one aircraft's route breaks separation with another's, from the first
-/// aircraft's view.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
-pub struct Conflict {
-    /// The other aircraft.
-    pub uav_id: String,
-    /// Where this aircraft is then, in its request's frame.
-    #[schema(value_type = Vec<f64>, min_items = 2, max_items = 2)]
-    pub position: Point,
-    /// When, seconds on this aircraft's clock (as its route's times: t = 0 at its own
-    /// departure).
-    pub time_s: f64,
-    /// When, as an RFC 3339 date and time, when the airspace has a date (an aircraft in it
-    /// gave a `departure_time`).
+    /// Where and when its route can be met (none: anywhere, any time — a record written
+    /// before footprints, or a route flying nowhere): a write whose own footprint meets no
+    /// changed one's need not be planned again.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub time: Option<String>,
+    pub footprint: Option<Footprint>,
 }
 
 /// A change in an airspace, with its own number.
@@ -116,15 +104,6 @@ impl Change {
     }
 }
 
-/// Both views of a conflict between the aircraft storing a route and another.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ConflictPair {
-    /// The storing aircraft's view (naming the other).
-    pub mine: Conflict,
-    /// The other's view (naming the storing aircraft).
-    pub theirs: Conflict,
-}
-
 impl Airspace {
     /// An airspace nothing was stored in yet.
     #[must_use]
@@ -161,6 +140,7 @@ impl Airspace {
                 route_version,
                 priority,
                 conflicts: mine,
+                footprint: None,
             },
         );
         if self.aircraft.get(uav_id).map(|m| m.route_version) != Some(route_version) {
@@ -187,6 +167,15 @@ impl Airspace {
             });
         }
         next
+    }
+
+    /// The airspace with `uav_id`'s footprint set to `footprint` (nothing else changes).
+    #[must_use]
+    pub fn with_footprint(mut self, uav_id: &str, footprint: Option<Footprint>) -> Airspace {
+        if let Some(member) = self.aircraft.get_mut(uav_id) {
+            member.footprint = footprint;
+        }
+        self
     }
 
     /// The airspace after `uav_id`'s session is deleted: one version later, with a `route`
@@ -271,6 +260,7 @@ impl Airspace {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::geometry::Point;
 
     fn pair(me: &str, other: &str) -> ConflictPair {
         let at = |id: &str| Conflict {

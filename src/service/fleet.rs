@@ -3,19 +3,17 @@
 //! zones when asked and finding the conflicts of what was planned ([`plan_among`]). Storing
 //! the result with the airspace's version is the store's atomic commit.
 
-use super::airspace::{Airspace, Conflict, ConflictPair};
+use super::airspace::{Airspace, ConflictPair};
 use super::auth::Caller;
 use super::error::{ApiError, check_identifier};
-use super::sessions::{DEFAULT_AIRSPACE, SeparationMinima, Session, StoreError};
+use super::sessions::{DEFAULT_AIRSPACE, SeparationMinima, Session, SessionStore, StoreError};
 use super::tenancy::Tenancy;
 use crate::error::PlanError;
 use crate::model::geometry::Point;
 use crate::model::route::Route;
-use crate::model::traffic::{
-    Separation, Track, first_encounter, holds_departure, separation_zones,
-};
+use crate::model::traffic::Separation;
 use crate::request::PlanRequest;
-use crate::request::fleet::{Flight, Plane};
+use crate::request::fleet::{self, Aircraft, Among, FleetError, Footprint, Own, on_clock};
 use serde::Deserialize;
 use time::OffsetDateTime;
 use time::format_description::well_known::Rfc3339;
@@ -199,32 +197,52 @@ pub struct Snapshot {
     pub airspace: Airspace,
     /// The other aircraft's sessions, live and in this airspace.
     pub others: Vec<Session>,
+    /// Members of the record whose sessions were found gone (expired, or moved to another
+    /// airspace): a write drops them.
+    pub gone: Vec<String>,
 }
 
+/// Most times a write is laid anew on an airspace that other writes changed meanwhile
+/// without touching anything it was planned against (see [`Snapshot::rebased`]).
+pub const MAX_REBASES: usize = 64;
+
 impl Snapshot {
-    /// The airspace's t = 0: its epoch, or (none yet) the departure of `request`.
-    fn epoch(&self, request: &PlanRequest) -> Result<Option<OffsetDateTime>, PlanError> {
-        match &self.airspace.epoch {
-            Some(text) => Ok(OffsetDateTime::parse(text, &Rfc3339).ok()),
-            None => request.departure(),
-        }
+    /// Where and when a route `pilot` plans for `request` from `t0_s` on its clock (0, or
+    /// a replan's pose time) can be met at most, on `airspace`'s clock (see
+    /// [`Footprint::reach`]); `None` when that cannot be told (a departure that does not
+    /// parse: validation refuses it later).
+    #[must_use]
+    pub fn reach(
+        airspace: &Airspace,
+        pilot: &Pilot,
+        request: &PlanRequest,
+        t0_s: f64,
+    ) -> Option<Footprint> {
+        let (_, clock) = on_clock(epoch(airspace), request).ok()?;
+        Some(Footprint::reach(
+            request,
+            Separation::from(pilot.separation),
+            clock + t0_s,
+        ))
     }
 
-    /// The airspace after `pilot` stores `route_version` with `pairs`, its epoch set by
-    /// `request` when it had none.
+    /// The airspace after `pilot` stores `route_version` with `pairs` and `footprint`, its
+    /// epoch set by `request` when it had none.
     #[must_use]
     pub fn after_route(
         &self,
         pilot: &Pilot,
         request: &PlanRequest,
         route_version: u64,
-        pairs: &[ConflictPair],
+        among: (&[ConflictPair], Option<Footprint>),
     ) -> Airspace {
-        let mut next =
-            self.airspace
-                .with_route(&pilot.uav_id, route_version, pilot.priority, pairs, |id| {
-                    self.others.iter().any(|s| s.uav_id == id)
-                });
+        let (pairs, footprint) = among;
+        let mut next = self
+            .airspace
+            .with_route(&pilot.uav_id, route_version, pilot.priority, pairs, |id| {
+                !self.gone.iter().any(|g| g == id)
+            })
+            .with_footprint(&pilot.uav_id, footprint);
         if next.epoch.is_none() {
             next.epoch.clone_from(&request.departure_time);
         }
@@ -235,160 +253,117 @@ impl Snapshot {
     #[must_use]
     pub fn after_removal(&self, uav_id: &str) -> Airspace {
         self.airspace
-            .with_removed(uav_id, |id| self.others.iter().any(|s| s.uav_id == id))
+            .with_removed(uav_id, |id| !self.gone.iter().any(|g| g == id))
     }
-}
 
-/// Seconds from `epoch` to `departure` (0 when either is missing).
-fn clock_s(epoch: Option<OffsetDateTime>, departure: Option<OffsetDateTime>) -> f64 {
-    match (epoch, departure) {
-        (Some(e), Some(d)) => (d - e).as_seconds_f64(),
-        _ => 0.0,
-    }
-}
-
-/// A plan made among an airspace's aircraft, with the conflicts it has.
-#[derive(Debug)]
-pub struct Among<T> {
-    /// The answer.
-    pub answer: T,
-    /// Its conflicts with the other aircraft (with deconfliction, only lower-priority ones).
-    pub pairs: Vec<ConflictPair>,
-}
-
-/// The other aircraft placed on one request's plane and clock.
-struct Traffic<'a> {
-    plane: Plane,
-    epoch: Option<OffsetDateTime>,
-    clock_s: f64,
-    tracks: Vec<(Track, Separation, &'a Session, f64)>,
-}
-
-impl<'a> Traffic<'a> {
-    fn new(
-        snapshot: &'a Snapshot,
-        pilot: &Pilot,
-        request: &PlanRequest,
-    ) -> Result<Self, PlanError> {
-        let epoch = snapshot.epoch(request)?;
-        let clock = clock_s(epoch, request.departure()?);
-        let plane = Plane::of(request)?;
-        let mut tracks = Vec::with_capacity(snapshot.others.len());
-        for other in &snapshot.others {
-            let their_clock = clock_s(epoch, other.request.departure()?);
-            let flight = Flight {
-                id: &other.uav_id,
-                request: &other.request,
-                route: &other.route,
-                clock_s: their_clock,
-            };
-            let separation =
-                Separation::from(pilot.separation).stricter(Separation::from(other.separation));
-            if let Some(track) = plane.track(&flight, clock)? {
-                tracks.push((track, separation, other, their_clock));
+    /// This snapshot laid on `current` (the airspace as stored now, changed by other writes
+    /// since this was read), for a write by `uav_id` whose route has `footprint` and
+    /// conflicts `pairs`: when no aircraft that changed meanwhile (came, left, or stored
+    /// another route) is one the write conflicts with or has a footprint meeting the
+    /// write's, and the clock is the same, nothing the write was planned and judged against
+    /// is different, so it holds on `current`. `None` otherwise: plan again. A write that
+    /// flies nowhere (no footprint: a deletion, a route at its goal) always holds.
+    #[must_use]
+    pub fn rebased(
+        &self,
+        current: Airspace,
+        uav_id: &str,
+        footprint: Option<&Footprint>,
+        pairs: &[ConflictPair],
+    ) -> Option<Snapshot> {
+        if let Some(mine) = footprint {
+            if current.epoch != self.airspace.epoch {
+                return None;
+            }
+            let before = &self.airspace.aircraft;
+            let changed = current
+                .aircraft
+                .iter()
+                .filter(|(id, m)| before.get(*id).map(|b| b.route_version) != Some(m.route_version))
+                .map(|(id, m)| (id, m.footprint.as_ref()))
+                .chain(
+                    before
+                        .keys()
+                        .filter(|id| !current.aircraft.contains_key(*id))
+                        .map(|id| (id, None)),
+                );
+            for (id, theirs) in changed {
+                if id == uav_id {
+                    continue;
+                }
+                let paired = pairs.iter().any(|p| p.mine.uav_id == *id);
+                let gone = !current.aircraft.contains_key(id);
+                if paired || (!gone && theirs.is_none_or(|t| t.meets(mine))) {
+                    return None;
+                }
             }
         }
-        Ok(Traffic {
-            plane,
-            epoch,
-            clock_s: clock,
-            tracks,
+        Some(Snapshot {
+            airspace: current,
+            others: self.others.clone(),
+            gone: self.gone.clone(),
         })
     }
 
-    /// The date and time of `t_s` on the request's clock, when the airspace has a date.
-    fn dated(&self, t_s: f64) -> Option<String> {
-        let since = time::Duration::checked_seconds_f64(self.clock_s + t_s)?;
-        self.epoch?.checked_add(since)?.format(&Rfc3339).ok()
+    /// Runs `write` (a commit built from a snapshot) on this one, and again on the airspace
+    /// as stored whenever another write landed first without touching this one (see
+    /// [`Snapshot::rebased`]; at most [`MAX_REBASES`] times): the race is lost only to
+    /// writes that change what this one was planned against.
+    ///
+    /// # Errors
+    /// [`StoreError::AirspaceChanged`] when it was; `write`'s and the store's errors.
+    pub fn commit_rebasing<T>(
+        self,
+        store: &dyn SessionStore,
+        uav_id: &str,
+        among: (&[ConflictPair], Option<&Footprint>),
+        mut write: impl FnMut(&Snapshot) -> Result<T, StoreError>,
+    ) -> Result<T, StoreError> {
+        let (pairs, footprint) = among;
+        let mut snapshot = self;
+        let mut rebases = 0;
+        loop {
+            match write(&snapshot) {
+                Err(e @ StoreError::AirspaceChanged { .. }) if rebases < MAX_REBASES => {
+                    rebases += 1;
+                    let StoreError::AirspaceChanged { name, .. } = &e else {
+                        return Err(e);
+                    };
+                    // Another airspace in the write (the one an aircraft leaves) is read
+                    // afresh by `write` itself.
+                    if *name == snapshot.airspace.name {
+                        let current = store.airspace(name)?;
+                        snapshot = snapshot
+                            .rebased(current, uav_id, footprint, pairs)
+                            .ok_or(e)?;
+                    }
+                }
+                other => return other,
+            }
+        }
     }
+}
 
-    /// The aircraft `pilot` must avoid: its priority and higher.
-    fn avoided<'t>(
-        &'t self,
-        pilot: &'t Pilot,
-    ) -> impl Iterator<Item = &'t (Track, Separation, &'a Session, f64)> {
-        self.tracks
-            .iter()
-            .filter(|(_, _, s, _)| s.priority >= pilot.priority)
-    }
+/// An airspace's t = 0, if it has one.
+fn epoch(airspace: &Airspace) -> Option<OffsetDateTime> {
+    airspace
+        .epoch
+        .as_deref()
+        .and_then(|text| OffsetDateTime::parse(text, &Rfc3339).ok())
+}
 
-    /// The separation zones of the aircraft `pilot` must avoid, cut fine where they would
-    /// hold `departure` (on this plane).
-    fn zones(
-        &self,
-        pilot: &Pilot,
-        departure: (Point, f64),
-    ) -> Vec<crate::model::world::Restriction> {
-        let avoided: Vec<(&Track, Separation)> = self
-            .avoided(pilot)
-            .map(|(track, separation, _, _)| (track, *separation))
-            .collect();
-        separation_zones(&avoided, Some(departure))
-    }
-
-    /// The aircraft `pilot` must avoid whose separation volume holds `departure` (on this
-    /// plane), each with where and when (in the request's frame, on its clock).
-    fn holding(&self, pilot: &Pilot, departure: (Point, f64)) -> Vec<Conflict> {
-        self.avoided(pilot)
-            .filter(|(track, separation, _, _)| holds_departure(track, separation, departure))
-            .map(|(_, _, other, _)| Conflict {
-                uav_id: other.uav_id.clone(),
-                position: self.plane.in_frame(departure.0),
-                time_s: departure.1,
-                time: self.dated(departure.1),
-            })
-            .collect()
-    }
-
-    /// The conflicts of `route` (answered for `request`) with every other aircraft.
-    fn conflicts(
-        &self,
-        pilot: &Pilot,
-        request: &PlanRequest,
-        route: &Route,
-    ) -> Result<Vec<ConflictPair>, PlanError> {
-        let flight = Flight {
-            id: &pilot.uav_id,
-            request,
-            route,
-            clock_s: self.clock_s,
-        };
-        let Some(mine) = self.plane.track(&flight, self.clock_s)? else {
-            return Ok(Vec::new());
-        };
-        Ok(self
-            .tracks
-            .iter()
-            .filter_map(|(theirs, separation, other, their_clock)| {
-                let e = first_encounter(&mine, theirs, separation)?;
-                Some(ConflictPair {
-                    mine: Conflict {
-                        uav_id: other.uav_id.clone(),
-                        position: self.plane.in_frame(e.position),
-                        time_s: e.time_s,
-                        time: self.dated(e.time_s),
-                    },
-                    theirs: Conflict {
-                        uav_id: pilot.uav_id.clone(),
-                        position: self.plane.in_frame(e.other_position),
-                        time_s: e.other_time_s + self.clock_s - their_clock,
-                        time: self.dated(e.other_time_s),
-                    },
-                })
-            })
-            .collect())
+impl From<FleetError> for ApiError {
+    fn from(e: FleetError) -> Self {
+        match e {
+            FleetError::Plan(e) => e.into(),
+            FleetError::Conflict(conflicts) => ApiError::conflict(conflicts),
+        }
     }
 }
 
 /// Plans `request` with `job` among `snapshot`'s aircraft as `pilot`, who begins at
-/// `departure` (a point of the request's frame, at a time on its clock: the start at 0, or a
-/// replan's pose at its time). With deconfliction: a departure inside the separation volume
-/// of an aircraft it must avoid is 409 `conflict` naming them; else it plans around them. When
-/// that fails but the plan without them succeeds, the route without them is the answer if it
-/// keeps separation from them all (the search's zones hold more than their volumes), and
-/// otherwise they are what it cannot avoid: 409 `conflict` listing them. An error never names
-/// another aircraft but in `conflict`'s list (whose ids the caller maps to what the station
-/// may know).
+/// `departure` (see [`fleet::plan_among`]): the other sessions as the core's aircraft, the
+/// airspace's epoch as its clock.
 ///
 /// # Errors
 /// `job`'s errors; 409 `conflict`.
@@ -400,43 +375,25 @@ pub fn plan_among<T>(
     job: impl Fn(&PlanRequest) -> Result<T, PlanError>,
     route_of: impl Fn(&T) -> &Route,
 ) -> Result<Among<T>, ApiError> {
-    let traffic = Traffic::new(snapshot, pilot, request)?;
-    if !pilot.deconflict {
-        let answer = job(request)?;
-        let pairs = traffic.conflicts(pilot, request, route_of(&answer))?;
-        return Ok(Among { answer, pairs });
-    }
-    let departure = (traffic.plane.local(departure.0), departure.1);
-    let held = traffic.holding(pilot, departure);
-    if !held.is_empty() {
-        return Err(ApiError::conflict(held));
-    }
-    let mut planning = request.clone();
-    planning.traffic = traffic.zones(pilot, departure);
-    let answer = match job(&planning) {
-        Ok(answer) => answer,
-        Err(_) if !planning.traffic.is_empty() => {
-            // Refused among them: the plan without them says whether they are the reason
-            // (and its error, if it has one, names none of them).
-            let free = job(request)?;
-            let blocking: Vec<Conflict> = traffic
-                .conflicts(pilot, request, route_of(&free))?
-                .into_iter()
-                .map(|p| p.mine)
-                .filter(|c| {
-                    snapshot
-                        .others
-                        .iter()
-                        .any(|s| s.uav_id == c.uav_id && s.priority >= pilot.priority)
-                })
-                .collect();
-            if !blocking.is_empty() {
-                return Err(ApiError::conflict(blocking));
-            }
-            free
-        }
-        Err(e) => return Err(e.into()),
+    let others: Vec<Aircraft> = snapshot
+        .others
+        .iter()
+        .map(|s| Aircraft {
+            uav_id: &s.uav_id,
+            request: &s.request,
+            route: &s.route,
+            separation: s.separation.into(),
+            priority: s.priority,
+        })
+        .collect();
+    let own = Own {
+        id: pilot.uav_id.clone(),
+        priority: pilot.priority,
+        separation: pilot.separation.into(),
+        deconflict: pilot.deconflict,
     };
-    let pairs = traffic.conflicts(pilot, request, route_of(&answer))?;
-    Ok(Among { answer, pairs })
+    let epoch = epoch(&snapshot.airspace);
+    Ok(fleet::plan_among(
+        &others, &own, epoch, request, departure, job, route_of,
+    )?)
 }

@@ -15,7 +15,7 @@ use super::error::{
 use super::fleet::{FLEET_MEMBERS, FleetOptions, Pilot, Snapshot, plan_among, until_committed};
 use super::maps::simulate_figure;
 use super::maps::{Answer, SVG, geojson_answer, typed};
-use super::sessions::{Commit, HistoryEntry, Session, SessionSummary, StoreError, now_ms};
+use super::sessions::{HistoryEntry, Session, SessionSummary, StoreError, now_ms};
 use super::tenancy::Tenancy;
 use crate::dynamic::hybrid::Detour;
 use crate::dynamic::mission::MissionReport;
@@ -150,9 +150,10 @@ pub async fn plan_route(
             Snapshot {
                 airspace: Airspace::empty(&pilot.airspace),
                 others: Vec::new(),
+                gone: Vec::new(),
             }
         } else {
-            state.snapshot(&pilot.airspace, &pilot.uav_id).await?
+            state.snapshot(pilot, Some((request, 0.0))).await?
         };
         let (job, who) = (request.clone(), pilot.clone());
         let (among, snapshot) = state
@@ -179,7 +180,7 @@ pub async fn plan_route(
                         request.clone(),
                         (&planned.route, &planned.metrics),
                         snapshot,
-                        &among.pairs,
+                        (&among.pairs, among.footprint),
                     )
                     .await?,
             ),
@@ -236,7 +237,8 @@ pub async fn replan_route(
         let mut request = session.request.clone();
         state.admit(&mut request, &body.detected_threats)?;
         let pilot = Pilot::of(&session, body.deconflict);
-        let snapshot = state.snapshot(&pilot.airspace, &pilot.uav_id).await?;
+        let from = pose.time_s.unwrap_or(0.0);
+        let snapshot = state.snapshot(&pilot, Some((&request, from))).await?;
         let route = session.route.waypoints.clone();
         let detected = body.detected_threats.clone();
         let report = *pose;
@@ -267,7 +269,6 @@ pub async fn replan_route(
         let mut next = session.clone();
         next.request.threats.clone_from(&r.threats);
         next.request.no_fly_zones.clone_from(&r.no_fly_zones);
-        next.route = r.route;
         next.last_pose = Some(*pose);
         next.lateness_s = lateness_s;
         next.updated_at_ms = now_ms();
@@ -275,29 +276,18 @@ pub async fn replan_route(
         if r.changed {
             next.route_version += 1;
         }
-        if let Some(d) = &r.detour {
-            next.history.push(HistoryEntry::Detoured {
-                route_version: next.route_version,
-                detour: d.clone(),
-            });
-        } else if r.changed {
-            next.history.push(HistoryEntry::Rejoined {
-                route_version: next.route_version,
-            });
-        } else if !r.new_threat_ids.is_empty() {
-            next.history.push(HistoryEntry::ThreatsNoted {
-                threat_ids: r.new_threat_ids.clone(),
-            });
-        }
+        next.history.extend(replan_entry(&r, next.route_version));
+        next.route = r.route;
         state.trim_history(&mut next);
-        let airspace =
-            snapshot.after_route(&pilot, &next.request, next.route_version, &among.pairs);
-        let change = Commit {
-            session: next.clone(),
-            expected_version: Some(session.route_version),
-            airspaces: vec![airspace],
-        };
-        state.store_call(move |s| s.commit(change)).await?;
+        state
+            .store_replan(
+                &pilot,
+                next.clone(),
+                session.route_version,
+                snapshot,
+                (&among.pairs, among.footprint),
+            )
+            .await?;
         state.airspace_changed(&pilot.airspace);
         Ok(Json(ReplanResponse {
             uav_id: body.uav_id.clone(),
@@ -314,6 +304,28 @@ pub async fn replan_route(
         }))
     })
     .await
+}
+
+/// What a replan adds to its session's history: the detour, the way back onto the route,
+/// or the threats noted (nothing when it changed nothing and noted nothing new).
+fn replan_entry(
+    r: &crate::request::replan::ReplanAnswer,
+    route_version: u64,
+) -> Option<HistoryEntry> {
+    if let Some(d) = &r.detour {
+        Some(HistoryEntry::Detoured {
+            route_version,
+            detour: d.clone(),
+        })
+    } else if r.changed {
+        Some(HistoryEntry::Rejoined { route_version })
+    } else if !r.new_threat_ids.is_empty() {
+        Some(HistoryEntry::ThreatsNoted {
+            threat_ids: r.new_threat_ids.clone(),
+        })
+    } else {
+        None
+    }
 }
 
 fn check_pose(pose: &PoseReport, request: &PlanRequest) -> Result<(), ApiError> {
@@ -528,11 +540,15 @@ pub async fn delete_session(
     until_committed(|| async move {
         let session = state.visible_session(caller.clone(), uav_id).await?;
         let key = session.uav_id.clone();
-        let next = state
-            .snapshot(&session.airspace, &key)
-            .await?
-            .after_removal(&key);
-        if !state.store_call(move |s| s.withdraw(&key, &[next])).await? {
+        let snapshot = state.snapshot(&Pilot::of(&session, None), None).await?;
+        let removed = state
+            .store_call(move |store| {
+                snapshot.commit_rebasing(store, &key, (&[], None), |snapshot| {
+                    store.withdraw(&key, &[snapshot.after_removal(&key)])
+                })
+            })
+            .await?;
+        if !removed {
             return Err(ApiError::session_not_found(uav_id).into());
         }
         state.airspace_changed(&session.airspace);

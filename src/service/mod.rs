@@ -21,6 +21,7 @@ pub mod viewer;
 use crate::model::route::{Route, RouteMetrics};
 use crate::model::world::{Detection, MAX_LATTICE_CELLS};
 use crate::request::PlanRequest;
+use crate::request::fleet::Footprint;
 use crate::search::bounded::SearchLimits;
 use axum::Router;
 use axum::extract::{DefaultBodyLimit, MatchedPath, Request};
@@ -351,21 +352,45 @@ impl AppState {
         result
     }
 
-    /// The airspace `name` and the live sessions of its aircraft other than `except`, read
-    /// in that order (see [`fleet::Snapshot`]).
-    async fn snapshot(&self, name: &str, except: &str) -> Result<fleet::Snapshot, ApiError> {
-        let (name, except) = (name.to_owned(), except.to_owned());
+    /// The airspace `pilot` flies in and the live sessions of its other aircraft, read in
+    /// that order (see [`fleet::Snapshot`]); with `planning` (the request and the time on
+    /// its clock its route begins), only those whose footprints meet where and when that
+    /// route can be — the others can neither be met by it nor change it — and without, none.
+    async fn snapshot(
+        &self,
+        pilot: &fleet::Pilot,
+        planning: Option<(&PlanRequest, f64)>,
+    ) -> Result<fleet::Snapshot, ApiError> {
+        let (pilot, planning) = (
+            pilot.clone(),
+            planning.map(|(request, t0)| (request.clone(), t0)),
+        );
         self.stored(move |store| {
-            let airspace = store.airspace(&name)?;
-            let mut others = Vec::with_capacity(airspace.aircraft.len());
-            for id in airspace.aircraft.keys().filter(|id| **id != except) {
-                if let Some(session) = store.get(id)?
-                    && session.airspace == name
-                {
-                    others.push(session);
+            let airspace = store.airspace(&pilot.airspace)?;
+            let reach = planning
+                .as_ref()
+                .map(|(request, t0)| fleet::Snapshot::reach(&airspace, &pilot, request, *t0));
+            let mut others = Vec::new();
+            let mut gone = Vec::new();
+            for (id, member) in &airspace.aircraft {
+                let within = match (&reach, &member.footprint) {
+                    (None, _) => false,
+                    (Some(Some(reach)), Some(theirs)) => theirs.meets(reach),
+                    (Some(_), _) => true,
+                };
+                if *id == pilot.uav_id || !within {
+                    continue;
+                }
+                match store.get(id)? {
+                    Some(session) if session.airspace == pilot.airspace => others.push(session),
+                    _ => gone.push(id.clone()),
                 }
             }
-            Ok(fleet::Snapshot { airspace, others })
+            Ok(fleet::Snapshot {
+                airspace,
+                others,
+                gone,
+            })
         })
         .await
     }
@@ -380,11 +405,11 @@ impl AppState {
         request: PlanRequest,
         planned: (&Route, &RouteMetrics),
         snapshot: fleet::Snapshot,
-        pairs: &[airspace::ConflictPair],
+        among: (&[airspace::ConflictPair], Option<Footprint>),
     ) -> Result<u64, StoreError> {
         let (id, route, length_m) = (pilot.uav_id.clone(), planned.0.clone(), planned.1.length_m);
         let history_len = self.config.history_len;
-        let (pilot, pairs) = (pilot.clone(), pairs.to_vec());
+        let (pilot, pairs, footprint) = (pilot.clone(), among.0.to_vec(), among.1);
         let name = pilot.airspace.clone();
         let (version, left) = self
             .store_call(move |store| {
@@ -394,47 +419,59 @@ impl AppState {
                     return Err(StoreError::NotFound(id));
                 }
                 let route_version = previous.as_ref().map_or(1, |s| s.route_version + 1);
-                let mut airspaces =
-                    vec![snapshot.after_route(&pilot, &request, route_version, &pairs)];
-                // An aircraft planned into another airspace leaves its old one in the same
-                // write, so that no station sees it (or a conflict with it) there any more.
-                let mut left = None;
-                if let Some(old) = previous.as_ref().map(|p| &p.airspace)
-                    && *old != pilot.airspace
-                {
-                    let old = store.airspace(old)?;
-                    if old.aircraft.contains_key(&id) {
-                        airspaces.push(old.with_removed(&id, |_| true));
-                        left = Some(old.name);
-                    }
-                }
-                let mut history = previous.map(|s| s.history).unwrap_or_default();
+                let mut history = previous
+                    .as_ref()
+                    .map(|s| s.history.clone())
+                    .unwrap_or_default();
                 history.push(HistoryEntry::Planned {
                     route_version,
                     length_m,
                 });
                 keep_last(&mut history, history_len);
-                store.commit(Commit {
-                    session: Session {
-                        uav_id: id,
+                let session = Session {
+                    uav_id: id.clone(),
+                    route_version,
+                    request: request.clone(),
+                    route,
+                    last_pose: None,
+                    lateness_s: None,
+                    history,
+                    updated_at_ms: now_ms(),
+                    owner,
+                    airspace: pilot.airspace.clone(),
+                    priority: pilot.priority,
+                    separation: pilot.separation,
+                    deconflict: pilot.deconflict,
+                    conflicts: Vec::new(),
+                };
+                let placed = (&pairs[..], footprint.as_ref());
+                snapshot.commit_rebasing(store, &id, placed, |snapshot| {
+                    let mut airspaces = vec![snapshot.after_route(
+                        &pilot,
+                        &request,
                         route_version,
-                        request,
-                        route,
-                        last_pose: None,
-                        lateness_s: None,
-                        history,
-                        updated_at_ms: now_ms(),
-                        owner,
-                        airspace: pilot.airspace.clone(),
-                        priority: pilot.priority,
-                        separation: pilot.separation,
-                        deconflict: pilot.deconflict,
-                        conflicts: Vec::new(),
-                    },
-                    expected_version: None,
-                    airspaces,
-                })?;
-                Ok((route_version, left))
+                        (&pairs, footprint),
+                    )];
+                    // An aircraft planned into another airspace leaves its old one in the
+                    // same write, so that no station sees it (or a conflict with it) there
+                    // any more.
+                    let mut left = None;
+                    if let Some(old) = previous.as_ref().map(|p| &p.airspace)
+                        && *old != pilot.airspace
+                    {
+                        let old = store.airspace(old)?;
+                        if old.aircraft.contains_key(&id) {
+                            airspaces.push(old.with_removed(&id, |_| true));
+                            left = Some(old.name);
+                        }
+                    }
+                    store.commit(Commit {
+                        session: session.clone(),
+                        expected_version: None,
+                        airspaces,
+                    })?;
+                    Ok((route_version, left))
+                })
             })
             .await?;
         self.airspace_changed(&name);
@@ -443,6 +480,37 @@ impl AppState {
         }
         self.note_sessions().await;
         Ok(version)
+    }
+
+    /// Stores `session`, replanned from `expected_version` as `pilot`, with its airspace as
+    /// read in `snapshot` (laid anew on the stored airspace when other writes landed first
+    /// without touching it), in one atomic write.
+    async fn store_replan(
+        &self,
+        pilot: &fleet::Pilot,
+        session: Session,
+        expected_version: u64,
+        snapshot: fleet::Snapshot,
+        among: (&[airspace::ConflictPair], Option<Footprint>),
+    ) -> Result<(), StoreError> {
+        let (pilot, pairs, footprint) = (pilot.clone(), among.0.to_vec(), among.1);
+        self.store_call(move |store| {
+            let key = pilot.uav_id.clone();
+            snapshot.commit_rebasing(store, &key, (&pairs, footprint.as_ref()), |snapshot| {
+                let airspace = snapshot.after_route(
+                    &pilot,
+                    &session.request,
+                    session.route_version,
+                    (&pairs, footprint),
+                );
+                store.commit(Commit {
+                    session: session.clone(),
+                    expected_version: Some(expected_version),
+                    airspaces: vec![airspace],
+                })
+            })
+        })
+        .await
     }
 
     /// Wakes this replica's event streams of airspace `name`.
