@@ -360,6 +360,7 @@ fn search_improved(world: &World, problem: &Problem) -> Result<(Vec<Point>, usiz
         departure: problem.departure,
         min_turn_radius: world.vehicle.min_turn_radius_m,
         start_time: problem.start_time_s,
+        deadline: problem.limits.deadline,
     };
     let cost = |route: &[Point]| smoother.route_cost(route).unwrap_or(f64::INFINITY);
     let lengths_only = Problem {
@@ -643,6 +644,7 @@ fn search_and_smooth(
         departure: problem.departure,
         min_turn_radius: r_min,
         start_time: problem.start_time_s,
+        deadline: problem.limits.deadline,
     };
     let raw: Vec<Point> = path
         .iter()

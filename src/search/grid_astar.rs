@@ -129,6 +129,7 @@ fn search_grid(world: &World, problem: &Problem) -> Result<(Vec<Point>, usize), 
         departure: problem.departure,
         min_turn_radius: world.vehicle.min_turn_radius_m,
         start_time: problem.start_time_s,
+        deadline: problem.limits.deadline,
     };
     let keep = smoother.shortcut_mask(&raw);
     let route = raw

@@ -6,6 +6,7 @@ use crate::model::flyability::{Departure, FlyabilityViolation, check_flyable, ch
 use crate::model::geometry::{Point, closest_on_segment, segment_point_distance};
 use crate::model::path::corner_arc;
 use crate::model::world::World;
+use std::time::Instant;
 
 /// Stops tightening once a full pass lowers the cost by less than this, metres.
 const TIGHTEN_TOLERANCE_M: f64 = 0.1;
@@ -33,9 +34,19 @@ pub struct Smoother<'w> {
     /// Mission time at the route's start, seconds: moving threats are met as they are when
     /// the flown path passes.
     pub start_time: f64,
+    /// The request's deadline: tightening, which only shortens a route already clear and
+    /// flyable, stops there with the route as far as it got (each check of a change flies
+    /// the whole path in space-time, so among thousands of moving zones it is the costliest
+    /// part of a plan).
+    pub deadline: Option<Instant>,
 }
 
 impl Smoother<'_> {
+    /// Whether the request's deadline has passed.
+    fn out_of_time(&self) -> bool {
+        self.deadline.is_some_and(|d| Instant::now() >= d)
+    }
+
     /// Cost of a lethal-free leg, `None` for a lethal one.
     fn leg_cost(&self, a: &Point, b: &Point) -> Option<f64> {
         self.world.leg_cost(a, b, 0.0, self.exposure_weight)
@@ -173,13 +184,16 @@ impl Smoother<'_> {
     /// Pulls corners towards the chord between their neighbours, drops those that end up on
     /// it, and cuts corners to follow arcs closely, while every leg stays lethal-free and
     /// flyable and the cost never rises. The input must be lethal-free and flyable; so is the
-    /// output.
+    /// output, also when the deadline stops it early.
     #[must_use]
     pub fn tighten(&self, mut points: Vec<Point>) -> Vec<Point> {
         for _ in 0..TIGHTEN_PASSES {
             let before = self.span_cost(&points, 0, points.len() - 1).unwrap_or(0.0);
             let mut i = 1;
             while i + 1 < points.len() {
+                if self.out_of_time() {
+                    return points;
+                }
                 if self.try_drop(&mut points, i) {
                     continue;
                 }
@@ -260,7 +274,7 @@ impl Smoother<'_> {
     /// multiply and close in on the circle's arc, as the exact shortest path does.
     fn cut_corners(&self, points: &mut Vec<Point>) {
         let mut i = 1;
-        while i + 1 < points.len() && points.len() < MAX_WAYPOINTS {
+        while i + 1 < points.len() && points.len() < MAX_WAYPOINTS && !self.out_of_time() {
             let (a, v, b) = (points[i - 1], points[i], points[i + 1]);
             let (to_a, to_b) = (a - v, b - v);
             let turn = std::f64::consts::PI - to_a.angle(&to_b);
@@ -349,9 +363,16 @@ mod tests {
             departure: Departure::free(),
             min_turn_radius: 2000.0,
             start_time: 0.0,
+            deadline: None,
         };
         let tight = smoother.tighten(route.clone());
         assert!(polyline_length(&tight) < polyline_length(&route) - 1000.0);
+        // Past the request's deadline the route is handed back as it came: still flyable.
+        let late = Smoother {
+            deadline: Some(Instant::now()),
+            ..smoother
+        };
+        assert_eq!(late.tighten(route.clone()), route);
         let gated = Route::gated(&world, tight.clone(), None, route.last().unwrap(), 0.0).unwrap();
         let metrics = measure(&world, &gated, None, 0, 0.0);
         assert!(metrics.min_clearance_m.unwrap() >= 0.0);

@@ -247,7 +247,7 @@ pub async fn replan_route(
         let (among, snapshot) = state
             .pool
             .run(move || {
-                let departure = (report.position, report.time_s.unwrap_or(0.0));
+                let departure = (report.position, from);
                 let among = plan_among(
                     &snapshot,
                     &who,

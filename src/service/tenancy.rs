@@ -47,12 +47,6 @@ impl Tenancy {
         }
     }
 
-    /// Whether the airspace stored as `key` is shared between tenants.
-    #[must_use]
-    pub fn is_shared(&self, key: &str) -> bool {
-        self.shared.contains(key)
-    }
-
     /// The prefix of every store name of `caller`'s (empty without authentication).
     #[must_use]
     pub fn prefix(caller: &Caller) -> String {
