@@ -298,10 +298,21 @@ impl Snapshot {
                 }
             }
         }
+        // A member found gone that was written again since is back: it stays.
+        let unchanged = |id: &String| {
+            current.aircraft.get(id).map(|m| m.route_version)
+                == self.airspace.aircraft.get(id).map(|m| m.route_version)
+        };
+        let gone = self
+            .gone
+            .iter()
+            .filter(|id| unchanged(id))
+            .cloned()
+            .collect();
         Some(Snapshot {
             airspace: current,
             others: self.others.clone(),
-            gone: self.gone.clone(),
+            gone,
         })
     }
 
@@ -396,4 +407,85 @@ pub fn plan_among<T>(
     Ok(fleet::plan_among(
         &others, &own, epoch, request, departure, job, route_of,
     )?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::geometry::Point;
+    use crate::request::fleet::Conflict;
+
+    fn footprint(x: f64) -> Footprint {
+        Footprint {
+            geographic: false,
+            min: Point::new(x, 0.0),
+            max: Point::new(x + 1000.0, 1000.0),
+            from_s: 0.0,
+            until_s: 100.0,
+        }
+    }
+
+    fn placed(airspace: &Airspace, id: &str, version: u64, x: f64) -> Airspace {
+        airspace
+            .with_route(id, version, 0, &[], |_| true)
+            .with_footprint(id, Some(footprint(x)))
+    }
+
+    #[test]
+    fn a_write_is_laid_anew_only_past_changes_that_cannot_touch_it() {
+        let read = placed(
+            &placed(&Airspace::empty("x"), "a", 1, 0.0),
+            "g",
+            1,
+            50_000.0,
+        );
+        let snapshot = Snapshot {
+            airspace: read.clone(),
+            others: Vec::new(),
+            gone: vec!["g".to_owned()],
+        };
+        let mine = Some(footprint(500.0));
+        // Far away: another aircraft came, and the one found gone was written again.
+        let far = placed(&placed(&read, "b", 1, 20_000.0), "g", 2, 50_000.0);
+        let rebased = snapshot.rebased(far.clone(), "me", mine.as_ref(), &[]);
+        let rebased = rebased.expect("nothing it was planned against changed");
+        assert_eq!(rebased.airspace, far);
+        assert!(rebased.gone.is_empty(), "g is back");
+        // Near: one that came where it flies, or one it was planned against that moved.
+        let near = placed(&read, "c", 1, 900.0);
+        assert!(snapshot.rebased(near, "me", mine.as_ref(), &[]).is_none());
+        let moved = placed(&read, "a", 2, 30_000.0);
+        let paired = ConflictPair {
+            mine: Conflict {
+                uav_id: "a".to_owned(),
+                position: Point::new(0.0, 0.0),
+                time_s: 1.0,
+                time: None,
+            },
+            theirs: Conflict {
+                uav_id: "me".to_owned(),
+                position: Point::new(0.0, 0.0),
+                time_s: 1.0,
+                time: None,
+            },
+        };
+        assert!(
+            snapshot
+                .rebased(moved.clone(), "me", mine.as_ref(), &[paired])
+                .is_none()
+        );
+        assert!(snapshot.rebased(moved, "me", mine.as_ref(), &[]).is_some());
+        // Another clock, or an aircraft with no footprint (anywhere, any time).
+        let mut dated = far.clone();
+        dated.epoch = Some("2026-12-23T10:00:00Z".to_owned());
+        assert!(snapshot.rebased(dated, "me", mine.as_ref(), &[]).is_none());
+        let unknown = read.with_route("d", 1, 0, &[], |_| true);
+        assert!(
+            snapshot
+                .rebased(unknown.clone(), "me", mine.as_ref(), &[])
+                .is_none()
+        );
+        // A write that flies nowhere (a deletion) always holds.
+        assert!(snapshot.rebased(unknown, "me", None, &[]).is_some());
+    }
 }
