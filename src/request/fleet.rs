@@ -30,6 +30,31 @@ pub struct Flight<'a> {
     pub clock_s: f64,
 }
 
+impl Flight<'_> {
+    /// The flight's plane and its track there, timed on the clock of a flight whose t = 0
+    /// falls at `clock_s` on the airspace's.
+    fn own_track(&self, clock_s: f64) -> Result<(Plane, Track), PlanError> {
+        let own = Plane::of(self.request)?;
+        let path: Vec<PathElement> = match &own.geo {
+            Some(g) => self
+                .route
+                .path
+                .iter()
+                .map(|e| e.mapped(&|p| g.project(p)))
+                .collect(),
+            None => self.route.path.clone(),
+        };
+        let t0 = self.route.path_times.first().map_or(0.0, |t| t[0]);
+        let track = Track::flown(
+            self.id,
+            &path,
+            t0 + self.clock_s - clock_s,
+            self.request.vehicle.speed_mps,
+        );
+        Ok((own, track))
+    }
+}
+
 /// The plane a request plans on, where other flights are placed.
 pub struct Plane {
     geo: Option<GeoFrame>,
@@ -53,26 +78,10 @@ impl Plane {
     /// # Errors
     /// An origin of `flight`'s that cannot be a tangent plane's.
     pub fn track(&self, flight: &Flight, clock_s: f64) -> Result<Option<Track>, PlanError> {
-        let theirs = Plane::of(flight.request)?;
+        let (theirs, track) = flight.own_track(clock_s)?;
         if self.geo.is_some() != theirs.geo.is_some() {
             return Ok(None);
         }
-        let path: Vec<PathElement> = match &theirs.geo {
-            Some(g) => flight
-                .route
-                .path
-                .iter()
-                .map(|e| e.mapped(&|p| g.project(p)))
-                .collect(),
-            None => flight.route.path.clone(),
-        };
-        let t0 = flight.route.path_times.first().map_or(0.0, |t| t[0]);
-        let track = Track::flown(
-            flight.id,
-            &path,
-            t0 + flight.clock_s - clock_s,
-            flight.request.vehicle.speed_mps,
-        );
         Ok(Some(match (&self.geo, &theirs.geo) {
             (Some(mine), Some(g)) => track.mapped(|p| mine.project(g.to_geographic(p))),
             _ => track,
@@ -443,18 +452,7 @@ impl Footprint {
     /// # Errors
     /// An origin of the flight's that cannot be a tangent plane's.
     pub fn of(flight: &Flight, separation: Separation) -> Result<Option<Footprint>, PlanError> {
-        let own = Plane::of(flight.request)?;
-        let path: Vec<PathElement> = match &own.geo {
-            Some(g) => flight
-                .route
-                .path
-                .iter()
-                .map(|e| e.mapped(&|p| g.project(p)))
-                .collect(),
-            None => flight.route.path.clone(),
-        };
-        let t0 = flight.route.path_times.first().map_or(0.0, |t| t[0]) + flight.clock_s;
-        let track = Track::flown(flight.id, &path, t0, flight.request.vehicle.speed_mps);
+        let (own, track) = flight.own_track(0.0)?;
         let (Some(first), Some(last)) = (track.legs.first(), track.legs.last()) else {
             return Ok(None);
         };
