@@ -48,15 +48,69 @@ impl From<StoreError> for Attempt {
     }
 }
 
+/// Times a write that does not deconflict is tried: its route, planned once, does not depend
+/// on the other aircraft, so another try only reads the airspace and finds its conflicts again.
+pub const MAX_ALONE_ATTEMPTS: usize = 32;
+
+/// The attempts a write of `pilot`'s may make: few when each plans again among the others,
+/// more when each only finds conflicts again ([`Planned`]).
+#[must_use]
+pub fn attempts(pilot: &Pilot) -> usize {
+    if pilot.deconflict {
+        MAX_ATTEMPTS
+    } else {
+        MAX_ALONE_ATTEMPTS
+    }
+}
+
+/// What a write that does not deconflict planned, kept across its attempts: its route does not
+/// depend on the other aircraft, so a lost race need not plan it again.
+pub struct Planned<T>(std::sync::Mutex<Option<T>>);
+
+impl<T: Clone> Planned<T> {
+    /// Nothing planned yet.
+    #[must_use]
+    pub fn new() -> Self {
+        Planned(std::sync::Mutex::new(None))
+    }
+
+    /// What was planned, when `pilot` plans alone and it was.
+    #[must_use]
+    pub fn reused(&self, pilot: &Pilot) -> Option<T> {
+        if pilot.deconflict {
+            return None;
+        }
+        self.0
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+            .clone()
+    }
+
+    /// Keeps `answer` for the next attempt.
+    pub fn keep(&self, answer: &T) {
+        *self
+            .0
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner) = Some(answer.clone());
+    }
+}
+
+impl<T: Clone> Default for Planned<T> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
 /// Runs `attempt` (read the airspace, plan, commit with its version) again while other writes
-/// win the race, [`MAX_ATTEMPTS`] times in all; the last race lost is 409 `version_conflict`.
+/// win the race, `attempts` times in all; the last race lost is 409 `version_conflict`.
 ///
 /// # Errors
 /// The attempt's refusal.
 pub async fn until_committed<T, F: Future<Output = Result<T, Attempt>>>(
+    attempts: usize,
     mut attempt: impl FnMut() -> F,
 ) -> Result<T, ApiError> {
-    for _ in 1..MAX_ATTEMPTS {
+    for _ in 1..attempts {
         match attempt().await {
             Err(Attempt::Raced(_)) => {}
             Err(Attempt::Failed(e)) => return Err(e),

@@ -12,7 +12,10 @@ use super::error::{
     ApiError, ApiJson, BodyRejections, Problem, SessionRejections, UavId, check_identifier,
     split_member, split_members,
 };
-use super::fleet::{FLEET_MEMBERS, FleetOptions, Pilot, Snapshot, plan_among, until_committed};
+use super::fleet::{
+    FLEET_MEMBERS, FleetOptions, MAX_ALONE_ATTEMPTS, MAX_ATTEMPTS, Pilot, Planned, Snapshot,
+    attempts, plan_among, until_committed,
+};
 use super::maps::simulate_figure;
 use super::maps::{Answer, SVG, geojson_answer, typed};
 use super::sessions::{HistoryEntry, Session, SessionSummary, StoreError, now_ms};
@@ -22,7 +25,7 @@ use crate::dynamic::mission::MissionReport;
 use crate::model::route::{Route, RouteMetrics};
 use crate::model::world::Detection;
 use crate::request::mission::{Mission, simulate};
-use crate::request::replan::{PoseReport, lateness_s, replan};
+use crate::request::replan::{PoseReport, ReplanAnswer, lateness_s, replan};
 use crate::request::{PlanRequest, plan};
 use crate::search::problem::Algorithm;
 use axum::Extension;
@@ -145,7 +148,8 @@ pub async fn plan_route(
         None => None,
     };
     let (state, caller, uav_id, request, pilot) = (&state, &caller, &uav_id, &request, &pilot);
-    until_committed(|| async move {
+    let planned = &Planned::new();
+    until_committed(attempts(pilot), || async move {
         let snapshot = if alone {
             Snapshot {
                 airspace: Airspace::empty(&pilot.airspace),
@@ -155,12 +159,13 @@ pub async fn plan_route(
         } else {
             state.snapshot(pilot, Some((request, 0.0))).await?
         };
-        let (job, who) = (request.clone(), pilot.clone());
+        let (job, who, reused) = (request.clone(), pilot.clone(), planned.reused(pilot));
         let (among, snapshot) = state
             .pool
             .run(move || {
                 let departure = (job.start, 0.0);
-                let among = plan_among(&snapshot, &who, &job, departure, plan, |p| &p.route);
+                let again = |r: &PlanRequest| reused.clone().map_or_else(|| plan(r), Ok);
+                let among = plan_among(&snapshot, &who, &job, departure, again, |p| &p.route);
                 (among, snapshot)
             })
             .await?;
@@ -169,6 +174,7 @@ pub async fn plan_route(
         metrics::counter!("plans_total", "algorithm" => algorithm, "outcome" => outcome)
             .increment(1);
         let among = among.map_err(|e| state.seen_by(caller, e))?;
+        planned.keep(&among.answer);
         let planned = among.answer;
         state.check_route_length(planned.route.waypoints.len())?;
         let route_version = match uav_id.as_deref() {
@@ -221,17 +227,17 @@ pub async fn replan_route(
     let lock = state.session_lock(&state.tenancy.aircraft(&caller, &body.uav_id));
     let _serial = lock.lock().await;
     let (state, caller, body) = (&state, &caller, &body);
-    until_committed(|| async move {
+    // Replanned from one version of the session: what a try planned holds for the next only
+    // while the session is at that version.
+    let planned: &Planned<(u64, (ReplanAnswer, Option<f64>))> = &Planned::new();
+    let tries = if body.deconflict == Some(false) {
+        MAX_ALONE_ATTEMPTS
+    } else {
+        MAX_ATTEMPTS
+    };
+    until_committed(tries, || async move {
         let session = state.visible_session(caller.clone(), &body.uav_id).await?;
-        if let Some(v) = body.route_version
-            && v != session.route_version
-        {
-            return Err(StoreError::VersionConflict {
-                expected: v,
-                current: session.route_version,
-            }
-            .into());
-        }
+        is_current(body.route_version, &session)?;
         let pose = &body.pose;
         check_pose(pose, &session.request)?;
         let mut request = session.request.clone();
@@ -244,6 +250,11 @@ pub async fn replan_route(
         let report = *pose;
         let flying = session.route.clone();
         let who = pilot.clone();
+        let version = session.route_version;
+        let reused = planned
+            .reused(&pilot)
+            .filter(|(v, _)| *v == version)
+            .map(|(_, a)| a);
         let (among, snapshot) = state
             .pool
             .run(move || {
@@ -254,6 +265,9 @@ pub async fn replan_route(
                     &request,
                     departure,
                     |request| {
+                        if let Some(answer) = &reused {
+                            return Ok(answer.clone());
+                        }
                         let late = lateness_s(request, &flying, &report)?;
                         replan(request, &route, &report, &detected).map(|r| (r, late))
                     },
@@ -263,6 +277,7 @@ pub async fn replan_route(
             })
             .await?;
         let among = among.map_err(|e| state.seen_by(caller, e))?;
+        planned.keep(&(version, among.answer.clone()));
         let (r, lateness_s) = among.answer;
         state.check_route_length(r.route.waypoints.len())?;
         let metrics = r.metrics;
@@ -304,6 +319,17 @@ pub async fn replan_route(
         }))
     })
     .await
+}
+
+/// 409 `version_conflict` when the station saw a route version that is not `session`'s.
+fn is_current(seen: Option<u64>, session: &Session) -> Result<(), StoreError> {
+    match seen {
+        Some(v) if v != session.route_version => Err(StoreError::VersionConflict {
+            expected: v,
+            current: session.route_version,
+        }),
+        _ => Ok(()),
+    }
 }
 
 /// What a replan adds to its session's history: the detour, the way back onto the route,
@@ -537,7 +563,7 @@ pub async fn delete_session(
     UavId(uav_id): UavId,
 ) -> Result<StatusCode, ApiError> {
     let (state, caller, uav_id) = (&state, &caller, &uav_id);
-    until_committed(|| async move {
+    until_committed(MAX_ATTEMPTS, || async move {
         let session = state.visible_session(caller.clone(), uav_id).await?;
         let key = session.uav_id.clone();
         let snapshot = state.snapshot(&Pilot::of(&session, None), None).await?;
