@@ -1,16 +1,18 @@
 #!/usr/bin/env python3
 """Times a stored, deconflicted plan across an airspace holding N aircraft, as a client sees it.
 
-Usage: scripts/fleet_scale.py BASE_URL N [PLANS]
+Usage: scripts/fleet_scale.py BASE_URL N [PLANS] [HOURS]
 
-Seeds N aircraft into the airspace `scale-N` of the service at BASE_URL (each a straight line
-across a 300 km square, east-west or north-south, at 40-80 m/s, departing over an hour, with
-bounds of its own 10 km around its line, planned without deconfliction), then plans PLANS
-(default 20) aircraft diagonally across the whole square with deconfliction, stored, and
-prints the seeding time and the plans' p50/p95/max wall-clock time and outcomes. Standard
-library only; the same seed every run.
+Seeds N aircraft into the airspace `scale-N-HOURS` of the service at BASE_URL (each a straight
+line across a 300 km square, east-west or north-south, at 40-80 m/s, departing over HOURS
+hours (default 1), with bounds of its own 10 km around its line, planned without
+deconfliction), then plans PLANS (default 20) aircraft diagonally across the whole square,
+on parallel lines 2.1 km apart (240-420 km long), departing within the first hour, with deconfliction, stored, and prints the
+seeding time and the plans' p50/p95/max wall-clock time and outcomes. Standard library only;
+the same seed every run.
 """
 
+import datetime
 import json
 import random
 import sys
@@ -42,13 +44,15 @@ def vehicle(speed):
 
 
 def departure(offset):
-    return f"2026-12-23T10:{offset // 60:02d}:{offset % 60:02d}Z"
+    at = datetime.datetime(2026, 12, 23, 10, tzinfo=datetime.timezone.utc)
+    return (at + datetime.timedelta(seconds=offset)).strftime("%Y-%m-%dT%H:%M:%SZ")
 
 
 def main():
     base, count = sys.argv[1], int(sys.argv[2])
     plans = int(sys.argv[3]) if len(sys.argv) > 3 else 20
-    airspace = f"scale-{count}"
+    hours = int(sys.argv[4]) if len(sys.argv) > 4 else 1
+    airspace = f"scale-{count}-{hours}"
     rng = random.Random(7)
     began = time.perf_counter()
     for i in range(count):
@@ -66,7 +70,7 @@ def main():
         body = {"uav_id": f"s{i}", "airspace": airspace, "bounds": {"min": low, "max": high},
                 "start": start, "goal": goal, "start_heading_deg": heading,
                 "vehicle": vehicle(rng.uniform(40.0, 80.0)), "threats": [],
-                "departure_time": departure(rng.randrange(3600))}
+                "departure_time": departure(rng.randrange(3600 * hours))}
         status, answer, _ = post(base, body)
         if status != 200:
             sys.exit(f"seeding s{i}: {status} {answer}")
@@ -75,7 +79,8 @@ def main():
     for k in range(plans):
         body = {"uav_id": f"probe-{k}", "airspace": airspace, "deconflict": True,
                 "bounds": {"min": [0.0, 0.0], "max": [SIDE, SIDE]},
-                "start": [2_000.0, 2_000.0 + 1_000.0 * k], "goal": [SIDE - 2_000.0, SIDE - 2_000.0],
+                "start": [2_000.0, 2_000.0 + 3_000.0 * k],
+                "goal": [SIDE - 2_000.0 - 3_000.0 * k, SIDE - 2_000.0],
                 "vehicle": vehicle(60.0), "threats": [],
                 "departure_time": departure(rng.randrange(3600))}
         status, answer, spent = post(base, body)
@@ -84,7 +89,7 @@ def main():
         outcomes[key] = outcomes.get(key, 0) + 1
     times.sort()
     pick = lambda q: times[min(len(times) - 1, int(q * len(times)))] * 1000.0
-    print(f"aircraft {count}: seeded in {seeded:.1f} s; {plans} deconflicted stored plans: "
+    print(f"aircraft {count} over {hours} h: seeded in {seeded:.1f} s; {plans} deconflicted stored plans: "
           f"p50 {pick(0.5):.1f} ms, p95 {pick(0.95):.1f} ms, max {times[-1] * 1000.0:.1f} ms; "
           f"outcomes {outcomes}")
 

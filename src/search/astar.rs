@@ -354,14 +354,7 @@ fn search_improved(world: &World, problem: &Problem) -> Result<(Vec<Point>, usiz
         return search_shortest(world, problem, &|| tangent.get(), true)
             .map(|shortest| (shortest.route, shortest.expanded));
     }
-    let smoother = Smoother {
-        world,
-        exposure_weight: problem.exposure_weight,
-        departure: problem.departure,
-        min_turn_radius: world.vehicle.min_turn_radius_m,
-        start_time: problem.start_time_s,
-        deadline: problem.limits.deadline,
-    };
+    let smoother = Smoother::new(world, problem);
     let cost = |route: &[Point]| smoother.route_cost(route).unwrap_or(f64::INFINITY);
     let lengths_only = Problem {
         exposure_weight: 0.0,
@@ -638,14 +631,7 @@ fn search_and_smooth(
         |pose: &Node| pose.at_goal,
         &problem.limits,
     )?;
-    let smoother = Smoother {
-        world,
-        exposure_weight: problem.exposure_weight,
-        departure: problem.departure,
-        min_turn_radius: r_min,
-        start_time: problem.start_time_s,
-        deadline: problem.limits.deadline,
-    };
+    let smoother = Smoother::new(world, problem);
     let raw: Vec<Point> = path
         .iter()
         .flat_map(|pose| pose.via.iter().chain(std::iter::once(&pose.position)))

@@ -123,14 +123,8 @@ fn search_grid(world: &World, problem: &Problem) -> Result<(Vec<Point>, usize), 
         &problem.limits,
     )?;
     let raw: Vec<Point> = path.into_iter().map(point_of).collect();
-    let smoother = Smoother {
-        world,
-        exposure_weight: weight,
-        departure: problem.departure,
-        min_turn_radius: world.vehicle.min_turn_radius_m,
-        start_time: problem.start_time_s,
-        deadline: problem.limits.deadline,
-    };
+    let mut smoother = Smoother::new(world, problem);
+    smoother.exposure_weight = weight;
     let keep = smoother.shortcut_mask(&raw);
     let route = raw
         .into_iter()

@@ -6,6 +6,8 @@ use crate::model::flyability::{Departure, FlyabilityViolation, check_flyable, ch
 use crate::model::geometry::{Point, closest_on_segment, segment_point_distance};
 use crate::model::path::corner_arc;
 use crate::model::world::World;
+use crate::search::problem::Problem;
+use std::cell::Cell;
 use std::time::Instant;
 
 /// Stops tightening once a full pass lowers the cost by less than this, metres.
@@ -20,6 +22,9 @@ const CUT_FRACTIONS: [f64; 4] = [0.25, 0.1, 0.04, 0.016];
 const MAX_WAYPOINTS: usize = 512;
 /// Bisection steps when looking for how far a corner can move.
 const BISECTION_STEPS: usize = 8;
+/// Most space-time checks of the whole path tightening makes: a route among moving threats
+/// or zones is kept as tight as it got by then.
+const MAX_MOVING_CHECKS: usize = 64;
 
 /// Post-processing of one route: the world, the cost of exposure and the flyability limits.
 pub struct Smoother<'w> {
@@ -39,12 +44,37 @@ pub struct Smoother<'w> {
     /// the whole path in space-time, so among thousands of moving zones it is the costliest
     /// part of a plan).
     pub deadline: Option<Instant>,
+    /// How far the shortcuts' times may be from the flown path's, seconds: a shortcut is
+    /// clear of what moves this much earlier or later ([`Problem::time_slack_s`]).
+    pub time_slack: f64,
+    /// Space-time checks of the whole path tightening has made.
+    moving_checks: Cell<usize>,
+}
+
+impl<'w> Smoother<'w> {
+    /// The smoother of a route planned for `problem` in `world`.
+    #[must_use]
+    pub fn new(world: &'w World, problem: &Problem) -> Self {
+        Smoother {
+            world,
+            exposure_weight: problem.exposure_weight,
+            departure: problem.departure,
+            min_turn_radius: world.vehicle.min_turn_radius_m,
+            start_time: problem.start_time_s,
+            deadline: problem.limits.deadline,
+            time_slack: problem.time_slack_s,
+            moving_checks: Cell::new(0),
+        }
+    }
 }
 
 impl Smoother<'_> {
-    /// Whether the request's deadline has passed.
+    /// Whether tightening must stop: the request's deadline has passed, or it has made
+    /// [`MAX_MOVING_CHECKS`] space-time checks (each flies the whole path, so among thousands
+    /// of other aircraft's zones they would take the request's whole time for metres).
     fn out_of_time(&self) -> bool {
         self.deadline.is_some_and(|d| Instant::now() >= d)
+            || self.moving_checks.get() >= MAX_MOVING_CHECKS
     }
 
     /// Cost of a lethal-free leg, `None` for a lethal one.
@@ -79,6 +109,9 @@ impl Smoother<'_> {
     /// Where the route's flown path meets a moving threat or zone, if it does: a change
     /// anywhere moves the times of everything after it, so the whole path is checked.
     fn moving_meeting(&self, points: &[Point]) -> Option<Point> {
+        if self.world.has_time() {
+            self.moving_checks.set(self.moving_checks.get() + 1);
+        }
         self.world
             .waypoints_meet_moving(points, self.departure.angle, self.start_time)
             .map(|meeting| meeting.position)
@@ -117,8 +150,8 @@ impl Smoother<'_> {
     }
 
     /// Greedy line-of-sight shortcut: from each kept waypoint, jump to the farthest later one
-    /// in clear sight whose direct leg costs no more than the path it replaces. Returns the
-    /// mask of kept waypoints.
+    /// in clear sight (also of what moves, as it is when the kept route gets there) whose
+    /// direct leg costs no more than the path it replaces. Returns the mask of kept waypoints.
     #[must_use]
     pub fn shortcut_mask(&self, path: &[Point]) -> Vec<bool> {
         let n = path.len();
@@ -136,17 +169,30 @@ impl Smoother<'_> {
         }
         keep[0] = true;
         keep[n - 1] = true;
+        let speed = self.world.vehicle.speed_mps;
+        // The kept route's length to the waypoint the shortcuts leave from: the time it is
+        // flown there (within the slack: arcs cut the corners).
+        let mut flown = 0.0;
         let mut i = 0;
         while i + 1 < n {
             let mut j = i + 1;
             while j + 1 < n
                 && self
-                    .leg_cost(&path[i], &path[j + 1])
+                    .world
+                    .timed_leg_cost(
+                        &path[i],
+                        &path[j + 1],
+                        self.start_time + flown / speed,
+                        0.0,
+                        self.exposure_weight,
+                        self.time_slack,
+                    )
                     .is_some_and(|c| c <= along[j + 1] - along[i] + 1e-9)
             {
                 j += 1;
             }
             keep[j] = true;
+            flown += (path[j] - path[i]).norm();
             i = j;
         }
         keep
@@ -364,6 +410,8 @@ mod tests {
             min_turn_radius: 2000.0,
             start_time: 0.0,
             deadline: None,
+            time_slack: 0.0,
+            moving_checks: Cell::new(0),
         };
         let tight = smoother.tighten(route.clone());
         assert!(polyline_length(&tight) < polyline_length(&route) - 1000.0);

@@ -150,15 +150,28 @@ impl ThreatIndex {
         max: &Point,
         mut visit: impl FnMut(usize) -> bool,
     ) -> bool {
-        let (x0, y0) = clamp_cell(self.origin, self.cell, self.nx, self.ny, min.x, min.y);
-        let (x1, y1) = clamp_cell(self.origin, self.cell, self.nx, self.ny, max.x, max.y);
-        (y0..=y1).all(|cy| {
-            (x0..=x1).all(|cx| {
-                let k = cy * self.nx + cx;
-                let (s, e) = (self.offsets[k] as usize, self.offsets[k + 1] as usize);
-                self.ids[s..e].iter().all(|&id| visit(id as usize))
-            })
-        })
+        let ((x0, y0), (x1, y1)) = (self.cell_of(min), self.cell_of(max));
+        (y0..=y1)
+            .all(|cy| (x0..=x1).all(|cx| self.bucket(cx, cy).iter().all(|&id| visit(id as usize))))
+    }
+
+    /// The side of a cell, metres.
+    #[must_use]
+    pub fn cell_m(&self) -> f64 {
+        self.cell
+    }
+
+    /// The cell holding `p` (the nearest edge cell for a point outside the grid).
+    #[must_use]
+    pub fn cell_of(&self, p: &Point) -> (usize, usize) {
+        clamp_cell(self.origin, self.cell, self.nx, self.ny, p.x, p.y)
+    }
+
+    /// The ids bucketed in cell `(cx, cy)`.
+    #[must_use]
+    pub fn bucket(&self, cx: usize, cy: usize) -> &[u32] {
+        let k = cy * self.nx + cx;
+        &self.ids[self.offsets[k] as usize..self.offsets[k + 1] as usize]
     }
 }
 

@@ -360,8 +360,8 @@ pub struct World {
     /// The threats that move or exist only for a window: checked at the times they are met.
     pub moving: Vec<MovingThreat>,
     index: ThreatIndex,
-    /// `moving_no_fly` by time; emptied whenever that changes.
-    zone_times: std::sync::OnceLock<motion::TimeIndex>,
+    /// `moving_no_fly` by place and time; emptied whenever that changes.
+    zone_times: std::sync::OnceLock<motion::SpaceTimeIndex>,
 }
 
 pub(crate) fn finite(field: &str, value: f64) -> Result<f64, PlanError> {

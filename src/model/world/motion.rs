@@ -3,6 +3,7 @@
 //! flies at constant speed, so its time anywhere on a path follows from the distance flown;
 //! a leg is clear when the aircraft at each moment is clear of each object *as it is then*.
 
+use super::index::ThreatIndex;
 use super::{Restriction, Threat, World, Zone, finite};
 use crate::error::PlanError;
 use crate::model::geometry::{Point, segment_disk_interval, segment_point_distance};
@@ -257,91 +258,123 @@ pub fn for_each_timed_chord(
     true
 }
 
-/// The moving and windowed zones by the times they exist, so that a check at some time looks
-/// only at the zones that exist then (other aircraft's separation zones are thousands, each
-/// existing for a minute or two): zones with a bounded window in buckets of
-/// [`TimeIndex::BUCKET_S`] seconds, the others in a list of their own.
+/// The moving and windowed zones by where and when they can be, so that a check of a leg
+/// looks only at the zones near it that exist while it is flown (other aircraft's separation
+/// zones are thousands, each a few kilometres for a minute or two): each zone with a bounded
+/// window filed on a spatial grid by the box it sweeps during its window, the others (moving
+/// for ever) in a list of their own, looked at by every query.
 #[derive(Debug, Clone, Default)]
-pub struct TimeIndex {
-    origin: f64,
-    bucket_s: f64,
-    buckets: Vec<Vec<usize>>,
-    first_bucket: Vec<usize>,
-    unbounded: Vec<usize>,
+pub struct SpaceTimeIndex {
+    grid: Option<ThreatIndex>,
+    /// Per filed zone: its index among the zones, its swept box, its window and the grid
+    /// cell of its box's least corner.
+    filed: Vec<Filed>,
+    everywhere: Vec<usize>,
+    /// Fastest filed zone, metres per second: how far past its box a zone can be when a
+    /// query widens its window by some lead.
+    fastest_mps: f64,
 }
 
-impl TimeIndex {
-    /// Bucket width, seconds (wider when the windows span more than [`TimeIndex::MAX_BUCKETS`]).
-    const BUCKET_S: f64 = 60.0;
-    /// Most buckets.
-    const MAX_BUCKETS: f64 = 100_000.0;
+#[derive(Debug, Clone)]
+struct Filed {
+    zone: usize,
+    lo: Point,
+    hi: Point,
+    from: f64,
+    until: f64,
+    first_cell: (usize, usize),
+}
 
+impl SpaceTimeIndex {
     fn new(zones: &[Restriction]) -> Self {
-        let bounded = |m: &Motion| {
-            let (from, until) = m.window();
-            (from.is_finite() && until.is_finite()).then_some((from, until))
-        };
-        let windows: Vec<Option<(f64, f64)>> = zones.iter().map(|z| bounded(&z.motion)).collect();
-        let origin = windows
-            .iter()
-            .flatten()
-            .map(|w| w.0)
-            .fold(f64::INFINITY, f64::min);
-        let end = windows
-            .iter()
-            .flatten()
-            .map(|w| w.1)
-            .fold(f64::NEG_INFINITY, f64::max);
-        let mut index = TimeIndex {
-            origin,
-            bucket_s: Self::BUCKET_S.max((end - origin) / Self::MAX_BUCKETS),
-            ..TimeIndex::default()
-        };
-        index.first_bucket = vec![0; zones.len()];
-        for (i, window) in windows.iter().enumerate() {
-            match window {
-                Some((from, until)) => {
-                    let (b0, b1) = (index.bucket(*from), index.bucket(*until));
-                    if index.buckets.len() <= b1 {
-                        index.buckets.resize(b1 + 1, Vec::new());
-                    }
-                    for bucket in &mut index.buckets[b0..=b1] {
-                        bucket.push(i);
-                    }
-                    index.first_bucket[i] = b0;
-                }
-                None => index.unbounded.push(i),
+        let mut index = SpaceTimeIndex::default();
+        let mut filed = Vec::new();
+        for (i, zone) in zones.iter().enumerate() {
+            let (from, until) = zone.motion.window();
+            if !(from.is_finite() && until.is_finite())
+                && zone.motion.velocity() != Vector2::zeros()
+            {
+                index.everywhere.push(i);
+                continue;
             }
+            let (lo, hi) = zone.polygon.bounding_box();
+            // A zone that stays sweeps its own box whatever its window.
+            let (d1, d2) = if from.is_finite() && until.is_finite() {
+                (zone.motion.offset_at(from), zone.motion.offset_at(until))
+            } else {
+                (Vector2::zeros(), Vector2::zeros())
+            };
+            let lo = Point::new(lo.x + d1.x.min(d2.x), lo.y + d1.y.min(d2.y));
+            let hi = Point::new(hi.x + d1.x.max(d2.x), hi.y + d1.y.max(d2.y));
+            index.fastest_mps = index.fastest_mps.max(zone.motion.velocity().norm());
+            filed.push(Filed {
+                zone: i,
+                lo,
+                hi,
+                from,
+                until,
+                first_cell: (0, 0),
+            });
         }
+        if let Some(first) = filed.first() {
+            let (mut lo, mut hi) = (first.lo, first.hi);
+            for f in &filed {
+                lo = Point::new(lo.x.min(f.lo.x), lo.y.min(f.lo.y));
+                hi = Point::new(hi.x.max(f.hi.x), hi.y.max(f.hi.y));
+            }
+            let boxes: Vec<(Point, Point)> = filed.iter().map(|f| (f.lo, f.hi)).collect();
+            let grid = ThreatIndex::new(lo, hi, &boxes);
+            for f in &mut filed {
+                f.first_cell = grid.cell_of(&f.lo);
+            }
+            index.grid = Some(grid);
+        }
+        index.filed = filed;
         index
     }
 
-    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
-    fn bucket(&self, t: f64) -> usize {
-        ((t - self.origin) / self.bucket_s).floor().max(0.0) as usize
+    /// About how long a stretch of path one query should cover, metres: a cell of the grid
+    /// (unbounded without one).
+    fn cell_m(&self) -> f64 {
+        self.grid
+            .as_ref()
+            .map_or(f64::INFINITY, ThreatIndex::cell_m)
     }
 
-    /// The zones that may exist at some time in `[t1, t2]`, each once.
-    fn existing(&self, t1: f64, t2: f64) -> impl Iterator<Item = usize> + '_ {
-        let (b1, b2) = if self.buckets.is_empty() || t2 < self.origin {
-            (1, 0)
-        } else {
-            (self.bucket(t1), self.bucket(t2).min(self.buckets.len() - 1))
-        };
-        let bucketed = self
-            .buckets
-            .get(b1..=b2)
-            .unwrap_or_default()
-            .iter()
-            .enumerate()
-            // A zone in several buckets is reported from the first of them the query holds.
-            .flat_map(move |(k, bucket)| {
-                bucket
-                    .iter()
-                    .copied()
-                    .filter(move |&i| self.first_bucket[i].max(b1) == b1 + k)
-            });
-        self.unbounded.iter().copied().chain(bucketed)
+    /// The zones that may come within the box from `lo` to `hi` at some time in `[t1, t2]`
+    /// widened by `lead` seconds each way, each once.
+    fn near(
+        &self,
+        lo: Point,
+        hi: Point,
+        (t1, t2): (f64, f64),
+        lead: f64,
+    ) -> impl Iterator<Item = usize> + '_ {
+        let drift = Vector2::repeat(self.fastest_mps * lead);
+        let (lo, hi) = (lo - drift, hi + drift);
+        let (t1, t2) = (t1 - lead, t2 + lead);
+        let filed = self.grid.iter().flat_map(move |grid| {
+            let ((x0, y0), (x1, y1)) = (grid.cell_of(&lo), grid.cell_of(&hi));
+            (y0..=y1)
+                .flat_map(move |cy| (x0..=x1).map(move |cx| (cx, cy)))
+                .flat_map(move |(cx, cy)| {
+                    grid.bucket(cx, cy).iter().filter_map(move |&id| {
+                        let f = &self.filed[id as usize];
+                        // A zone in several cells is reported from the first of them the
+                        // query holds.
+                        let first = (f.first_cell.0.max(x0), f.first_cell.1.max(y0));
+                        (first == (cx, cy)
+                            && f.from <= t2
+                            && t1 <= f.until
+                            && f.lo.x <= hi.x
+                            && lo.x <= f.hi.x
+                            && f.lo.y <= hi.y
+                            && lo.y <= f.hi.y)
+                            .then_some(f.zone)
+                    })
+                })
+        });
+        self.everywhere.iter().copied().chain(filed)
     }
 }
 
@@ -460,10 +493,11 @@ impl World {
         Ok(())
     }
 
-    /// The index of the moving and windowed zones by time, built when first asked for.
-    fn zone_times(&self) -> &TimeIndex {
+    /// The index of the moving and windowed zones by place and time, built when first asked
+    /// for.
+    fn zone_times(&self) -> &SpaceTimeIndex {
         self.zone_times
-            .get_or_init(|| TimeIndex::new(&self.moving_no_fly))
+            .get_or_init(|| SpaceTimeIndex::new(&self.moving_no_fly))
     }
 
     /// Every threat, those that stay and those that move.
@@ -483,9 +517,17 @@ impl World {
     /// object drifts in `lead` seconds (for legs whose times are only known to `lead`).
     #[must_use]
     pub fn moving_hit(&self, leg: &TimedLeg, extra: f64, lead: f64) -> Option<Meeting> {
+        // A zone is met within its margin, which grows by its drift over the lead.
+        let reach = Vector2::repeat(
+            self.vehicle.safety_margin_m + extra + leg.slack + self.zone_times().fastest_mps * lead,
+        );
+        let (lo, hi) = (
+            Point::new(leg.a.x.min(leg.b.x), leg.a.y.min(leg.b.y)) - reach,
+            Point::new(leg.a.x.max(leg.b.x), leg.a.y.max(leg.b.y)) + reach,
+        );
         let zones = self
             .zone_times()
-            .existing(leg.ta - lead, leg.tb + lead)
+            .near(lo, hi, (leg.ta, leg.tb), lead)
             .map(|i| &self.moving_no_fly[i]);
         self.hit_among(leg, extra, lead, &self.moving, zones)
     }
@@ -578,9 +620,10 @@ impl World {
                 swept_within(&m.threat.motion, m.zone.center, distance)
             })
             .collect();
+        let widen = Vector2::repeat(reach);
         let zones = self
             .zone_times()
-            .existing(ts, te)
+            .near(lo - widen, hi + widen, (ts, te), 0.0)
             .map(|i| &self.moving_no_fly[i])
             .filter(|z| {
                 let (zlo, zhi) = z.polygon.bounding_box();
@@ -628,29 +671,63 @@ impl World {
         }
         let speed = self.vehicle.speed_mps;
         let reach = self.vehicle.safety_margin_m + MOVING_ARC_TOLERANCE_M;
+        // A long line is looked at in pieces of about a cell of the zones' index, each
+        // meeting only the zones near it while it is flown.
+        let piece_m = self.zone_times().cell_m();
         let mut t = t0;
         for element in path {
-            let te = t + element.length() / speed;
-            let (threats, zones) = self.near_element(element, t, te, reach);
-            if !threats.is_empty() || !zones.is_empty() {
-                let mut met = None;
-                for_each_timed_piece(std::slice::from_ref(element), t, speed, |piece| {
-                    met = self.hit_among(
-                        piece,
-                        0.0,
-                        0.0,
-                        threats.iter().copied(),
-                        zones.iter().copied(),
-                    );
-                    met.is_none()
-                });
-                if met.is_some() {
-                    return met;
+            let pieces = match *element {
+                PathElement::Line { start, end } if element.length() > piece_m => {
+                    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+                    let n = (element.length() / piece_m).ceil() as usize;
+                    #[allow(clippy::cast_precision_loss)]
+                    let at = |k: usize| start + (end - start) * (k as f64 / n as f64);
+                    (0..n)
+                        .map(|k| PathElement::Line {
+                            start: at(k),
+                            end: at(k + 1),
+                        })
+                        .collect()
                 }
+                _ => vec![*element],
+            };
+            for piece in &pieces {
+                let te = t + piece.length() / speed;
+                if let Some(met) = self.piece_meets_moving(piece, t, te, reach) {
+                    return Some(met);
+                }
+                t = te;
             }
-            t = te;
         }
         None
+    }
+
+    /// The first moving threat or zone `element`, flown from `ts` to `te`, comes nearer
+    /// than the safety margin to (`reach` covers it with the chords' bulge).
+    fn piece_meets_moving(
+        &self,
+        element: &PathElement,
+        ts: f64,
+        te: f64,
+        reach: f64,
+    ) -> Option<Meeting> {
+        let (threats, zones) = self.near_element(element, ts, te, reach);
+        if threats.is_empty() && zones.is_empty() {
+            return None;
+        }
+        let mut met = None;
+        let speed = self.vehicle.speed_mps;
+        for_each_timed_piece(std::slice::from_ref(element), ts, speed, |piece| {
+            met = self.hit_among(
+                piece,
+                0.0,
+                0.0,
+                threats.iter().copied(),
+                zones.iter().copied(),
+            );
+            met.is_none()
+        });
+        met
     }
 
     /// [`World::path_meets_moving`] for `waypoints` flown from `t0` leaving along
@@ -722,7 +799,91 @@ impl World {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::polygon::Polygon;
     use crate::model::world::tests::{bounds, paper_vehicle, threat};
+
+    /// The space-time index offers every zone that can be in a box during a span, once:
+    /// checked against every zone's swept box and window on random zones (some moving, some
+    /// for ever) and random queries.
+    #[test]
+    fn the_space_time_index_offers_every_zone_that_can_be_there_then_once() {
+        use proptest::prelude::*;
+        use proptest::test_runner::{Config, TestRunner};
+        let zone = (
+            (-5e4..5e4f64, -5e4..5e4f64, 10.0..5e3f64),
+            prop::option::of((-50.0..50.0f64, -50.0..50.0f64)),
+            prop::option::of((-1e4..1e4f64, 0.0..2e3f64)),
+        );
+        let query = (
+            -6e4..6e4f64,
+            -6e4..6e4f64,
+            0.0..2e4f64,
+            -1e4..1e4f64,
+            0.0..3e3f64,
+        );
+        let mut runner = TestRunner::new(Config::with_cases(64));
+        runner
+            .run(
+                &(
+                    prop::collection::vec(zone, 1..60),
+                    prop::collection::vec(query, 20),
+                ),
+                |(zones, queries)| {
+                    let zones: Vec<Restriction> = zones
+                        .iter()
+                        .map(|&((x, y, side), velocity, window)| {
+                            let ring = [
+                                Point::new(x, y),
+                                Point::new(x + side, y),
+                                Point::new(x + side, y + side),
+                                Point::new(x, y + side),
+                            ];
+                            Restriction {
+                                id: "z".into(),
+                                polygon: Polygon::new("z", &ring).unwrap(),
+                                motion: Motion {
+                                    velocity_mps: velocity.map(|(vx, vy)| [vx, vy]),
+                                    active_from_s: window.map(|(from, _)| from),
+                                    active_until_s: window.map(|(from, span)| from + span),
+                                },
+                            }
+                        })
+                        .collect();
+                    let index = SpaceTimeIndex::new(&zones);
+                    for &(x, y, side, t, span) in &queries {
+                        let (lo, hi) = (Point::new(x, y), Point::new(x + side, y + side));
+                        let mut offered = vec![0; zones.len()];
+                        for i in index.near(lo, hi, (t, t + span), 0.0) {
+                            offered[i] += 1;
+                        }
+                        for (i, z) in zones.iter().enumerate() {
+                            prop_assert!(
+                                offered[i] <= 1,
+                                "zone {} offered {} times",
+                                i,
+                                offered[i]
+                            );
+                            // Where the zone is at the times of the span it exists, sampled.
+                            let (from, until) = z.motion.window();
+                            let (t1, t2) = (t.max(from), (t + span).min(until));
+                            let (zlo, zhi) = z.polygon.bounding_box();
+                            let there = t1 <= t2
+                                && (0..=16).any(|k| {
+                                    let at = t1 + (t2 - t1) * f64::from(k) / 16.0;
+                                    let d = z.motion.offset_at(at);
+                                    zlo.x + d.x <= hi.x
+                                        && lo.x <= zhi.x + d.x
+                                        && zlo.y + d.y <= hi.y
+                                        && lo.y <= zhi.y + d.y
+                                });
+                            prop_assert!(!there || offered[i] == 1, "zone {} missed", i);
+                        }
+                    }
+                    Ok(())
+                },
+            )
+            .unwrap();
+    }
 
     fn moving(id: &str, x: f64, y: f64, velocity: [f64; 2]) -> Threat {
         Threat {
