@@ -542,7 +542,7 @@ fn fleet(count: usize) -> Vec<Track> {
 fn among(tracks: &[Track]) -> PlanRequest {
     let mut request = traffic(0, true, 1000.0);
     let avoided: Vec<(&Track, Separation)> = tracks.iter().map(|t| (t, SEPARATION)).collect();
-    request.traffic = separation_zones(&avoided, Some((request.start, 0.0)));
+    request.traffic = separation_zones(&avoided, Some((request.start, 0.0)), (0.0, f64::INFINITY));
     request
 }
 

@@ -265,7 +265,7 @@ impl GeoFrame {
         );
         Ok((
             Bounds { min: lo, max: hi },
-            Polygon::known_simple(ring, inside),
+            Polygon::known_simple(ring, Some(inside)),
         ))
     }
 

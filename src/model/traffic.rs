@@ -45,28 +45,42 @@ pub const MAX_SEPARATION_ZONES: usize = 20_000;
 pub const MIN_ZONE_PIECE_M: f64 = 10.0;
 
 /// The zones that hold the separation volumes of `tracks` (each with the separation kept
-/// from it) at every time: [`Track`]'s pieces of at most a buffer's flight (or half the
-/// distance), but no shorter than [`MIN_ZONE_PIECE_M`] nor than it takes to keep their
-/// number within [`MAX_SEPARATION_ZONES`] and one per chord. A piece whose zone would hold
-/// `departure` (a point at a time: where the planned aircraft begins) is cut finer (at most
+/// from it) at every time in `within_s` (when the planned aircraft may be flying; the
+/// zones of pieces flown only outside it, buffer included, are left out): [`Track`]'s
+/// pieces of at most a buffer's flight (or half the distance), but no shorter than
+/// [`MIN_ZONE_PIECE_M`] nor than it takes to keep their number within
+/// [`MAX_SEPARATION_ZONES`] and one per chord. A piece whose zone would hold `departure` (a
+/// point at a time: where the planned aircraft begins) is cut finer (at most
 /// [`MAX_REFINED_PIECES`] pieces), so that a start outside the true volumes is not held by
 /// their over-approximation.
 #[must_use]
 pub fn separation_zones(
     tracks: &[(&Track, Separation)],
     departure: Option<(Point, f64)>,
+    within_s: (f64, f64),
 ) -> Vec<Restriction> {
     let length: f64 = tracks
         .iter()
-        .flat_map(|(t, _)| &t.legs)
+        .flat_map(|(t, separation)| {
+            t.legs
+                .iter()
+                .filter(|leg| flown_within(leg, within_s, separation))
+        })
         .map(|leg| (leg.b - leg.a).norm())
         .sum();
     #[allow(clippy::cast_precision_loss)]
     let shortest = MIN_ZONE_PIECE_M.max(length / MAX_SEPARATION_ZONES as f64);
     tracks
         .iter()
-        .flat_map(|(track, separation)| track.separation_zones(separation, shortest, departure))
+        .flat_map(|(track, separation)| {
+            track.separation_zones(separation, shortest, departure, within_s)
+        })
         .collect()
+}
+
+/// Whether `leg`, widened by the buffer of `separation`, is flown at some time in `within_s`.
+fn flown_within(leg: &TimedLeg, within_s: (f64, f64), separation: &Separation) -> bool {
+    leg.ta - separation.time_s <= within_s.1 && within_s.0 <= leg.tb + separation.time_s
 }
 
 /// Most pieces one piece holding the departure point is cut into.
@@ -132,18 +146,23 @@ impl Track {
     /// piece's stadium widened by the distance (and the chords' slack, twice
     /// [`TRACK_TOLERANCE_M`] on top so that a path clear of them is clear by
     /// [`first_encounter`] too), existing from the buffer before
-    /// the piece is flown to the buffer after. Zone ids are the aircraft's id. They hold more
-    /// than the volume (up to a piece's length along the track), never less; a piece whose
-    /// zone holds `departure` is cut into pieces of [`MIN_ZONE_PIECE_M`] (at most
-    /// [`MAX_REFINED_PIECES`]).
+    /// the piece is flown to the buffer after; only those of legs flown (buffer included)
+    /// within `within_s`. Zone ids are the aircraft's id. They hold more than the volume (up
+    /// to a piece's length along the track), never less; a piece whose zone holds
+    /// `departure` is cut into pieces of [`MIN_ZONE_PIECE_M`] (at most [`MAX_REFINED_PIECES`]).
     fn separation_zones(
         &self,
         separation: &Separation,
         shortest_m: f64,
         departure: Option<(Point, f64)>,
+        within_s: (f64, f64),
     ) -> Vec<Restriction> {
         let mut zones = Vec::new();
-        for leg in &self.legs {
+        for leg in self
+            .legs
+            .iter()
+            .filter(|leg| flown_within(leg, within_s, separation))
+        {
             let duration = leg.tb - leg.ta;
             let length = (leg.b - leg.a).norm();
             let speed = if duration > 0.0 {
@@ -156,9 +175,7 @@ impl Track {
                 .max(shortest_m);
             let radius = separation.distance_m + leg.slack + 2.0 * TRACK_TOLERANCE_M;
             for (ta, tb) in cuts(leg.ta, duration, length, piece, usize::MAX) {
-                let Some(zone) = self.zone(leg, (ta, tb), radius, separation) else {
-                    continue;
-                };
+                let zone = self.zone(leg, (ta, tb), radius, separation);
                 let holds = departure
                     .is_some_and(|(p, t)| zone.motion.active_at(t) && zone.polygon.contains(&p));
                 if !holds {
@@ -168,7 +185,7 @@ impl Track {
                 let within = length * (tb - ta) / duration.max(f64::MIN_POSITIVE);
                 zones.extend(
                     cuts(ta, tb - ta, within, MIN_ZONE_PIECE_M, MAX_REFINED_PIECES)
-                        .filter_map(|times| self.zone(leg, times, radius, separation)),
+                        .map(|times| self.zone(leg, times, radius, separation)),
                 );
             }
         }
@@ -183,9 +200,10 @@ impl Track {
         (ta, tb): (f64, f64),
         radius: f64,
         separation: &Separation,
-    ) -> Option<Restriction> {
-        let polygon = Polygon::new(&self.id, &stadium(leg.at(ta), leg.at(tb), radius)).ok()?;
-        Some(Restriction {
+    ) -> Restriction {
+        // A stadium's ring is convex and counter-clockwise.
+        let polygon = Polygon::known_simple(stadium(leg.at(ta), leg.at(tb), radius), None);
+        Restriction {
             id: self.id.clone(),
             polygon,
             motion: Motion {
@@ -193,7 +211,7 @@ impl Track {
                 active_from_s: Some(ta - separation.time_s),
                 active_until_s: Some(tb + separation.time_s),
             },
-        })
+        }
     }
 }
 
@@ -271,6 +289,9 @@ pub fn first_encounter(mine: &Track, other: &Track, separation: &Separation) -> 
             .iter()
             .take_while(|o| o.ta <= leg.tb + buffer)
         {
+            if apart(leg, theirs, buffer, separation.distance_m) {
+                continue;
+            }
             if let Some(e) = closest_approach(leg, theirs, buffer)
                 && e.distance_m < separation.distance_m
                 && nearest.is_none_or(|n| e.distance_m < n.distance_m)
@@ -289,6 +310,18 @@ pub fn first_encounter(mine: &Track, other: &Track, separation: &Separation) -> 
 /// buffer makes the band a line, which clipping and rounding can lose or extend; a
 /// nanosecond keeps it a region, and moves no aircraft by more than a micrometre.
 const BAND_SLACK_S: f64 = 1e-9;
+
+/// Whether the box of `mine` and that of where the other is within `buffer` of its times
+/// are more than `distance_m` apart on an axis: then no two of their points are nearer
+/// (the exact test is far dearer, and most pairs of an airspace's legs are that far apart).
+fn apart(mine: &TimedLeg, theirs: &TimedLeg, buffer: f64, distance_m: f64) -> bool {
+    let band = buffer + BAND_SLACK_S;
+    let (p, q) = (theirs.at(mine.ta - band), theirs.at(mine.tb + band));
+    let gap = |a1: f64, a2: f64, b1: f64, b2: f64| {
+        a1.max(a2) + distance_m < b1.min(b2) || b1.max(b2) + distance_m < a1.min(a2)
+    };
+    gap(mine.a.x, mine.b.x, p.x, q.x) || gap(mine.a.y, mine.b.y, p.y, q.y)
+}
 
 /// The least distance between `mine` at `t` and `theirs` at `u` over their times with
 /// `|t − u| ≤ buffer`: a convex quadratic over a convex polygon of `(t, u)` (the legs'
@@ -527,6 +560,8 @@ mod tests {
         }
     }
 
+    const ALWAYS: (f64, f64) = (f64::NEG_INFINITY, f64::INFINITY);
+
     #[test]
     fn no_separation_and_many_aircraft_make_a_bounded_number_of_zones_that_still_hold_them() {
         let none = Separation {
@@ -535,7 +570,7 @@ mod tests {
         };
         // A zero separation cut pieces of no length: the shortest piece bounds them.
         let b = line("b", [0.0, 0.0], [30_000.0, 0.0], 0.0, 50.0);
-        let zones = separation_zones(&[(&b, none)], None);
+        let zones = separation_zones(&[(&b, none)], None, ALWAYS);
         assert_eq!(zones.len(), 3000);
         for k in 0..=600 {
             let u = f64::from(k);
@@ -552,7 +587,7 @@ mod tests {
             .map(|i| line("f", [0.0, f64::from(i)], [1e6, f64::from(i)], 0.0, 50.0))
             .collect();
         let avoided: Vec<(&Track, Separation)> = fleet.iter().map(|t| (t, none)).collect();
-        let zones = separation_zones(&avoided, None);
+        let zones = separation_zones(&avoided, None, ALWAYS);
         let chords: usize = fleet.iter().map(|t| t.legs.len()).sum();
         assert!(
             zones.len() <= MAX_SEPARATION_ZONES + chords,
@@ -575,7 +610,7 @@ mod tests {
     #[test]
     fn separation_zones_hold_the_other_aircraft_with_its_buffer() {
         let b = line("b", [0.0, 0.0], [30_000.0, 0.0], 0.0, 50.0);
-        let zones = separation_zones(&[(&b, SEP)], None);
+        let zones = separation_zones(&[(&b, SEP)], None, ALWAYS);
         assert!(zones.iter().all(|z| z.id == "b"));
         // Wherever b is at u, every point within the distance of it is in a zone existing at
         // every t within the buffer of u.

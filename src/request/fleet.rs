@@ -258,14 +258,19 @@ impl<'a> Traffic<'a> {
             .filter(|(_, _, s, _)| s.priority >= own.priority)
     }
 
-    /// The separation zones of the aircraft `own` must avoid, cut fine where they would
-    /// hold `departure` (on this plane).
-    fn zones(&self, own: &Own, departure: (Point, f64)) -> Vec<crate::model::world::Restriction> {
+    /// The separation zones of the aircraft `own` must avoid while it flies from `departure`
+    /// (on this plane) until `until_s`, cut fine where they would hold `departure`.
+    fn zones(
+        &self,
+        own: &Own,
+        departure: (Point, f64),
+        until_s: f64,
+    ) -> Vec<crate::model::world::Restriction> {
         let avoided: Vec<(&Track, Separation)> = self
             .avoided(own)
             .map(|(track, separation, _, _)| (track, *separation))
             .collect();
-        separation_zones(&avoided, Some(departure))
+        separation_zones(&avoided, Some(departure), (departure.1, until_s))
     }
 
     /// The aircraft `own` must avoid whose separation volume holds `departure` (on this
@@ -379,9 +384,27 @@ pub fn plan_among<T>(
     if !held.is_empty() {
         return Err(FleetError::Conflict(held));
     }
+    // The others are first avoided until a horizon the route will rarely pass (their zones
+    // are fewer, so cut finer); one arriving later is planned again among all of them.
+    let straight = (traffic.plane.local(request.goal) - departure.0).norm();
+    let horizon =
+        departure.1 + HORIZON_STRETCH * straight / request.vehicle.speed_mps + HORIZON_EXTRA_S;
     let mut planning = request.clone();
-    planning.traffic = traffic.zones(own, departure);
-    let answer = match job(&planning) {
+    let mut until_s = horizon;
+    let planned = loop {
+        planning.traffic = traffic.zones(own, departure, until_s);
+        let outcome = job(&planning);
+        match &outcome {
+            Ok(answer)
+                if until_s.is_finite()
+                    && arrival_s(route_of(answer)).is_some_and(|t| t > until_s) =>
+            {
+                until_s = f64::INFINITY;
+            }
+            _ => break outcome,
+        }
+    };
+    let answer = match planned {
         Ok(answer) => answer,
         Err(_) if !planning.traffic.is_empty() => {
             // Refused among them: the plan without them says whether they are the reason
@@ -405,6 +428,18 @@ pub fn plan_among<T>(
         Err(e) => return Err(e.into()),
     };
     Ok(traffic.among(own, request, answer, route_of)?)
+}
+
+/// How much longer than the straight line to the goal a route among other aircraft is first
+/// taken to fly at most: their zones are made until it arrives so.
+const HORIZON_STRETCH: f64 = 2.0;
+
+/// Seconds added to that horizon (for turns at the start and before the goal).
+const HORIZON_EXTRA_S: f64 = 600.0;
+
+/// When `route` arrives, seconds on its clock; `None` without a path (it is at its goal).
+fn arrival_s(route: &Route) -> Option<f64> {
+    route.path_times.last().map(|t| t[1])
 }
 
 /// Where and when an aircraft can be met: a box holding its flown path widened by its

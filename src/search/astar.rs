@@ -23,6 +23,12 @@ pub const SECTOR_DIVISIONS: i32 = 3;
 /// Heuristic inflation of the first, fast shortest-route search (`exposure_weight` 0).
 pub const FAST_LENGTH_INFLATION: f64 = 1.2;
 
+/// Heuristic inflation of the fast search in a world where something moves or has a window:
+/// there a dodge round what crosses the way fans the search out over space and time (50 000
+/// to 120 000 expansions at 1.2 among a few hundred aircraft), and the smoother takes back
+/// most of what a greedier search adds.
+pub const TIMED_LENGTH_INFLATION: f64 = 1.5;
+
 /// Heuristic inflation of the careful shortest-route search. The lattice path zig-zags around
 /// the straight line the heuristic measures, so an exact heuristic would expand a wide band
 /// of ties; 0.5% makes the search follow the heuristic while keeping it from preferring a way
@@ -528,7 +534,7 @@ fn search_shortest<'h>(
     }
     let guided = guided.map(|guide| guide.waypoints);
     let (fast, fast_expanded) =
-        match search_and_smooth(world, problem, tangent(), FAST_LENGTH_INFLATION) {
+        match search_and_smooth(world, problem, tangent(), fast_inflation(world)) {
             Ok(found) => found,
             // A guide longer than the bound still beats no route at all.
             Err(failure) => {
@@ -571,6 +577,15 @@ fn search_shortest<'h>(
             },
         },
     )
+}
+
+/// The fast search's heuristic inflation in `world`.
+fn fast_inflation(world: &World) -> f64 {
+    if world.has_time() {
+        TIMED_LENGTH_INFLATION
+    } else {
+        FAST_LENGTH_INFLATION
+    }
 }
 
 /// One search with the heuristic inflated by `inflation`, then smoothing.

@@ -1054,7 +1054,7 @@ impl World {
             return Some(cost);
         }
         let leg = TimedLeg::flown(*a, *b, ta, self.vehicle.speed_mps);
-        if self.moving_hit(&leg, extra, lead).is_some() {
+        if self.moving_blocks(&leg, extra, lead) {
             return None;
         }
         Some(cost + exposure_weight * self.moving_exposure(&leg))

@@ -341,40 +341,46 @@ impl SpaceTimeIndex {
             .map_or(f64::INFINITY, ThreatIndex::cell_m)
     }
 
-    /// The zones that may come within the box from `lo` to `hi` at some time in `[t1, t2]`
-    /// widened by `lead` seconds each way, each once.
-    fn near(
+    /// Calls `visit` with each zone that may come within the box from `lo` to `hi` at some
+    /// time in `[t1, t2]` widened by `lead` seconds each way, once, until it returns false.
+    fn for_each_near(
         &self,
         lo: Point,
         hi: Point,
         (t1, t2): (f64, f64),
         lead: f64,
-    ) -> impl Iterator<Item = usize> + '_ {
+        mut visit: impl FnMut(usize) -> bool,
+    ) {
+        if !self.everywhere.iter().all(|&i| visit(i)) {
+            return;
+        }
+        let Some(grid) = &self.grid else {
+            return;
+        };
         let drift = Vector2::repeat(self.fastest_mps * lead);
         let (lo, hi) = (lo - drift, hi + drift);
         let (t1, t2) = (t1 - lead, t2 + lead);
-        let filed = self.grid.iter().flat_map(move |grid| {
-            let ((x0, y0), (x1, y1)) = (grid.cell_of(&lo), grid.cell_of(&hi));
-            (y0..=y1)
-                .flat_map(move |cy| (x0..=x1).map(move |cx| (cx, cy)))
-                .flat_map(move |(cx, cy)| {
-                    grid.bucket(cx, cy).iter().filter_map(move |&id| {
-                        let f = &self.filed[id as usize];
-                        // A zone in several cells is reported from the first of them the
-                        // query holds.
-                        let first = (f.first_cell.0.max(x0), f.first_cell.1.max(y0));
-                        (first == (cx, cy)
-                            && f.from <= t2
-                            && t1 <= f.until
-                            && f.lo.x <= hi.x
-                            && lo.x <= f.hi.x
-                            && f.lo.y <= hi.y
-                            && lo.y <= f.hi.y)
-                            .then_some(f.zone)
-                    })
-                })
-        });
-        self.everywhere.iter().copied().chain(filed)
+        let ((x0, y0), (x1, y1)) = (grid.cell_of(&lo), grid.cell_of(&hi));
+        for cy in y0..=y1 {
+            for cx in x0..=x1 {
+                for &id in grid.bucket(cx, cy) {
+                    let f = &self.filed[id as usize];
+                    // A zone in several cells is offered from the first of them the query
+                    // holds.
+                    let first = (f.first_cell.0.max(x0), f.first_cell.1.max(y0));
+                    let offered = first == (cx, cy)
+                        && f.from <= t2
+                        && t1 <= f.until
+                        && f.lo.x <= hi.x
+                        && lo.x <= f.hi.x
+                        && f.lo.y <= hi.y
+                        && lo.y <= f.hi.y;
+                    if offered && !visit(f.zone) {
+                        return;
+                    }
+                }
+            }
+        }
     }
 }
 
@@ -454,6 +460,71 @@ pub struct Meeting {
     pub position: Point,
 }
 
+/// What a leg meets first, seen from it (with a zone, the margin it was met within); where
+/// and when are worked out only when asked for ([`Hit::meeting`]).
+enum Hit<'a> {
+    Threat(&'a MovingThreat, RelativeLeg),
+    Zone(&'a Restriction, RelativeLeg, f64),
+}
+
+impl Hit<'_> {
+    /// Where and when `leg` meets it first.
+    fn meeting(&self, leg: &TimedLeg) -> Meeting {
+        let (id, t) = match self {
+            Hit::Threat(moving, rel) => (
+                &moving.threat.id,
+                rel.time_at(rel.closest_fraction(&moving.zone.center)),
+            ),
+            Hit::Zone(zone, rel, margin) => {
+                let line = rel.line();
+                let length = line.length();
+                let along = zone.polygon.first_within(&line, *margin).unwrap_or(0.0);
+                (
+                    &zone.id,
+                    rel.time_at(if length > 0.0 { along / length } else { 0.0 }),
+                )
+            }
+        };
+        Meeting {
+            id: id.clone(),
+            time_s: t,
+            position: leg.at(t),
+        }
+    }
+}
+
+/// Whether `leg` comes within `keep` (and the threat's drift over `lead` seconds) of
+/// `moving`'s lethal circle as it is then.
+fn threat_hit<'a>(
+    moving: &'a MovingThreat,
+    leg: &TimedLeg,
+    keep: f64,
+    lead: f64,
+) -> Option<Hit<'a>> {
+    let motion = &moving.threat.motion;
+    let rel = motion.relative(leg, lead)?;
+    let reach = moving.zone.lethal_radius + keep + motion.drift(lead);
+    (segment_point_distance(&rel.start, &rel.end, &moving.zone.center) < reach)
+        .then_some(Hit::Threat(moving, rel))
+}
+
+/// Whether `leg` comes within `keep` (and the zone's drift over `lead` seconds) of `zone` as
+/// it is then.
+fn zone_hit<'a>(zone: &'a Restriction, leg: &TimedLeg, keep: f64, lead: f64) -> Option<Hit<'a>> {
+    let rel = zone.motion.relative(leg, lead)?;
+    let margin = keep + zone.motion.drift(lead);
+    // Most zones are far from the leg: their bounding circle says so at once.
+    let (lo, hi) = zone.polygon.bounding_box();
+    let extent = (hi - lo).norm() / 2.0;
+    if segment_point_distance(&rel.start, &rel.end, &nalgebra::center(&lo, &hi)) > extent + margin {
+        return None;
+    }
+    (!zone
+        .polygon
+        .clear_of_path(std::slice::from_ref(&rel.line()), margin))
+    .then_some(Hit::Zone(zone, rel, margin))
+}
+
 impl World {
     /// Whether anything in this world changes with time (a moving or windowed threat or zone).
     #[must_use]
@@ -517,76 +588,53 @@ impl World {
     /// object drifts in `lead` seconds (for legs whose times are only known to `lead`).
     #[must_use]
     pub fn moving_hit(&self, leg: &TimedLeg, extra: f64, lead: f64) -> Option<Meeting> {
+        self.first_hit(leg, extra, lead).map(|hit| hit.meeting(leg))
+    }
+
+    /// Whether [`World::moving_hit`] finds anything (without working out where and when:
+    /// the search only asks whether).
+    #[must_use]
+    pub fn moving_blocks(&self, leg: &TimedLeg, extra: f64, lead: f64) -> bool {
+        self.first_hit(leg, extra, lead).is_some()
+    }
+
+    fn first_hit(&self, leg: &TimedLeg, extra: f64, lead: f64) -> Option<Hit<'_>> {
+        let keep = self.vehicle.safety_margin_m + extra + leg.slack;
+        if let Some(hit) = self
+            .moving
+            .iter()
+            .find_map(|m| threat_hit(m, leg, keep, lead))
+        {
+            return Some(hit);
+        }
         // A zone is met within its margin, which grows by its drift over the lead.
-        let reach = Vector2::repeat(
-            self.vehicle.safety_margin_m + extra + leg.slack + self.zone_times().fastest_mps * lead,
-        );
+        let reach = Vector2::repeat(keep + self.zone_times().fastest_mps * lead);
         let (lo, hi) = (
             Point::new(leg.a.x.min(leg.b.x), leg.a.y.min(leg.b.y)) - reach,
             Point::new(leg.a.x.max(leg.b.x), leg.a.y.max(leg.b.y)) + reach,
         );
-        let zones = self
-            .zone_times()
-            .near(lo, hi, (leg.ta, leg.tb), lead)
-            .map(|i| &self.moving_no_fly[i]);
-        self.hit_among(leg, extra, lead, &self.moving, zones)
+        let mut found = None;
+        self.zone_times()
+            .for_each_near(lo, hi, (leg.ta, leg.tb), lead, |i| {
+                found = zone_hit(&self.moving_no_fly[i], leg, keep, lead);
+                found.is_none()
+            });
+        found
     }
 
-    /// [`World::moving_hit`] among `threats` and `zones` only.
+    /// The first of `threats` and `zones` that `leg` comes within reach of (see
+    /// [`World::moving_hit`]).
     fn hit_among<'a>(
         &self,
         leg: &TimedLeg,
-        extra: f64,
-        lead: f64,
-        threats: impl IntoIterator<Item = &'a MovingThreat>,
-        zones: impl IntoIterator<Item = &'a Restriction>,
-    ) -> Option<Meeting> {
-        let keep = self.vehicle.safety_margin_m + extra + leg.slack;
-        for moving in threats {
-            let motion = &moving.threat.motion;
-            let Some(rel) = motion.relative(leg, lead) else {
-                continue;
-            };
-            let reach = moving.zone.lethal_radius + keep + motion.drift(lead);
-            let c = moving.zone.center;
-            if segment_point_distance(&rel.start, &rel.end, &c) < reach {
-                let t = rel.time_at(rel.closest_fraction(&c));
-                return Some(Meeting {
-                    id: moving.threat.id.clone(),
-                    time_s: t,
-                    position: leg.at(t),
-                });
-            }
-        }
-        for zone in zones {
-            let Some(rel) = zone.motion.relative(leg, lead) else {
-                continue;
-            };
-            let margin = keep + zone.motion.drift(lead);
-            // Most zones are far from the leg: their bounding circle says so at once.
-            let (lo, hi) = zone.polygon.bounding_box();
-            let extent = (hi - lo).norm() / 2.0;
-            if segment_point_distance(&rel.start, &rel.end, &nalgebra::center(&lo, &hi))
-                > extent + margin
-            {
-                continue;
-            }
-            let line = rel.line();
-            if !zone
-                .polygon
-                .clear_of_path(std::slice::from_ref(&line), margin)
-            {
-                let length = line.length();
-                let along = zone.polygon.first_within(&line, margin).unwrap_or(0.0);
-                let t = rel.time_at(if length > 0.0 { along / length } else { 0.0 });
-                return Some(Meeting {
-                    id: zone.id.clone(),
-                    time_s: t,
-                    position: leg.at(t),
-                });
-            }
-        }
-        None
+        threats: &[&'a MovingThreat],
+        zones: &[&'a Restriction],
+    ) -> Option<Hit<'a>> {
+        let keep = self.vehicle.safety_margin_m + leg.slack;
+        threats
+            .iter()
+            .find_map(|m| threat_hit(m, leg, keep, 0.0))
+            .or_else(|| zones.iter().find_map(|z| zone_hit(z, leg, keep, 0.0)))
     }
 
     /// The moving threats and zones that may come within `reach` of `element` (plus their
@@ -621,20 +669,21 @@ impl World {
             })
             .collect();
         let widen = Vector2::repeat(reach);
-        let zones = self
-            .zone_times()
-            .near(lo - widen, hi + widen, (ts, te), 0.0)
-            .map(|i| &self.moving_no_fly[i])
-            .filter(|z| {
+        let mut zones = Vec::new();
+        self.zone_times()
+            .for_each_near(lo - widen, hi + widen, (ts, te), 0.0, |i| {
+                let z = &self.moving_no_fly[i];
                 let (zlo, zhi) = z.polygon.bounding_box();
                 let extent = (zhi - zlo).norm() / 2.0;
-                swept_within(
+                if swept_within(
                     &z.motion,
                     nalgebra::center(&zlo, &zhi),
                     radius + reach + extent,
-                )
-            })
-            .collect();
+                ) {
+                    zones.push(z);
+                }
+                true
+            });
         (threats, zones)
     }
 
@@ -718,13 +767,9 @@ impl World {
         let mut met = None;
         let speed = self.vehicle.speed_mps;
         for_each_timed_piece(std::slice::from_ref(element), ts, speed, |piece| {
-            met = self.hit_among(
-                piece,
-                0.0,
-                0.0,
-                threats.iter().copied(),
-                zones.iter().copied(),
-            );
+            met = self
+                .hit_among(piece, &threats, &zones)
+                .map(|hit| hit.meeting(piece));
             met.is_none()
         });
         met
@@ -853,9 +898,10 @@ mod tests {
                     for &(x, y, side, t, span) in &queries {
                         let (lo, hi) = (Point::new(x, y), Point::new(x + side, y + side));
                         let mut offered = vec![0; zones.len()];
-                        for i in index.near(lo, hi, (t, t + span), 0.0) {
+                        index.for_each_near(lo, hi, (t, t + span), 0.0, |i| {
                             offered[i] += 1;
-                        }
+                            true
+                        });
                         for (i, z) in zones.iter().enumerate() {
                             prop_assert!(
                                 offered[i] <= 1,
