@@ -694,6 +694,72 @@ mod tests {
         }
     }
 
+    /// A route that must go far round a wall arrives long after the first horizon its
+    /// zones are made to: an aircraft crossing its way there and then is avoided all the
+    /// same (planned again among every zone).
+    #[test]
+    fn an_aircraft_met_past_the_first_horizon_is_avoided() {
+        let bounds = [[0.0, 0.0], [100_000.0, 100_000.0]];
+        let mut own_request = request("local", [5000.0, 50_000.0], [16_000.0, 50_000.0], bounds);
+        own_request.start_heading_deg = Some(90.0);
+        own_request.no_fly_zones = serde_json::from_value(serde_json::json!([{
+            "id": "wall",
+            "polygon": [[11_500.0, 3000.0], [12_500.0, 3000.0], [12_500.0, 90_000.0],
+                        [11_500.0, 90_000.0]],
+        }]))
+        .unwrap();
+        let alone = crate::request::plan(&own_request).unwrap().route;
+        let arrival = arrival_s(&alone).unwrap();
+        let straight = 11_000.0 / own_request.vehicle.speed_mps;
+        let horizon = HORIZON_STRETCH * straight + HORIZON_EXTRA_S;
+        assert!(arrival > horizon + 300.0, "arrives at {arrival} s");
+        // Where the route alone is a little before it arrives: another aircraft crosses
+        // there, then.
+        let frame = Track::flown("own", &alone.path, 0.0, own_request.vehicle.speed_mps);
+        let t = arrival - 200.0;
+        let at = frame
+            .legs
+            .iter()
+            .find(|l| l.ta <= t && t <= l.tb)
+            .unwrap()
+            .at(t);
+        let mut crossing = request(
+            "local",
+            [at.x - 10_000.0, at.y + 1.0],
+            [at.x + 10_000.0, at.y + 1.0],
+            bounds,
+        );
+        crossing.start_heading_deg = Some(90.0);
+        let mut crossing_route = crate::request::plan(&crossing).unwrap().route;
+        // It departs so as to be at the meeting point at `t`.
+        let delay = t - 10_000.0 / crossing.vehicle.speed_mps;
+        for times in &mut crossing_route.path_times {
+            times[0] += delay;
+            times[1] += delay;
+        }
+        let others = [Aircraft {
+            uav_id: "crossing",
+            request: &crossing,
+            route: &crossing_route,
+            separation: SEPARATION,
+            priority: 0,
+        }];
+        let own = |deconflict| Own {
+            id: "own".to_owned(),
+            priority: 0,
+            separation: SEPARATION,
+            deconflict,
+        };
+        let start = (own_request.start, 0.0);
+        let plan = crate::request::plan;
+        let told =
+            plan_among(&others, &own(false), None, &own_request, start, plan, route).unwrap();
+        assert_eq!(told.pairs.len(), 1, "the route alone meets it");
+        let round =
+            plan_among(&others, &own(true), None, &own_request, start, plan, route).unwrap();
+        assert!(round.pairs.is_empty(), "{:?}", round.pairs);
+    }
+
     #[test]
     fn a_geographic_footprint_holds_every_point_within_the_separation_of_the_route() {
         let r = request(
