@@ -914,3 +914,55 @@ async fn writers_of_disjoint_routes_in_one_airspace_never_refuse_each_other() {
         assert_eq!(airspace["version"], 24, "{kind}: every write stored once");
     }
 }
+
+/// Eight stations plan the same route at the same time at once, three times each, naming no
+/// airspace and not deconflicting: each aircraft flies alone, so every write is stored, none
+/// waits on another (no `version_conflict`) and none is told of conflicts; `default` holds
+/// none of them. Named into one airspace, the same aircraft are told of their conflicts.
+#[tokio::test]
+async fn aircraft_that_name_no_airspace_and_do_not_deconflict_fly_alone() {
+    let base = serve_memory(100, patient()).await;
+    let body = |uav: &str| {
+        let mut body = aircraft(uav, "unused", [5000.0, 30000.0], [55000.0, 30000.0], 50.0);
+        let fields = body.as_object_mut().unwrap();
+        fields.remove("airspace");
+        fields.remove("deconflict");
+        body
+    };
+    let writers: Vec<_> = (0..8)
+        .map(|k| {
+            let (base, body) = (base.clone(), body(&format!("alone-{k}")));
+            tokio::spawn(async move {
+                let mut answers = Vec::new();
+                for _ in 0..3 {
+                    answers.push(post(&base, "/v1/plan", &body).await);
+                }
+                answers
+            })
+        })
+        .collect();
+    for writer in writers {
+        for (status, answer) in writer.await.unwrap() {
+            assert_eq!(status, StatusCode::OK, "{answer}");
+            assert!(answer.get("conflicts").is_none(), "{answer}");
+        }
+    }
+    let (_, session) = get(&base, "/v1/sessions/alone-0").await;
+    assert_eq!(session["airspace"], "~alone-0", "{session}");
+    assert!(
+        session.get("conflicts").is_none_or(|c| c == &json!([])),
+        "{session}"
+    );
+    let (_, default) = get(&base, "/v1/airspaces/default").await;
+    assert_eq!(default["aircraft"], json!({}), "{default}");
+    // The airspace of one's own is no name a request can give.
+    let (status, _) = get(&base, "/v1/airspaces/~alone-0").await;
+    assert_eq!(status, StatusCode::BAD_REQUEST);
+    let mut named = body("alone-0");
+    named["airspace"] = json!("together");
+    assert_eq!(post(&base, "/v1/plan", &named).await.0, StatusCode::OK);
+    named["uav_id"] = json!("alone-1");
+    let (status, answer) = post(&base, "/v1/plan", &named).await;
+    assert_eq!(status, StatusCode::OK);
+    assert_eq!(answer["conflicts"][0]["uav_id"], "alone-0", "{answer}");
+}

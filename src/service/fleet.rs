@@ -123,12 +123,18 @@ pub async fn until_committed<T, F: Future<Output = Result<T, Attempt>>>(
     })
 }
 
+/// What the airspace of an aircraft that names none and does not deconflict is called before
+/// its id: a character no airspace a request names may hold.
+const ALONE: &str = "~";
+
 /// How a plan request places its aircraft in an airspace (members of the plan body).
 #[derive(Debug, Clone, Default, Deserialize, ToSchema)]
 pub struct FleetOptions {
     /// The airspace: its other aircraft are the ones separated from. Private to the token
-    /// unless the operator declared it shared (`--shared-airspace`); default `default`, the
-    /// token's own.
+    /// unless the operator declared it shared (`--shared-airspace`). Absent: with
+    /// `deconflict`, `default` (the token's own); without, an airspace of the aircraft's own
+    /// (`~` and its id, which no request can name): it flies alone, no conflicts are looked
+    /// for, and its writes wait on no other aircraft's.
     #[serde(default)]
     pub airspace: Option<String>,
     /// Plan around the other aircraft of the airspace of this priority and higher, their
@@ -186,14 +192,15 @@ impl Pilot {
         uav_id: Option<&str>,
         options: &FleetOptions,
     ) -> Result<Self, ApiError> {
-        let name = match &options.airspace {
-            Some(name) => {
+        let name = match (&options.airspace, uav_id) {
+            (Some(name), _) => {
                 check_identifier("airspace", name)?;
-                name.as_str()
+                name.clone()
             }
-            None => DEFAULT_AIRSPACE,
+            (None, Some(id)) if !options.deconflict => format!("{ALONE}{id}"),
+            (None, _) => DEFAULT_AIRSPACE.to_owned(),
         };
-        let airspace = tenancy.airspace(caller, name);
+        let airspace = tenancy.airspace(caller, &name);
         let defaults = SeparationMinima::default();
         let separation = SeparationMinima {
             separation_m: within("separation_m", options.separation_m, MAX_SEPARATION_M)?
