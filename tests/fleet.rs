@@ -955,9 +955,16 @@ async fn aircraft_that_name_no_airspace_and_do_not_deconflict_fly_alone() {
     );
     let (_, default) = get(&base, "/v1/airspaces/default").await;
     assert_eq!(default["aircraft"], json!({}), "{default}");
-    // The airspace of one's own is no name a request can give.
-    let (status, _) = get(&base, "/v1/airspaces/~alone-0").await;
-    assert_eq!(status, StatusCode::BAD_REQUEST);
+    // The airspace of one's own is read as any other (it holds that aircraft only), but no
+    // plan can name it.
+    let (status, own) = get(&base, "/v1/airspaces/~alone-0").await;
+    assert_eq!(status, StatusCode::OK);
+    let members: Vec<&String> = own["aircraft"].as_object().unwrap().keys().collect();
+    assert_eq!(members, ["alone-0"], "{own}");
+    let mut into = body("alone-2");
+    into["airspace"] = json!("~alone-0");
+    let (status, answer) = post(&base, "/v1/plan", &into).await;
+    assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY, "{answer}");
     let mut named = body("alone-0");
     named["airspace"] = json!("together");
     assert_eq!(post(&base, "/v1/plan", &named).await.0, StatusCode::OK);

@@ -124,8 +124,8 @@ pub async fn until_committed<T, F: Future<Output = Result<T, Attempt>>>(
 }
 
 /// What the airspace of an aircraft that names none and does not deconflict is called before
-/// its id: a character no airspace a request names may hold.
-const ALONE: &str = "~";
+/// its id: a character no airspace a plan names may hold.
+pub const ALONE: &str = "~";
 
 /// How a plan request places its aircraft in an airspace (members of the plan body).
 #[derive(Debug, Clone, Default, Deserialize, ToSchema)]
@@ -133,8 +133,8 @@ pub struct FleetOptions {
     /// The airspace: its other aircraft are the ones separated from. Private to the token
     /// unless the operator declared it shared (`--shared-airspace`). Absent: with
     /// `deconflict`, `default` (the token's own); without, an airspace of the aircraft's own
-    /// (`~` and its id, which no request can name): it flies alone, no conflicts are looked
-    /// for, and its writes wait on no other aircraft's.
+    /// (`~` and its id, which no plan can name, but read and streamed as any other): it flies
+    /// alone, no conflicts are looked for, and its writes wait on no other aircraft's.
     #[serde(default)]
     pub airspace: Option<String>,
     /// Plan around the other aircraft of the airspace of this priority and higher, their

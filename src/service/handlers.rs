@@ -584,7 +584,8 @@ pub async fn delete_session(
     .await
 }
 
-/// An airspace name from the path (400 `invalid_path` for one no plan could give).
+/// An airspace name from the path (400 `invalid_path` for one no plan could give, nor an
+/// aircraft flying alone: `~` and its id).
 pub struct AirspaceName(pub String);
 
 impl<S: Send + Sync> axum::extract::FromRequestParts<S> for AirspaceName {
@@ -596,7 +597,8 @@ impl<S: Send + Sync> axum::extract::FromRequestParts<S> for AirspaceName {
     ) -> Result<Self, ApiError> {
         let UavId(name) = UavId::from_request_parts(parts, state).await?;
         // A name no plan could give is a malformed path, as an undecodable segment is.
-        check_identifier("airspace", &name).map_err(|_| {
+        let given = name.strip_prefix(super::fleet::ALONE).unwrap_or(&name);
+        check_identifier("airspace", given).map_err(|_| {
             ApiError::new(
                 StatusCode::BAD_REQUEST,
                 "invalid_path",

@@ -93,7 +93,11 @@ try {
   await page.locator("#clock").fill("0");
   if (screenshot) await page.screenshot({ path: screenshot, fullPage: true });
 
-  // As an aircraft: plan, then click a threat onto the route 40% along it.
+  // As an aircraft of an airspace (one that names none flies alone): plan, then click a
+  // threat onto the route 40% along it.
+  const flying = JSON.parse(await page.inputValue("#mission"));
+  flying.airspace = "e2e";
+  await page.fill("#mission", JSON.stringify(flying));
   await page.fill("#uav-id", "e2e-viewer");
   await page.click("#plan");
   await page.waitForFunction(() => document.getElementById("following").textContent.includes("e2e-viewer"));
