@@ -20,7 +20,7 @@ use uav_planner::Motion;
 use uav_planner::dynamic::hybrid::{Pose, ReplanSettings, replan_route};
 use uav_planner::model::geometry::{direction, split_along};
 use uav_planner::model::path::PathElement;
-use uav_planner::model::traffic::{Separation, Track, first_encounter, separation_zones};
+use uav_planner::model::traffic::{Separation, Track, airborne, first_encounter};
 use uav_planner::model::world::Sighting;
 use uav_planner::search::grid_astar::NEIGHBOURS;
 use uav_planner::{Algorithm, PlanRequest, Point, Threat, World, plan};
@@ -538,11 +538,11 @@ fn fleet(count: usize) -> Vec<Track> {
         .collect()
 }
 
-/// The corridor, planned among `tracks`' separation zones.
+/// The corridor, planned among `tracks`.
 fn among(tracks: &[Track]) -> PlanRequest {
     let mut request = traffic(0, true, 1000.0);
     let avoided: Vec<(&Track, Separation)> = tracks.iter().map(|t| (t, SEPARATION)).collect();
-    request.traffic = separation_zones(&avoided, Some((request.start, 0.0)), (0.0, f64::INFINITY));
+    request.traffic = std::sync::Arc::new(airborne(&avoided, (0.0, f64::INFINITY)));
     request
 }
 
@@ -574,11 +574,12 @@ fn bench_fleet(c: &mut Criterion) {
     group.finish();
 }
 
-/// The fleet table: plan time, nodes, zones and the separation test's time per count.
+/// The fleet table: plan time, nodes, the others' pieces and the separation test's time per
+/// count.
 fn fleet_report() {
     println!(
         "\n{:<10} {:>7} {:>11} {:>8} {:>11} {:>10}",
-        "aircraft", "zones", "plan", "nodes", "conflicts", "detour"
+        "aircraft", "pieces", "plan", "nodes", "conflicts", "detour"
     );
     let direct = traffic(0, true, 1000.0);
     let straight = plan(&direct).map_or(f64::NAN, |p| p.metrics.length_m);

@@ -251,7 +251,7 @@ proptest! {
             frame: Frame::Local,
             origin: None,
             departure_time: None,
-            traffic: Vec::new(),
+            traffic: std::sync::Arc::default(),
         };
         match plan(&request) {
             Ok(result) => assert_valid_route(&request, &result),
@@ -308,7 +308,7 @@ proptest! {
             frame: Frame::Local,
             origin: None,
             departure_time: None,
-            traffic: Vec::new(),
+            traffic: std::sync::Arc::default(),
         };
         let Ok((world, _)) = request.validate() else {
             return Ok(());
@@ -391,7 +391,7 @@ fn feasible_world(
         frame: Frame::Local,
         origin: None,
         departure_time: None,
-        traffic: Vec::new(),
+        traffic: std::sync::Arc::default(),
     }
 }
 

@@ -226,6 +226,17 @@ impl<'w> Field<'w> {
                 repel((seen - nearest) / rho, rho, band);
             }
         }
+        // Another aircraft repels from the nearest place it is within its time buffer, over
+        // the same margin past its separation.
+        self.world
+            .traffic
+            .for_each_near_point(x, t, band, |nearest, reach| {
+                let away = x - nearest;
+                let rho = away.norm() - reach;
+                if rho < band && rho > 0.0 {
+                    repel(away / away.norm(), rho, band);
+                }
+            });
         force
     }
 }

@@ -128,9 +128,8 @@ impl Polygon {
     }
 
     /// A polygon built by the caller from a ring it knows to be simple and counter-clockwise
-    /// (a geographic box's edges, a separation zone's stadium), maybe with a box known to lie
-    /// inside it: no validation (its cost grows with the square of the vertices, and other
-    /// aircraft make thousands of such zones per request).
+    /// (a geographic box's edges), maybe with a box known to lie inside it: no validation
+    /// (its cost grows with the square of the vertices).
     pub(crate) fn known_simple(vertices: Vec<Point>, inner: Option<(Point, Point)>) -> Self {
         Polygon::of_ring(vertices, inner)
     }

@@ -1,12 +1,14 @@
 //! Other aircraft in the same airspace, as one aircraft's planner sees them: their flown paths
 //! in its plane and on its clock ([`Track`]), the separation they must keep ([`Separation`]),
-//! the exact test of two tracks against it ([`first_encounter`]), and the windowed zones that
-//! hold an aircraft's separation volume, so that the planner avoids it like any moving zone.
+//! the exact test of two tracks against it ([`first_encounter`]), and their pieces as the
+//! world holds them ([`airborne`]), so that the planner keeps its separation from each
+//! exactly, as it flies.
 
 use crate::model::geometry::Point;
 use crate::model::path::PathElement;
-use crate::model::polygon::Polygon;
-use crate::model::world::{Motion, Restriction, TimedLeg, for_each_timed_chord};
+use crate::model::world::{
+    Airborne, AircraftPiece, Encounter, TimedLeg, apart, closest_approach, for_each_timed_chord,
+};
 
 /// Separation minima: two aircraft are in conflict when, at some time `t`, one is nearer than
 /// `distance_m` to where the other is at any time within `time_s` of `t`.
@@ -33,58 +35,74 @@ impl Separation {
 /// is exact on chords, so its answers are this close (twice: both tracks) to the arcs'.
 pub const TRACK_TOLERANCE_M: f64 = 1.0;
 
-/// Vertices on each half circle of a separation zone's polygon (which circumscribes it).
-const CAP_VERTICES: usize = 8;
+/// Most pieces [`airborne`] cuts the tracks into beyond one per chord: past it pieces are
+/// lengthened (each test stays exact; only the index holds them less tightly), so that any
+/// number of aircraft at any separation costs bounded memory.
+pub const MAX_AIRCRAFT_PIECES: usize = 200_000;
 
-/// Most separation zones [`separation_zones`] makes beyond one per chord: past it pieces are
-/// lengthened (more room kept, never less), so that any number of aircraft at any separation
-/// (a zero one cut pieces of no length, without end) costs bounded memory.
-pub const MAX_SEPARATION_ZONES: usize = 20_000;
+/// Shortest piece of a track [`airborne`] cuts, metres: a zero separation would cut pieces
+/// of no length.
+pub const MIN_AIRCRAFT_PIECE_M: f64 = 500.0;
 
-/// Shortest piece of a track one separation zone covers, metres.
-pub const MIN_ZONE_PIECE_M: f64 = 10.0;
-
-/// The zones that hold the separation volumes of `tracks` (each with the separation kept
-/// from it) at every time in `within_s` (when the planned aircraft may be flying; the
-/// zones of pieces flown only outside it, buffer included, are left out): [`Track`]'s
-/// pieces of at most a buffer's flight (or half the distance), but no shorter than
-/// [`MIN_ZONE_PIECE_M`] nor than it takes to keep their number within
-/// [`MAX_SEPARATION_ZONES`] and one per chord. A piece whose zone would hold `departure` (a
-/// point at a time: where the planned aircraft begins) is cut finer (at most
-/// [`MAX_REFINED_PIECES`] pieces), so that a start outside the true volumes is not held by
-/// their over-approximation.
+/// The other aircraft of `tracks` (each with the separation kept from it) as the world holds
+/// them while the planned aircraft may fly, within `within_s` (pieces flown only outside it,
+/// buffer included, are left out): their chords cut into pieces of about the separation
+/// distance (at least [`MIN_AIRCRAFT_PIECE_M`], longer past [`MAX_AIRCRAFT_PIECES`]), each
+/// kept at the distance plus its chord's slack and twice [`TRACK_TOLERANCE_M`] (so that a
+/// path clear of them is clear by [`first_encounter`] too), within the buffer.
 #[must_use]
-pub fn separation_zones(
-    tracks: &[(&Track, Separation)],
-    departure: Option<(Point, f64)>,
-    within_s: (f64, f64),
-) -> Vec<Restriction> {
+pub fn airborne(tracks: &[(&Track, Separation)], within_s: (f64, f64)) -> Airborne {
     let length: f64 = tracks
         .iter()
-        .flat_map(|(t, separation)| {
-            t.legs
-                .iter()
-                .filter(|leg| flown_within(leg, within_s, separation))
-        })
+        .flat_map(|&(track, separation)| flown(track, separation, within_s))
         .map(|leg| (leg.b - leg.a).norm())
         .sum();
     #[allow(clippy::cast_precision_loss)]
-    let shortest = MIN_ZONE_PIECE_M.max(length / MAX_SEPARATION_ZONES as f64);
-    tracks
-        .iter()
-        .flat_map(|(track, separation)| {
-            track.separation_zones(separation, shortest, departure, within_s)
-        })
-        .collect()
+    let shortest = MIN_AIRCRAFT_PIECE_M.max(length / MAX_AIRCRAFT_PIECES as f64);
+    let mut pieces = Vec::new();
+    for (aircraft, &(track, separation)) in tracks.iter().enumerate() {
+        for leg in flown(track, separation, within_s) {
+            let reach_m = separation.distance_m + leg.slack + 2.0 * TRACK_TOLERANCE_M;
+            let piece_m = separation.distance_m.max(shortest);
+            #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+            let count = ((leg.b - leg.a).norm() / piece_m).ceil().max(1.0) as usize;
+            let duration = leg.tb - leg.ta;
+            pieces.extend((0..count).map(|k| {
+                #[allow(clippy::cast_precision_loss)]
+                let (ta, tb) = (
+                    leg.ta + duration * k as f64 / count as f64,
+                    leg.ta + duration * (k + 1) as f64 / count as f64,
+                );
+                AircraftPiece {
+                    aircraft,
+                    leg: TimedLeg {
+                        a: leg.at(ta),
+                        b: leg.at(tb),
+                        ta,
+                        tb,
+                        slack: leg.slack,
+                    },
+                    reach_m,
+                    buffer_s: separation.time_s,
+                }
+            }));
+        }
+    }
+    let ids = tracks.iter().map(|(t, _)| t.id.clone()).collect();
+    Airborne::new(ids, pieces)
 }
 
-/// Whether `leg`, widened by the buffer of `separation`, is flown at some time in `within_s`.
-fn flown_within(leg: &TimedLeg, within_s: (f64, f64), separation: &Separation) -> bool {
-    leg.ta - separation.time_s <= within_s.1 && within_s.0 <= leg.tb + separation.time_s
+/// The legs of `track` flown, widened by the buffer of `separation`, at some time in
+/// `within_s`.
+fn flown(
+    track: &Track,
+    separation: Separation,
+    within_s: (f64, f64),
+) -> impl Iterator<Item = &TimedLeg> {
+    track.legs.iter().filter(move |leg| {
+        leg.ta - separation.time_s <= within_s.1 && within_s.0 <= leg.tb + separation.time_s
+    })
 }
-
-/// Most pieces one piece holding the departure point is cut into.
-pub const MAX_REFINED_PIECES: usize = 256;
 
 /// Whether `departure` lies within the separation volume of `track` (it is there when, within
 /// the buffer of its time, the other aircraft comes nearer than the distance): exactly, on
@@ -140,135 +158,6 @@ impl Track {
         }
         self
     }
-
-    /// The zones that hold this aircraft's separation volume at every time: one per piece of
-    /// at most a buffer's flight (or half the distance; but at least `shortest_m`), the
-    /// piece's stadium widened by the distance (and the chords' slack, twice
-    /// [`TRACK_TOLERANCE_M`] on top so that a path clear of them is clear by
-    /// [`first_encounter`] too), existing from the buffer before
-    /// the piece is flown to the buffer after; only those of legs flown (buffer included)
-    /// within `within_s`. Zone ids are the aircraft's id. They hold more than the volume (up
-    /// to a piece's length along the track), never less; a piece whose zone holds
-    /// `departure` is cut into pieces of [`MIN_ZONE_PIECE_M`] (at most [`MAX_REFINED_PIECES`]).
-    fn separation_zones(
-        &self,
-        separation: &Separation,
-        shortest_m: f64,
-        departure: Option<(Point, f64)>,
-        within_s: (f64, f64),
-    ) -> Vec<Restriction> {
-        let mut zones = Vec::new();
-        for leg in self
-            .legs
-            .iter()
-            .filter(|leg| flown_within(leg, within_s, separation))
-        {
-            let duration = leg.tb - leg.ta;
-            let length = (leg.b - leg.a).norm();
-            let speed = if duration > 0.0 {
-                length / duration
-            } else {
-                0.0
-            };
-            let piece = (speed * separation.time_s)
-                .max(separation.distance_m / 2.0)
-                .max(shortest_m);
-            let radius = separation.distance_m + leg.slack + 2.0 * TRACK_TOLERANCE_M;
-            for (ta, tb) in cuts(leg.ta, duration, length, piece, usize::MAX) {
-                let zone = self.zone(leg, (ta, tb), radius, separation);
-                let holds = departure
-                    .is_some_and(|(p, t)| zone.motion.active_at(t) && zone.polygon.contains(&p));
-                if !holds {
-                    zones.push(zone);
-                    continue;
-                }
-                let within = length * (tb - ta) / duration.max(f64::MIN_POSITIVE);
-                zones.extend(
-                    cuts(ta, tb - ta, within, MIN_ZONE_PIECE_M, MAX_REFINED_PIECES)
-                        .map(|times| self.zone(leg, times, radius, separation)),
-                );
-            }
-        }
-        zones
-    }
-
-    /// The zone of `leg`'s piece flown from `times.0` to `times.1`: its stadium of `radius`,
-    /// existing from the buffer before to the buffer after.
-    fn zone(
-        &self,
-        leg: &TimedLeg,
-        (ta, tb): (f64, f64),
-        radius: f64,
-        separation: &Separation,
-    ) -> Restriction {
-        // A stadium's ring is convex and counter-clockwise.
-        let polygon = Polygon::known_simple(stadium(leg.at(ta), leg.at(tb), radius), None);
-        Restriction {
-            id: self.id.clone(),
-            polygon,
-            motion: Motion {
-                velocity_mps: None,
-                active_from_s: Some(ta - separation.time_s),
-                active_until_s: Some(tb + separation.time_s),
-            },
-        }
-    }
-}
-
-/// The times of the pieces, each at most `piece_m` long (at most `most` of them), that a
-/// stretch of `length_m` flown from `t0` for `duration_s` is cut into.
-fn cuts(
-    t0: f64,
-    duration_s: f64,
-    length_m: f64,
-    piece_m: f64,
-    most: usize,
-) -> impl Iterator<Item = (f64, f64)> {
-    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
-    let pieces = ((length_m / piece_m).ceil().max(1.0) as usize).min(most);
-    (0..pieces).map(move |k| {
-        #[allow(clippy::cast_precision_loss)]
-        let (u0, u1) = (k as f64 / pieces as f64, (k + 1) as f64 / pieces as f64);
-        (t0 + duration_s * u0, t0 + duration_s * u1)
-    })
-}
-
-/// A convex polygon holding every point within `radius` of segment `a`–`b`: each half circle
-/// by [`CAP_VERTICES`] vertices whose edges touch it, joined by the straight sides.
-fn stadium(a: Point, b: Point, radius: f64) -> Vec<Point> {
-    let d = b - a;
-    let heading = if d.norm() > 0.0 { d.y.atan2(d.x) } else { 0.0 };
-    #[allow(clippy::cast_precision_loss)]
-    let step = std::f64::consts::PI / CAP_VERTICES as f64;
-    let out = radius / (step / 2.0).cos();
-    let mut ring = Vec::with_capacity(2 * CAP_VERTICES);
-    for (center, from) in [
-        (b, heading - std::f64::consts::FRAC_PI_2),
-        (a, heading + std::f64::consts::FRAC_PI_2),
-    ] {
-        for i in 0..CAP_VERTICES {
-            #[allow(clippy::cast_precision_loss)]
-            let angle = from + (i as f64 + 0.5) * step;
-            ring.push(center + nalgebra::Vector2::new(angle.cos(), angle.sin()) * out);
-        }
-    }
-    ring
-}
-
-/// Where two aircraft come too close: this one at `time_s`, at `position`, and the other at
-/// `other_time_s` (within the buffer), at `other_position`, `distance_m` apart.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Encounter {
-    /// This aircraft's time, seconds.
-    pub time_s: f64,
-    /// Where this aircraft is then.
-    pub position: Point,
-    /// The other's time, seconds.
-    pub other_time_s: f64,
-    /// Where the other is then.
-    pub other_position: Point,
-    /// How far apart, metres (on the chords).
-    pub distance_m: f64,
 }
 
 /// The first piece of `mine` that comes nearer than the separation to `other`, with the
@@ -304,130 +193,6 @@ pub fn first_encounter(mine: &Track, other: &Track, separation: &Separation) -> 
         }
     }
     None
-}
-
-/// How much wider than asked the time band of [`closest_approach`] is, seconds: a zero
-/// buffer makes the band a line, which clipping and rounding can lose or extend; a
-/// nanosecond keeps it a region, and moves no aircraft by more than a micrometre.
-const BAND_SLACK_S: f64 = 1e-9;
-
-/// Whether the box of `mine` and that of where the other is within `buffer` of its times
-/// are more than `distance_m` apart on an axis: then no two of their points are nearer
-/// (the exact test is far dearer, and most pairs of an airspace's legs are that far apart).
-fn apart(mine: &TimedLeg, theirs: &TimedLeg, buffer: f64, distance_m: f64) -> bool {
-    let band = buffer + BAND_SLACK_S;
-    let (p, q) = (theirs.at(mine.ta - band), theirs.at(mine.tb + band));
-    let gap = |a1: f64, a2: f64, b1: f64, b2: f64| {
-        a1.max(a2) + distance_m < b1.min(b2) || b1.max(b2) + distance_m < a1.min(a2)
-    };
-    gap(mine.a.x, mine.b.x, p.x, q.x) || gap(mine.a.y, mine.b.y, p.y, q.y)
-}
-
-/// The least distance between `mine` at `t` and `theirs` at `u` over their times with
-/// `|t − u| ≤ buffer`: a convex quadratic over a convex polygon of `(t, u)` (the legs'
-/// rectangle cut to the band), least at its stationary point when that is feasible, else on
-/// an edge. Every answer's times lie within both legs' and the band, and its positions are
-/// where each aircraft is then.
-fn closest_approach(mine: &TimedLeg, theirs: &TimedLeg, buffer: f64) -> Option<Encounter> {
-    let band = buffer + BAND_SLACK_S;
-    let corners = clip_band(
-        [
-            (mine.ta, theirs.ta),
-            (mine.tb, theirs.ta),
-            (mine.tb, theirs.tb),
-            (mine.ta, theirs.tb),
-        ],
-        band,
-    );
-    if corners.is_empty() {
-        return None;
-    }
-    let feasible = |(t, u): (f64, f64)| {
-        (mine.ta..=mine.tb).contains(&t)
-            && (theirs.ta..=theirs.tb).contains(&u)
-            && (t - u).abs() <= band
-    };
-    let encounter = |(t, u): (f64, f64)| {
-        // Clipping rounds: the times are brought back onto the legs.
-        let (t, u) = (t.clamp(mine.ta, mine.tb), u.clamp(theirs.ta, theirs.tb));
-        let (p, o) = (mine.at(t), theirs.at(u));
-        Encounter {
-            time_s: t,
-            position: p,
-            other_time_s: u,
-            other_position: o,
-            distance_m: (p - o).norm(),
-        }
-    };
-    let velocity = |leg: &TimedLeg| {
-        let duration = leg.tb - leg.ta;
-        if duration > 0.0 {
-            (leg.b - leg.a) / duration
-        } else {
-            nalgebra::Vector2::zeros()
-        }
-    };
-    let (v, w) = (velocity(mine), velocity(theirs));
-    // The gap at (t, u) is g0 + v·(t − ta) − w·(u − ua).
-    let g0 = mine.a - theirs.a;
-    let mut best: Option<Encounter> = None;
-    let mut consider = |tu: (f64, f64)| {
-        let e = encounter(tu);
-        if best.is_none_or(|b| e.distance_m < b.distance_m) {
-            best = Some(e);
-        }
-    };
-    let (vv, vw, ww) = (v.dot(&v), v.dot(&w), w.dot(&w));
-    let det = vv * ww - vw * vw;
-    if det > 1e-12 * (vv * ww).max(f64::MIN_POSITIVE) {
-        let (bv, bw) = (-v.dot(&g0), w.dot(&g0));
-        let dt = (bv * ww + vw * bw) / det;
-        let du = (vw * bv + vv * bw) / det;
-        let tu = (mine.ta + dt, theirs.ta + du);
-        if feasible(tu) {
-            consider(tu);
-        }
-    }
-    for i in 0..corners.len() {
-        let (p, q) = (corners[i], corners[(i + 1) % corners.len()]);
-        // Along the edge the gap is e0 + e1·λ, λ in [0, 1].
-        let gap = |tu: (f64, f64)| g0 + v * (tu.0 - mine.ta) - w * (tu.1 - theirs.ta);
-        let (e0, e1) = (gap(p), gap(q) - gap(p));
-        let len2 = e1.dot(&e1);
-        let lambda = if len2 > 0.0 {
-            (-e0.dot(&e1) / len2).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
-        consider((p.0 + (q.0 - p.0) * lambda, p.1 + (q.1 - p.1) * lambda));
-    }
-    best
-}
-
-/// The rectangle `corners` (of `(t, u)`, in order) cut to `|t − u| ≤ buffer`.
-fn clip_band(corners: [(f64, f64); 4], buffer: f64) -> Vec<(f64, f64)> {
-    let mut ring = corners.to_vec();
-    // t − u ≤ buffer, then u − t ≤ buffer: one half-plane at a time.
-    for sign in [1.0, -1.0] {
-        let excess = |(t, u): (f64, f64)| sign * (t - u) - buffer;
-        let mut kept = Vec::with_capacity(ring.len() + 1);
-        for i in 0..ring.len() {
-            let (p, q) = (ring[i], ring[(i + 1) % ring.len()]);
-            let (ep, eq) = (excess(p), excess(q));
-            if ep <= 0.0 {
-                kept.push(p);
-            }
-            if (ep < 0.0 && eq > 0.0) || (ep > 0.0 && eq < 0.0) {
-                let s = ep / (ep - eq);
-                kept.push((p.0 + (q.0 - p.0) * s, p.1 + (q.1 - p.1) * s));
-            }
-        }
-        ring = kept;
-        if ring.is_empty() {
-            break;
-        }
-    }
-    ring
 }
 
 #[cfg(test)]
@@ -563,70 +328,77 @@ mod tests {
     const ALWAYS: (f64, f64) = (f64::NEG_INFINITY, f64::INFINITY);
 
     #[test]
-    fn no_separation_and_many_aircraft_make_a_bounded_number_of_zones_that_still_hold_them() {
+    fn no_separation_and_many_aircraft_make_a_bounded_number_of_pieces() {
         let none = Separation {
             distance_m: 0.0,
             time_s: 0.0,
         };
         // A zero separation cut pieces of no length: the shortest piece bounds them.
         let b = line("b", [0.0, 0.0], [30_000.0, 0.0], 0.0, 50.0);
-        let zones = separation_zones(&[(&b, none)], None, ALWAYS);
-        assert_eq!(zones.len(), 3000);
-        for k in 0..=600 {
-            let u = f64::from(k);
-            let at = b.legs[0].at(u);
-            assert!(
-                zones
-                    .iter()
-                    .any(|z| z.motion.active_at(u) && z.polygon.contains(&at)),
-                "b at {u} s"
-            );
-        }
+        assert_eq!(airborne(&[(&b, none)], ALWAYS).len(), 60);
         // Many long tracks: lengthened pieces keep the total within the bound.
         let fleet: Vec<Track> = (0..50)
-            .map(|i| line("f", [0.0, f64::from(i)], [1e6, f64::from(i)], 0.0, 50.0))
+            .map(|i| line("f", [0.0, f64::from(i)], [1e7, f64::from(i)], 0.0, 50.0))
             .collect();
         let avoided: Vec<(&Track, Separation)> = fleet.iter().map(|t| (t, none)).collect();
-        let zones = separation_zones(&avoided, None, ALWAYS);
         let chords: usize = fleet.iter().map(|t| t.legs.len()).sum();
-        assert!(
-            zones.len() <= MAX_SEPARATION_ZONES + chords,
-            "{}",
-            zones.len()
-        );
-        let last = &fleet[49].legs[0];
-        for k in 0..=200 {
-            let u = f64::from(k) * 100.0;
-            let at = last.at(u);
-            assert!(
-                zones
-                    .iter()
-                    .any(|z| z.motion.active_at(u) && z.polygon.contains(&at)),
-                "at {u} s"
-            );
-        }
+        let pieces = airborne(&avoided, ALWAYS).len();
+        assert!(pieces <= MAX_AIRCRAFT_PIECES + chords, "{pieces}");
+        // Only what is flown (buffer included) while the planned aircraft may fly.
+        assert_eq!(airborne(&[(&b, SEP)], (1000.0, 2000.0)).len(), 0);
+        assert_eq!(airborne(&[(&b, SEP)], (600.0, 2000.0)).len(), 30);
     }
 
+    /// A leg is blocked by another aircraft exactly when, at some moment, it comes nearer
+    /// than the separation to where the other is within the buffer: judged on random legs
+    /// against sampling of both (every 10 m of the leg, every 0.2 s of the other's buffer),
+    /// blocked whenever sampling finds them 1 m inside, free whenever it finds them 20 m
+    /// outside the separation and the tracks' tolerance.
     #[test]
-    fn separation_zones_hold_the_other_aircraft_with_its_buffer() {
-        let b = line("b", [0.0, 0.0], [30_000.0, 0.0], 0.0, 50.0);
-        let zones = separation_zones(&[(&b, SEP)], None, ALWAYS);
-        assert!(zones.iter().all(|z| z.id == "b"));
-        // Wherever b is at u, every point within the distance of it is in a zone existing at
-        // every t within the buffer of u.
-        for k in 0..=60 {
-            let u = f64::from(k) * 10.0;
-            let at = b.legs[0].at(u);
-            for t in [u - 30.0, u, u + 30.0] {
-                for angle in 0..16 {
-                    let a = f64::from(angle) * std::f64::consts::TAU / 16.0;
-                    let p = at + nalgebra::Vector2::new(a.cos(), a.sin()) * 999.0;
-                    let held = zones
-                        .iter()
-                        .any(|z| z.motion.active_at(t) && z.polygon.contains(&p));
-                    assert!(held, "u {u} t {t} angle {angle}");
+    fn a_leg_is_blocked_exactly_when_it_comes_within_the_separation() {
+        use crate::model::world::World;
+        use crate::model::world::tests::{bounds, paper_vehicle};
+        use proptest::prelude::*;
+        use proptest::test_runner::{Config, TestRunner};
+        let others = [
+            line("b", [0.0, 40_000.0], [90_000.0, 40_000.0], 0.0, 50.0),
+            line("c", [50_000.0, 0.0], [50_000.0, 90_000.0], 300.0, 70.0),
+        ];
+        let avoided: Vec<(&Track, Separation)> = others.iter().map(|t| (t, SEP)).collect();
+        let world = World::new(bounds(), paper_vehicle(), Vec::new())
+            .unwrap()
+            .with_traffic(std::sync::Arc::new(airborne(&avoided, ALWAYS)));
+        let leg = (
+            (30_000.0..70_000.0f64, 30_000.0..50_000.0f64),
+            (-3000.0..3000.0f64, -3000.0..3000.0f64),
+            0.0..1500.0f64,
+        );
+        let mut runner = TestRunner::new(Config::with_cases(256));
+        runner
+            .run(&leg, |((x, y), (dx, dy), ta)| {
+                let mine = line("a", [x, y], [x + dx, y + dy], ta, 50.0);
+                let leg = &mine.legs[0];
+                let mut nearest = f64::INFINITY;
+                for k in 0..=400 {
+                    let t = leg.ta + (leg.tb - leg.ta) * f64::from(k) / 400.0;
+                    for other in others.iter().flat_map(|o| &o.legs) {
+                        for j in -150..=150 {
+                            let u = t + f64::from(j) * 0.2;
+                            if (other.ta..=other.tb).contains(&u) {
+                                nearest = nearest.min((leg.at(t) - other.at(u)).norm());
+                            }
+                        }
+                    }
                 }
-            }
-        }
+                let blocked = world.moving_blocks(&mine.legs[0], 0.0, 0.0);
+                if nearest < SEP.distance_m - 1.0 {
+                    prop_assert!(blocked, "{nearest} m apart, not blocked");
+                }
+                if nearest > SEP.distance_m + 2.0 * TRACK_TOLERANCE_M + 20.0 {
+                    prop_assert!(!blocked, "{nearest} m apart, blocked");
+                }
+                Ok(())
+            })
+            .unwrap();
     }
 }

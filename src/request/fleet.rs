@@ -10,9 +10,11 @@ use crate::model::geometry::Point;
 use crate::model::path::PathElement;
 use crate::model::route::Route;
 use crate::model::traffic::{
-    Separation, TRACK_TOLERANCE_M, Track, first_encounter, holds_departure, separation_zones,
+    Separation, TRACK_TOLERANCE_M, Track, airborne, first_encounter, holds_departure,
 };
+use crate::model::world::Airborne;
 use serde::{Deserialize, Serialize};
+use std::sync::Arc;
 use time::OffsetDateTime;
 use time::format_description::well_known::Rfc3339;
 
@@ -258,19 +260,14 @@ impl<'a> Traffic<'a> {
             .filter(|(_, _, s, _)| s.priority >= own.priority)
     }
 
-    /// The separation zones of the aircraft `own` must avoid while it flies from `departure`
-    /// (on this plane) until `until_s`, cut fine where they would hold `departure`.
-    fn zones(
-        &self,
-        own: &Own,
-        departure: (Point, f64),
-        until_s: f64,
-    ) -> Vec<crate::model::world::Restriction> {
+    /// The aircraft `own` must avoid, as the world holds them while it flies from
+    /// `departure_s` until `until_s`.
+    fn airborne(&self, own: &Own, departure_s: f64, until_s: f64) -> Airborne {
         let avoided: Vec<(&Track, Separation)> = self
             .avoided(own)
             .map(|(track, separation, _, _)| (track, *separation))
             .collect();
-        separation_zones(&avoided, Some(departure), (departure.1, until_s))
+        airborne(&avoided, (departure_s, until_s))
     }
 
     /// The aircraft `own` must avoid whose separation volume holds `departure` (on this
@@ -357,8 +354,8 @@ impl<'a> Traffic<'a> {
 /// at its time). With deconfliction: a departure inside the separation volume of an
 /// aircraft it must avoid (its priority and higher) is [`FleetError::Conflict`] naming them;
 /// else it plans around them. When that fails but the plan without them succeeds, the route
-/// without them is the answer if it keeps separation from them all (the search's zones hold
-/// more than their volumes), and otherwise they are what it cannot avoid:
+/// without them is the answer if it keeps separation from them all (the search keeps its
+/// safety margin and the tracks' tolerance on top of the separation), and otherwise they are what it cannot avoid:
 /// [`FleetError::Conflict`] listing them. An error never names another aircraft but in that
 /// list. Without deconfliction it plans as if alone. Either way the answer comes with its
 /// conflicts with every other aircraft and its footprint.
@@ -384,15 +381,15 @@ pub fn plan_among<T>(
     if !held.is_empty() {
         return Err(FleetError::Conflict(held));
     }
-    // The others are first avoided until a horizon the route will rarely pass (their zones
-    // are fewer, so cut finer); one arriving later is planned again among all of them.
+    // The others are first avoided until a horizon the route will rarely pass (fewer of
+    // their pieces to look through); one arriving later is planned again among all of them.
     let straight = (traffic.plane.local(request.goal) - departure.0).norm();
     let horizon =
         departure.1 + HORIZON_STRETCH * straight / request.vehicle.speed_mps + HORIZON_EXTRA_S;
     let mut planning = request.clone();
     let mut until_s = horizon;
     let planned = loop {
-        planning.traffic = traffic.zones(own, departure, until_s);
+        planning.traffic = Arc::new(traffic.airborne(own, departure.1, until_s));
         let outcome = job(&planning);
         match &outcome {
             Ok(answer)
@@ -431,7 +428,7 @@ pub fn plan_among<T>(
 }
 
 /// How much longer than the straight line to the goal a route among other aircraft is first
-/// taken to fly at most: their zones are made until it arrives so.
+/// taken to fly at most: their pieces are taken until it arrives so.
 const HORIZON_STRETCH: f64 = 2.0;
 
 /// Seconds added to that horizon (for turns at the start and before the goal).

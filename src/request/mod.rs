@@ -15,9 +15,7 @@ use crate::model::flyability::Departure;
 use crate::model::frame::{Frame, GeoFrame};
 use crate::model::geometry::{Point, heading_deg_to_angle};
 use crate::model::polygon::Polygon;
-use crate::model::world::{
-    Bounds, MAX_LATTICE_CELLS, NoFlyZone, Restriction, Threat, Vehicle, World,
-};
+use crate::model::world::{Airborne, Bounds, MAX_LATTICE_CELLS, NoFlyZone, Threat, Vehicle, World};
 use crate::search::bounded::SearchLimits;
 use crate::search::plan::{plan_route, route_search};
 use crate::search::problem::{Algorithm, Plan, Problem};
@@ -86,11 +84,11 @@ pub struct PlanRequest {
     /// Potential-field gains (pure APF runs and replanning detours).
     #[serde(default)]
     pub apf: ApfParams,
-    /// Other aircraft's separation zones, on the request's plane: set by the service when it
-    /// deconflicts, never read from a body or written.
+    /// Other aircraft to keep separation from, on the request's plane and clock: set when
+    /// planning among them ([`fleet::plan_among`]), never read from a body or written.
     #[serde(skip)]
     #[cfg_attr(feature = "service", schema(ignore))]
-    pub traffic: Vec<Restriction>,
+    pub traffic: std::sync::Arc<Airborne>,
     /// How positions are given: `local` `[x, y]` metres, or `wgs84` `[lon, lat]` degrees
     /// (answers come back in the same frame).
     #[serde(default)]
@@ -232,7 +230,7 @@ impl PlanRequest {
                 polygon("operating_area", &self.operating_area)?,
             )?
             .with_no_fly_zones(&self.no_fly_zones)
-            .map(|world| world.with_restrictions(&self.traffic))
+            .map(|world| world.with_traffic(self.traffic.clone()))
     }
 
     /// The tangent plane of a `wgs84` request, at its origin (the start when absent).

@@ -167,7 +167,7 @@ impl ThreatIndex {
         clamp_cell(self.origin, self.cell, self.nx, self.ny, p.x, p.y)
     }
 
-    /// The ids bucketed in cell `(cx, cy)`.
+    /// The ids bucketed in cell `(cx, cy)`, in increasing order.
     #[must_use]
     pub fn bucket(&self, cx: usize, cy: usize) -> &[u32] {
         let k = cy * self.nx + cx;

@@ -2,6 +2,7 @@
 //! A validated [`World`] holds each threat's lethal and exposure radii with the radar range
 //! already added, and a spatial index over them for the planners' collision and cost queries.
 
+mod airborne;
 mod detection;
 mod index;
 mod motion;
@@ -10,6 +11,7 @@ use crate::error::PlanError;
 use crate::model::geometry::{Point, circle_box, segment_disk_interval, segment_point_distance};
 use crate::model::path::PathElement;
 use crate::model::polygon::Polygon;
+pub use airborne::{Airborne, AircraftPiece, Encounter, apart, closest_approach};
 pub use detection::{Detection, Sighting};
 use index::ThreatIndex;
 pub use motion::{
@@ -359,6 +361,8 @@ pub struct World {
     pub zones: Vec<Zone>,
     /// The threats that move or exist only for a window: checked at the times they are met.
     pub moving: Vec<MovingThreat>,
+    /// Other aircraft, kept from by their separation.
+    pub traffic: std::sync::Arc<Airborne>,
     index: ThreatIndex,
     /// `moving_no_fly` by place and time; emptied whenever that changes.
     zone_times: std::sync::OnceLock<motion::SpaceTimeIndex>,
@@ -546,6 +550,7 @@ impl World {
             threats,
             zones,
             moving,
+            traffic: std::sync::Arc::default(),
             index,
             zone_times: std::sync::OnceLock::new(),
         })
@@ -592,17 +597,14 @@ impl World {
         Ok(self)
     }
 
-    /// Adds an applicable zone to those that stay or those that change with time.
-    /// The world with `zones` (validated already, in its plane) added: other aircraft's
-    /// separation zones.
+    /// The world with the other aircraft it is planned among (in its plane, on its clock).
     #[must_use]
-    pub fn with_restrictions(mut self, zones: &[Restriction]) -> Self {
-        for zone in zones {
-            self.add_zone(zone.clone());
-        }
+    pub fn with_traffic(mut self, traffic: std::sync::Arc<Airborne>) -> Self {
+        self.traffic = traffic;
         self
     }
 
+    /// Adds an applicable zone to those that stay or those that change with time.
     fn add_zone(&mut self, zone: Restriction) {
         if zone.motion.is_static() {
             self.no_fly.push(zone);
@@ -661,6 +663,7 @@ impl World {
             operating_area: self.operating_area.clone(),
             no_fly: self.no_fly.clone(),
             moving_no_fly: self.moving_no_fly.clone(),
+            traffic: self.traffic.clone(),
             ..World::new(self.bounds, vehicle, threats)?
         })
     }

@@ -4,7 +4,7 @@
 //! a leg is clear when the aircraft at each moment is clear of each object *as it is then*.
 
 use super::index::ThreatIndex;
-use super::{Restriction, Threat, World, Zone, finite};
+use super::{Encounter, Restriction, Threat, World, Zone, finite};
 use crate::error::PlanError;
 use crate::model::geometry::{Point, segment_disk_interval, segment_point_distance};
 use crate::model::path::{PathElement, flown_path};
@@ -147,6 +147,35 @@ impl TimedLeg {
         }
     }
 
+    /// Calls `visit` with the leg cut into stretches of at most `stretch_m` (each with the
+    /// leg's slack), in the order flown, until it returns false.
+    pub fn for_each_stretch(&self, stretch_m: f64, mut visit: impl FnMut(&TimedLeg) -> bool) {
+        let length = (self.b - self.a).norm();
+        if length <= stretch_m {
+            visit(self);
+            return;
+        }
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+        let count = (length / stretch_m).ceil() as usize;
+        for k in 0..count {
+            #[allow(clippy::cast_precision_loss)]
+            let (ta, tb) = (
+                self.ta + (self.tb - self.ta) * k as f64 / count as f64,
+                self.ta + (self.tb - self.ta) * (k + 1) as f64 / count as f64,
+            );
+            let stretch = TimedLeg {
+                a: self.at(ta),
+                b: self.at(tb),
+                ta,
+                tb,
+                slack: self.slack,
+            };
+            if !visit(&stretch) {
+                return;
+            }
+        }
+    }
+
     /// Where the aircraft is at time `t` (clamped to the leg).
     #[must_use]
     pub fn at(&self, t: f64) -> Point {
@@ -258,74 +287,109 @@ pub fn for_each_timed_chord(
     true
 }
 
-/// The moving and windowed zones by where and when they can be, so that a check of a leg
-/// looks only at the zones near it that exist while it is flown (other aircraft's separation
-/// zones are thousands, each a few kilometres for a minute or two): each zone with a bounded
-/// window filed on a spatial grid by the box it sweeps during its window, the others (moving
-/// for ever) in a list of their own, looked at by every query.
+/// Moving and windowed zones, or other aircraft's pieces, by where and when they can be, so
+/// that a check of a leg looks only at those near it that exist while it is flown (an
+/// airspace's aircraft are a hundred thousand pieces, each a kilometre for a minute or two):
+/// each with a bounded window filed on a spatial grid by the box it sweeps during its window,
+/// each bucket in the order they begin, the others (moving for ever) in a list of their own,
+/// looked at by every query.
 #[derive(Debug, Clone, Default)]
 pub struct SpaceTimeIndex {
     grid: Option<ThreatIndex>,
-    /// Per filed zone: its index among the zones, its swept box, its window and the grid
-    /// cell of its box's least corner.
+    /// Per filed item, in the order they begin: its place among the items, what it sweeps
+    /// and the grid cell of its box's least corner.
     filed: Vec<Filed>,
     everywhere: Vec<usize>,
     /// Fastest filed zone, metres per second: how far past its box a zone can be when a
     /// query widens its window by some lead.
     fastest_mps: f64,
+    /// Longest window of a filed item, seconds (infinite when one has no bound).
+    longest_s: f64,
+}
+
+/// What an index files: the box an object sweeps while it exists, when that is, and how fast
+/// it moves (a moving object that exists for ever sweeps no bounded box: every query is
+/// offered it).
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Swept {
+    pub lo: Point,
+    pub hi: Point,
+    pub from: f64,
+    pub until: f64,
+    pub speed_mps: f64,
+}
+
+impl Swept {
+    /// What `zone` sweeps: its polygon's box moved along its velocity over its window (its
+    /// own box whatever the window when it stays).
+    fn of_zone(zone: &Restriction) -> Self {
+        let (from, until) = zone.motion.window();
+        let (lo, hi) = zone.polygon.bounding_box();
+        let (d1, d2) = if from.is_finite() && until.is_finite() {
+            (zone.motion.offset_at(from), zone.motion.offset_at(until))
+        } else {
+            (Vector2::zeros(), Vector2::zeros())
+        };
+        let (lo, hi) = (lo + d1.inf(&d2), hi + d1.sup(&d2));
+        Swept {
+            lo,
+            hi,
+            from,
+            until,
+            speed_mps: zone.motion.velocity().norm(),
+        }
+    }
 }
 
 #[derive(Debug, Clone)]
 struct Filed {
-    zone: usize,
-    lo: Point,
-    hi: Point,
-    from: f64,
-    until: f64,
+    item: usize,
+    swept: Swept,
     first_cell: (usize, usize),
 }
 
 impl SpaceTimeIndex {
-    fn new(zones: &[Restriction]) -> Self {
+    /// The index of `items`, each known by its place in the sequence.
+    pub(super) fn new(items: impl IntoIterator<Item = Swept>) -> Self {
         let mut index = SpaceTimeIndex::default();
         let mut filed = Vec::new();
-        for (i, zone) in zones.iter().enumerate() {
-            let (from, until) = zone.motion.window();
-            if !(from.is_finite() && until.is_finite())
-                && zone.motion.velocity() != Vector2::zeros()
-            {
-                index.everywhere.push(i);
+        for (item, swept) in items.into_iter().enumerate() {
+            if !(swept.from.is_finite() && swept.until.is_finite()) && swept.speed_mps > 0.0 {
+                index.everywhere.push(item);
                 continue;
             }
-            let (lo, hi) = zone.polygon.bounding_box();
-            // A zone that stays sweeps its own box whatever its window.
-            let (d1, d2) = if from.is_finite() && until.is_finite() {
-                (zone.motion.offset_at(from), zone.motion.offset_at(until))
-            } else {
-                (Vector2::zeros(), Vector2::zeros())
-            };
-            let lo = Point::new(lo.x + d1.x.min(d2.x), lo.y + d1.y.min(d2.y));
-            let hi = Point::new(hi.x + d1.x.max(d2.x), hi.y + d1.y.max(d2.y));
-            index.fastest_mps = index.fastest_mps.max(zone.motion.velocity().norm());
+            index.fastest_mps = index.fastest_mps.max(swept.speed_mps);
             filed.push(Filed {
-                zone: i,
-                lo,
-                hi,
-                from,
-                until,
+                item,
+                swept,
                 first_cell: (0, 0),
             });
         }
+        // Filed by when they begin, each bucket lists them so (its ids increase): a query
+        // looks only at those that begin late enough to last into its span.
+        filed.sort_unstable_by(|a, b| a.swept.from.total_cmp(&b.swept.from));
+        index.longest_s = filed
+            .iter()
+            .map(|f| {
+                let (from, until) = (f.swept.from, f.swept.until);
+                if from.is_finite() && until.is_finite() {
+                    until - from
+                } else {
+                    f64::INFINITY
+                }
+            })
+            .fold(0.0, f64::max);
         if let Some(first) = filed.first() {
-            let (mut lo, mut hi) = (first.lo, first.hi);
+            let (mut lo, mut hi) = (first.swept.lo, first.swept.hi);
             for f in &filed {
-                lo = Point::new(lo.x.min(f.lo.x), lo.y.min(f.lo.y));
-                hi = Point::new(hi.x.max(f.hi.x), hi.y.max(f.hi.y));
+                lo = lo.inf(&f.swept.lo);
+                hi = hi.sup(&f.swept.hi);
             }
-            let boxes: Vec<(Point, Point)> = filed.iter().map(|f| (f.lo, f.hi)).collect();
+            let boxes: Vec<(Point, Point)> =
+                filed.iter().map(|f| (f.swept.lo, f.swept.hi)).collect();
             let grid = ThreatIndex::new(lo, hi, &boxes);
             for f in &mut filed {
-                f.first_cell = grid.cell_of(&f.lo);
+                f.first_cell = grid.cell_of(&f.swept.lo);
             }
             index.grid = Some(grid);
         }
@@ -335,15 +399,15 @@ impl SpaceTimeIndex {
 
     /// About how long a stretch of path one query should cover, metres: a cell of the grid
     /// (unbounded without one).
-    fn cell_m(&self) -> f64 {
+    pub(super) fn cell_m(&self) -> f64 {
         self.grid
             .as_ref()
             .map_or(f64::INFINITY, ThreatIndex::cell_m)
     }
 
-    /// Calls `visit` with each zone that may come within the box from `lo` to `hi` at some
+    /// Calls `visit` with each item that may come within the box from `lo` to `hi` at some
     /// time in `[t1, t2]` widened by `lead` seconds each way, once, until it returns false.
-    fn for_each_near(
+    pub(super) fn for_each_near(
         &self,
         lo: Point,
         hi: Point,
@@ -361,21 +425,31 @@ impl SpaceTimeIndex {
         let (lo, hi) = (lo - drift, hi + drift);
         let (t1, t2) = (t1 - lead, t2 + lead);
         let ((x0, y0), (x1, y1)) = (grid.cell_of(&lo), grid.cell_of(&hi));
+        let earliest = t1 - self.longest_s;
         for cy in y0..=y1 {
             for cx in x0..=x1 {
-                for &id in grid.bucket(cx, cy) {
+                let bucket = grid.bucket(cx, cy);
+                let begun = if earliest.is_finite() {
+                    bucket.partition_point(|&id| self.filed[id as usize].swept.from < earliest)
+                } else {
+                    0
+                };
+                for &id in &bucket[begun..] {
                     let f = &self.filed[id as usize];
-                    // A zone in several cells is offered from the first of them the query
+                    let s = &f.swept;
+                    // An item in several cells is offered from the first of them the query
                     // holds.
                     let first = (f.first_cell.0.max(x0), f.first_cell.1.max(y0));
+                    if s.from > t2 {
+                        break;
+                    }
                     let offered = first == (cx, cy)
-                        && f.from <= t2
-                        && t1 <= f.until
-                        && f.lo.x <= hi.x
-                        && lo.x <= f.hi.x
-                        && f.lo.y <= hi.y
-                        && lo.y <= f.hi.y;
-                    if offered && !visit(f.zone) {
+                        && t1 <= s.until
+                        && s.lo.x <= hi.x
+                        && lo.x <= s.hi.x
+                        && s.lo.y <= hi.y
+                        && lo.y <= s.hi.y;
+                    if offered && !visit(f.item) {
                         return;
                     }
                 }
@@ -460,17 +534,26 @@ pub struct Meeting {
     pub position: Point,
 }
 
-/// What a leg meets first, seen from it (with a zone, the margin it was met within); where
-/// and when are worked out only when asked for ([`Hit::meeting`]).
+/// What a leg meets first, seen from it (with a zone, the margin it was met within; with an
+/// aircraft, where they come closest); where and when are worked out only when asked for
+/// ([`Hit::meeting`]).
 enum Hit<'a> {
     Threat(&'a MovingThreat, RelativeLeg),
     Zone(&'a Restriction, RelativeLeg, f64),
+    Aircraft(&'a str, Encounter),
 }
 
 impl Hit<'_> {
     /// Where and when `leg` meets it first.
     fn meeting(&self, leg: &TimedLeg) -> Meeting {
         let (id, t) = match self {
+            Hit::Aircraft(id, e) => {
+                return Meeting {
+                    id: (*id).to_owned(),
+                    time_s: e.time_s,
+                    position: e.position,
+                };
+            }
             Hit::Threat(moving, rel) => (
                 &moving.threat.id,
                 rel.time_at(rel.closest_fraction(&moving.zone.center)),
@@ -525,11 +608,19 @@ fn zone_hit<'a>(zone: &'a Restriction, leg: &TimedLeg, keep: f64, lead: f64) -> 
     .then_some(Hit::Zone(zone, rel, margin))
 }
 
+/// What may be met near a stretch of path (see [`World::near_element`]): moving threats,
+/// moving zones and other aircraft's pieces (by their place in [`World::traffic`]).
+struct Near<'a> {
+    threats: Vec<&'a MovingThreat>,
+    zones: Vec<&'a Restriction>,
+    aircraft: Vec<usize>,
+}
+
 impl World {
     /// Whether anything in this world changes with time (a moving or windowed threat or zone).
     #[must_use]
     pub fn has_time(&self) -> bool {
-        !self.moving.is_empty() || !self.moving_no_fly.is_empty()
+        !self.moving.is_empty() || !self.moving_no_fly.is_empty() || !self.traffic.is_empty()
     }
 
     /// Refuses a goal that a threat or zone holds from before the earliest arrival (at
@@ -568,7 +659,7 @@ impl World {
     /// for.
     fn zone_times(&self) -> &SpaceTimeIndex {
         self.zone_times
-            .get_or_init(|| SpaceTimeIndex::new(&self.moving_no_fly))
+            .get_or_init(|| SpaceTimeIndex::new(self.moving_no_fly.iter().map(Swept::of_zone)))
     }
 
     /// Every threat, those that stay and those that move.
@@ -607,47 +698,51 @@ impl World {
         {
             return Some(hit);
         }
-        // A zone is met within its margin, which grows by its drift over the lead.
-        let reach = Vector2::repeat(keep + self.zone_times().fastest_mps * lead);
-        let (lo, hi) = (
-            Point::new(leg.a.x.min(leg.b.x), leg.a.y.min(leg.b.y)) - reach,
-            Point::new(leg.a.x.max(leg.b.x), leg.a.y.max(leg.b.y)) + reach,
-        );
+        // A zone is met within its margin, which grows by its drift over the lead; a long leg
+        // is looked at a cell at a time.
+        let index = self.zone_times();
+        let reach = Vector2::repeat(keep + index.fastest_mps * lead);
         let mut found = None;
-        self.zone_times()
-            .for_each_near(lo, hi, (leg.ta, leg.tb), lead, |i| {
-                found = zone_hit(&self.moving_no_fly[i], leg, keep, lead);
+        leg.for_each_stretch(index.cell_m(), |stretch| {
+            let (lo, hi) = (
+                stretch.a.inf(&stretch.b) - reach,
+                stretch.a.sup(&stretch.b) + reach,
+            );
+            index.for_each_near(lo, hi, (stretch.ta, stretch.tb), lead, |i| {
+                found = zone_hit(&self.moving_no_fly[i], stretch, keep, lead);
                 found.is_none()
             });
-        found
+            found.is_none()
+        });
+        found.or_else(|| {
+            self.traffic
+                .first_hit(leg, keep, lead)
+                .map(|(i, e)| Hit::Aircraft(self.traffic.id_of(i), e))
+        })
     }
 
-    /// The first of `threats` and `zones` that `leg` comes within reach of (see
-    /// [`World::moving_hit`]).
-    fn hit_among<'a>(
-        &self,
-        leg: &TimedLeg,
-        threats: &[&'a MovingThreat],
-        zones: &[&'a Restriction],
-    ) -> Option<Hit<'a>> {
+    /// The first of `near`'s threats, zones and aircraft that `leg` comes within reach of
+    /// (see [`World::moving_hit`]).
+    fn hit_among<'a>(&'a self, leg: &TimedLeg, near: &Near<'a>) -> Option<Hit<'a>> {
         let keep = self.vehicle.safety_margin_m + leg.slack;
-        threats
+        near.threats
             .iter()
             .find_map(|m| threat_hit(m, leg, keep, 0.0))
-            .or_else(|| zones.iter().find_map(|z| zone_hit(z, leg, keep, 0.0)))
+            .or_else(|| near.zones.iter().find_map(|z| zone_hit(z, leg, keep, 0.0)))
+            .or_else(|| {
+                near.aircraft.iter().find_map(|&i| {
+                    self.traffic
+                        .piece_hit(i, leg, keep, 0.0)
+                        .map(|e| Hit::Aircraft(self.traffic.id_of(i), e))
+                })
+            })
     }
 
-    /// The moving threats and zones that may come within `reach` of `element` (plus their
-    /// lethal radius or extent) while it is flown from `ts` to `te`: the element's bounding
-    /// circle against the segment each one's centre sweeps meanwhile. The others need no
-    /// closer look.
-    fn near_element(
-        &self,
-        element: &PathElement,
-        ts: f64,
-        te: f64,
-        reach: f64,
-    ) -> (Vec<&MovingThreat>, Vec<&Restriction>) {
+    /// The moving threats, zones and aircraft pieces that may come within `reach` of
+    /// `element` (plus their lethal radius, extent or separation) while it is flown from `ts`
+    /// to `te`: the element's bounding circle against the segment each threat's or zone's
+    /// centre sweeps meanwhile, the aircraft by their index. The others need no closer look.
+    fn near_element(&self, element: &PathElement, ts: f64, te: f64, reach: f64) -> Near<'_> {
         let (lo, hi) = element.bounding_box();
         let (center, radius) = (nalgebra::center(&lo, &hi), (hi - lo).norm() / 2.0);
         let swept_within = |motion: &Motion, from: Point, distance: f64| {
@@ -684,7 +779,11 @@ impl World {
                 }
                 true
             });
-        (threats, zones)
+        Near {
+            threats,
+            zones,
+            aircraft: self.traffic.near(lo, hi, (ts, te), reach),
+        }
     }
 
     /// Length of `leg` inside the moving threats' exposure circles as they are while it is
@@ -722,7 +821,7 @@ impl World {
         let reach = self.vehicle.safety_margin_m + MOVING_ARC_TOLERANCE_M;
         // A long line is looked at in pieces of about a cell of the zones' index, each
         // meeting only the zones near it while it is flown.
-        let piece_m = self.zone_times().cell_m();
+        let piece_m = self.zone_times().cell_m().min(self.traffic.cell_m());
         let mut t = t0;
         for element in path {
             let pieces = match *element {
@@ -760,16 +859,14 @@ impl World {
         te: f64,
         reach: f64,
     ) -> Option<Meeting> {
-        let (threats, zones) = self.near_element(element, ts, te, reach);
-        if threats.is_empty() && zones.is_empty() {
+        let near = self.near_element(element, ts, te, reach);
+        if near.threats.is_empty() && near.zones.is_empty() && near.aircraft.is_empty() {
             return None;
         }
         let mut met = None;
         let speed = self.vehicle.speed_mps;
         for_each_timed_piece(std::slice::from_ref(element), ts, speed, |piece| {
-            met = self
-                .hit_among(piece, &threats, &zones)
-                .map(|hit| hit.meeting(piece));
+            met = self.hit_among(piece, &near).map(|hit| hit.meeting(piece));
             met.is_none()
         });
         met
@@ -894,7 +991,7 @@ mod tests {
                             }
                         })
                         .collect();
-                    let index = SpaceTimeIndex::new(&zones);
+                    let index = SpaceTimeIndex::new(zones.iter().map(Swept::of_zone));
                     for &(x, y, side, t, span) in &queries {
                         let (lo, hi) = (Point::new(x, y), Point::new(x + side, y + side));
                         let mut offered = vec![0; zones.len()];
