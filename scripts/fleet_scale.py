@@ -67,7 +67,7 @@ def main():
         high = [max(start[0], goal[0]) + 5_000.0, max(start[1], goal[1]) + 5_000.0]
         heading = (90.0 if goal[0] > start[0] else 270.0) if start[1] == goal[1] else (
             0.0 if goal[1] > start[1] else 180.0)
-        body = {"uav_id": f"s{i}", "airspace": airspace, "bounds": {"min": low, "max": high},
+        body = {"uav_id": f"{airspace}-s{i}", "airspace": airspace, "bounds": {"min": low, "max": high},
                 "start": start, "goal": goal, "start_heading_deg": heading,
                 "vehicle": vehicle(rng.uniform(40.0, 80.0)), "threats": [],
                 "departure_time": departure(rng.randrange(3600 * hours))}
@@ -77,7 +77,7 @@ def main():
     seeded = time.perf_counter() - began
     times, outcomes = [], {}
     for k in range(plans):
-        body = {"uav_id": f"probe-{k}", "airspace": airspace, "deconflict": True,
+        body = {"uav_id": f"{airspace}-probe-{k}", "airspace": airspace, "deconflict": True,
                 "bounds": {"min": [0.0, 0.0], "max": [SIDE, SIDE]},
                 "start": [2_000.0, 2_000.0 + 3_000.0 * k],
                 "goal": [SIDE - 2_000.0 - 3_000.0 * k, SIDE - 2_000.0],

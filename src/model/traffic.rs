@@ -44,9 +44,14 @@ pub const MAX_AIRCRAFT_PIECES: usize = 200_000;
 /// of no length.
 pub const MIN_AIRCRAFT_PIECE_M: f64 = 500.0;
 
+/// Length of the pieces [`airborne`] cuts, in separation distances: a piece's box is then
+/// about twice as long as wide. Measured among 1000 aircraft (`scripts/fleet_scale.py`), one
+/// distance and four were no faster (more pieces to index; more of each box far from it).
+const PIECE_SEPARATIONS: f64 = 2.0;
+
 /// The other aircraft of `tracks` (each with the separation kept from it) as the world holds
 /// them while the planned aircraft may fly, within `within_s` (pieces flown only outside it,
-/// buffer included, are left out): their chords cut into pieces of about the separation
+/// buffer included, are left out): their chords cut into pieces of about twice the separation
 /// distance (at least [`MIN_AIRCRAFT_PIECE_M`], longer past [`MAX_AIRCRAFT_PIECES`]), each
 /// kept at the distance plus its chord's slack and twice [`TRACK_TOLERANCE_M`] (so that a
 /// path clear of them is clear by [`first_encounter`] too), within the buffer.
@@ -63,7 +68,7 @@ pub fn airborne(tracks: &[(&Track, Separation)], within_s: (f64, f64)) -> Airbor
     for (aircraft, &(track, separation)) in tracks.iter().enumerate() {
         for leg in flown(track, separation, within_s) {
             let reach_m = separation.distance_m + leg.slack + 2.0 * TRACK_TOLERANCE_M;
-            let piece_m = separation.distance_m.max(shortest);
+            let piece_m = (PIECE_SEPARATIONS * separation.distance_m).max(shortest);
             #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
             let count = ((leg.b - leg.a).norm() / piece_m).ceil().max(1.0) as usize;
             let duration = leg.tb - leg.ta;
@@ -346,14 +351,14 @@ mod tests {
         assert!(pieces <= MAX_AIRCRAFT_PIECES + chords, "{pieces}");
         // Only what is flown (buffer included) while the planned aircraft may fly.
         assert_eq!(airborne(&[(&b, SEP)], (1000.0, 2000.0)).len(), 0);
-        assert_eq!(airborne(&[(&b, SEP)], (600.0, 2000.0)).len(), 30);
+        assert_eq!(airborne(&[(&b, SEP)], (600.0, 2000.0)).len(), 15);
     }
 
     /// A leg is blocked by another aircraft exactly when, at some moment, it comes nearer
-    /// than the separation to where the other is within the buffer: judged on random legs
-    /// against sampling of both (every 10 m of the leg, every 0.2 s of the other's buffer),
-    /// blocked whenever sampling finds them 1 m inside, free whenever it finds them 20 m
-    /// outside the separation and the tracks' tolerance.
+    /// than the separation to where the other is within the buffer: judged on random legs near
+    /// them against the leg sampled every ~5 m (the other's place within the buffer of each sample
+    /// as a segment), blocked whenever sampling finds them 1 m inside, free whenever it finds
+    /// them 20 m outside the separation and the tracks' tolerance.
     #[test]
     fn a_leg_is_blocked_exactly_when_it_comes_within_the_separation() {
         use crate::model::world::World;
@@ -368,26 +373,43 @@ mod tests {
         let world = World::new(bounds(), paper_vehicle(), Vec::new())
             .unwrap()
             .with_traffic(std::sync::Arc::new(airborne(&avoided, ALWAYS)));
+        // Legs passing near one of the others (within 1.6 km of where it is, within 60 s),
+        // so that many come close to the separation either way.
         let leg = (
-            (30_000.0..70_000.0f64, 30_000.0..50_000.0f64),
-            (-3000.0..3000.0f64, -3000.0..3000.0f64),
-            0.0..1500.0f64,
+            0..2usize,
+            0.0..1.0f64,
+            (0.0..1600.0f64, 0.0..std::f64::consts::TAU),
+            (-60.0..60.0f64, 0.0..std::f64::consts::TAU, 10.0..3000.0f64),
         );
-        let mut runner = TestRunner::new(Config::with_cases(256));
+        let mut runner = TestRunner::new(Config::with_cases(512));
         runner
-            .run(&leg, |((x, y), (dx, dy), ta)| {
-                let mine = line("a", [x, y], [x + dx, y + dy], ta, 50.0);
+            .run(&leg, |(k, along, (r, bearing), (dt, heading, length))| {
+                let theirs = &others[k].legs[0];
+                let u = theirs.ta + (theirs.tb - theirs.ta) * along;
+                let mid = theirs.at(u) + nalgebra::Vector2::new(bearing.cos(), bearing.sin()) * r;
+                let half = nalgebra::Vector2::new(heading.cos(), heading.sin()) * (length / 2.0);
+                let (a, b) = (mid - half, mid + half);
+                let ta = u + dt - length / 2.0 / 50.0;
+                let mine = line("a", [a.x, a.y], [b.x, b.y], ta, 50.0);
                 let leg = &mine.legs[0];
                 let mut nearest = f64::INFINITY;
-                for k in 0..=400 {
-                    let t = leg.ta + (leg.tb - leg.ta) * f64::from(k) / 400.0;
+                for k in 0..=800 {
+                    let t = leg.ta + (leg.tb - leg.ta) * f64::from(k) / 800.0;
+                    let p = leg.at(t);
+                    // Each other flies one straight leg: within the buffer of t it is on the
+                    // segment between where it is at t ∓ the buffer (its ends clamped).
                     for other in others.iter().flat_map(|o| &o.legs) {
-                        for j in -150..=150 {
-                            let u = t + f64::from(j) * 0.2;
-                            if (other.ta..=other.tb).contains(&u) {
-                                nearest = nearest.min((leg.at(t) - other.at(u)).norm());
-                            }
+                        if other.ta - SEP.time_s > t || t > other.tb + SEP.time_s {
+                            continue;
                         }
+                        let (a, b) = (other.at(t - SEP.time_s), other.at(t + SEP.time_s));
+                        let ab = b - a;
+                        let u = if ab.norm_squared() > 0.0 {
+                            ((p - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0)
+                        } else {
+                            0.0
+                        };
+                        nearest = nearest.min((p - (a + ab * u)).norm());
                     }
                 }
                 let blocked = world.moving_blocks(&mine.legs[0], 0.0, 0.0);

@@ -196,7 +196,7 @@ impl Airspace {
         let mut next = self.clone();
         next.version += 1;
         next.aircraft.retain(|id, _| id != uav_id && keep(id));
-        let present: Vec<String> = next.aircraft.keys().cloned().collect();
+        let present: rustc_hash::FxHashSet<String> = next.aircraft.keys().cloned().collect();
         for member in next.aircraft.values_mut() {
             member
                 .conflicts

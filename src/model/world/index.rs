@@ -170,8 +170,20 @@ impl ThreatIndex {
     /// The ids bucketed in cell `(cx, cy)`, in increasing order.
     #[must_use]
     pub fn bucket(&self, cx: usize, cy: usize) -> &[u32] {
+        &self.ids[self.bucket_span(cx, cy)]
+    }
+
+    /// Where cell `(cx, cy)`'s ids lie in [`ThreatIndex::entries`].
+    #[must_use]
+    pub fn bucket_span(&self, cx: usize, cy: usize) -> std::ops::Range<usize> {
         let k = cy * self.nx + cx;
-        &self.ids[self.offsets[k] as usize..self.offsets[k + 1] as usize]
+        self.offsets[k] as usize..self.offsets[k + 1] as usize
+    }
+
+    /// Every bucket's ids, bucket after bucket.
+    #[must_use]
+    pub fn entries(&self) -> &[u32] {
+        &self.ids
     }
 }
 

@@ -305,6 +305,9 @@ pub struct SpaceTimeIndex {
     fastest_mps: f64,
     /// Longest window of a filed item, seconds (infinite when one has no bound).
     longest_s: f64,
+    /// When the item of each of the grid's entries begins, entry by entry: a bucket's span
+    /// of it is sorted, so a query finds the items of its span by bisection.
+    begins: Vec<f64>,
 }
 
 /// What an index files: the box an object sweeps while it exists, when that is, and how fast
@@ -352,22 +355,32 @@ impl SpaceTimeIndex {
     /// The index of `items`, each known by its place in the sequence.
     pub(super) fn new(items: impl IntoIterator<Item = Swept>) -> Self {
         let mut index = SpaceTimeIndex::default();
-        let mut filed = Vec::new();
+        let mut bounded = Vec::new();
         for (item, swept) in items.into_iter().enumerate() {
             if !(swept.from.is_finite() && swept.until.is_finite()) && swept.speed_mps > 0.0 {
                 index.everywhere.push(item);
                 continue;
             }
             index.fastest_mps = index.fastest_mps.max(swept.speed_mps);
-            filed.push(Filed {
-                item,
-                swept,
-                first_cell: (0, 0),
-            });
+            bounded.push((item, swept));
         }
         // Filed by when they begin, each bucket lists them so (its ids increase): a query
-        // looks only at those that begin late enough to last into its span.
-        filed.sort_unstable_by(|a, b| a.swept.from.total_cmp(&b.swept.from));
+        // looks only at those that begin late enough to last into its span. (Sorted by key
+        // and place, a tenth of the items' size: there are a hundred thousand of them.)
+        let mut order: Vec<(f64, usize)> = bounded
+            .iter()
+            .enumerate()
+            .map(|(k, (_, swept))| (swept.from, k))
+            .collect();
+        order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+        let mut filed: Vec<Filed> = order
+            .into_iter()
+            .map(|(_, k)| Filed {
+                item: bounded[k].0,
+                swept: bounded[k].1,
+                first_cell: (0, 0),
+            })
+            .collect();
         index.longest_s = filed
             .iter()
             .map(|f| {
@@ -391,6 +404,11 @@ impl SpaceTimeIndex {
             for f in &mut filed {
                 f.first_cell = grid.cell_of(&f.swept.lo);
             }
+            index.begins = grid
+                .entries()
+                .iter()
+                .map(|&id| filed[id as usize].swept.from)
+                .collect();
             index.grid = Some(grid);
         }
         index.filed = filed;
@@ -428,21 +446,20 @@ impl SpaceTimeIndex {
         let earliest = t1 - self.longest_s;
         for cy in y0..=y1 {
             for cx in x0..=x1 {
-                let bucket = grid.bucket(cx, cy);
+                let span = grid.bucket_span(cx, cy);
+                let begins = &self.begins[span.clone()];
                 let begun = if earliest.is_finite() {
-                    bucket.partition_point(|&id| self.filed[id as usize].swept.from < earliest)
+                    begins.partition_point(|&from| from < earliest)
                 } else {
                     0
                 };
-                for &id in &bucket[begun..] {
+                let unbegun = begins.partition_point(|&from| from <= t2);
+                for &id in &grid.entries()[span][begun..unbegun.max(begun)] {
                     let f = &self.filed[id as usize];
                     let s = &f.swept;
                     // An item in several cells is offered from the first of them the query
                     // holds.
                     let first = (f.first_cell.0.max(x0), f.first_cell.1.max(y0));
-                    if s.from > t2 {
-                        break;
-                    }
                     let offered = first == (cx, cy)
                         && t1 <= s.until
                         && s.lo.x <= hi.x
