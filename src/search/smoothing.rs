@@ -22,9 +22,11 @@ const CUT_FRACTIONS: [f64; 4] = [0.25, 0.1, 0.04, 0.016];
 const MAX_WAYPOINTS: usize = 512;
 /// Bisection steps when looking for how far a corner can move.
 const BISECTION_STEPS: usize = 8;
-/// Most space-time checks of the whole path tightening makes: a route among moving threats
-/// or zones is kept as tight as it got by then.
-const MAX_MOVING_CHECKS: usize = 64;
+/// Most space-time checks of the whole path tightening makes: a route among moving threats,
+/// zones or aircraft is kept as tight as it got by then. Measured on 20 routes of 340–430 km
+/// among 1000 aircraft (`scripts/fleet_scale.py`): 16 checks instead of 64 left them 0.04%
+/// longer (146 m each on average) and took a fifth off the request's p50, two fifths off p95.
+const MAX_MOVING_CHECKS: usize = 16;
 
 /// Post-processing of one route: the world, the cost of exposure and the flyability limits.
 pub struct Smoother<'w> {

@@ -263,18 +263,24 @@ pub fn now_ms() -> u64 {
 }
 
 /// Sessions and airspaces in process memory: at most `max_sessions` sessions, each dropped
-/// after `idle` without a change.
+/// after `idle` without a change (within a hundredth of `idle` more: the sweep over every
+/// session runs no oftener, since a request among an airspace's aircraft reads each of them).
 pub struct MemoryStore {
     state: Mutex<Held>,
     max_sessions: usize,
     idle: Duration,
 }
 
+/// How many times per idle period a [`MemoryStore`] drops its expired sessions at most.
+const SWEEPS_PER_IDLE: u64 = 100;
+
 /// What a [`MemoryStore`] holds, under one lock so that a commit is atomic.
 #[derive(Default)]
 struct Held {
     sessions: HashMap<String, Session>,
     airspaces: HashMap<String, Airspace>,
+    /// When expired sessions are next dropped, milliseconds since the epoch.
+    next_sweep_ms: u64,
 }
 
 impl Held {
@@ -325,7 +331,8 @@ impl MemoryStore {
         }
     }
 
-    /// What it holds, with expired sessions dropped.
+    /// What it holds, with expired sessions dropped (when the last sweep is a hundredth of
+    /// the idle time ago).
     fn live(&self) -> std::sync::MutexGuard<'_, Held> {
         // A panic while holding the lock leaves the maps themselves consistent.
         let mut held = self
@@ -333,8 +340,12 @@ impl MemoryStore {
             .lock()
             .unwrap_or_else(std::sync::PoisonError::into_inner);
         let idle_ms = u64::try_from(self.idle.as_millis()).unwrap_or(u64::MAX);
-        let cutoff = now_ms().saturating_sub(idle_ms);
-        held.sessions.retain(|_, s| s.updated_at_ms >= cutoff);
+        let now = now_ms();
+        if now >= held.next_sweep_ms {
+            let cutoff = now.saturating_sub(idle_ms);
+            held.sessions.retain(|_, s| s.updated_at_ms >= cutoff);
+            held.next_sweep_ms = now.saturating_add(idle_ms / SWEEPS_PER_IDLE);
+        }
         held
     }
 }
