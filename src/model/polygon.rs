@@ -59,12 +59,6 @@ impl Polygon {
     /// fewer than three distinct vertices or more than [`MAX_POLYGON_VERTICES`], the ring
     /// encloses no area, or two edges cross or fold back onto each other.
     pub fn new(field: &str, ring: &[Point]) -> Result<Self, PlanError> {
-        if ring.len() > MAX_POLYGON_VERTICES + 1 {
-            return Err(PlanError::invalid(
-                field,
-                format!("has more than {MAX_POLYGON_VERTICES} vertices"),
-            ));
-        }
         if let Some(i) = ring
             .iter()
             .position(|p| !p.x.is_finite() || !p.y.is_finite())
@@ -78,6 +72,13 @@ impl Polygon {
         vertices.dedup();
         if vertices.len() > 1 && vertices.first() == vertices.last() {
             vertices.pop();
+        }
+        // Counted once closed: a closing repeat of the first vertex is not one more.
+        if vertices.len() > MAX_POLYGON_VERTICES {
+            return Err(PlanError::invalid(
+                field,
+                format!("has more than {MAX_POLYGON_VERTICES} vertices"),
+            ));
         }
         if vertices.len() < 3 {
             return Err(PlanError::invalid(

@@ -11,20 +11,30 @@ use crate::model::path::{PathElement, flown_path};
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 
+/// Fastest a threat or zone may move, metres per second: past anything a station tracks (six
+/// times the speed of sound), and what keeps every position it is at within a window finite.
+pub const MAX_OBJECT_SPEED_MPS: f64 = 2000.0;
+
+/// Furthest a window may begin or end from t = 0, seconds (about 116 days).
+pub const MAX_WINDOW_S: f64 = 1e7;
+
 /// How a threat or zone changes with time; the default stays where it is for ever.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct Motion {
     /// Velocity `[vx, vy]`, metres per second east and north: the `center` (or `polygon`)
-    /// given is where it is at t = 0, and it moves in a straight line (absent: it stays).
+    /// given is where it is at t = 0, and it moves in a straight line (absent: it stays). At
+    /// most 2000 m/s in all.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[cfg_attr(feature = "service", schema(value_type = Option<Vec<f64>>, min_items = 2, max_items = 2))]
     pub velocity_mps: Option<[f64; 2]>,
     /// Mission time from which it exists, seconds (inclusive; always before when absent).
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "service", schema(minimum = -1e7, maximum = 1e7))]
     pub active_from_s: Option<f64>,
     /// Mission time until which it exists, seconds (inclusive; for ever when absent).
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "service", schema(minimum = -1e7, maximum = 1e7))]
     pub active_until_s: Option<f64>,
 }
 
@@ -66,21 +76,40 @@ impl Motion {
         from <= t && t <= until
     }
 
-    /// Validates the fields of item `at` (e.g. `threats[2]`): finite numbers, a window that
-    /// does not end before it starts.
+    /// Validates the fields of item `at` (e.g. `threats[2]`): finite numbers, a speed of at
+    /// most [`MAX_OBJECT_SPEED_MPS`], a window within [`MAX_WINDOW_S`] of t = 0 that does not
+    /// end before it starts.
     ///
     /// # Errors
-    /// `invalid_input` naming `at.velocity_mps[0]`, `at.active_from_s`, ….
+    /// `invalid_input` naming `at.velocity_mps[0]`, `at.velocity_mps`, `at.active_from_s`, ….
     pub fn check(&self, at: &str) -> Result<(), PlanError> {
         if let Some([x, y]) = self.velocity_mps {
             finite(&format!("{at}.velocity_mps[0]"), x)?;
             finite(&format!("{at}.velocity_mps[1]"), y)?;
+            // Compared per axis first: the norm of two huge components overflows.
+            if x.abs() > MAX_OBJECT_SPEED_MPS
+                || y.abs() > MAX_OBJECT_SPEED_MPS
+                || x.hypot(y) > MAX_OBJECT_SPEED_MPS
+            {
+                return Err(PlanError::invalid(
+                    format!("{at}.velocity_mps"),
+                    format!("must be at most {MAX_OBJECT_SPEED_MPS} m/s"),
+                ));
+            }
         }
-        if let Some(from) = self.active_from_s {
-            finite(&format!("{at}.active_from_s"), from)?;
-        }
-        if let Some(until) = self.active_until_s {
-            finite(&format!("{at}.active_until_s"), until)?;
+        for (name, time) in [
+            ("active_from_s", self.active_from_s),
+            ("active_until_s", self.active_until_s),
+        ] {
+            if let Some(t) = time {
+                let field = format!("{at}.{name}");
+                if finite(&field, t)?.abs() > MAX_WINDOW_S {
+                    return Err(PlanError::invalid(
+                        field,
+                        format!("must be within {MAX_WINDOW_S} s of t = 0"),
+                    ));
+                }
+            }
         }
         let (from, until) = self.window();
         if from > until {

@@ -1,0 +1,308 @@
+//! A hostile battery over the surfaces that carry time: moving and windowed threats, moving
+//! and windowed no-fly zones, a mission's unknown threats and zones, a replan's detections.
+//! Each case changes one member of a paper scenario and must get the documented answer:
+//! the refusal code naming its field past a bound, and no refusal of that field (nor any
+//! 5xx) at the bound.
+// Drives the service (its router, binary or stores): needs the `service` feature.
+#![cfg(feature = "service")]
+
+mod common;
+
+use common::{post, scenario, serve_memory};
+use serde_json::{Value, json};
+use uav_planner::service::ServiceConfig;
+
+/// What a case must be answered with.
+enum Expect {
+    /// 422 `invalid_input` naming this field.
+    Refused(String),
+    /// Anything but a 5xx or a refusal naming this field.
+    Admitted(String),
+}
+
+/// A no-fly zone far from paper mission 1's route (its north-east corner region).
+fn quiet_zone(motion: &Value) -> Value {
+    let mut zone = json!({
+        "id": "z",
+        "polygon": [[90_000.0, 5_000.0], [95_000.0, 5_000.0], [95_000.0, 10_000.0], [90_000.0, 10_000.0]],
+    });
+    for (k, v) in motion.as_object().unwrap() {
+        zone[k] = v.clone();
+    }
+    zone
+}
+
+/// The members a moving object may carry past and at their bounds, each with what it
+/// must be answered with (`at` is the object's field, e.g. `threats[0]`).
+fn motions() -> Vec<(Value, &'static str, bool)> {
+    // (members, the field named, refused?)
+    vec![
+        (json!({"velocity_mps": [1e308, 0.0]}), "velocity_mps", true),
+        (json!({"velocity_mps": [-1e308, 0.0]}), "velocity_mps", true),
+        (json!({"velocity_mps": [0.0, 1e200]}), "velocity_mps", true),
+        (
+            json!({"velocity_mps": [1e308, 1e308]}),
+            "velocity_mps",
+            true,
+        ),
+        (
+            json!({"velocity_mps": [2000.001, 0.0]}),
+            "velocity_mps",
+            true,
+        ),
+        (
+            json!({"velocity_mps": [1500.0, 1500.0]}),
+            "velocity_mps",
+            true,
+        ),
+        (
+            json!({"velocity_mps": [2000.0, 0.0]}),
+            "velocity_mps",
+            false,
+        ),
+        (
+            json!({"velocity_mps": [0.0, -2000.0]}),
+            "velocity_mps",
+            false,
+        ),
+        (
+            json!({"velocity_mps": [1414.0, -1414.0]}),
+            "velocity_mps",
+            false,
+        ),
+        (json!({"active_from_s": 1e300}), "active_from_s", true),
+        (
+            json!({"active_from_s": 10_000_001.0}),
+            "active_from_s",
+            true,
+        ),
+        (
+            json!({"active_from_s": -10_000_001.0}),
+            "active_from_s",
+            true,
+        ),
+        (
+            json!({"active_from_s": 10_000_000.0}),
+            "active_from_s",
+            false,
+        ),
+        (
+            json!({"active_from_s": -10_000_000.0}),
+            "active_from_s",
+            false,
+        ),
+        (json!({"active_until_s": 1e308}), "active_until_s", true),
+        (
+            json!({"active_until_s": 10_000_001.0}),
+            "active_until_s",
+            true,
+        ),
+        (
+            json!({"active_until_s": 10_000_000.0}),
+            "active_until_s",
+            false,
+        ),
+        (
+            json!({"active_from_s": 100.0, "active_until_s": 50.0}),
+            "active_until_s",
+            true,
+        ),
+        (
+            json!({"active_from_s": 50.0, "active_until_s": 50.0}),
+            "active_until_s",
+            false,
+        ),
+        (
+            json!({"velocity_mps": [2000.0, 0.0], "active_from_s": -10_000_000.0, "active_until_s": 10_000_000.0}),
+            "velocity_mps",
+            false,
+        ),
+    ]
+}
+
+/// Every case: a path, a body and what it must be answered with.
+fn cases() -> Vec<(String, &'static str, Value, Expect)> {
+    let mut cases = Vec::new();
+    for (members, member, refused) in motions() {
+        let expect = |at: &str| {
+            let field = format!("{at}.{member}");
+            if refused {
+                Expect::Refused(field)
+            } else {
+                Expect::Admitted(field)
+            }
+        };
+        let with = |object: &mut Value| {
+            for (k, v) in members.as_object().unwrap() {
+                object[k] = v.clone();
+            }
+        };
+        // A known threat of a plan.
+        let mut plan = scenario(1);
+        with(&mut plan["threats"][0]);
+        cases.push((
+            format!("plan threat {members}"),
+            "/v1/plan",
+            plan,
+            expect("threats[0]"),
+        ));
+        // A no-fly zone of a plan.
+        let mut plan = scenario(1);
+        plan["no_fly_zones"] = json!([quiet_zone(&members)]);
+        cases.push((
+            format!("plan zone {members}"),
+            "/v1/plan",
+            plan,
+            expect("no_fly_zones[0]"),
+        ));
+        // A mission's unknown threat, and an unknown zone of it.
+        let mut mission = scenario(1);
+        with(&mut mission["unknown_threats"][0]);
+        cases.push((
+            format!("simulate unknown threat {members}"),
+            "/v1/simulate",
+            mission,
+            expect("unknown_threats[0]"),
+        ));
+        let mut mission = scenario(1);
+        let unknown = mission["unknown_threats"].as_array().unwrap().len();
+        mission["unknown_threats"]
+            .as_array_mut()
+            .unwrap()
+            .push(quiet_zone(&members));
+        cases.push((
+            format!("simulate unknown zone {members}"),
+            "/v1/simulate",
+            mission,
+            expect(&format!("unknown_threats[{unknown}]")),
+        ));
+    }
+    cases
+}
+
+/// Whether `answer` refuses `field` as invalid.
+fn names(answer: &Value, field: &str) -> bool {
+    answer["code"] == "invalid_input" && answer["field"] == field
+}
+
+#[tokio::test]
+async fn out_of_bounds_motion_is_refused_by_name_and_bounds_are_admitted() {
+    let base = serve_memory(100, ServiceConfig::default()).await;
+    let cases = cases();
+    assert!(cases.len() >= 80, "{} cases", cases.len());
+    let mut failures = Vec::new();
+    for (name, path, body, expect) in &cases {
+        let (status, answer) = post(&base, path, body).await;
+        let ok = match expect {
+            Expect::Refused(field) => status == 422 && names(&answer, field),
+            Expect::Admitted(field) => status.as_u16() < 500 && !names(&answer, field),
+        };
+        if !ok {
+            failures.push(format!("{name}: {status} {answer}"));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// A replan's detections carry the same bounds, named in its own list.
+#[tokio::test]
+async fn a_replan_refuses_a_detection_past_the_bounds_by_name() {
+    let base = serve_memory(100, ServiceConfig::default()).await;
+    let mut plan = scenario(1);
+    plan["uav_id"] = json!("hostile-1");
+    let (status, answer) = post(&base, "/v1/plan", &plan).await;
+    assert_eq!(status, 200, "{answer}");
+    for (members, member, refused) in motions() {
+        let mut detection = json!({"id": "d", "center": [60_000.0, 20_000.0], "r_min_m": 1000.0, "r_max_m": 2000.0});
+        for (k, v) in members.as_object().unwrap() {
+            detection[k] = v.clone();
+        }
+        let body = json!({
+            "uav_id": "hostile-1",
+            "pose": {"position": [10_000.0, 10_000.0], "heading_deg": 45.0, "time_s": 200.0},
+            "detected_threats": [detection],
+        });
+        let (status, answer) = post(&base, "/v1/replan", &body).await;
+        let field = format!("detected_threats[0].{member}");
+        if refused {
+            assert!(
+                status == 422 && names(&answer, &field),
+                "{members}: {status} {answer}"
+            );
+        } else {
+            assert!(
+                status.as_u16() < 500 && !names(&answer, &field),
+                "{members}: {status} {answer}"
+            );
+        }
+    }
+}
+
+/// `n` points evenly round the circle of `radius` about `center`, counter-clockwise.
+fn ring(center: [f64; 2], radius: f64, n: usize) -> Vec<[f64; 2]> {
+    (0..n)
+        .map(|k| {
+            #[allow(clippy::cast_precision_loss)]
+            let a = std::f64::consts::TAU * k as f64 / n as f64;
+            [center[0] + radius * a.cos(), center[1] + radius * a.sin()]
+        })
+        .collect()
+}
+
+/// `n` points evenly along the perimeter of the square from the origin to `[side, side]`,
+/// counter-clockwise from the origin.
+fn perimeter(side: f64, n: usize) -> Vec<[f64; 2]> {
+    (0..n)
+        .map(|k| {
+            #[allow(clippy::cast_precision_loss)]
+            let s = 4.0 * side * k as f64 / n as f64;
+            match 4 * k / n {
+                0 => [s, 0.0],
+                1 => [side, s - side],
+                2 => [3.0 * side - s, side],
+                _ => [0.0, 4.0 * side - s],
+            }
+        })
+        .collect()
+}
+
+/// Polygons are at most 1000 vertices, counted once closed: 1000 (open or closed by
+/// repeating the first) are admitted, 1001 refused by name, for the operating area and a
+/// no-fly zone.
+#[tokio::test]
+async fn polygons_hold_at_most_a_thousand_vertices_counted_once_closed() {
+    let base = serve_memory(100, ServiceConfig::default()).await;
+    let closed = |mut points: Vec<[f64; 2]>| {
+        points.push(points[0]);
+        points
+    };
+    let area = |n| perimeter(130_000.0, n);
+    let zone = |n| ring([100_000.0, 20_000.0], 3_000.0, n);
+    let cases = [
+        ("operating_area", json!(area(1000)), false),
+        ("operating_area", json!(closed(area(1000))), false),
+        ("operating_area", json!(area(1001)), true),
+        ("operating_area", json!(closed(area(1001))), true),
+        ("no_fly_zones[0].polygon", json!(zone(1000)), false),
+        ("no_fly_zones[0].polygon", json!(closed(zone(1000))), false),
+        ("no_fly_zones[0].polygon", json!(zone(1001)), true),
+    ];
+    for (field, polygon, refused) in cases {
+        let mut plan = scenario(1);
+        if field == "operating_area" {
+            plan["operating_area"] = polygon;
+        } else {
+            plan["no_fly_zones"] = json!([{"id": "z", "polygon": polygon}]);
+        }
+        let (status, answer) = post(&base, "/v1/plan", &plan).await;
+        let named = names(&answer, field);
+        if refused {
+            assert!(status == 422 && named, "{field}: {status} {answer}");
+        } else {
+            assert!(
+                status.as_u16() < 500 && !named,
+                "{field}: {status} {answer}"
+            );
+        }
+    }
+}
