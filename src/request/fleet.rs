@@ -18,24 +18,22 @@ use std::sync::Arc;
 use time::OffsetDateTime;
 use time::format_description::well_known::Rfc3339;
 
-/// A stored flight: the aircraft's request (its frame and speed), its route in that frame,
-/// and where its t = 0 falls on the airspace's clock.
+/// A flight as answered: the aircraft, its request (frame, speed, departure) and its route in
+/// that frame.
 #[derive(Debug, Clone, Copy)]
 pub struct Flight<'a> {
     /// The aircraft.
-    pub id: &'a str,
+    pub uav_id: &'a str,
     /// Its request.
     pub request: &'a PlanRequest,
     /// Its route, as answered.
     pub route: &'a Route,
-    /// Its t = 0 on the airspace's clock, seconds.
-    pub clock_s: f64,
 }
 
 impl Flight<'_> {
-    /// The flight's plane and its track there, timed on the clock of a flight whose t = 0
-    /// falls at `clock_s` on the airspace's.
-    fn own_track(&self, clock_s: f64) -> Result<(Plane, Track), PlanError> {
+    /// The flight's plane and its track there, when its t = 0 falls at `departs_s` on the
+    /// airspace's clock, timed on the clock of a flight whose t = 0 falls at `clock_s`.
+    fn own_track(&self, departs_s: f64, clock_s: f64) -> Result<(Plane, Track), PlanError> {
         let own = Plane::of(self.request)?;
         let path: Vec<PathElement> = match &own.geo {
             Some(g) => self
@@ -48,9 +46,9 @@ impl Flight<'_> {
         };
         let t0 = self.route.path_times.first().map_or(0.0, |t| t[0]);
         let track = Track::flown(
-            self.id,
+            self.uav_id,
             &path,
-            t0 + self.clock_s - clock_s,
+            t0 + departs_s - clock_s,
             self.request.vehicle.speed_mps,
         );
         Ok((own, track))
@@ -73,14 +71,20 @@ impl Plane {
         })
     }
 
-    /// `flight`'s track on this plane, timed on the clock of a flight whose t = 0 falls at
-    /// `clock_s` on the airspace's; `None` when one of the two is `local` and the other
-    /// `wgs84`: a local frame has no place on the Earth, so such routes never meet.
+    /// `flight`'s track on this plane (its t = 0 at `departs_s` on the airspace's clock),
+    /// timed on the clock of a flight whose t = 0 falls at `clock_s` on the airspace's;
+    /// `None` when one of the two is `local` and the other `wgs84`: a local frame has no place
+    /// on the Earth, so such routes never meet.
     ///
     /// # Errors
     /// An origin of `flight`'s that cannot be a tangent plane's.
-    pub fn track(&self, flight: &Flight, clock_s: f64) -> Result<Option<Track>, PlanError> {
-        let (theirs, track) = flight.own_track(clock_s)?;
+    pub fn track(
+        &self,
+        flight: &Flight,
+        departs_s: f64,
+        clock_s: f64,
+    ) -> Result<Option<Track>, PlanError> {
+        let (theirs, track) = flight.own_track(departs_s, clock_s)?;
         if self.geo.is_some() != theirs.geo.is_some() {
             return Ok(None);
         }
@@ -131,16 +135,12 @@ pub struct ConflictPair {
     pub theirs: Conflict,
 }
 
-/// Another aircraft of the airspace, as deconfliction needs it: its request (frame, speed,
-/// departure), its route as answered, the separation it keeps and its priority.
+/// Another aircraft of the airspace, as deconfliction needs it: its flight, the separation
+/// it keeps and its priority.
 #[derive(Debug, Clone, Copy)]
 pub struct Aircraft<'a> {
-    /// The aircraft.
-    pub uav_id: &'a str,
-    /// Its request.
-    pub request: &'a PlanRequest,
-    /// Its route.
-    pub route: &'a Route,
+    /// Its request and route.
+    pub flight: Flight<'a>,
     /// The separation it keeps.
     pub separation: Separation,
     /// Its priority: aircraft of a lower one avoid it.
@@ -224,15 +224,9 @@ impl<'a> Traffic<'a> {
         let plane = Plane::of(request)?;
         let mut tracks = Vec::with_capacity(others.len());
         for other in others {
-            let their_clock = clock_s(epoch, other.request.departure()?);
-            let flight = Flight {
-                id: other.uav_id,
-                request: other.request,
-                route: other.route,
-                clock_s: their_clock,
-            };
+            let their_clock = clock_s(epoch, other.flight.request.departure()?);
             let separation = own.separation.stricter(other.separation);
-            if let Some(track) = plane.track(&flight, clock)? {
+            if let Some(track) = plane.track(&other.flight, their_clock, clock)? {
                 tracks.push((track, separation, other, their_clock));
             }
         }
@@ -276,7 +270,7 @@ impl<'a> Traffic<'a> {
         self.avoided(own)
             .filter(|(track, separation, _, _)| holds_departure(track, separation, departure))
             .map(|(_, _, other, _)| Conflict {
-                uav_id: other.uav_id.to_owned(),
+                uav_id: other.flight.uav_id.to_owned(),
                 position: self.plane.in_frame(departure.0),
                 time_s: departure.1,
                 time: self.dated(departure.1),
@@ -295,12 +289,11 @@ impl<'a> Traffic<'a> {
         let route = route_of(&answer);
         let pairs = self.conflicts(own, request, route)?;
         let flight = Flight {
-            id: &own.id,
+            uav_id: &own.id,
             request,
             route,
-            clock_s: self.clock_s,
         };
-        let footprint = Footprint::of(&flight, own.separation)?;
+        let footprint = Footprint::of(&flight, self.clock_s, own.separation)?;
         Ok(Among {
             answer,
             pairs,
@@ -316,12 +309,11 @@ impl<'a> Traffic<'a> {
         route: &Route,
     ) -> Result<Vec<ConflictPair>, PlanError> {
         let flight = Flight {
-            id: &own.id,
+            uav_id: &own.id,
             request,
             route,
-            clock_s: self.clock_s,
         };
-        let Some(mine) = self.plane.track(&flight, self.clock_s)? else {
+        let Some(mine) = self.plane.track(&flight, self.clock_s, self.clock_s)? else {
             return Ok(Vec::new());
         };
         Ok(self
@@ -331,7 +323,7 @@ impl<'a> Traffic<'a> {
                 let e = first_encounter(&mine, theirs, separation)?;
                 Some(ConflictPair {
                     mine: Conflict {
-                        uav_id: other.uav_id.to_owned(),
+                        uav_id: other.flight.uav_id.to_owned(),
                         position: self.plane.in_frame(e.position),
                         time_s: e.time_s,
                         time: self.dated(e.time_s),
@@ -414,7 +406,7 @@ pub fn plan_among<T>(
                 .filter(|c| {
                     others
                         .iter()
-                        .any(|s| s.uav_id == c.uav_id && s.priority >= own.priority)
+                        .any(|s| s.flight.uav_id == c.uav_id && s.priority >= own.priority)
                 })
                 .collect();
             if !blocking.is_empty() {
@@ -478,13 +470,17 @@ const METRES_PER_DEGREE_LAT: f64 = 110_574.0;
 const METRES_PER_DEGREE_LON: f64 = 111_320.0;
 
 impl Footprint {
-    /// The footprint of `flight` keeping `separation`; `None` for a route with no path (at
-    /// its goal: it flies nowhere).
+    /// The footprint of `flight` (its t = 0 at `departs_s` on the airspace's clock) keeping
+    /// `separation`; `None` for a route with no path (at its goal: it flies nowhere).
     ///
     /// # Errors
     /// An origin of the flight's that cannot be a tangent plane's.
-    pub fn of(flight: &Flight, separation: Separation) -> Result<Option<Footprint>, PlanError> {
-        let (own, track) = flight.own_track(0.0)?;
+    pub fn of(
+        flight: &Flight,
+        departs_s: f64,
+        separation: Separation,
+    ) -> Result<Option<Footprint>, PlanError> {
+        let (own, track) = flight.own_track(departs_s, 0.0)?;
         let (Some(first), Some(last)) = (track.legs.first(), track.legs.last()) else {
             return Ok(None);
         };
@@ -595,12 +591,11 @@ mod tests {
         );
         let route = crate::request::plan(&r).unwrap().route;
         let flight = Flight {
-            id: "a",
+            uav_id: "a",
             request: &r,
             route: &route,
-            clock_s: 100.0,
         };
-        let f = Footprint::of(&flight, SEPARATION)
+        let f = Footprint::of(&flight, 100.0, SEPARATION)
             .unwrap()
             .expect("it flies");
         assert!(
@@ -651,9 +646,11 @@ mod tests {
         let east = request("local", [5000.0, 30_000.0], [55_000.0, 30_000.0], bounds);
         let east_route = crate::request::plan(&east).unwrap().route;
         let others = [Aircraft {
-            uav_id: "east",
-            request: &east,
-            route: &east_route,
+            flight: Flight {
+                uav_id: "east",
+                request: &east,
+                route: &east_route,
+            },
             separation: SEPARATION,
             priority: 0,
         }];
@@ -691,9 +688,9 @@ mod tests {
         }
     }
 
-    /// A route that must go far round a wall arrives long after the first horizon its
-    /// zones are made to: an aircraft crossing its way there and then is avoided all the
-    /// same (planned again among every zone).
+    /// A route that must go far round a wall arrives long after the first horizon the
+    /// others are taken to: an aircraft crossing its way there and then is avoided all the
+    /// same (planned again among all of them).
     #[test]
     fn an_aircraft_met_past_the_first_horizon_is_avoided() {
         let bounds = [[0.0, 0.0], [100_000.0, 100_000.0]];
@@ -735,9 +732,11 @@ mod tests {
             times[1] += delay;
         }
         let others = [Aircraft {
-            uav_id: "crossing",
-            request: &crossing,
-            route: &crossing_route,
+            flight: Flight {
+                uav_id: "crossing",
+                request: &crossing,
+                route: &crossing_route,
+            },
             separation: SEPARATION,
             priority: 0,
         }];
@@ -767,12 +766,11 @@ mod tests {
         );
         let route = crate::request::plan(&r).unwrap().route;
         let flight = Flight {
-            id: "a",
+            uav_id: "a",
             request: &r,
             route: &route,
-            clock_s: 0.0,
         };
-        let f = Footprint::of(&flight, SEPARATION)
+        let f = Footprint::of(&flight, 0.0, SEPARATION)
             .unwrap()
             .expect("it flies");
         let frame = r.geo_frame().unwrap().expect("wgs84");

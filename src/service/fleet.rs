@@ -13,7 +13,7 @@ use crate::model::geometry::Point;
 use crate::model::route::Route;
 use crate::model::traffic::Separation;
 use crate::request::PlanRequest;
-use crate::request::fleet::{self, Aircraft, Among, FleetError, Footprint, Own, on_clock};
+use crate::request::fleet::{self, Aircraft, Among, FleetError, Flight, Footprint, Own, on_clock};
 use serde::Deserialize;
 use time::OffsetDateTime;
 use time::format_description::well_known::Rfc3339;
@@ -451,9 +451,11 @@ pub fn plan_among<T>(
         .others
         .iter()
         .map(|s| Aircraft {
-            uav_id: &s.uav_id,
-            request: &s.request,
-            route: &s.route,
+            flight: Flight {
+                uav_id: &s.uav_id,
+                request: &s.request,
+                route: &s.route,
+            },
             separation: s.separation.into(),
             priority: s.priority,
         })
