@@ -15,8 +15,8 @@ pub use airborne::{Airborne, AircraftPiece, Encounter, apart, closest_approach};
 pub use detection::{Detection, Sighting};
 use index::ThreatIndex;
 pub use motion::{
-    MOVING_ARC_TOLERANCE_M, Meeting, Motion, MovingThreat, TimedLeg, for_each_timed_chord,
-    for_each_timed_piece,
+    MAX_OBJECT_SPEED_MPS, MAX_WINDOW_S, MOVING_ARC_TOLERANCE_M, Meeting, Motion, MovingThreat,
+    TimedLeg, for_each_timed_chord, for_each_timed_piece,
 };
 use nalgebra::Vector2;
 use rustc_hash::FxHashMap;
