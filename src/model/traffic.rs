@@ -69,28 +69,15 @@ pub fn airborne(tracks: &[(&Track, Separation)], within_s: (f64, f64)) -> Airbor
         for leg in flown(track, separation, within_s) {
             let reach_m = separation.distance_m + leg.slack + 2.0 * TRACK_TOLERANCE_M;
             let piece_m = (PIECE_SEPARATIONS * separation.distance_m).max(shortest);
-            #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
-            let count = ((leg.b - leg.a).norm() / piece_m).ceil().max(1.0) as usize;
-            let duration = leg.tb - leg.ta;
-            pieces.extend((0..count).map(|k| {
-                #[allow(clippy::cast_precision_loss)]
-                let (ta, tb) = (
-                    leg.ta + duration * k as f64 / count as f64,
-                    leg.ta + duration * (k + 1) as f64 / count as f64,
-                );
-                AircraftPiece {
+            leg.for_each_stretch(piece_m, |stretch| {
+                pieces.push(AircraftPiece {
                     aircraft,
-                    leg: TimedLeg {
-                        a: leg.at(ta),
-                        b: leg.at(tb),
-                        ta,
-                        tb,
-                        slack: leg.slack,
-                    },
+                    leg: *stretch,
                     reach_m,
                     buffer_s: separation.time_s,
-                }
-            }));
+                });
+                true
+            });
         }
     }
     let ids = tracks.iter().map(|(t, _)| t.id.clone()).collect();

@@ -5,7 +5,7 @@
 
 use super::TimedLeg;
 use super::motion::{SpaceTimeIndex, Swept};
-use crate::model::geometry::{Point, segment_point_distance};
+use crate::model::geometry::{Point, closest_on_segment};
 use nalgebra::Vector2;
 
 /// Where two aircraft come closest: this one at `time_s`, at `position`, and the other at
@@ -183,14 +183,8 @@ impl Airborne {
             .for_each_near(x - widen, x + widen, (t, t), 0.0, |i| {
                 let p = &self.pieces[i];
                 let (a, b) = (p.leg.at(t - p.buffer_s), p.leg.at(t + p.buffer_s));
-                let along = b - a;
-                let u = if along.norm_squared() > 0.0 {
-                    ((x - a).dot(&along) / along.norm_squared()).clamp(0.0, 1.0)
-                } else {
-                    0.0
-                };
-                let nearest = a + along * u;
-                if segment_point_distance(&a, &b, x) < p.reach_m + band {
+                let nearest = closest_on_segment(&a, &b, x);
+                if (x - nearest).norm() < p.reach_m + band {
                     visit(nearest, p.reach_m);
                 }
                 true
