@@ -386,8 +386,7 @@ fn main() -> ExitCode {
         Command::Serve(args) => serve(&args),
         Command::Healthcheck { addr } => healthcheck(addr),
         Command::Openapi => {
-            let spec = service::openapi()
-                .to_pretty_json()
+            let spec = serde_json::to_string_pretty(&service::openapi())
                 .expect("the OpenAPI document serializes");
             println!("{spec}");
             ExitCode::SUCCESS

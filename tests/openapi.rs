@@ -4,8 +4,7 @@
 
 #[test]
 fn the_committed_openapi_document_matches_the_code() {
-    let generated = uav_planner::service::openapi()
-        .to_pretty_json()
+    let generated = serde_json::to_string_pretty(&uav_planner::service::openapi())
         .expect("the document serializes");
     let path = format!("{}/openapi/openapi.json", env!("CARGO_MANIFEST_DIR"));
     let committed = std::fs::read_to_string(&path).unwrap_or_default();

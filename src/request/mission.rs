@@ -12,7 +12,7 @@ use std::borrow::Cow;
 use std::time::Instant;
 
 /// A mission: a plan request plus the threats and zones the aircraft does not know about yet.
-/// The scenario files' descriptive fields are ignored.
+/// Members it does not name (a scenario file's descriptive ones) are ignored when it is read.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct Mission {

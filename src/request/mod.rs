@@ -28,7 +28,8 @@ fn default_exposure_weight() -> f64 {
     1.0
 }
 
-/// A request for a static route. Extra fields (as in the scenario files) are ignored.
+/// A request for a static route. Members it does not name are ignored when it is read (the
+/// service refuses them before, naming them).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct PlanRequest {

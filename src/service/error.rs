@@ -1,6 +1,7 @@
 //! The service's error type: every refusal as an RFC 9457 `application/problem+json` body
 //! with a stable `code`, plus the JSON extractor that turns body rejections into the same.
 
+use super::members::{MembersError, check_members};
 use super::sessions::StoreError;
 use crate::error::PlanError;
 use axum::Json;
@@ -12,6 +13,7 @@ use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use serde::de::{self, DeserializeOwned, MapAccess, SeqAccess, Visitor};
 use serde::{Deserialize, Deserializer, Serialize};
+use std::marker::PhantomData;
 use utoipa::{IntoResponses, ToSchema};
 
 /// The problem document sent with every error response (RFC 9457).
@@ -137,6 +139,15 @@ impl ApiError {
         ApiError {
             field: Some(field),
             ..ApiError::new(StatusCode::UNPROCESSABLE_ENTITY, "invalid_input", detail)
+        }
+    }
+
+    /// 422 `unknown_field`: a member the request's schema does not name, at `field`.
+    #[must_use]
+    pub fn unknown_field(field: impl Into<String>, detail: impl Into<String>) -> Self {
+        ApiError {
+            field: Some(field.into()),
+            ..ApiError::new(StatusCode::UNPROCESSABLE_ENTITY, "unknown_field", detail)
         }
     }
 
@@ -270,11 +281,24 @@ pub struct BodyReadTimeout(pub std::time::Duration);
 
 /// A JSON body whose rejections are problem documents: malformed JSON is 400
 /// `malformed_json`, a key given twice in one object 400 `duplicate_key`, a wrong content type
-/// 415, an oversized body 413, and a body of the wrong shape 422 `invalid_input` naming the
-/// field.
+/// 415, an oversized body 413, a member `T`'s schema does not name 422 `unknown_field`, and a
+/// body of the wrong shape 422 `invalid_input` naming the field.
 pub struct ApiJson<T>(pub T);
 
-impl<T: DeserializeOwned, S: Send + Sync> FromRequest<S> for ApiJson<T> {
+impl<T: DeserializeOwned + ToSchema, S: Send + Sync> FromRequest<S> for ApiJson<T> {
+    type Rejection = ApiError;
+
+    async fn from_request(req: Request, state: &S) -> Result<Self, ApiError> {
+        let body = BodyOf::<T>::from_request(req, state).await?;
+        parse_as(body.0).map(ApiJson)
+    }
+}
+
+/// A JSON body refused as [`ApiJson`] refuses it, but left as JSON for the handler to read in
+/// parts (so that errors name their members): every member it holds is one schema `T` names.
+pub struct BodyOf<T>(pub serde_json::Value, pub PhantomData<T>);
+
+impl<T: ToSchema, S: Send + Sync> FromRequest<S> for BodyOf<T> {
     type Rejection = ApiError;
 
     async fn from_request(req: Request, state: &S) -> Result<Self, ApiError> {
@@ -300,8 +324,14 @@ impl<T: DeserializeOwned, S: Send + Sync> FromRequest<S> for ApiJson<T> {
             })?,
             None => read.await,
         };
-        let body = read.map_err(|rejection| reject_body(&rejection))?;
-        parse_as(decode_json(&body)?).map(ApiJson)
+        let body = decode_json(&read.map_err(|rejection| reject_body(&rejection))?)?;
+        check_members(&T::name(), &body).map_err(|e| match e {
+            MembersError::Unknown { field, detail } => ApiError::unknown_field(field, detail),
+            MembersError::NoSchema(_) => {
+                ApiError::new(StatusCode::INTERNAL_SERVER_ERROR, "internal", e.to_string())
+            }
+        })?;
+        Ok(BodyOf(body, PhantomData))
     }
 }
 
@@ -625,7 +655,7 @@ pub enum BodyRejections {
     /// The body is JSON of the wrong shape, or its values are refused.
     #[response(
         status = 422,
-        description = "Invalid input or no route (`invalid_input`, `out_of_bounds`, `out_of_operating_area`, `start_in_zone`, `goal_in_zone`, `start_in_threat`, `goal_in_threat`, `no_route`, `search_budget_exceeded`, `local_minimum`, `goal_unreachable`, …)",
+        description = "Invalid input or no route (`invalid_input`, `unknown_field` (a member the schema does not name, at any depth, in `field`), `out_of_bounds`, `out_of_operating_area`, `start_in_zone`, `goal_in_zone`, `start_in_threat`, `goal_in_threat`, `no_route`, `search_budget_exceeded`, `local_minimum`, `goal_unreachable`, …)",
         content_type = "application/problem+json"
     )]
     Invalid(Problem),

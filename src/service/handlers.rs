@@ -9,7 +9,7 @@ use super::AppState;
 use super::airspace::{Airspace, AirspaceEvent, Conflict};
 use super::auth::Caller;
 use super::error::{
-    ApiError, ApiJson, BodyRejections, Problem, SessionRejections, UavId, check_identifier,
+    ApiError, ApiJson, BodyOf, BodyRejections, Problem, SessionRejections, UavId, check_identifier,
     split_member, split_members,
 };
 use super::fleet::{
@@ -51,6 +51,40 @@ pub struct PlanBody {
     /// Where the aircraft flies among others.
     #[serde(flatten)]
     pub fleet: FleetOptions,
+    /// A scenario file's threats the aircraft does not know of: checked for unknown members
+    /// and not planned around (the static route knows only `threats`; `/v1/simulate` flies
+    /// them), so that a scenario file is a plan body as it is.
+    #[serde(default)]
+    pub unknown_threats: Vec<Detection>,
+    /// What a scenario file says for people.
+    #[serde(flatten)]
+    pub notes: ScenarioNotes,
+}
+
+/// What a scenario file carries for people, accepted with a plan or a mission and ignored.
+#[derive(Debug, Clone, Default, Deserialize, ToSchema)]
+pub struct ScenarioNotes {
+    /// The scenario's name.
+    #[serde(default)]
+    pub name: Option<String>,
+    /// What it shows.
+    #[serde(default)]
+    pub description: Option<String>,
+    /// What the paper reports for it.
+    #[serde(default)]
+    #[schema(value_type = Option<Object>)]
+    pub paper_outcome: Option<serde_json::Value>,
+}
+
+/// A mission to simulate, as a station or a scenario file gives it.
+#[derive(Debug, Clone, Deserialize, ToSchema)]
+pub struct SimulateBody {
+    /// The mission.
+    #[serde(flatten)]
+    pub mission: Mission,
+    /// What a scenario file says for people.
+    #[serde(flatten)]
+    pub notes: ScenarioNotes,
 }
 
 /// A planned route.
@@ -131,7 +165,7 @@ pub struct Health {
 pub async fn plan_route(
     State(state): State<AppState>,
     Extension(caller): Extension<Caller>,
-    ApiJson(body): ApiJson<serde_json::Value>,
+    BodyOf(body, _): BodyOf<PlanBody>,
 ) -> Result<Json<PlanResponse>, ApiError> {
     let (options, body): (FleetOptions, _) = split_members(body, &FLEET_MEMBERS)?;
     let (uav_id, mut request): (Option<String>, PlanRequest) = split_member(body, "uav_id")?;
@@ -398,7 +432,7 @@ fn check_pose(pose: &PoseReport, request: &PlanRequest) -> Result<(), ApiError> 
 
 /// Simulates a whole mission: plan, fly, sense unknown threats, replan.
 #[utoipa::path(post, path = "/v1/simulate", security((), ("bearer" = [])), tag = "planning",
-    request_body = Mission,
+    request_body = SimulateBody,
     responses(
         (status = 200, description = "What the mission did: the report (`application/json`, the default), its map as RFC 7946 GeoJSON (`Accept: application/geo+json`, geographic missions only) or the figure the CLI draws, with the pure APF for comparison (`Accept: image/svg+xml`)", content(
             (MissionReport = "application/json"),
@@ -410,7 +444,7 @@ fn check_pose(pose: &PoseReport, request: &PlanRequest) -> Result<(), ApiError> 
 pub async fn simulate_mission(
     State(state): State<AppState>,
     headers: HeaderMap,
-    ApiJson(body): ApiJson<serde_json::Value>,
+    BodyOf(body, _): BodyOf<SimulateBody>,
 ) -> Result<Response, ApiError> {
     let (unknown_threats, plan) = split_member(body, "unknown_threats")?;
     let mut mission = Mission {

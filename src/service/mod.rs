@@ -11,6 +11,7 @@ pub mod error;
 pub mod fleet;
 pub mod handlers;
 pub mod maps;
+pub mod members;
 pub mod redis_store;
 pub mod server;
 pub mod sessions;
@@ -596,10 +597,17 @@ fn api_router() -> OpenApiRouter<AppState> {
         .routes(routes!(handlers::openapi_json))
 }
 
-/// The OpenAPI document of the service, as generated from the routes.
+/// The OpenAPI document of the service, as generated from the routes, with its request
+/// bodies closed over the members they may hold ([`members::close_request_bodies`]).
 #[must_use]
-pub fn openapi() -> utoipa::openapi::OpenApi {
-    api_router().split_for_parts().1
+pub fn openapi() -> serde_json::Value {
+    closed(&api_router().split_for_parts().1)
+}
+
+fn closed(api: &utoipa::openapi::OpenApi) -> serde_json::Value {
+    let mut doc = serde_json::to_value(api).unwrap_or_default();
+    members::close_request_bodies(&mut doc);
+    doc
 }
 
 /// The service's router over `state`.
@@ -609,7 +617,7 @@ pub fn app(state: AppState) -> Router {
     let tokens = state.tokens.clone();
     let cors = cors_layer(&state.config.cors_origins);
     let (router, api) = api_router().with_state(state).split_for_parts();
-    let spec = Arc::new(serde_json::to_value(&api).unwrap_or_default());
+    let spec = Arc::new(closed(&api));
     router
         .merge(SwaggerUi::new("/docs").config(utoipa_swagger_ui::Config::from("/openapi.json")))
         .merge(viewer::routes())
