@@ -7,6 +7,7 @@
 mod common;
 
 use serde_json::{Value, json};
+use std::time::{Duration, Instant};
 
 /// The address-space cap, KiB: 1 GiB, several times the measured peak of the worst
 /// admitted request (about 120 MB resident).
@@ -114,4 +115,109 @@ fn the_worst_admitted_zones_end_within_the_cap() {
         status == Some(0) || (status == Some(1) && stderr.contains("search_budget_exceeded")),
         "{status:?}: {stderr}"
     );
+}
+
+/// A comb zone of 753 vertices whose 188 teeth hang across the way from start to goal: every
+/// lattice step and shot meets hundreds of its edges (about a millisecond an expansion).
+fn comb(timeout_ms: u64) -> Value {
+    let (x0, width) = (30_000.0, 40_000.0 / 188.0);
+    let mut ring = Vec::new();
+    for k in 0..188 {
+        let a = x0 + f64::from(k) * width;
+        ring.extend([
+            [a, 30_000.0],
+            [a + width / 2.0, 30_000.0],
+            [a + width / 2.0, 62_000.0],
+        ]);
+        if k < 187 {
+            ring.push([a + width, 62_000.0]);
+        }
+    }
+    ring.extend([[x0 + 40_000.0, 63_000.0], [x0, 63_000.0]]);
+    let mut request = common::scenario(1);
+    request["bounds"] = json!({"min": [0.0, 0.0], "max": [100_000.0, 100_000.0]});
+    request["start"] = json!([5000.0, 50_000.0]);
+    request["goal"] = json!([95_000.0, 56_000.0]);
+    request["threats"] = json!([]);
+    request["no_fly_zones"] = json!([{"id": "comb", "polygon": ring}]);
+    request["limits"] = json!({"timeout_ms": timeout_ms});
+    request
+}
+
+/// The most threats a request holds (2000), each moving.
+fn moving_threats(timeout_ms: u64) -> Value {
+    let mut request = comb(timeout_ms);
+    request["no_fly_zones"] = json!([]);
+    request["start"] = json!([1000.0, 1000.0]);
+    request["goal"] = json!([99_000.0, 99_000.0]);
+    request["threats"] = (0..2000)
+        .map(|i| {
+            let a = f64::from(i);
+            json!({"id": format!("t{i}"), "r_min_m": 300.0, "r_max_m": 400.0,
+                   "center": [5000.0 + f64::from(i % 45) * 2100.0, 5000.0 + f64::from(i / 45) * 2100.0],
+                   "velocity_mps": [10.0 * a.cos(), 10.0 * a.sin()]})
+        })
+        .collect();
+    request
+}
+
+/// How late an answer may come in these tests, past the deadline asked: the bound
+/// (+10% or +50 ms) is measured on the release build (docs/benchmarks.md); the tests run
+/// the debug build, whose work outside the searches (reading, checking and indexing 20 000
+/// vertices, the gate) is several times slower, beside the other tests on two cores.
+const LATE_IN_TESTS: Duration = Duration::from_secs(3);
+
+/// Every kind of heavy work (the largest admitted polygons, a comb, the most moving threats, a
+/// deconflicted plan among many aircraft) answers by its deadline under the memory cap:
+/// before the one deadline, 20 × 1000 vertices asked for 100 ms answered after 8.6 s.
+#[tokio::test]
+async fn every_kind_of_heavy_work_answers_by_its_deadline_within_the_cap() {
+    let (child, base) =
+        common::start_server_capped(Some(CAP_KIB), &["--store".as_ref(), "memory".as_ref()]);
+    let _server = common::Servers(vec![child]);
+    let timeout_ms = 300;
+    let mut crossing = comb(timeout_ms);
+    crossing["no_fly_zones"] = json!([]);
+    for i in 0..60 {
+        let x = 10_000.0 + f64::from(i) * 1300.0;
+        let mut flight = crossing.clone();
+        flight["uav_id"] = json!(format!("crossing-{i}"));
+        flight["airspace"] = json!("heavy");
+        flight["start"] = json!([x, 1000.0]);
+        flight["goal"] = json!([x, 99_000.0]);
+        flight["start_heading_deg"] = json!(0.0);
+        let (status, answer) = common::post(&base, "/v1/plan", &flight).await;
+        assert_eq!(status, reqwest::StatusCode::OK, "{answer}");
+    }
+    let mut among = crossing;
+    among["uav_id"] = json!("among");
+    among["airspace"] = json!("heavy");
+    among["deconflict"] = json!(true);
+    among["start"] = json!([1000.0, 50_000.0]);
+    among["goal"] = json!([99_000.0, 50_000.0]);
+    let mut zones = common::cup_of_zones(500_000, timeout_ms);
+    zones["limits"] = json!({"timeout_ms": timeout_ms});
+    let cases = [
+        ("20 zones of 1000 vertices", zones),
+        ("a comb", comb(timeout_ms)),
+        ("2000 moving threats", moving_threats(timeout_ms)),
+        ("among 60 aircraft", among),
+    ];
+    for (name, request) in cases {
+        let began = Instant::now();
+        let (status, answer) = common::post(&base, "/v1/plan", &request).await;
+        let took = began.elapsed();
+        assert!(
+            !status.is_server_error(),
+            "{name}: {status} {}",
+            answer["detail"]
+        );
+        assert!(
+            took <= Duration::from_millis(timeout_ms) + LATE_IN_TESTS,
+            "{name}: answered after {took:?} ({status} {})",
+            answer["code"]
+        );
+    }
+    let (status, _) = common::get(&base, "/healthz").await;
+    assert_eq!(status, reqwest::StatusCode::OK);
 }

@@ -92,32 +92,38 @@ impl Polygon {
         }
         let n = vertices.len();
         let edge = |k: usize| (vertices[k], vertices[(k + 1) % n]);
+        // Adjacent edges share a vertex; going straight back along the first folds.
         for i in 0..n {
-            for j in i + 1..n {
-                let ((a, b), (c, d)) = (edge(i), edge(j));
-                let (far, shared, near) = if j == i + 1 {
-                    (a, b, d)
-                } else if i == 0 && j == n - 1 {
-                    (b, a, c)
-                } else {
-                    let apart = a.x.max(b.x) < c.x.min(d.x)
-                        || c.x.max(d.x) < a.x.min(b.x)
-                        || a.y.max(b.y) < c.y.min(d.y)
-                        || c.y.max(d.y) < a.y.min(b.y);
-                    if !apart && segments_meet(&a, &b, &c, &d) {
-                        return Err(PlanError::invalid(
-                            field,
-                            format!("edges {i} and {j} cross: the polygon must be simple"),
-                        ));
-                    }
-                    continue;
-                };
-                // Adjacent edges share a vertex; going straight back along the first folds.
-                if cross(&shared, &far, &near) == 0.0 && (far - shared).dot(&(near - shared)) > 0.0
-                {
+            let (j, (far, shared), near) = (i + 1, edge(i), vertices[(i + 2) % n]);
+            if cross(&shared, &far, &near) == 0.0 && (far - shared).dot(&(near - shared)) > 0.0 {
+                let (i, j) = if j == n { (0, n - 1) } else { (i, j) };
+                return Err(PlanError::invalid(
+                    field,
+                    format!("edges {i} and {j} fold back onto each other"),
+                ));
+            }
+        }
+        // Edges apart in x never meet: swept in order of their west ends, each edge is
+        // compared only with those that begin before it ends (the admitted 1000-vertex rings
+        // are checked in far fewer than the n²/2 pairs).
+        let west = |k: usize| {
+            let (a, b) = edge(k);
+            a.x.min(b.x)
+        };
+        let mut order: Vec<usize> = (0..n).collect();
+        order.sort_unstable_by(|&p, &q| west(p).total_cmp(&west(q)));
+        for (rank, &i) in order.iter().enumerate() {
+            let (a, b) = edge(i);
+            let east = a.x.max(b.x);
+            for &j in order[rank + 1..].iter().take_while(|&&j| west(j) <= east) {
+                let adjacent = (i + 1) % n == j || (j + 1) % n == i;
+                let (c, d) = edge(j);
+                let apart = a.y.max(b.y) < c.y.min(d.y) || c.y.max(d.y) < a.y.min(b.y);
+                if !adjacent && !apart && segments_meet(&a, &b, &c, &d) {
+                    let (i, j) = (i.min(j), i.max(j));
                     return Err(PlanError::invalid(
                         field,
-                        format!("edges {i} and {j} fold back onto each other"),
+                        format!("edges {i} and {j} cross: the polygon must be simple"),
                     ));
                 }
             }
@@ -593,6 +599,45 @@ mod tests {
             ]),
         )
         .unwrap()
+    }
+
+    /// Whether `ring` (distinct, unclosed) is simple by its definition: every pair of edges
+    /// looked at, those sharing a vertex only for going straight back.
+    fn simple_by_every_pair(ring: &[Point]) -> bool {
+        let n = ring.len();
+        let edge = |k: usize| (ring[k], ring[(k + 1) % n]);
+        (0..n).all(|i| {
+            (i + 1..n).all(|j| {
+                let ((a, b), (c, d)) = (edge(i), edge(j));
+                if j == i + 1 || (i == 0 && j == n - 1) {
+                    let (far, shared, near) = if j == i + 1 { (a, b, d) } else { (b, a, c) };
+                    cross(&shared, &far, &near) != 0.0
+                        || (far - shared).dot(&(near - shared)) <= 0.0
+                } else {
+                    !segments_meet(&a, &b, &c, &d)
+                }
+            })
+        })
+    }
+
+    proptest::proptest! {
+        /// The sweep refuses a ring exactly when some pair of its edges crosses or folds: on
+        /// small grids, where crossings, touchings and collinear edges are common.
+        #[test]
+        fn a_ring_is_refused_exactly_when_two_edges_meet(
+            raw in proptest::collection::vec((0..6i32, 0..6i32), 3..11),
+        ) {
+            let mut ring: Vec<Point> =
+                raw.iter().map(|&(x, y)| Point::new(f64::from(x), f64::from(y))).collect();
+            ring.dedup();
+            if ring.len() > 1 && ring.first() == ring.last() {
+                ring.pop();
+            }
+            let expected = ring.len() >= 3
+                && doubled_area(&ring) != 0.0
+                && simple_by_every_pair(&ring);
+            proptest::prop_assert_eq!(Polygon::new("p", &ring).is_ok(), expected, "{:?}", ring);
+        }
     }
 
     proptest::proptest! {

@@ -252,6 +252,8 @@ impl PlanRequest {
     /// # Errors
     /// The first validation failure, naming the field.
     pub fn validate(&self) -> Result<(World, Problem), PlanError> {
+        // The deadline counts the world's building (polygons are checked and indexed) too.
+        let limits = self.limits.from_now();
         if self.geofence.is_some() {
             return Err(PlanError::invalid(
                 "geofence",
@@ -306,7 +308,7 @@ impl PlanRequest {
                 departure: Departure::at_start(start_angle, max_start_turn),
                 goal: self.goal,
                 exposure_weight: self.exposure_weight,
-                limits: self.limits.from_now(),
+                limits,
                 start_time_s: 0.0,
                 time_slack_s: 0.0,
             },

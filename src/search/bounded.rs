@@ -52,6 +52,16 @@ impl SearchLimits {
         }
     }
 
+    /// These limits with the request's deadline fixed `timeout_ms` after `received` (any
+    /// deadline set before is replaced: a stored request is planned again on a new one).
+    #[must_use]
+    pub fn due_from(self, received: Instant) -> Self {
+        SearchLimits {
+            deadline: Some(received + Duration::from_millis(self.timeout_ms)),
+            ..self
+        }
+    }
+
     /// The limits left after `expanded` expansions were spent.
     #[must_use]
     pub fn less(self, expanded: usize) -> Self {
@@ -121,9 +131,6 @@ impl SearchFailure {
     }
 }
 
-/// How often (in expansions) the clock is read.
-const CLOCK_EVERY: usize = 256;
-
 /// Finds a least-cost path from `start` to a node satisfying `success`.
 ///
 /// Contracts: edge costs are non-negative and `heuristic` never overestimates the remaining
@@ -189,7 +196,10 @@ where
         if expanded > limits.max_expansions {
             return Err(over_budget(Budget::Expansions, expanded - 1, began));
         }
-        if expanded.is_multiple_of(CLOCK_EVERY) && Instant::now() >= deadline {
+        // The clock is read at every expansion (~25 ns against a microsecond for the cheapest
+        // one): among 2000 moving threats one expansion takes 15 ms, and checking every 256th
+        // overran a 100 ms deadline by seconds.
+        if Instant::now() >= deadline {
             return Err(over_budget(Budget::Time, expanded, began));
         }
         for (next, cost) in successors(&arena[idx].0) {

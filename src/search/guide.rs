@@ -13,6 +13,7 @@ use crate::model::path::PathElement;
 use crate::model::path::flown_path;
 use crate::model::world::World;
 use crate::search::tangent::{Circle, Graph, Keep, build_within};
+use rustc_hash::FxHashMap;
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
 /// Most threats a guide goes round: its graph's construction is cubic in them.
@@ -147,13 +148,14 @@ pub fn guided_route(
             });
         }
         let known = round.len();
+        let largest = largest_sweeps(&sweeps);
         for i in entered {
             match round.iter().position(|(j, _)| *j == i) {
                 None => add(&mut round, i),
                 // A corner at R_min turning θ round a circle stays outside its keep-out
                 // radius ρ when its legs touch the circle of ρ·cos(θ/2) + R_min·(1 − cos(θ/2)).
                 Some(k) => {
-                    let theta = largest_sweep(&sweeps, k);
+                    let theta = largest.get(&k).copied().unwrap_or(0.0);
                     let fitted =
                         fitted_radius(world.zones[i].keep_out_radius, theta, round[k].1, r_min);
                     round[k].1 = fitted.min(r_min.max(base(i)));
@@ -339,34 +341,41 @@ fn round_corners_in_the_way(
 ) -> bool {
     let r_min = world.vehicle.min_turn_radius_m;
     let known = corners.clone();
+    // Corners are the zones' own vertices, met again exactly: found by their bits (a
+    // thousand-vertex zone has as many corners, and each round looks up every one in the way).
+    let key = |p: &Point| (p.x.to_bits(), p.y.to_bits());
+    let mut index: FxHashMap<(u64, u64), usize> = corners
+        .iter()
+        .enumerate()
+        .map(|(c, (p, _))| (key(p), c))
+        .collect();
+    let largest = largest_sweeps(sweeps);
     for (corner, keep) in world.area_corners(Some(path)) {
         let radius = keep * (1.0 + GROWTH) + 1e-3;
-        match corners
-            .iter()
-            .position(|(c, _)| (*c - corner).norm() < 1e-9)
-        {
-            Some(c) => {
-                let sweep = largest_sweep(sweeps, first + c);
-                let pieces = (sweep / TIGHT_CORNER).ceil().max(1.0);
-                corners[c].1 = if sweep > 0.0 {
-                    fitted_radius(keep, sweep / pieces, corners[c].1, r_min)
-                } else {
-                    corners[c].1.max(r_min.max(radius))
-                };
-            }
-            None => corners.push((corner, radius)),
+        if let Some(&c) = index.get(&key(&corner)) {
+            let sweep = largest.get(&(first + c)).copied().unwrap_or(0.0);
+            let pieces = (sweep / TIGHT_CORNER).ceil().max(1.0);
+            corners[c].1 = if sweep > 0.0 {
+                fitted_radius(keep, sweep / pieces, corners[c].1, r_min)
+            } else {
+                corners[c].1.max(r_min.max(radius))
+            };
+        } else {
+            index.insert(key(&corner), corners.len());
+            corners.push((corner, radius));
         }
     }
     *corners != known
 }
 
-/// The largest turn a guide's route makes round its circle `circle`, radians (0 if none).
-fn largest_sweep(sweeps: &ArcSweeps, circle: usize) -> f64 {
-    sweeps
-        .iter()
-        .filter(|(c, _)| *c == circle)
-        .map(|(_, s)| s.abs())
-        .fold(0.0, f64::max)
+/// The largest turn a guide's route makes round each circle it turns round, radians.
+fn largest_sweeps(sweeps: &ArcSweeps) -> FxHashMap<usize, f64> {
+    let mut largest: FxHashMap<usize, f64> = FxHashMap::default();
+    for &(circle, sweep) in sweeps {
+        let most = largest.entry(circle).or_insert(0.0);
+        *most = most.max(sweep.abs());
+    }
+    largest
 }
 
 /// The radius a circle of `radius` grows to so that a corner at `r_min` turning `theta` round

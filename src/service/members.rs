@@ -196,7 +196,7 @@ pub fn check_members(schema: &str, body: &Value) -> Result<(), MembersError> {
         .get(schema)
         .ok_or_else(|| MembersError::NoSchema(schema.to_owned()))?;
     let mut unknown = Vec::new();
-    walker.unknown(root, body, "", &mut unknown);
+    walker.unknown(root, body, At::Body, &mut unknown);
     let Some(first) = unknown.first() else {
         return Ok(());
     };
@@ -216,6 +216,26 @@ pub fn check_members(schema: &str, body: &Value) -> Result<(), MembersError> {
         field: first.path.clone(),
         detail,
     })
+}
+
+/// Where a value is in the body, rendered only for a member refused (most bodies have none,
+/// and a 2000-threat body has tens of thousands of values).
+#[derive(Clone, Copy)]
+enum At<'p> {
+    Body,
+    Member(&'p At<'p>, &'p str),
+    Item(&'p At<'p>, usize),
+}
+
+impl std::fmt::Display for At<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        match self {
+            At::Body => Ok(()),
+            At::Member(At::Body, key) => f.write_str(key),
+            At::Member(parent, key) => write!(f, "{parent}.{key}"),
+            At::Item(parent, k) => write!(f, "{parent}[{k}]"),
+        }
+    }
 }
 
 /// A member no schema names.
@@ -261,7 +281,7 @@ impl<'a> Walker<'a> {
     }
 
     /// Appends the members of `value` that `schema` does not name (at most [`MAX_LISTED`]).
-    fn unknown(&self, schema: &'a Value, value: &Value, path: &str, out: &mut Vec<Unknown>) {
+    fn unknown(&self, schema: &'a Value, value: &Value, path: At, out: &mut Vec<Unknown>) {
         if out.len() >= MAX_LISTED {
             return;
         }
@@ -294,7 +314,7 @@ impl<'a> Walker<'a> {
             Value::Array(items) => {
                 if let Some(item_schema) = schema.get("items") {
                     for (k, item) in items.iter().enumerate() {
-                        self.unknown(item_schema, item, &format!("{path}[{k}]"), out);
+                        self.unknown(item_schema, item, At::Item(&path, k), out);
                     }
                 }
             }
@@ -306,24 +326,20 @@ impl<'a> Walker<'a> {
         &self,
         schema: &'a Value,
         members: &Map<String, Value>,
-        path: &str,
+        path: At,
         out: &mut Vec<Unknown>,
     ) {
         let properties = schema.get("properties").and_then(Value::as_object);
         let additional = schema.get("additionalProperties");
         for (key, member) in members {
-            let at = if path.is_empty() {
-                key.clone()
-            } else {
-                format!("{path}.{key}")
-            };
+            let at = At::Member(&path, key);
             match (properties.and_then(|p| p.get(key)), additional) {
-                (Some(member_schema), _) => self.unknown(member_schema, member, &at, out),
+                (Some(member_schema), _) => self.unknown(member_schema, member, at, out),
                 (None, Some(Value::Bool(false))) => out.push(Unknown {
                     suggestion: properties.and_then(|p| most_like(key, p)),
-                    path: at,
+                    path: at.to_string(),
                 }),
-                (None, Some(extra @ Value::Object(_))) => self.unknown(extra, member, &at, out),
+                (None, Some(extra @ Value::Object(_))) => self.unknown(extra, member, at, out),
                 (None, _) => {}
             }
             if out.len() >= MAX_LISTED {

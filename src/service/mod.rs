@@ -255,7 +255,9 @@ impl AppState {
     /// with the detections that come with it: 422 `too_many_threats`, `too_many_vertices` or
     /// `search_space_too_large`, naming the limit.
     fn admit(&self, request: &mut PlanRequest, detections: &[Detection]) -> Result<(), ApiError> {
-        request.limits = self.capped(request.limits);
+        // One deadline for all the request's work from here: its frames, world, searches,
+        // smoothing, gate and deconfliction's plans.
+        request.limits = self.capped(request.limits).due_from(Instant::now());
         let (mut threats, mut vertices) = (request.threats.len(), request.polygon_vertices());
         for detection in detections {
             match detection {
