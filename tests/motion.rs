@@ -228,6 +228,55 @@ fn a_corridor_closed_for_a_window_is_waited_out_or_gone_round_whichever_is_short
     }
 }
 
+/// A 100 km × 40 km corridor flown west to east along its middle at 50 m/s, with a wall
+/// 2 km thick and `height` long across it (centred `offset` off the route's line, so that one
+/// side leaves at least 5 km of room), at `x`, closed from `from_s` for `for_s` seconds.
+fn windowed_wall(x: f64, height: f64, offset: f64, from_s: f64, for_s: f64) -> Value {
+    let (low, high) = (
+        20_000.0 + offset - height / 2.0,
+        20_000.0 + offset + height / 2.0,
+    );
+    json!({
+        "bounds": {"min": [0.0, 0.0], "max": [100_000.0, 40_000.0]},
+        "start": [1000.0, 20_000.0], "start_heading_deg": 90.0, "goal": [99_000.0, 20_000.0],
+        "vehicle": {"speed_mps": 50.0, "min_turn_radius_m": 2000.0, "max_turn_angle_deg": 30.0,
+                    "step_m": 1000.0, "radar_range_m": 0.0},
+        "threats": [],
+        "no_fly_zones": [{"id": "wall", "active_from_s": from_s, "active_until_s": from_s + for_s,
+                          "polygon": [[x, low], [x + 2000.0, low], [x + 2000.0, high], [x, high]]}],
+        // The default expansion budget; the time is the debug build's, not the service's.
+        "limits": {"max_expansions": 500_000, "timeout_ms": 600_000},
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+
+    /// A wall across a wide corridor, closed for a window around when the aircraft gets
+    /// there, is gone round or waited out: the plan must succeed within the default
+    /// expansion budget, and the independent checker finds it clear of the wall whenever
+    /// the wall is there. (Before, a 9 km wall closed from 375 s to 834 s with 15 km of
+    /// room each side was refused with `search_budget_exceeded`.)
+    #[test]
+    fn a_wall_closed_for_a_window_is_gone_round_or_waited_out(
+        x in 10_000.0..85_000.0f64,
+        height in 4000.0..30_000.0f64,
+        offset in -5000.0..5000.0f64,
+        early in -400.0..200.0f64,
+        for_s in 100.0..2000.0f64,
+    ) {
+        // Room: at least 5 km on one side of the wall.
+        let height = height.min(35_000.0 - 2.0 * offset.abs());
+        let arrival = (x - 1000.0) / 50.0;
+        let value = windowed_wall(x, height, offset, (arrival + early).max(0.0), for_s);
+        let expect = checker::expect_for(&value);
+        let answer = plan(&request(&value)).unwrap_or_else(|e| panic!("{e} for {value}"));
+        prop_assert!(answer.metrics.expanded_nodes <= 500_000);
+        let route = serde_json::to_value(&answer.route).unwrap();
+        prop_assert!(checker::check_route(&route, &expect).is_ok(), "{route}");
+    }
+}
+
 /// The straight mission with a route planned before take-off, the pose a third of the way.
 fn pose_at(x: f64, time_s: f64) -> PoseReport {
     serde_json::from_value(
