@@ -1,8 +1,9 @@
-//! A hostile battery over the surfaces that carry time: moving and windowed threats, moving
-//! and windowed no-fly zones, a mission's unknown threats and zones, a replan's detections.
-//! Each case changes one member of a paper scenario and must get the documented answer:
-//! the refusal code naming its field past a bound, and no refusal of that field (nor any
-//! 5xx) at the bound.
+//! A hostile battery over the surfaces that carry time (moving and windowed threats, moving
+//! and windowed no-fly zones, a mission's unknown threats and zones, a replan's detections)
+//! and over every limit the README documents for one request (threats, vertices, ids,
+//! separations, turn resolution, search budget, lattice, body). Each case changes one member
+//! of a paper scenario and must get the documented answer: the refusal code naming its field
+//! one past a bound, and no refusal of that field (nor any 5xx) at the bound.
 // Drives the service (its router, binary or stores): needs the `service` feature.
 #![cfg(feature = "service")]
 
@@ -304,5 +305,221 @@ async fn polygons_hold_at_most_a_thousand_vertices_counted_once_closed() {
                 "{field}: {status} {answer}"
             );
         }
+    }
+}
+
+/// `count` disjoint rings of `vertices` vertices each, in paper mission 1's south-east
+/// corner, well off its route.
+fn corner_rings(count: usize, vertices: usize) -> Vec<Value> {
+    (0..count)
+        .map(|k| {
+            #[allow(clippy::cast_precision_loss)]
+            let (cx, cy) = (
+                102_000.0 + (k % 5) as f64 * 5000.0,
+                3000.0 + (k / 5) as f64 * 5000.0,
+            );
+            (0..vertices)
+                .map(|i| {
+                    #[allow(clippy::cast_precision_loss)]
+                    let a = i as f64 * std::f64::consts::TAU / vertices as f64;
+                    json!([cx + 2000.0 * a.cos(), cy + 2000.0 * a.sin()])
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// Paper mission 1 with `count` small threats in its south-east corner, off its route.
+fn with_corner_threats(count: usize) -> Value {
+    let mut body = scenario(1);
+    body["threats"] = (0..count)
+        .map(|k| {
+            #[allow(clippy::cast_precision_loss)]
+            let (x, y) = (
+                100_000.0 + (k % 50) as f64 * 600.0,
+                500.0 + (k / 50) as f64 * 500.0,
+            );
+            json!({"id": format!("c{k}"), "center": [x, y], "r_min_m": 50.0, "r_max_m": 60.0})
+        })
+        .collect();
+    body["unknown_threats"] = json!([]);
+    body
+}
+
+/// What a documented limit's case must get: admitted (any answer but a 5xx or a refusal
+/// naming the limit) or refused with this code naming this field (`None`: a limit of the
+/// whole request).
+struct Limit {
+    name: &'static str,
+    at: Value,
+    past: Value,
+    code: &'static str,
+    field: Option<&'static str>,
+}
+
+/// Every limit the README documents for one request, at the limit and one past it.
+fn documented_limits() -> Vec<Limit> {
+    let changed = |pointer: &str, value: Value| {
+        let mut body = scenario(1);
+        if let Some(slot) = body.pointer_mut(pointer) {
+            *slot = value;
+        } else {
+            body[pointer.trim_start_matches('/')] = value;
+        }
+        body
+    };
+    let zones = |rings: Vec<Value>| {
+        let mut body = scenario(1);
+        body["no_fly_zones"] = rings
+            .into_iter()
+            .enumerate()
+            .map(|(k, ring)| json!({"id": format!("z{k}"), "polygon": ring}))
+            .collect();
+        body
+    };
+    let mut most_vertices = corner_rings(19, 1000);
+    most_vertices.extend(corner_rings(2, 3).into_iter().take(1));
+    most_vertices.push(corner_rings(21, 997).pop().unwrap());
+    let mut past_vertices = most_vertices.clone();
+    past_vertices[20] = corner_rings(21, 998).pop().unwrap();
+    let id = |n: usize| "u".repeat(n);
+    vec![
+        Limit {
+            name: "threats",
+            at: with_corner_threats(2000),
+            past: with_corner_threats(2001),
+            code: "too_many_threats",
+            field: None,
+        },
+        Limit {
+            name: "polygon vertices per request",
+            at: zones(most_vertices),
+            past: zones(past_vertices),
+            code: "too_many_vertices",
+            field: None,
+        },
+        Limit {
+            name: "aircraft id",
+            at: changed("/uav_id", json!(id(128))),
+            past: changed("/uav_id", json!(id(129))),
+            code: "invalid_input",
+            field: Some("uav_id"),
+        },
+        Limit {
+            name: "airspace name",
+            at: changed("/airspace", json!(id(128))),
+            past: changed("/airspace", json!(id(129))),
+            code: "invalid_input",
+            field: Some("airspace"),
+        },
+        Limit {
+            name: "separation distance",
+            at: changed("/separation_m", json!(100_000.0)),
+            past: changed("/separation_m", json!(100_000.001)),
+            code: "invalid_input",
+            field: Some("separation_m"),
+        },
+        Limit {
+            name: "separation buffer",
+            at: changed("/separation_s", json!(3600.0)),
+            past: changed("/separation_s", json!(3600.001)),
+            code: "invalid_input",
+            field: Some("separation_s"),
+        },
+        Limit {
+            name: "turn per step",
+            at: changed("/vehicle/max_turn_angle_deg", json!(0.05)),
+            past: changed("/vehicle/max_turn_angle_deg", json!(0.0499)),
+            code: "turn_resolution_too_fine",
+            field: None,
+        },
+        Limit {
+            name: "search time",
+            at: changed("/limits", json!({"timeout_ms": 1})),
+            past: changed("/limits", json!({"timeout_ms": 0})),
+            code: "invalid_input",
+            field: Some("limits.timeout_ms"),
+        },
+        Limit {
+            name: "search expansions",
+            at: changed("/limits", json!({"max_expansions": 1})),
+            past: changed("/limits", json!({"max_expansions": 0})),
+            code: "invalid_input",
+            field: Some("limits.max_expansions"),
+        },
+    ]
+}
+
+#[tokio::test]
+async fn every_documented_limit_admits_its_bound_and_refuses_one_past_it() {
+    let base = serve_memory(100, ServiceConfig::default()).await;
+    for limit in documented_limits() {
+        let (status, answer) = post(&base, "/v1/plan", &limit.at).await;
+        let refused_for_it = answer["code"] == limit.code
+            && limit.field.is_none_or(|field| answer["field"] == field);
+        assert!(
+            !status.is_server_error() && !refused_for_it,
+            "{} at its limit: {status} {}",
+            limit.name,
+            answer["detail"]
+        );
+        let (status, answer) = post(&base, "/v1/plan", &limit.past).await;
+        assert_eq!(
+            (status.as_u16(), answer["code"].as_str()),
+            (422, Some(limit.code)),
+            "{} one past its limit: {}",
+            limit.name,
+            answer["detail"]
+        );
+        if let Some(field) = limit.field {
+            assert_eq!(answer["field"], field, "{}", limit.name);
+        }
+    }
+}
+
+#[tokio::test]
+async fn the_lattice_and_the_body_admit_their_bound_and_refuse_one_past_it() {
+    // The lattice: bounds' area over the step squared, at most `max_search_cells` (here a
+    // small one, so that the case at the limit plans at once).
+    let base = serve_memory(
+        100,
+        ServiceConfig {
+            max_search_cells: 500_000.0,
+            ..ServiceConfig::default()
+        },
+    )
+    .await;
+    let lattice = |east: f64| {
+        json!({"bounds": {"min": [0.0, 0.0], "max": [east, 500.0]},
+               "start": [10.0, 250.0], "goal": [990.0, 250.0],
+               "vehicle": {"speed_mps": 10.0, "min_turn_radius_m": 5.0, "max_turn_angle_deg": 30.0,
+                           "step_m": 1.0, "radar_range_m": 0.0},
+               "threats": []})
+    };
+    let (status, answer) = post(&base, "/v1/plan", &lattice(1000.0)).await;
+    assert_eq!(status.as_u16(), 200, "{}", answer["detail"]);
+    let (status, answer) = post(&base, "/v1/plan", &lattice(1000.01)).await;
+    assert_eq!(
+        (status.as_u16(), answer["code"].as_str()),
+        (422, Some("search_space_too_large")),
+        "{}",
+        answer["detail"]
+    );
+    // The body: at most `max_body_bytes` (1 MiB), whitespace included.
+    let sized = |bytes: usize| {
+        let mut text = scenario(1).to_string();
+        text.push_str(&" ".repeat(bytes - text.len()));
+        text
+    };
+    let client = reqwest::Client::new();
+    for (bytes, expected) in [(1 << 20, 200), ((1 << 20) + 1, 413)] {
+        let response = client
+            .post(format!("{base}/v1/plan"))
+            .header("content-type", "application/json")
+            .body(sized(bytes))
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(response.status().as_u16(), expected, "{bytes} bytes");
     }
 }
