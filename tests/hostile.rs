@@ -523,3 +523,56 @@ async fn the_lattice_and_the_body_admit_their_bound_and_refuse_one_past_it() {
         assert_eq!(response.status().as_u16(), expected, "{bytes} bytes");
     }
 }
+
+#[tokio::test]
+async fn coordinates_and_radii_past_a_hundred_thousand_kilometres_are_refused_by_name() {
+    let base = serve_memory(100, ServiceConfig::default()).await;
+    let far = 1e8;
+    let ring = |x: f64| json!([[x, 0.0], [x + 1e4, 0.0], [x + 1e4, 1e4]]);
+    let cases = [
+        (
+            "/no_fly_zones",
+            json!([{"id": "z", "polygon": ring(far - 1e4)}]),
+            None,
+        ),
+        (
+            "/no_fly_zones",
+            json!([{"id": "z", "polygon": ring(far)}]),
+            Some("no_fly_zones[0].polygon[1]"),
+        ),
+        ("/threats/0/center", json!([-far, 5e3]), None),
+        (
+            "/threats/0/center",
+            json!([-far * 1.000_001, 5e3]),
+            Some("threats[0].center"),
+        ),
+        ("/threats/0/r_max_m", json!(far), None),
+        (
+            "/threats/0/r_max_m",
+            json!(far * 1.000_001),
+            Some("threats[0].r_max_m"),
+        ),
+    ];
+    for (pointer, value, refused) in cases {
+        let mut body = scenario(1);
+        match body.pointer_mut(pointer) {
+            Some(slot) => *slot = value.clone(),
+            None => body[pointer.trim_start_matches('/')] = value.clone(),
+        }
+        let (status, answer) = post(&base, "/v1/plan", &body).await;
+        assert!(!status.is_server_error(), "{pointer} {value}: {status}");
+        match refused {
+            Some(field) => assert_eq!(
+                (answer["code"].as_str(), answer["field"].as_str()),
+                (Some("invalid_input"), Some(field)),
+                "{pointer} {value}: {}",
+                answer["detail"]
+            ),
+            None => assert_ne!(
+                answer["code"], "invalid_input",
+                "{pointer} {value}: {}",
+                answer["detail"]
+            ),
+        }
+    }
+}

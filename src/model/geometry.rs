@@ -8,6 +8,17 @@ use std::f64::consts::{PI, TAU};
 /// A position in metres, x east, y north.
 pub type Point = Point2<f64>;
 
+/// The farthest from the frame's origin an object (a threat's centre or radius, a polygon's
+/// vertex) may be given, metres: a hundred thousand kilometres, eight Earth diameters, so that
+/// the squares and products of the checks stay finite far from overflow.
+pub const MAX_COORDINATE_M: f64 = 1e8;
+
+/// Whether `p` is finite and within [`MAX_COORDINATE_M`] of the origin on each axis.
+#[must_use]
+pub fn is_placed(p: &Point) -> bool {
+    p.x.abs() <= MAX_COORDINATE_M && p.y.abs() <= MAX_COORDINATE_M
+}
+
 /// Converts an aviation heading (degrees clockwise from north) to a math angle in radians.
 #[must_use]
 pub fn heading_deg_to_angle(heading_deg: f64) -> f64 {

@@ -5,7 +5,8 @@
 
 use crate::error::PlanError;
 use crate::model::geometry::{
-    Point, closest_on_segment, cross, segment_point_distance, segments_meet,
+    MAX_COORDINATE_M, Point, closest_on_segment, cross, is_placed, segment_point_distance,
+    segments_meet,
 };
 use crate::model::path::PathElement;
 
@@ -55,17 +56,15 @@ impl Polygon {
     /// request's `field`.
     ///
     /// # Errors
-    /// `invalid_input` naming `field` (or the vertex) when a vertex is not finite, there are
+    /// `invalid_input` naming `field` (or the vertex) when a vertex is not finite or farther
+    /// than [`MAX_COORDINATE_M`] from the origin on an axis, there are
     /// fewer than three distinct vertices or more than [`MAX_POLYGON_VERTICES`], the ring
     /// encloses no area, or two edges cross or fold back onto each other.
     pub fn new(field: &str, ring: &[Point]) -> Result<Self, PlanError> {
-        if let Some(i) = ring
-            .iter()
-            .position(|p| !p.x.is_finite() || !p.y.is_finite())
-        {
+        if let Some(i) = ring.iter().position(|p| !is_placed(p)) {
             return Err(PlanError::invalid(
                 format!("{field}[{i}]"),
-                "must be finite numbers",
+                format!("must be finite numbers within {MAX_COORDINATE_M} m of the origin"),
             ));
         }
         let mut vertices = ring.to_vec();

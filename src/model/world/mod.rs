@@ -8,7 +8,9 @@ mod index;
 mod motion;
 
 use crate::error::PlanError;
-use crate::model::geometry::{Point, circle_box, segment_disk_interval, segment_point_distance};
+use crate::model::geometry::{
+    MAX_COORDINATE_M, Point, circle_box, is_placed, segment_disk_interval, segment_point_distance,
+};
 use crate::model::path::PathElement;
 use crate::model::polygon::Polygon;
 pub use airborne::{Airborne, AircraftPiece, Encounter, apart, closest_approach};
@@ -87,14 +89,15 @@ impl Bounds {
 pub struct Threat {
     /// Caller's identifier, unique per mission.
     pub id: String,
-    /// Centre: `[x, y]` metres, or `[lon, lat]` degrees with `wgs84`.
+    /// Centre: `[x, y]` metres (each within 10⁸ m of the origin), or `[lon, lat]` degrees
+    /// with `wgs84`.
     #[cfg_attr(feature = "service", schema(value_type = Vec<f64>, min_items = 2, max_items = 2))]
     pub center: Point,
     /// Lethal radius, metres (`0 < r_min_m <= r_max_m`).
-    #[cfg_attr(feature = "service", schema(exclusive_minimum = 0.0))]
+    #[cfg_attr(feature = "service", schema(exclusive_minimum = 0.0, maximum = 1e8))]
     pub r_min_m: f64,
     /// Detection radius, metres.
-    #[cfg_attr(feature = "service", schema(exclusive_minimum = 0.0))]
+    #[cfg_attr(feature = "service", schema(exclusive_minimum = 0.0, maximum = 1e8))]
     pub r_max_m: f64,
     /// How it moves and when it exists (it stays, for ever, by default).
     #[serde(flatten)]
@@ -439,11 +442,9 @@ impl<'a> SeenIds<'a> {
 /// Checks threat `i` of `list` on its own (see [`check_threats`]).
 fn check_threat(list: &str, i: usize, t: &Threat) -> Result<(), PlanError> {
     // Field names are only spelt out for a threat that is refused.
-    let fine = t.center.x.is_finite()
-        && t.center.y.is_finite()
-        && t.r_min_m.is_finite()
+    let fine = is_placed(&t.center)
         && t.r_min_m > 0.0
-        && t.r_max_m.is_finite()
+        && t.r_max_m <= MAX_COORDINATE_M
         && t.r_min_m <= t.r_max_m
         && t.motion.check("").is_ok();
     if fine {
@@ -455,9 +456,22 @@ fn check_threat(list: &str, i: usize, t: &Threat) -> Result<(), PlanError> {
 
 /// The error naming what is wrong with threat `i` of `list`.
 fn refuse_threat(list: &str, i: usize, t: &Threat) -> Result<(), PlanError> {
-    finite_point(&format!("{list}[{i}].center"), &t.center)?;
+    let center = format!("{list}[{i}].center");
+    finite_point(&center, &t.center)?;
+    if !is_placed(&t.center) {
+        return Err(PlanError::invalid(
+            center,
+            format!("must be within {MAX_COORDINATE_M} m of the origin"),
+        ));
+    }
     let r_min = positive(&format!("{list}[{i}].r_min_m"), t.r_min_m)?;
     let r_max = finite(&format!("{list}[{i}].r_max_m"), t.r_max_m)?;
+    if r_max > MAX_COORDINATE_M {
+        return Err(PlanError::invalid(
+            format!("{list}[{i}].r_max_m"),
+            format!("must be at most {MAX_COORDINATE_M} m"),
+        ));
+    }
     if r_min > r_max {
         return Err(PlanError::invalid(
             format!("{list}[{i}].r_min_m"),
