@@ -696,6 +696,9 @@ async fn replans_from_off_route_poses_and_any_heading_are_safe_and_versioned() {
             (reported - clearance).abs() < 0.05,
             "{pose}: {reported} vs {clearance}"
         );
+        // The replan's own time, not a placeholder.
+        let planning_ms = answer["metrics"]["planning_ms"].as_f64().unwrap();
+        assert!(planning_ms > 0.0, "{pose}: planning_ms {planning_ms}");
         if let Some(turn) = pose["turn_remaining_m"].as_f64() {
             // The turn still being flown comes first, in its direction.
             let way = if turn > 0.0 { "left" } else { "right" };

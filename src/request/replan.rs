@@ -10,6 +10,7 @@ use crate::model::route::{Route, RouteMetrics, measure};
 use crate::model::world::{Detection, NoFlyZone, Sighting, Threat};
 use crate::request::PlanRequest;
 use serde::{Deserialize, Serialize};
+use std::time::Instant;
 
 /// The aircraft's pose as it reports it with a replan (and as a session keeps it), in its
 /// mission's frame: the one wire pose (the core replans from its local form, `Pose`).
@@ -100,6 +101,7 @@ pub fn replan(
     pose: &PoseReport,
     detected: &[Detection],
 ) -> Result<ReplanAnswer, PlanError> {
+    let began = Instant::now();
     if let Some(t) = pose.time_s
         && (!t.is_finite() || t < 0.0)
     {
@@ -157,12 +159,13 @@ pub fn replan(
             Some(g) => g.error_in_frame(e),
             None => e,
         })?;
+    let planning_ms = began.elapsed().as_secs_f64() * 1000.0;
     let metrics = measure(
         &r.world,
         &r.route,
         local_pose.heading,
         r.expanded_nodes,
-        0.0,
+        planning_ms,
     );
     // Threats are kept as the request gave them, so that a re-reported one compares equal.
     let mut threats: Vec<Threat> = request
