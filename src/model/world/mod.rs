@@ -6,6 +6,7 @@ mod airborne;
 mod detection;
 mod index;
 mod motion;
+mod threat_times;
 
 use crate::error::PlanError;
 use crate::model::geometry::{
@@ -369,6 +370,8 @@ pub struct World {
     index: ThreatIndex,
     /// `moving_no_fly` by place and time; emptied whenever that changes.
     zone_times: std::sync::OnceLock<motion::SpaceTimeIndex>,
+    /// `moving` by place and time, from about when it is first asked about.
+    threat_times: std::sync::OnceLock<threat_times::ThreatTimes>,
 }
 
 pub(crate) fn finite(field: &str, value: f64) -> Result<f64, PlanError> {
@@ -567,6 +570,7 @@ impl World {
             traffic: std::sync::Arc::default(),
             index,
             zone_times: std::sync::OnceLock::new(),
+            threat_times: std::sync::OnceLock::new(),
         })
     }
 

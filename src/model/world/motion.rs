@@ -4,6 +4,7 @@
 //! a leg is clear when the aircraft at each moment is clear of each object *as it is then*.
 
 use super::index::ThreatIndex;
+use super::threat_times::ThreatTimes;
 use super::{Encounter, Restriction, Threat, World, Zone, finite};
 use crate::error::PlanError;
 use crate::model::geometry::{Point, segment_disk_interval, segment_point_distance};
@@ -253,6 +254,11 @@ impl RelativeLeg {
 /// metres: a piece turning α on radius R bulges at most R·α²/8 from its chord, uniformly
 /// timed. Checks keep it as slack; measures of clearance are this much on the safe side.
 pub const MOVING_ARC_TOLERANCE_M: f64 = 0.05;
+
+/// How long the moving threats' index covers, in crossings of the bounds' diagonal at the
+/// vehicle's speed: a route flies few (the paper's about one); a query past it meets every
+/// threat, as all did before the index.
+const THREAT_HORIZON_CROSSINGS: f64 = 4.0;
 
 /// Calls `visit` with the timed pieces of `path` flown from `t0` at `speed_mps`: each line
 /// whole, each arc as chords bulging at most [`MOVING_ARC_TOLERANCE_M`] (their slack).
@@ -708,6 +714,17 @@ impl World {
             .get_or_init(|| SpaceTimeIndex::new(self.moving_no_fly.iter().map(Swept::of_zone)))
     }
 
+    /// The index of the moving and windowed threats by place and time, built when first asked
+    /// for at time `t`: its slabs begin a slab before `t` and span
+    /// [`THREAT_HORIZON_CROSSINGS`] crossings of the bounds (a query outside meets them all).
+    fn threat_times(&self, t: f64) -> &ThreatTimes {
+        self.threat_times.get_or_init(|| {
+            let crossing_s = (self.bounds.max - self.bounds.min).norm() / self.vehicle.speed_mps;
+            let span_s = THREAT_HORIZON_CROSSINGS * crossing_s;
+            ThreatTimes::new(&self.moving, t, span_s)
+        })
+    }
+
     /// Every threat, those that stay and those that move.
     pub fn all_threats(&self) -> impl Iterator<Item = &Threat> {
         self.threats
@@ -737,12 +754,21 @@ impl World {
 
     fn first_hit(&self, leg: &TimedLeg, extra: f64, lead: f64) -> Option<Hit<'_>> {
         let keep = self.vehicle.safety_margin_m + extra + leg.slack;
-        if let Some(hit) = self
-            .moving
-            .iter()
-            .find_map(|m| threat_hit(m, leg, keep, lead))
-        {
-            return Some(hit);
+        if !self.moving.is_empty() {
+            let times = self.threat_times(leg.ta - lead);
+            let mut hit = None;
+            leg.for_each_stretch(times.cell_m(), |stretch| {
+                let span = (stretch.a.inf(&stretch.b), stretch.a.sup(&stretch.b));
+                let (moving, when) = (&self.moving, (stretch.ta, stretch.tb));
+                times.for_each_near(moving, span, when, keep, lead, |i| {
+                    hit = threat_hit(&moving[i], stretch, keep, lead);
+                    hit.is_none()
+                });
+                hit.is_none()
+            });
+            if hit.is_some() {
+                return hit;
+            }
         }
         // A zone is met within its margin, which grows by its drift over the lead; a long leg
         // is looked at a cell at a time.
@@ -801,14 +827,24 @@ impl World {
                     &center,
                 ) <= distance
         };
-        let threats = self
-            .moving
-            .iter()
-            .filter(|m| {
-                let distance = radius + reach + m.zone.lethal_radius;
-                swept_within(&m.threat.motion, m.zone.center, distance)
-            })
-            .collect();
+        let mut threats = Vec::new();
+        if !self.moving.is_empty() {
+            self.threat_times(ts).for_each_near(
+                &self.moving,
+                (lo, hi),
+                (ts, te),
+                reach,
+                0.0,
+                |i| {
+                    let m = &self.moving[i];
+                    let distance = radius + reach + m.zone.lethal_radius;
+                    if swept_within(&m.threat.motion, m.zone.center, distance) {
+                        threats.push(m);
+                    }
+                    true
+                },
+            );
+        }
         let widen = Vector2::repeat(reach);
         let mut zones = Vec::new();
         self.zone_times()
@@ -841,19 +877,33 @@ impl World {
         if duration <= 0.0 {
             return 0.0;
         }
-        self.moving
-            .iter()
-            .filter_map(|moving| {
-                let rel = moving.threat.motion.relative(leg, 0.0)?;
-                let (u0, u1) = segment_disk_interval(
-                    &rel.start,
-                    &rel.end,
-                    &moving.zone.center,
-                    moving.zone.exposure_radius,
-                )?;
-                Some((rel.time_at(u1) - rel.time_at(u0)) / duration * length)
-            })
-            .sum()
+        let mut exposure = 0.0;
+        if self.moving.is_empty() {
+            return exposure;
+        }
+        let span = (leg.a.inf(&leg.b), leg.a.sup(&leg.b));
+        self.threat_times(leg.ta).for_each_near(
+            &self.moving,
+            span,
+            (leg.ta, leg.tb),
+            0.0,
+            0.0,
+            |i| {
+                let moving = &self.moving[i];
+                let inside = moving.threat.motion.relative(leg, 0.0).and_then(|rel| {
+                    let (u0, u1) = segment_disk_interval(
+                        &rel.start,
+                        &rel.end,
+                        &moving.zone.center,
+                        moving.zone.exposure_radius,
+                    )?;
+                    Some(rel.time_at(u1) - rel.time_at(u0))
+                });
+                exposure += inside.map_or(0.0, |s| s / duration * length);
+                true
+            },
+        );
+        exposure
     }
 
     /// The first moving threat or zone a flown path from `t0` comes nearer than the safety
