@@ -345,10 +345,15 @@ const EXIT_BAD_INPUT: u8 = 2;
 /// Exit code for a valid request that has no route.
 const EXIT_NO_ROUTE: u8 = 1;
 
-fn read_json<T: serde::de::DeserializeOwned>(file: &PathBuf) -> Result<T, String> {
+/// Reads `file` as a `T`, refusing (as the service does) a member the schema `schema` of the
+/// service's document does not name.
+fn read_json<T: serde::de::DeserializeOwned>(file: &PathBuf, schema: &str) -> Result<T, String> {
     let text = std::fs::read_to_string(file).map_err(|e| format!("{}: {e}", file.display()))?;
-    let de = &mut serde_json::Deserializer::from_str(&text);
-    serde_path_to_error::deserialize(de).map_err(|e| {
+    let value: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", file.display()))?;
+    service::members::check_members(schema, &value)
+        .map_err(|e| format!("{}: {e}", file.display()))?;
+    serde_path_to_error::deserialize(value).map_err(|e| {
         let field = e.path().to_string();
         format!("{}: field `{field}`: {}", file.display(), e.into_inner())
     })
@@ -392,7 +397,7 @@ fn main() -> ExitCode {
             ExitCode::SUCCESS
         }
         Command::Plan { file, algorithm } => {
-            let mut request: PlanRequest = match read_json(&file) {
+            let mut request: PlanRequest = match read_json(&file, "PlanBody") {
                 Ok(r) => r,
                 Err(message) => {
                     eprintln!("error: {message}");
@@ -414,7 +419,7 @@ fn main() -> ExitCode {
             }
         }
         Command::Simulate { file, svg } => {
-            let mission: Mission = match read_json(&file) {
+            let mission: Mission = match read_json(&file, "SimulateBody") {
                 Ok(m) => m,
                 Err(message) => {
                     eprintln!("error: {message}");

@@ -50,6 +50,10 @@ fn a_bad_file_gets_one_line_naming_the_field_and_exit_2() {
             text.replace("\"r_min_m\": 4000.0", "\"r_min_m\": 9000.0"),
             "threats[0].r_min_m",
         ),
+        (
+            text.replace("\"radar_range_m\"", "\"radar_rang_m\""),
+            "vehicle.radar_rang_m",
+        ),
     ];
     for (i, (body, field)) in cases.iter().enumerate() {
         let path = dir.join(format!("bad-{i}.json"));
