@@ -358,6 +358,17 @@ pub(super) struct Swept {
 }
 
 impl Swept {
+    /// Whether it meets the box from `lo` to `hi` at some time in `[t1, t2]` (by box and
+    /// window).
+    pub(super) fn meets(&self, lo: Point, hi: Point, (t1, t2): (f64, f64)) -> bool {
+        self.from <= t2
+            && t1 <= self.until
+            && self.lo.x <= hi.x
+            && lo.x <= self.hi.x
+            && self.lo.y <= hi.y
+            && lo.y <= self.hi.y
+    }
+
     /// What `zone` sweeps: its polygon's box moved along its velocity over its window (its
     /// own box whatever the window when it stays).
     fn of_zone(zone: &Restriction) -> Self {
@@ -491,16 +502,10 @@ impl SpaceTimeIndex {
                 let unbegun = begins.partition_point(|&from| from <= t2);
                 for &id in &grid.entries()[span][begun..unbegun.max(begun)] {
                     let f = &self.filed[id as usize];
-                    let s = &f.swept;
                     // An item in several cells is offered from the first of them the query
                     // holds.
                     let first = (f.first_cell.0.max(x0), f.first_cell.1.max(y0));
-                    let offered = first == (cx, cy)
-                        && t1 <= s.until
-                        && s.lo.x <= hi.x
-                        && lo.x <= s.hi.x
-                        && s.lo.y <= hi.y
-                        && lo.y <= s.hi.y;
+                    let offered = first == (cx, cy) && f.swept.meets(lo, hi, (t1, t2));
                     if offered && !visit(f.item) {
                         return;
                     }

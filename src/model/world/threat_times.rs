@@ -111,14 +111,8 @@ impl ThreatTimes {
             // A threat in several slabs of the span is offered from the first of them whose
             // box and times meet the query's (a slab ending where the span begins is one).
             let earlier = (first_slab.saturating_sub(1)..slab).any(|k| {
-                slab_box(&moving[threat], self.slabs, k).is_some_and(|b| {
-                    b.from <= until
-                        && from <= b.until
-                        && b.lo.x <= hi.x
-                        && lo.x <= b.hi.x
-                        && b.lo.y <= hi.y
-                        && lo.y <= b.hi.y
-                })
+                slab_box(&moving[threat], self.slabs, k)
+                    .is_some_and(|b| b.meets(lo, hi, (from, until)))
             });
             earlier || visit(threat)
         });
