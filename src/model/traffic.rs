@@ -6,30 +6,11 @@
 
 use crate::model::geometry::Point;
 use crate::model::path::PathElement;
+pub use crate::model::world::Separation;
 use crate::model::world::{
-    Airborne, AircraftPiece, Encounter, TimedLeg, apart, closest_approach, for_each_timed_chord,
+    Airborne, AircraftPiece, Encounter, FiledPieces, TimedLeg, View, apart, closest_approach,
+    for_each_timed_chord,
 };
-
-/// Separation minima: two aircraft are in conflict when, at some time `t`, one is nearer than
-/// `distance_m` to where the other is at any time within `time_s` of `t`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Separation {
-    /// Horizontal distance, metres.
-    pub distance_m: f64,
-    /// Time buffer either way, seconds: how unsure each aircraft's timing is.
-    pub time_s: f64,
-}
-
-impl Separation {
-    /// The stricter of two minima (each aircraft keeps at least its own).
-    #[must_use]
-    pub fn stricter(self, other: Separation) -> Separation {
-        Separation {
-            distance_m: self.distance_m.max(other.distance_m),
-            time_s: self.time_s.max(other.time_s),
-        }
-    }
-}
 
 /// Largest bulge of an arc over the chords a track keeps of it, metres: the encounter test
 /// is exact on chords, so its answers are this close (twice: both tracks) to the arcs'.
@@ -49,14 +30,14 @@ pub const MIN_AIRCRAFT_PIECE_M: f64 = 500.0;
 /// distance and four were no faster (more pieces to index; more of each box far from it).
 const PIECE_SEPARATIONS: f64 = 2.0;
 
-/// The other aircraft of `tracks` (each with the separation kept from it) as the world holds
-/// them while the planned aircraft may fly, within `within_s` (pieces flown only outside it,
-/// buffer included, are left out): their chords cut into pieces of about twice the separation
-/// distance (at least [`MIN_AIRCRAFT_PIECE_M`], longer past [`MAX_AIRCRAFT_PIECES`]), each
-/// kept at the distance plus its chord's slack and twice [`TRACK_TOLERANCE_M`] (so that a
-/// path clear of them is clear by [`first_encounter`] too), within the buffer.
+/// The other aircraft of `tracks` (each with its own separation) as filed for plans that may
+/// fly within `within_s` (pieces flown only outside it, buffer included, are left out):
+/// their chords cut into pieces of about twice the separation distance (at least
+/// [`MIN_AIRCRAFT_PIECE_M`], longer past [`MAX_AIRCRAFT_PIECES`]), each kept at the distance
+/// plus its chord's slack and twice [`TRACK_TOLERANCE_M`] (so that a path clear of them is
+/// clear by [`first_encounter`] too), within the buffer.
 #[must_use]
-pub fn airborne(tracks: &[(&Track, Separation)], within_s: (f64, f64)) -> Airborne {
+pub fn filed(tracks: &[(&Track, Separation)], within_s: (f64, f64)) -> FiledPieces {
     let length: f64 = tracks
         .iter()
         .flat_map(|&(track, separation)| flown(track, separation, within_s))
@@ -74,14 +55,29 @@ pub fn airborne(tracks: &[(&Track, Separation)], within_s: (f64, f64)) -> Airbor
                     aircraft,
                     leg: *stretch,
                     reach_m,
-                    buffer_s: separation.time_s,
                 });
                 true
             });
         }
     }
     let ids = tracks.iter().map(|(t, _)| t.id.clone()).collect();
-    Airborne::new(ids, pieces)
+    let separations = tracks.iter().map(|&(_, s)| s).collect();
+    FiledPieces::new(ids, separations, pieces)
+}
+
+/// The other aircraft of `tracks`, each kept at the separation given with it, as the world
+/// holds them while the planned aircraft flies within `within_s` (see [`filed`]), on their
+/// clock.
+#[must_use]
+pub fn airborne(tracks: &[(&Track, Separation)], within_s: (f64, f64)) -> Airborne {
+    let filed = filed(tracks, within_s);
+    let avoided = vec![true; filed.ids().len()];
+    Airborne::new(vec![View {
+        filed: std::sync::Arc::new(filed),
+        offset_s: 0.0,
+        own: Separation::NONE,
+        avoided,
+    }])
 }
 
 /// The legs of `track` flown, widened by the buffer of `separation`, at some time in

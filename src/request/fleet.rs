@@ -10,10 +10,11 @@ use crate::model::geometry::Point;
 use crate::model::path::PathElement;
 use crate::model::route::Route;
 use crate::model::traffic::{
-    Separation, TRACK_TOLERANCE_M, Track, airborne, first_encounter, holds_departure,
+    Separation, TRACK_TOLERANCE_M, Track, filed, first_encounter, holds_departure,
 };
-use crate::model::world::Airborne;
+use crate::model::world::{Airborne, FiledPieces, TimedLeg, View};
 use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
 use std::sync::Arc;
 use time::OffsetDateTime;
 use time::format_description::well_known::Rfc3339;
@@ -56,6 +57,7 @@ impl Flight<'_> {
 }
 
 /// The plane a request plans on, where other flights are placed.
+#[derive(Debug, Clone, PartialEq)]
 pub struct Plane {
     geo: Option<GeoFrame>,
 }
@@ -203,6 +205,9 @@ pub struct Among<T> {
     pub pairs: Vec<ConflictPair>,
     /// Where and when its route can be met.
     pub footprint: Option<Footprint>,
+    /// How many of the aircraft it avoided were not in the shared filing it was given (all
+    /// of them without one): filed for this plan alone.
+    pub filed_alone: usize,
 }
 
 /// The other aircraft placed on one request's plane and clock.
@@ -255,13 +260,48 @@ impl<'a> Traffic<'a> {
     }
 
     /// The aircraft `own` must avoid, as the world holds them while it flies from
-    /// `departure_s` until `until_s`.
-    fn airborne(&self, own: &Own, departure_s: f64, until_s: f64) -> Airborne {
-        let avoided: Vec<(&Track, Separation)> = self
-            .avoided(own)
-            .map(|(track, separation, _, _)| (track, *separation))
-            .collect();
-        airborne(&avoided, (departure_s, until_s))
+    /// `departure_s` until `until_s`: those `shared` holds as they are now from there, the
+    /// others filed for this plan; with how many those are.
+    fn airborne(
+        &self,
+        own: &Own,
+        (departure_s, until_s): (f64, f64),
+        shared: Option<&FiledFleet>,
+    ) -> (Airborne, usize) {
+        let mut views = Vec::with_capacity(2);
+        let mut alone: Vec<(&Track, Separation)> = Vec::new();
+        let shared = shared.filter(|f| f.plane == self.plane && f.epoch == self.epoch);
+        match shared {
+            Some(shared) => {
+                let mut avoided = vec![false; shared.tracks.len()];
+                for (track, _, other, _) in self.avoided(own) {
+                    match shared.place_of(other, track, self.clock_s) {
+                        Some(place) => avoided[place] = true,
+                        None => alone.push((track, other.separation)),
+                    }
+                }
+                views.push(View {
+                    filed: shared.filed.clone(),
+                    offset_s: self.clock_s,
+                    own: own.separation,
+                    avoided,
+                });
+            }
+            None => alone.extend(
+                self.avoided(own)
+                    .map(|(track, _, other, _)| (track, other.separation)),
+            ),
+        }
+        let count = alone.len();
+        if count > 0 {
+            views.push(View {
+                filed: Arc::new(filed(&alone, (departure_s, until_s))),
+                offset_s: 0.0,
+                own: own.separation,
+                avoided: vec![true; count],
+            });
+        }
+        (Airborne::new(views), count)
     }
 
     /// The aircraft `own` must avoid whose separation volume holds `departure` (on this
@@ -283,7 +323,7 @@ impl<'a> Traffic<'a> {
         &self,
         own: &Own,
         request: &PlanRequest,
-        answer: T,
+        (answer, filed_alone): (T, usize),
         route_of: impl Fn(&T) -> &Route,
     ) -> Result<Among<T>, PlanError> {
         let route = route_of(&answer);
@@ -298,6 +338,7 @@ impl<'a> Traffic<'a> {
             answer,
             pairs,
             footprint,
+            filed_alone,
         })
     }
 
@@ -345,7 +386,8 @@ impl<'a> Traffic<'a> {
 /// point of the request's frame, at a time on its clock: the start at 0, or a replan's pose
 /// at its time). With deconfliction: a departure inside the separation volume of an
 /// aircraft it must avoid (its priority and higher) is [`FleetError::Conflict`] naming them;
-/// else it plans around them. When that fails but the plan without them succeeds, the route
+/// else it plans around them, those `shared` holds as they fly now seen there, the others
+/// filed for this plan. When that fails but the plan without them succeeds, the route
 /// without them is the answer if it keeps separation from them all (the search keeps its
 /// safety margin and the tracks' tolerance on top of the separation), and otherwise they are what it cannot avoid:
 /// [`FleetError::Conflict`] listing them. An error never names another aircraft but in that
@@ -354,38 +396,44 @@ impl<'a> Traffic<'a> {
 ///
 /// # Errors
 /// `job`'s errors; [`FleetError::Conflict`].
+#[allow(clippy::too_many_arguments)]
 pub fn plan_among<T>(
     others: &[Aircraft],
     own: &Own,
     epoch: Option<OffsetDateTime>,
     request: &PlanRequest,
     departure: (Point, f64),
+    shared: Option<&FiledFleet>,
     job: impl Fn(&PlanRequest) -> Result<T, PlanError>,
     route_of: impl Fn(&T) -> &Route,
 ) -> Result<Among<T>, FleetError> {
     let traffic = Traffic::new(others, own, epoch, request)?;
     if !own.deconflict {
         let answer = job(request)?;
-        return Ok(traffic.among(own, request, answer, route_of)?);
+        return Ok(traffic.among(own, request, (answer, 0), route_of)?);
     }
     let departure = (traffic.plane.local(departure.0), departure.1);
     let held = traffic.holding(own, departure);
     if !held.is_empty() {
         return Err(FleetError::Conflict(held));
     }
-    // The others are first avoided until a horizon the route will rarely pass (fewer of
-    // their pieces to look through); one arriving later is planned again among all of them.
+    // Filed for this plan alone, the others are first avoided until a horizon the route will
+    // rarely pass (fewer of their pieces to file); one arriving later is planned again among
+    // all of them. Those filed for the airspace are there at all times already.
     let straight = (traffic.plane.local(request.goal) - departure.0).norm();
     let horizon =
         departure.1 + HORIZON_STRETCH * straight / request.vehicle.speed_mps + HORIZON_EXTRA_S;
     let mut planning = request.clone();
     let mut until_s = horizon;
+    let mut filed_alone;
     let planned = loop {
-        planning.traffic = Arc::new(traffic.airborne(own, departure.1, until_s));
+        let (airborne, alone) = traffic.airborne(own, (departure.1, until_s), shared);
+        (planning.traffic, filed_alone) = (Arc::new(airborne), alone);
         let outcome = job(&planning);
         match &outcome {
             Ok(answer)
-                if until_s.is_finite()
+                if alone > 0
+                    && until_s.is_finite()
                     && arrival_s(route_of(answer)).is_some_and(|t| t > until_s) =>
             {
                 until_s = f64::INFINITY;
@@ -416,7 +464,91 @@ pub fn plan_among<T>(
         }
         Err(e) => return Err(e.into()),
     };
-    Ok(traffic.among(own, request, answer, route_of)?)
+    Ok(traffic.among(own, request, (answer, filed_alone), route_of)?)
+}
+
+/// The other aircraft of an airspace filed once for the plans made among them
+/// ([`plan_among`]), on one plane and the airspace's clock, each at its own separation: a
+/// plan finds each aircraft there whose track is still the one filed, and files only the
+/// others for itself. Built from a snapshot of the airspace, kept while it changes little.
+#[derive(Debug)]
+pub struct FiledFleet {
+    plane: Plane,
+    epoch: Option<OffsetDateTime>,
+    /// Each filed aircraft's place, by id.
+    places: HashMap<String, usize>,
+    /// Each filed aircraft's track on the airspace's clock and separation, by place.
+    tracks: Vec<(Track, Separation)>,
+    filed: Arc<FiledPieces>,
+}
+
+/// How far a track's times may be from those filed for it, seconds, for it to be the one
+/// filed: the same flight placed on two clocks differs by rounding only (a microsecond moves
+/// no aircraft by a millimetre, well inside the tracks' tolerance the search keeps).
+const SAME_TRACK_S: f64 = 1e-6;
+
+impl FiledFleet {
+    /// `others` filed as plans of `request`'s frame see them, on the clock whose t = 0 is
+    /// `epoch` (the request's departure when `None`, as [`plan_among`] takes it).
+    ///
+    /// # Errors
+    /// An origin or departure time that cannot be read.
+    pub fn new(
+        others: &[Aircraft],
+        epoch: Option<OffsetDateTime>,
+        request: &PlanRequest,
+    ) -> Result<Self, PlanError> {
+        let (epoch, _) = on_clock(epoch, request)?;
+        let plane = Plane::of(request)?;
+        let mut places = HashMap::with_capacity(others.len());
+        let mut tracks = Vec::with_capacity(others.len());
+        for other in others {
+            let departs = clock_s(epoch, other.flight.request.departure()?);
+            if let Some(track) = plane.track(&other.flight, departs, 0.0)? {
+                places.insert(other.flight.uav_id.to_owned(), tracks.len());
+                tracks.push((track, other.separation));
+            }
+        }
+        let refs: Vec<(&Track, Separation)> = tracks.iter().map(|(t, s)| (t, *s)).collect();
+        let filed = Arc::new(filed(&refs, (f64::NEG_INFINITY, f64::INFINITY)));
+        Ok(FiledFleet {
+            plane,
+            epoch,
+            places,
+            tracks,
+            filed,
+        })
+    }
+
+    /// How many aircraft it holds.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.tracks.len()
+    }
+
+    /// Whether it holds none.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.tracks.is_empty()
+    }
+
+    /// Where `other` is filed, when it is with `track` (on a plan's clock whose t = 0 falls
+    /// at `clock_s`) and its separation.
+    fn place_of(&self, other: &Aircraft, track: &Track, clock_s: f64) -> Option<usize> {
+        let place = *self.places.get(other.flight.uav_id)?;
+        let (filed, separation) = &self.tracks[place];
+        let same = |mine: &TimedLeg, theirs: &TimedLeg| {
+            mine.a == theirs.a
+                && mine.b == theirs.b
+                && mine.slack.to_bits() == theirs.slack.to_bits()
+                && (mine.ta + clock_s - theirs.ta).abs() <= SAME_TRACK_S
+                && (mine.tb + clock_s - theirs.tb).abs() <= SAME_TRACK_S
+        };
+        (*separation == other.separation
+            && filed.legs.len() == track.legs.len()
+            && track.legs.iter().zip(&filed.legs).all(|(m, t)| same(m, t)))
+        .then_some(place)
+    }
 }
 
 /// How much longer than the straight line to the goal a route among other aircraft is first
@@ -664,13 +796,63 @@ mod tests {
         };
         let plan = crate::request::plan;
         let start = (west.start, 0.0);
-        let alone = plan_among(&others, &own(false), None, &west, start, plan, route).unwrap();
+        let alone =
+            plan_among(&others, &own(false), None, &west, start, None, plan, route).unwrap();
         assert_eq!(alone.pairs.len(), 1);
         assert_eq!(alone.pairs[0].mine.uav_id, "east");
         assert_eq!(alone.pairs[0].theirs.uav_id, "west");
-        let round = plan_among(&others, &own(true), None, &west, start, plan, route).unwrap();
+        let round = plan_among(&others, &own(true), None, &west, start, None, plan, route).unwrap();
         assert!(round.pairs.is_empty(), "{:?}", round.pairs);
         assert!(round.answer.metrics.length_m > alone.answer.metrics.length_m);
+        assert_eq!(round.filed_alone, 1);
+        // Filed for the airspace, it is seen there; filed with another route, it is filed
+        // for the plan again: the same way round either way.
+        let shared = FiledFleet::new(&others, None, &west).unwrap();
+        let seen = plan_among(
+            &others,
+            &own(true),
+            None,
+            &west,
+            start,
+            Some(&shared),
+            plan,
+            route,
+        );
+        let seen = seen.unwrap();
+        assert_eq!(
+            (seen.filed_alone, seen.answer.route),
+            (0, round.answer.route.clone())
+        );
+        let mut moved = east.clone();
+        moved.start = Point::new(5000.0, 20_000.0);
+        let moved_route = crate::request::plan(&moved).unwrap().route;
+        let stale = FiledFleet::new(
+            &[Aircraft {
+                flight: Flight {
+                    route: &moved_route,
+                    ..others[0].flight
+                },
+                ..others[0]
+            }],
+            None,
+            &west,
+        )
+        .unwrap();
+        let refiled = plan_among(
+            &others,
+            &own(true),
+            None,
+            &west,
+            start,
+            Some(&stale),
+            plan,
+            route,
+        );
+        let refiled = refiled.unwrap();
+        assert_eq!(
+            (refiled.filed_alone, refiled.answer.route),
+            (1, round.answer.route)
+        );
         let mut beside = west.clone();
         beside.start = Point::new(5500.0, 30_000.0);
         let refused = plan_among(
@@ -679,6 +861,7 @@ mod tests {
             None,
             &beside,
             (beside.start, 0.0),
+            None,
             plan,
             route,
         );
@@ -748,12 +931,235 @@ mod tests {
         };
         let start = (own_request.start, 0.0);
         let plan = crate::request::plan;
-        let told =
-            plan_among(&others, &own(false), None, &own_request, start, plan, route).unwrap();
+        let told = plan_among(
+            &others,
+            &own(false),
+            None,
+            &own_request,
+            start,
+            None,
+            plan,
+            route,
+        )
+        .unwrap();
         assert_eq!(told.pairs.len(), 1, "the route alone meets it");
-        let round =
-            plan_among(&others, &own(true), None, &own_request, start, plan, route).unwrap();
+        let round = plan_among(
+            &others,
+            &own(true),
+            None,
+            &own_request,
+            start,
+            None,
+            plan,
+            route,
+        )
+        .unwrap();
         assert!(round.pairs.is_empty(), "{:?}", round.pairs);
+    }
+
+    /// A random fleet's aircraft, each a request departing `offset` seconds after 10:00.
+    fn departing(start: [f64; 2], goal: [f64; 2], offset: u32) -> PlanRequest {
+        let bounds = [[-20_000.0, -20_000.0], [80_000.0, 80_000.0]];
+        let mut r = request("local", start, goal, bounds);
+        let at = OffsetDateTime::parse("2026-12-24T10:00:00Z", &Rfc3339).unwrap()
+            + time::Duration::seconds(offset.into());
+        r.departure_time = Some(at.format(&Rfc3339).unwrap());
+        r
+    }
+
+    /// Each aircraft's nearest approach to a leg, as `airborne` has it.
+    fn nearest_by_aircraft(airborne: &Airborne, leg: &TimedLeg) -> Vec<(String, f64)> {
+        let (lo, hi) = (leg.a.inf(&leg.b), leg.a.sup(&leg.b));
+        let mut by_aircraft: Vec<(String, f64)> = Vec::new();
+        for piece in airborne.near(lo, hi, (leg.ta, leg.tb), 2000.0) {
+            if let Some(e) = airborne.piece_hit(piece, leg, 2000.0, 0.0) {
+                by_aircraft.push((airborne.id_of(piece).to_owned(), e.distance_m));
+            }
+        }
+        by_aircraft.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
+        by_aircraft.dedup_by(|a, b| a.0 == b.0);
+        by_aircraft
+    }
+
+    /// Where `airborne`'s aircraft near `x` at `t` are nearest it, with their reach.
+    fn near_point(airborne: &Airborne, x: &Point, t: f64) -> Vec<(f64, f64, f64)> {
+        let mut found = Vec::new();
+        airborne.for_each_near_point(x, t, 500.0, |p, reach| found.push((p.x, p.y, reach)));
+        found.sort_by(|p, q| p.partial_cmp(q).unwrap());
+        found
+    }
+
+    /// Whether two views show the same aircraft as near, as soon and as close on 80 legs
+    /// across the fleet's square and times; with how many approaches they found.
+    fn same_view(
+        alone: &Airborne,
+        seen: &Airborne,
+    ) -> Result<usize, proptest::test_runner::TestCaseError> {
+        use proptest::{prop_assert, prop_assert_eq};
+        let mut met = 0;
+        for k in 0..80u32 {
+            let f = f64::from(k);
+            let a = Point::new((f * 7919.0) % 60_000.0, (f * 104_729.0) % 60_000.0);
+            let b = a + nalgebra::Vector2::new(3000.0 - f * 150.0, f * 100.0 - 2000.0);
+            let ta = f * 60.0 - 600.0;
+            let leg = TimedLeg {
+                a,
+                b,
+                ta,
+                tb: ta + 900.0,
+                slack: 0.0,
+            };
+            let (x, y) = (
+                nearest_by_aircraft(alone, &leg),
+                nearest_by_aircraft(seen, &leg),
+            );
+            met += x.len();
+            prop_assert_eq!(x.len(), y.len(), "{:?} against {:?}", x, y);
+            for (p, q) in x.iter().zip(&y) {
+                prop_assert!(p.0 == q.0 && (p.1 - q.1).abs() < 1e-6, "{:?} {:?}", p, q);
+            }
+            prop_assert_eq!(
+                alone.first_hit(&leg, 2000.0, 30.0).is_some(),
+                seen.first_hit(&leg, 2000.0, 30.0).is_some()
+            );
+            let (x, y) = (near_point(alone, &a, ta), near_point(seen, &a, ta));
+            prop_assert_eq!(x.len(), y.len());
+            for (p, q) in x.iter().zip(&y) {
+                prop_assert!(
+                    (p.0 - q.0).abs() < 1e-3
+                        && (p.1 - q.1).abs() < 1e-3
+                        && (p.2 - q.2).abs() < 1e-9
+                );
+            }
+        }
+        Ok(met)
+    }
+
+    /// A random fleet's member: its start and goal (at least 5 km apart, within 19 km of the
+    /// 60 km square), departure after 10:00, separation, priority and what a filing holds of
+    /// it (0 as it flies, 1 nothing, 2 an older route, 3 another separation).
+    #[allow(clippy::type_complexity)]
+    fn member()
+    -> impl proptest::strategy::Strategy<Value = ([f64; 2], [f64; 2], u32, f64, f64, i64, u8)> {
+        use proptest::prelude::*;
+        let point = || (0.0..60_000.0f64, 0.0..60_000.0f64).prop_map(|(x, y)| [x, y]);
+        // A goal at least 5 km from the start (its bounds are 19 km past the square).
+        let within = |v: f64| v.clamp(-19_000.0, 79_000.0);
+        let line = (point(), 5000.0..40_000.0f64, 0.0..std::f64::consts::TAU).prop_map(
+            move |(a, d, h)| (a, [within(a[0] + d * h.cos()), within(a[1] + d * h.sin())]),
+        );
+        (
+            line,
+            0..3600u32,
+            300.0..3000.0f64,
+            0.0..60.0f64,
+            -1..2i64,
+            0..4u8,
+        )
+            .prop_map(|((a, b), departs, d, t, priority, filed)| {
+                (a, b, departs, d, t, priority, filed)
+            })
+    }
+
+    /// Every aircraft a shared filing shows a plan (those filed as they fly now, the others
+    /// filed for the plan alone) is where and when, and as near, as filing them all for the
+    /// plan puts them: on random fleets with their own departures, separations and
+    /// priorities, a filing missing some, holding others with old routes and one that is gone.
+    #[test]
+    fn a_shared_filing_shows_a_plan_what_filing_alone_does() {
+        use proptest::prelude::*;
+        use proptest::test_runner::{Config, TestRunner};
+        let mut runner = TestRunner::new(Config::with_cases(24));
+        let met = std::cell::Cell::new(0);
+        let fleet = proptest::collection::vec(member(), 2..10);
+        let own = (0..3600u32, 0.0..3000.0f64, 0.0..90.0f64);
+        runner
+            .run(&(fleet, own), |(fleet, (departs, distance_m, time_s))| {
+                let requests: Vec<PlanRequest> =
+                    fleet.iter().map(|m| departing(m.0, m.1, m.2)).collect();
+                let routes: Vec<Route> = requests
+                    .iter()
+                    .map(|r| crate::request::plan(r).unwrap().route)
+                    .collect();
+                // What the filing holds of each: 0 as it flies, 1 not at all, 2 an older
+                // route, 3 as it flies but at another separation.
+                let old: Vec<PlanRequest> =
+                    fleet.iter().map(|m| departing(m.1, m.0, m.2)).collect();
+                let old_routes: Vec<Route> = old
+                    .iter()
+                    .map(|r| crate::request::plan(r).unwrap().route)
+                    .collect();
+                let ids: Vec<String> = (0..fleet.len()).map(|i| format!("a{i}")).collect();
+                let others: Vec<Aircraft> = (0..fleet.len())
+                    .map(|i| Aircraft {
+                        flight: Flight {
+                            uav_id: &ids[i],
+                            request: &requests[i],
+                            route: &routes[i],
+                        },
+                        separation: Separation {
+                            distance_m: fleet[i].3,
+                            time_s: fleet[i].4,
+                        },
+                        priority: fleet[i].5,
+                    })
+                    .collect();
+                let mut filed: Vec<Aircraft> = Vec::new();
+                for (i, other) in others.iter().enumerate() {
+                    match fleet[i].6 {
+                        0 => filed.push(*other),
+                        2 => filed.push(Aircraft {
+                            flight: Flight {
+                                request: &old[i],
+                                route: &old_routes[i],
+                                ..other.flight
+                            },
+                            ..*other
+                        }),
+                        3 => filed.push(Aircraft {
+                            separation: Separation {
+                                distance_m: other.separation.distance_m + 1.0,
+                                ..other.separation
+                            },
+                            ..*other
+                        }),
+                        _ => {}
+                    }
+                }
+                let gone = departing([0.0, 0.0], [60_000.0, 60_000.0], 0);
+                let gone_route = crate::request::plan(&gone).unwrap().route;
+                filed.push(Aircraft {
+                    flight: Flight {
+                        uav_id: "gone",
+                        request: &gone,
+                        route: &gone_route,
+                    },
+                    separation: SEPARATION,
+                    priority: 5,
+                });
+                let epoch = Some(OffsetDateTime::parse("2026-12-24T09:30:00Z", &Rfc3339).unwrap());
+                let mine = departing([30_000.0, 0.0], [30_000.0, 60_000.0], departs / 4);
+                let own = Own {
+                    id: "own".to_owned(),
+                    priority: 0,
+                    separation: Separation { distance_m, time_s },
+                    deconflict: true,
+                };
+                let shared = FiledFleet::new(&filed, epoch, &mine).unwrap();
+                let traffic = Traffic::new(&others, &own, epoch, &mine).unwrap();
+                let always = (f64::NEG_INFINITY, f64::INFINITY);
+                let (alone, all) = traffic.airborne(&own, always, None);
+                let (seen, unfiled) = traffic.airborne(&own, always, Some(&shared));
+                let avoided = |i: usize| fleet[i].5 >= 0;
+                prop_assert_eq!(all, (0..fleet.len()).filter(|&i| avoided(i)).count());
+                let refiled = (0..fleet.len()).filter(|&i| avoided(i) && fleet[i].6 != 0);
+                prop_assert_eq!(unfiled, refiled.count());
+                prop_assert_eq!(alone.len(), seen.len());
+                met.set(met.get() + same_view(&alone, &seen)?);
+                Ok(())
+            })
+            .unwrap();
+        assert!(met.get() > 40, "the legs meet aircraft {} times", met.get());
     }
 
     #[test]

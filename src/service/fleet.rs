@@ -13,8 +13,12 @@ use crate::model::geometry::Point;
 use crate::model::route::Route;
 use crate::model::traffic::Separation;
 use crate::request::PlanRequest;
-use crate::request::fleet::{self, Aircraft, Among, FleetError, Flight, Footprint, Own, on_clock};
+use crate::request::fleet::{
+    self, Aircraft, Among, FiledFleet, FleetError, Flight, Footprint, Own, on_clock,
+};
 use serde::Deserialize;
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex, PoisonError};
 use time::OffsetDateTime;
 use time::format_description::well_known::Rfc3339;
 use utoipa::ToSchema;
@@ -257,7 +261,7 @@ pub struct Snapshot {
     /// The record.
     pub airspace: Airspace,
     /// The other aircraft's sessions, live and in this airspace.
-    pub others: Vec<Session>,
+    pub others: Arc<[Session]>,
     /// Members of the record whose sessions were found gone (expired, or moved to another
     /// airspace): a write drops them.
     pub gone: Vec<String>,
@@ -308,6 +312,20 @@ impl Snapshot {
             next.epoch.clone_from(&request.departure_time);
         }
         next
+    }
+
+    /// A job filing this snapshot's aircraft for the plans of `request`'s frame among them
+    /// (see [`FiledFleet::new`]; `None` when a stored departure or origin cannot be read).
+    pub fn filing(
+        &self,
+        request: &PlanRequest,
+    ) -> impl FnOnce() -> Option<FiledFleet> + Send + 'static {
+        let (others, epoch, request) = (
+            Arc::clone(&self.others),
+            epoch(&self.airspace),
+            request.clone(),
+        );
+        move || FiledFleet::new(&aircraft(&others), epoch, &request).ok()
     }
 
     /// The airspace after `uav_id`'s session is deleted.
@@ -372,7 +390,7 @@ impl Snapshot {
             .collect();
         Some(Snapshot {
             airspace: current,
-            others: self.others.clone(),
+            others: Arc::clone(&self.others),
             gone,
         })
     }
@@ -433,22 +451,9 @@ impl From<FleetError> for ApiError {
     }
 }
 
-/// Plans `request` with `job` among `snapshot`'s aircraft as `pilot`, who begins at
-/// `departure` (see [`fleet::plan_among`]): the other sessions as the core's aircraft, the
-/// airspace's epoch as its clock.
-///
-/// # Errors
-/// `job`'s errors; 409 `conflict`.
-pub fn plan_among<T>(
-    snapshot: &Snapshot,
-    pilot: &Pilot,
-    request: &PlanRequest,
-    departure: (Point, f64),
-    job: impl Fn(&PlanRequest) -> Result<T, PlanError>,
-    route_of: impl Fn(&T) -> &Route,
-) -> Result<Among<T>, ApiError> {
-    let others: Vec<Aircraft> = snapshot
-        .others
+/// `sessions` as the core's aircraft.
+fn aircraft(sessions: &[Session]) -> Vec<Aircraft<'_>> {
+    sessions
         .iter()
         .map(|s| Aircraft {
             flight: Flight {
@@ -459,7 +464,24 @@ pub fn plan_among<T>(
             separation: s.separation.into(),
             priority: s.priority,
         })
-        .collect();
+        .collect()
+}
+
+/// Plans `request` with `job` among `snapshot`'s aircraft as `pilot`, who begins at
+/// `departure` (see [`fleet::plan_among`]): the other sessions as the core's aircraft, the
+/// airspace's epoch as its clock, those `shared` holds as they fly now seen there.
+///
+/// # Errors
+/// `job`'s errors; 409 `conflict`.
+pub fn plan_among<T>(
+    snapshot: &Snapshot,
+    pilot: &Pilot,
+    request: &PlanRequest,
+    (departure, shared): ((Point, f64), Option<&FiledFleet>),
+    job: impl Fn(&PlanRequest) -> Result<T, PlanError>,
+    route_of: impl Fn(&T) -> &Route,
+) -> Result<Among<T>, ApiError> {
+    let others = aircraft(&snapshot.others);
     let own = Own {
         id: pilot.uav_id.clone(),
         priority: pilot.priority,
@@ -468,8 +490,94 @@ pub fn plan_among<T>(
     };
     let epoch = epoch(&snapshot.airspace);
     Ok(fleet::plan_among(
-        &others, &own, epoch, request, departure, job, route_of,
+        &others, &own, epoch, request, departure, shared, job, route_of,
     )?)
+}
+
+/// Fewest aircraft a deconflicted plan files for itself before its airspace is filed anew
+/// for the plans after it: below it, filing them costs a plan less than a millisecond.
+pub const REFILE_AT: usize = 16;
+
+/// A plan files its airspace anew when it filed for itself at least this share of the
+/// aircraft it read (one in this many): the shared filing had fallen that far behind.
+/// Measured among 1000 aircraft (`scripts/fleet_scale.py` under `perf`): at one in 8, the
+/// hundred or so a plan filed for itself took a tenth of its time.
+pub const REFILE_SHARE: usize = 32;
+
+/// Most airspaces whose aircraft are kept filed; past it the one used least recently is
+/// forgotten (each holds its aircraft's pieces: about 30 KB per aircraft of a 300 km route,
+/// 150 pieces of about 190 bytes with their index).
+pub const MAX_FILED_AIRSPACES: usize = 16;
+
+/// The airspaces' aircraft filed once for the deconflicted plans made among them (see
+/// [`FiledFleet`]): each plan sees those whose tracks are still the ones filed and files the
+/// others for itself; when those grow past [`REFILE_AT`] and one [`REFILE_SHARE`]th of what
+/// it read, the airspace is filed anew from that plan's snapshot off the request's path.
+#[derive(Debug, Default)]
+pub struct Filings {
+    airspaces: Mutex<HashMap<String, Filing>>,
+}
+
+#[derive(Debug, Default)]
+struct Filing {
+    fleet: Option<Arc<FiledFleet>>,
+    refiling: bool,
+    /// When last used, by a count of uses of all filings.
+    used: u64,
+}
+
+impl Filings {
+    fn airspaces(&self) -> std::sync::MutexGuard<'_, HashMap<String, Filing>> {
+        self.airspaces
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+    }
+
+    /// The filing of `airspace`, if there is one.
+    #[must_use]
+    pub fn get(&self, airspace: &str) -> Option<Arc<FiledFleet>> {
+        let mut airspaces = self.airspaces();
+        let next = airspaces.values().map(|f| f.used).max().unwrap_or(0) + 1;
+        let filing = airspaces.get_mut(airspace)?;
+        filing.used = next;
+        filing.fleet.clone()
+    }
+
+    /// Whether a plan in `airspace` that read `read` aircraft and filed `alone` for itself
+    /// should file the airspace anew; if so it is marked as being filed, so that one plan at
+    /// a time does.
+    #[must_use]
+    pub fn should_refile(&self, airspace: &str, read: usize, alone: usize) -> bool {
+        if alone < REFILE_AT || alone * REFILE_SHARE < read {
+            return false;
+        }
+        let mut airspaces = self.airspaces();
+        let filing = airspaces.entry(airspace.to_owned()).or_default();
+        !std::mem::replace(&mut filing.refiling, true)
+    }
+
+    /// Files `airspace` anew as `fleet` (none: the filing failed, and the next plan may try).
+    pub fn put(&self, airspace: &str, fleet: Option<FiledFleet>) {
+        let mut airspaces = self.airspaces();
+        let next = airspaces.values().map(|f| f.used).max().unwrap_or(0) + 1;
+        let filing = airspaces.entry(airspace.to_owned()).or_default();
+        filing.refiling = false;
+        if let Some(fleet) = fleet {
+            filing.fleet = Some(Arc::new(fleet));
+            filing.used = next;
+        }
+        while airspaces.len() > MAX_FILED_AIRSPACES {
+            let Some(oldest) = airspaces
+                .iter()
+                .filter(|(_, f)| !f.refiling)
+                .min_by_key(|(_, f)| f.used)
+                .map(|(name, _)| name.clone())
+            else {
+                break;
+            };
+            airspaces.remove(&oldest);
+        }
+    }
 }
 
 #[cfg(test)]
@@ -504,7 +612,7 @@ mod tests {
         );
         let snapshot = Snapshot {
             airspace: read.clone(),
-            others: Vec::new(),
+            others: Arc::default(),
             gone: vec!["g".to_owned()],
         };
         let mine = Some(footprint(500.0));

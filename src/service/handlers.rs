@@ -187,22 +187,26 @@ pub async fn plan_route(
         let snapshot = if alone {
             Snapshot {
                 airspace: Airspace::empty(&pilot.airspace),
-                others: Vec::new(),
+                others: std::sync::Arc::default(),
                 gone: Vec::new(),
             }
         } else {
             state.snapshot(pilot, Some((request, 0.0))).await?
         };
         let (job, who, reused) = (request.clone(), pilot.clone(), planned.reused(pilot));
+        let shared = state.filing(pilot);
         let (among, snapshot) = state
             .pool
             .run(move || {
-                let departure = (job.start, 0.0);
+                let departure = ((job.start, 0.0), shared.as_deref());
                 let again = |r: &PlanRequest| reused.clone().map_or_else(|| plan(r), Ok);
                 let among = plan_among(&snapshot, &who, &job, departure, again, |p| &p.route);
                 (among, snapshot)
             })
             .await?;
+        if let Ok(among) = &among {
+            state.refile(pilot, &snapshot, request, among.filed_alone);
+        }
         let algorithm = request.algorithm.name();
         let outcome = among.as_ref().map_or_else(ApiError::code, |_| "ok");
         metrics::counter!("plans_total", "algorithm" => algorithm, "outcome" => outcome)
@@ -284,6 +288,7 @@ pub async fn replan_route(
         let report = *pose;
         let flying = session.route.clone();
         let who = pilot.clone();
+        let shared = state.filing(&pilot);
         let version = session.route_version;
         let reused = planned
             .reused(&pilot)
@@ -292,7 +297,7 @@ pub async fn replan_route(
         let (among, snapshot) = state
             .pool
             .run(move || {
-                let departure = (report.position, from);
+                let departure = ((report.position, from), shared.as_deref());
                 let among = plan_among(
                     &snapshot,
                     &who,
@@ -310,6 +315,9 @@ pub async fn replan_route(
                 (among, snapshot)
             })
             .await?;
+        if let Ok(among) = &among {
+            state.refile(&pilot, &snapshot, &session.request, among.filed_alone);
+        }
         let among = among.map_err(|e| state.seen_by(caller, e))?;
         planned.keep(&(version, among.answer.clone()));
         let (r, lateness_s) = among.answer;

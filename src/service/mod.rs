@@ -22,7 +22,7 @@ pub mod viewer;
 use crate::model::route::{Route, RouteMetrics};
 use crate::model::world::{Detection, MAX_LATTICE_CELLS};
 use crate::request::PlanRequest;
-use crate::request::fleet::Footprint;
+use crate::request::fleet::{FiledFleet, Footprint};
 use crate::search::bounded::SearchLimits;
 use axum::Router;
 use axum::extract::{DefaultBodyLimit, MatchedPath, Request};
@@ -181,6 +181,8 @@ pub struct AppState {
     /// The airspaces' event streams (woken by this replica's changes; other replicas' are
     /// found by reading the store).
     pub streams: Arc<streams::StreamHub>,
+    /// The airspaces' aircraft as filed for deconflicted plans (this replica's).
+    pub filings: Arc<fleet::Filings>,
 }
 
 impl AppState {
@@ -199,6 +201,7 @@ impl AppState {
             metrics: metrics_handle(),
             tokens: None,
             locks: Arc::default(),
+            filings: Arc::default(),
         }
     }
 
@@ -213,6 +216,43 @@ impl AppState {
             tokens: Some(Arc::new(tokens)),
             ..self
         }
+    }
+
+    /// The filing of `pilot`'s airspace a deconflicted plan sees its aircraft in.
+    fn filing(&self, pilot: &fleet::Pilot) -> Option<Arc<FiledFleet>> {
+        if pilot.deconflict {
+            self.filings.get(&pilot.airspace)
+        } else {
+            None
+        }
+    }
+
+    /// Files `snapshot`'s aircraft anew for `pilot`'s airspace, off the request's path on the
+    /// planning pool, when its plan for `request` had to file `alone` of them for itself
+    /// (see [`fleet::Filings::should_refile`]).
+    fn refile(
+        &self,
+        pilot: &fleet::Pilot,
+        snapshot: &fleet::Snapshot,
+        request: &PlanRequest,
+        alone: usize,
+    ) {
+        let read = snapshot.others.len();
+        if !pilot.deconflict || !self.filings.should_refile(&pilot.airspace, read, alone) {
+            return;
+        }
+        let job = snapshot.filing(request);
+        let (pool, filings, name) = (
+            self.pool.clone(),
+            self.filings.clone(),
+            pilot.airspace.clone(),
+        );
+        tokio::spawn(async move {
+            let fleet = pool.run(job).await.ok().flatten();
+            let outcome = if fleet.is_some() { "ok" } else { "error" };
+            metrics::counter!("airspace_filings_total", "outcome" => outcome).increment(1);
+            filings.put(&name, fleet);
+        });
     }
 
     /// The lock that serialises one aircraft's replans.
@@ -391,7 +431,7 @@ impl AppState {
             }
             Ok(fleet::Snapshot {
                 airspace,
-                others,
+                others: others.into(),
                 gone,
             })
         })

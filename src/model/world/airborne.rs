@@ -1,7 +1,8 @@
 //! Other aircraft as the world holds them while one aircraft is planned among them: the
-//! straight timed pieces of their flown paths, each with how near the planned aircraft may
-//! come and the time buffer either way, filed by place and time ([`Airborne`]); and the exact
-//! closest approach of two timed legs within a time buffer ([`closest_approach`]).
+//! straight timed pieces of their flown paths at their separations, filed by place and time
+//! once ([`FiledPieces`]) and seen by each plan on its clock at its separation
+//! ([`Airborne`]); and the exact closest approach of two timed legs within a time buffer
+//! ([`closest_approach`]).
 
 use super::TimedLeg;
 use super::motion::{SpaceTimeIndex, Swept};
@@ -24,146 +25,379 @@ pub struct Encounter {
     pub distance_m: f64,
 }
 
+/// Separation minima: two aircraft are in conflict when, at some time `t`, one is nearer than
+/// `distance_m` to where the other is at any time within `time_s` of `t`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Separation {
+    /// Horizontal distance, metres.
+    pub distance_m: f64,
+    /// Time buffer either way, seconds: how unsure each aircraft's timing is.
+    pub time_s: f64,
+}
+
+impl Separation {
+    /// None at all: what the planned aircraft adds when the pieces already hold it.
+    pub const NONE: Separation = Separation {
+        distance_m: 0.0,
+        time_s: 0.0,
+    };
+
+    /// The stricter of two minima (each aircraft keeps at least its own).
+    #[must_use]
+    pub fn stricter(self, other: Separation) -> Separation {
+        Separation {
+            distance_m: self.distance_m.max(other.distance_m),
+            time_s: self.time_s.max(other.time_s),
+        }
+    }
+}
+
 /// A straight timed piece of another aircraft's flown path.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AircraftPiece {
-    /// Which aircraft (its place in [`Airborne`]'s ids).
+    /// Which aircraft (its place in [`FiledPieces`]' ids).
     pub aircraft: usize,
     /// Where it is when.
     pub leg: TimedLeg,
-    /// How near the planned aircraft may come to it, its own margins aside, metres.
+    /// How near the planned aircraft may come to it at its aircraft's own separation, its own
+    /// margins aside, metres (the separation distance and the chord's slack).
     pub reach_m: f64,
-    /// Seconds either way: the planned aircraft keeps `reach_m` from where it is at any time
-    /// within this of now.
-    pub buffer_s: f64,
 }
 
-/// The other aircraft a route keeps its separation from, by the pieces of their paths, with
-/// an index of the box each piece sweeps (its reach included) during its times widened by
-/// its buffer, built when first asked for.
+/// Other aircraft's pieces, each kept at its own aircraft's separation, on one clock, with
+/// an index of the box each sweeps (its reach included) during its times widened by its
+/// buffer: filed once, they serve every plan made among them
+/// (through [`Airborne`] views, each with its own clock, separation and aircraft to avoid).
+#[derive(Debug, Default)]
+pub struct FiledPieces {
+    ids: Vec<String>,
+    separations: Vec<Separation>,
+    /// Pieces per aircraft.
+    counts: Vec<usize>,
+    pieces: Vec<AircraftPiece>,
+    index: SpaceTimeIndex,
+}
+
+impl FiledPieces {
+    /// The aircraft `ids`, keeping `separations` (one each), flying `pieces` (each naming its
+    /// aircraft by its place in `ids`).
+    ///
+    /// # Panics
+    /// When `ids` and `separations` differ in length or a piece names no aircraft of them.
+    #[must_use]
+    pub fn new(ids: Vec<String>, separations: Vec<Separation>, pieces: Vec<AircraftPiece>) -> Self {
+        assert_eq!(ids.len(), separations.len(), "one separation per aircraft");
+        let mut counts = vec![0; ids.len()];
+        for p in &pieces {
+            counts[p.aircraft] += 1;
+        }
+        let index = SpaceTimeIndex::new(pieces.iter().map(|p| {
+            let reach = Vector2::repeat(p.reach_m);
+            let buffer = separations[p.aircraft].time_s;
+            Swept {
+                lo: p.leg.a.inf(&p.leg.b) - reach,
+                hi: p.leg.a.sup(&p.leg.b) + reach,
+                from: p.leg.ta - buffer,
+                until: p.leg.tb + buffer,
+                speed_mps: 0.0,
+            }
+        }));
+        FiledPieces {
+            ids,
+            separations,
+            counts,
+            pieces,
+            index,
+        }
+    }
+
+    /// The aircraft, by their places.
+    #[must_use]
+    pub fn ids(&self) -> &[String] {
+        &self.ids
+    }
+
+    fn index(&self) -> &SpaceTimeIndex {
+        &self.index
+    }
+}
+
+impl PartialEq for FiledPieces {
+    fn eq(&self, other: &Self) -> bool {
+        self.ids == other.ids
+            && self.separations == other.separations
+            && self.pieces == other.pieces
+    }
+}
+
+/// How one plan sees some filed pieces ([`Airborne::new`]).
+#[derive(Debug, Clone)]
+pub struct View {
+    /// The pieces.
+    pub filed: std::sync::Arc<FiledPieces>,
+    /// Where the plan's t = 0 falls on the pieces' clock, seconds.
+    pub offset_s: f64,
+    /// The separation the planned aircraft keeps itself: each aircraft is kept from at the
+    /// stricter of its own and this.
+    pub own: Separation,
+    /// Which of the filed aircraft (by place) the plan keeps from; the others are not there
+    /// for it.
+    pub avoided: Vec<bool>,
+}
+
+/// How a view keeps from one aircraft: whether it does, how much farther than the piece's
+/// own reach and the buffer either way.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Kept {
+    avoided: bool,
+    extra_m: f64,
+    buffer_s: f64,
+}
+
+#[derive(Debug, Clone)]
+struct Layer {
+    filed: std::sync::Arc<FiledPieces>,
+    offset_s: f64,
+    kept: Vec<Kept>,
+    /// The most any avoided aircraft's reach and buffer grow past what the index holds.
+    widen_m: f64,
+    widen_s: f64,
+    /// The number of this layer's first piece among all the view's.
+    first: usize,
+    /// Whether it has pieces of an aircraft to keep from.
+    live: bool,
+}
+
+impl Layer {
+    fn shifted(&self, leg: &TimedLeg) -> TimedLeg {
+        TimedLeg {
+            ta: leg.ta + self.offset_s,
+            tb: leg.tb + self.offset_s,
+            ..*leg
+        }
+    }
+
+    fn back(&self, e: Encounter) -> Encounter {
+        Encounter {
+            time_s: e.time_s - self.offset_s,
+            other_time_s: e.other_time_s - self.offset_s,
+            ..e
+        }
+    }
+
+    /// Calls `visit` with each piece (by its place in the layer) of an avoided aircraft that
+    /// may come within `keep` (and its reach) of the box from `lo` to `hi` at some time in
+    /// `span` (on the layer's clock) widened by `lead`, until it returns false.
+    fn for_each_near(
+        &self,
+        (lo, hi): (Point, Point),
+        span: (f64, f64),
+        (keep, lead): (f64, f64),
+        mut visit: impl FnMut(usize) -> bool,
+    ) -> bool {
+        let widen = Vector2::repeat(keep + self.widen_m);
+        let mut going = true;
+        self.filed
+            .index()
+            .for_each_near(lo - widen, hi + widen, span, lead + self.widen_s, |i| {
+                if self.kept[self.filed.pieces[i].aircraft].avoided {
+                    going = visit(i);
+                }
+                going
+            });
+        going
+    }
+
+    /// [`Airborne::piece_hit`] for the layer's piece `piece`, `leg` on the layer's clock.
+    fn piece_hit(&self, piece: usize, leg: &TimedLeg, keep: f64, lead: f64) -> Option<Encounter> {
+        let p = &self.filed.pieces[piece];
+        let k = self.kept[p.aircraft];
+        if !k.avoided {
+            return None;
+        }
+        let (buffer, reach) = (k.buffer_s + lead, p.reach_m + k.extra_m + keep);
+        if apart(leg, &p.leg, buffer, reach) {
+            return None;
+        }
+        closest_approach(leg, &p.leg, buffer).filter(|e| e.distance_m < reach)
+    }
+}
+
+/// The other aircraft a route keeps its separation from, as one plan sees them: views of
+/// filed pieces (those filed once for an airspace and those filed for this plan alone), on
+/// the plan's clock, each aircraft at the stricter of its separation and the plan's.
 #[derive(Debug, Clone, Default)]
 pub struct Airborne {
-    ids: Vec<String>,
-    pieces: Vec<AircraftPiece>,
-    index: std::sync::OnceLock<SpaceTimeIndex>,
+    layers: Vec<Layer>,
+    /// Pieces of the avoided aircraft.
+    len: usize,
 }
 
 impl PartialEq for Airborne {
     fn eq(&self, other: &Self) -> bool {
-        self.ids == other.ids && self.pieces == other.pieces
+        self.layers.len() == other.layers.len()
+            && self
+                .layers
+                .iter()
+                .zip(&other.layers)
+                .all(|(a, b)| a.filed == b.filed && a.offset_s == b.offset_s && a.kept == b.kept)
     }
 }
 
 impl Airborne {
-    /// The aircraft `ids` flying `pieces` (each naming its aircraft by its place in `ids`).
+    /// What `views` show, together.
+    ///
+    /// # Panics
+    /// When a view's `avoided` does not name each of its aircraft once.
     #[must_use]
-    pub fn new(ids: Vec<String>, pieces: Vec<AircraftPiece>) -> Self {
-        Airborne {
-            ids,
-            pieces,
-            index: std::sync::OnceLock::new(),
+    pub fn new(views: Vec<View>) -> Self {
+        let mut layers = Vec::with_capacity(views.len());
+        let (mut first, mut len) = (0, 0);
+        for view in views {
+            let filed = view.filed;
+            assert_eq!(view.avoided.len(), filed.ids.len(), "one flag per aircraft");
+            let kept: Vec<Kept> = filed
+                .separations
+                .iter()
+                .zip(&view.avoided)
+                .map(|(theirs, &avoided)| {
+                    let kept = theirs.stricter(view.own);
+                    Kept {
+                        avoided,
+                        extra_m: kept.distance_m - theirs.distance_m,
+                        buffer_s: kept.time_s,
+                    }
+                })
+                .collect();
+            let widened = |grow: &dyn Fn(usize, &Kept) -> f64| {
+                kept.iter()
+                    .enumerate()
+                    .filter(|(_, k)| k.avoided)
+                    .map(|(a, k)| grow(a, k))
+                    .fold(0.0, f64::max)
+            };
+            let widen_m = widened(&|_, k| k.extra_m);
+            let widen_s = widened(&|a, k| k.buffer_s - filed.separations[a].time_s);
+            let avoided_pieces: usize = kept
+                .iter()
+                .zip(&filed.counts)
+                .filter(|(k, _)| k.avoided)
+                .map(|(_, n)| n)
+                .sum();
+            len += avoided_pieces;
+            let pieces = filed.pieces.len();
+            layers.push(Layer {
+                filed,
+                offset_s: view.offset_s,
+                kept,
+                widen_m,
+                widen_s,
+                first,
+                live: avoided_pieces > 0,
+            });
+            first += pieces;
         }
+        Airborne { layers, len }
     }
 
     /// Whether there is no other aircraft to keep from.
     #[must_use]
     pub fn is_empty(&self) -> bool {
-        self.pieces.is_empty()
+        self.len == 0
     }
 
-    /// How many pieces stand for the aircraft.
+    /// How many pieces stand for the aircraft kept from.
     #[must_use]
     pub fn len(&self) -> usize {
-        self.pieces.len()
+        self.len
     }
 
-    fn index(&self) -> &SpaceTimeIndex {
-        self.index.get_or_init(|| {
-            SpaceTimeIndex::new(self.pieces.iter().map(|p| {
-                let reach = Vector2::repeat(p.reach_m);
-                Swept {
-                    lo: p.leg.a.inf(&p.leg.b) - reach,
-                    hi: p.leg.a.sup(&p.leg.b) + reach,
-                    from: p.leg.ta - p.buffer_s,
-                    until: p.leg.tb + p.buffer_s,
-                    speed_mps: 0.0,
-                }
-            }))
-        })
+    /// The layer holding piece `piece` of the view's numbering, with its place there.
+    fn layer_of(&self, piece: usize) -> (&Layer, usize) {
+        let layer = self
+            .layers
+            .iter()
+            .rev()
+            .find(|l| l.first <= piece)
+            .expect("a piece of some layer");
+        (layer, piece - layer.first)
+    }
+
+    /// The layers that hold aircraft to keep from.
+    fn live(&self) -> impl Iterator<Item = &Layer> {
+        self.layers.iter().filter(|l| l.live)
     }
 
     /// About how long a stretch of path one query should cover, metres.
     pub(super) fn cell_m(&self) -> f64 {
-        self.index().cell_m()
+        self.live()
+            .map(|l| l.filed.index().cell_m())
+            .fold(f64::INFINITY, f64::min)
     }
 
-    /// The aircraft `piece` belongs to.
-    pub(super) fn id_of(&self, piece: usize) -> &str {
-        &self.ids[self.pieces[piece].aircraft]
+    /// The aircraft `piece` (of [`Airborne::near`]'s numbering) belongs to.
+    #[must_use]
+    pub fn id_of(&self, piece: usize) -> &str {
+        let (layer, i) = self.layer_of(piece);
+        &layer.filed.ids[layer.filed.pieces[i].aircraft]
     }
 
     /// The pieces that may come within `keep` (and their reach) of the box from `lo` to `hi`
     /// at some time in `span`.
-    pub(super) fn near(&self, lo: Point, hi: Point, span: (f64, f64), keep: f64) -> Vec<usize> {
+    #[must_use]
+    pub fn near(&self, lo: Point, hi: Point, span: (f64, f64), keep: f64) -> Vec<usize> {
         let mut near = Vec::new();
-        if self.is_empty() {
-            return near;
-        }
-        let widen = Vector2::repeat(keep);
-        self.index()
-            .for_each_near(lo - widen, hi + widen, span, 0.0, |i| {
-                near.push(i);
+        for layer in self.live() {
+            let span = (span.0 + layer.offset_s, span.1 + layer.offset_s);
+            layer.for_each_near((lo, hi), span, (keep, 0.0), |i| {
+                near.push(layer.first + i);
                 true
             });
+        }
         near
     }
 
     /// Where `leg` (its times known to `lead` seconds) comes nearer than the reach of
     /// `piece` plus `keep` to it, at the closest.
-    pub(super) fn piece_hit(
+    #[must_use]
+    pub fn piece_hit(
         &self,
         piece: usize,
         leg: &TimedLeg,
         keep: f64,
         lead: f64,
     ) -> Option<Encounter> {
-        let p = &self.pieces[piece];
-        let (buffer, reach) = (p.buffer_s + lead, p.reach_m + keep);
-        if apart(leg, &p.leg, buffer, reach) {
-            return None;
-        }
-        closest_approach(leg, &p.leg, buffer).filter(|e| e.distance_m < reach)
+        let (layer, i) = self.layer_of(piece);
+        layer
+            .piece_hit(i, &layer.shifted(leg), keep, lead)
+            .map(|e| layer.back(e))
     }
 
-    /// The first piece (by index order) `leg` comes within reach of (see
+    /// The first piece (by layer, then index order) `leg` comes within reach of (see
     /// [`Airborne::piece_hit`]), with where.
-    pub(super) fn first_hit(
-        &self,
-        leg: &TimedLeg,
-        keep: f64,
-        lead: f64,
-    ) -> Option<(usize, Encounter)> {
-        if self.is_empty() {
-            return None;
-        }
-        let widen = Vector2::repeat(keep);
-        let mut found = None;
-        // A long leg (the search's shot at the goal) is looked at a cell at a time, each
-        // stretch meeting only the pieces near it then.
-        leg.for_each_stretch(self.cell_m(), |stretch| {
-            self.index().for_each_near(
-                stretch.a.inf(&stretch.b) - widen,
-                stretch.a.sup(&stretch.b) + widen,
-                (stretch.ta, stretch.tb),
-                lead,
-                |i| {
-                    found = self.piece_hit(i, stretch, keep, lead).map(|e| (i, e));
-                    found.is_none()
-                },
-            );
-            found.is_none()
-        });
-        found
+    #[must_use]
+    pub fn first_hit(&self, leg: &TimedLeg, keep: f64, lead: f64) -> Option<(usize, Encounter)> {
+        self.live().find_map(|layer| {
+            let mut found = None;
+            // A long leg (the search's shot at the goal) is looked at a cell at a time, each
+            // stretch meeting only the pieces near it then.
+            layer
+                .shifted(leg)
+                .for_each_stretch(layer.filed.index().cell_m(), |stretch| {
+                    layer.for_each_near(
+                        (stretch.a.inf(&stretch.b), stretch.a.sup(&stretch.b)),
+                        (stretch.ta, stretch.tb),
+                        (keep, lead),
+                        |i| {
+                            found = layer
+                                .piece_hit(i, stretch, keep, lead)
+                                .map(|e| (layer.first + i, layer.back(e)));
+                            found.is_none()
+                        },
+                    )
+                });
+            found
+        })
     }
 
     /// Calls `visit` with, for each aircraft piece within `band` of its reach of `x` at time
@@ -175,20 +409,20 @@ impl Airborne {
         band: f64,
         mut visit: impl FnMut(Point, f64),
     ) {
-        if self.is_empty() {
-            return;
-        }
-        let widen = Vector2::repeat(band);
-        self.index()
-            .for_each_near(x - widen, x + widen, (t, t), 0.0, |i| {
-                let p = &self.pieces[i];
-                let (a, b) = (p.leg.at(t - p.buffer_s), p.leg.at(t + p.buffer_s));
+        for layer in self.live() {
+            let t = t + layer.offset_s;
+            layer.for_each_near((*x, *x), (t, t), (band, 0.0), |i| {
+                let p = &layer.filed.pieces[i];
+                let k = layer.kept[p.aircraft];
+                let (a, b) = (p.leg.at(t - k.buffer_s), p.leg.at(t + k.buffer_s));
                 let nearest = closest_on_segment(&a, &b, x);
-                if (x - nearest).norm() < p.reach_m + band {
-                    visit(nearest, p.reach_m);
+                let reach = p.reach_m + k.extra_m;
+                if (x - nearest).norm() < reach + band {
+                    visit(nearest, reach);
                 }
                 true
             });
+        }
     }
 }
 

@@ -14,7 +14,9 @@ use crate::model::geometry::{
 };
 use crate::model::path::PathElement;
 use crate::model::polygon::Polygon;
-pub use airborne::{Airborne, AircraftPiece, Encounter, apart, closest_approach};
+pub use airborne::{
+    Airborne, AircraftPiece, Encounter, FiledPieces, Separation, View, apart, closest_approach,
+};
 pub use detection::{Detection, Sighting};
 use index::ThreatIndex;
 pub use motion::{

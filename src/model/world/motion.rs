@@ -499,8 +499,14 @@ impl SpaceTimeIndex {
                 } else {
                     0
                 };
-                let unbegun = begins.partition_point(|&from| from <= t2);
-                for &id in &grid.entries()[span][begun..unbegun.max(begun)] {
+                // Few of those begun by then begin before the span ends: a scan finds the
+                // last sooner than a second bisection.
+                let entries = &grid.entries()[span];
+                for (&id, _) in entries[begun..]
+                    .iter()
+                    .zip(&begins[begun..])
+                    .take_while(|&(_, &from)| from <= t2)
+                {
                     let f = &self.filed[id as usize];
                     // An item in several cells is offered from the first of them the query
                     // holds.
