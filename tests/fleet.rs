@@ -973,3 +973,100 @@ async fn aircraft_that_name_no_airspace_and_do_not_deconflict_fly_alone() {
     assert_eq!(status, StatusCode::OK);
     assert_eq!(answer["conflicts"][0]["uav_id"], "alone-0", "{answer}");
 }
+
+/// How many times any airspace of this process was filed all together, by `/metrics`.
+async fn base_filings(base: &str) -> f64 {
+    let text = reqwest::get(format!("{base}/metrics"))
+        .await
+        .unwrap()
+        .text()
+        .await
+        .unwrap();
+    text.lines()
+        .filter(|l| l.starts_with("airspace_filings_total{") && l.contains("kind=\"base\""))
+        .filter_map(|l| l.rsplit(' ').next()?.parse::<f64>().ok())
+        .sum()
+}
+
+/// Deconflicted plans among an airspace's aircraft filed once (the service files them after
+/// a plan that had to file many for itself, and the next plans see them there, filing only
+/// those stored since, and files those beside them in turn): 18 aircraft flown east or west
+/// without deconfliction, then 20 deconflicted ones flying north or south across them, all
+/// of one priority and departing within seven minutes, each planned around every one before
+/// it; judged from outside, no deconflicted aircraft comes within the separation of any
+/// other, and every reported conflict is real and every real one reported.
+#[tokio::test]
+async fn plans_among_an_airspace_filed_once_keep_their_separation() {
+    let base = serve_memory(10_000, patient()).await;
+    let mut rng = Lcg(0x0f11_ed00);
+    let airspace = "filed-once";
+    let mut ids = Vec::new();
+    let flight = |rng: &mut Lcg, id: &str, across: f64, north: bool, deconflict: bool| {
+        let (a, b) = (rng.between(3000.0, 8000.0), rng.between(52_000.0, 57_000.0));
+        let (start, goal) = if north {
+            ([across, a], [across, b])
+        } else {
+            ([a, across], [b, across])
+        };
+        let (start, goal) = if rng.unit() < 0.5 {
+            (goal, start)
+        } else {
+            (start, goal)
+        };
+        let mut body = aircraft(id, airspace, start, goal, rng.between(40.0, 70.0));
+        body["deconflict"] = json!(deconflict);
+        body["departure_time"] = json!(departure_time(rng.pick(&[0, 60, 120, 240, 420])));
+        body
+    };
+    for k in 0..18 {
+        let id = format!("seeded-{k}");
+        let body = flight(&mut rng, &id, 4000.0 + 2900.0 * f64::from(k), false, false);
+        let (status, answer) = post(&base, "/v1/plan", &body).await;
+        assert_eq!(status, StatusCode::OK, "{id}: {answer}");
+        ids.push(id);
+    }
+    let before = base_filings(&base).await;
+    let mut deconflicted = Vec::new();
+    for k in 0..20 {
+        let id = format!("deconflicted-{k}");
+        let body = flight(&mut rng, &id, 3000.0 + 2700.0 * f64::from(k), true, true);
+        let (status, answer) = post(&base, "/v1/plan", &body).await;
+        match status {
+            StatusCode::OK => {
+                ids.push(id.clone());
+                deconflicted.push(id);
+            }
+            StatusCode::CONFLICT => {}
+            _ => panic!("{id}: {status} {answer}"),
+        }
+        if k == 0 {
+            // The first plan filed all 18 for itself: the airspace is filed for the next.
+            for _ in 0..200 {
+                if base_filings(&base).await > before {
+                    break;
+                }
+                tokio::time::sleep(std::time::Duration::from_millis(50)).await;
+            }
+            assert!(base_filings(&base).await > before, "the airspace was filed");
+        }
+    }
+    assert!(deconflicted.len() >= 15, "{} planned", deconflicted.len());
+    let (fleet, reported) = stored_fleet(&base, airspace, &ids).await;
+    let failures = judge(&fleet, &reported);
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    for id in &deconflicted {
+        let mine = fleet.iter().find(|f| f.id == *id).unwrap();
+        for other in fleet.iter().filter(|f| f.id != *id) {
+            let (distance, buffer) = (
+                mine.separation_m.max(other.separation_m),
+                mine.separation_s.max(other.separation_s),
+            );
+            let (least, at) = least_between(mine, other, buffer, 0.2);
+            assert!(
+                least >= distance - traffic::CHORD_SLACK_M,
+                "{id} comes {least:.1} m from {} at {at:.1} s (separation {distance} m)",
+                other.id
+            );
+        }
+    }
+}

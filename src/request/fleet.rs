@@ -205,8 +205,8 @@ pub struct Among<T> {
     pub pairs: Vec<ConflictPair>,
     /// Where and when its route can be met.
     pub footprint: Option<Footprint>,
-    /// How many of the aircraft it avoided were not in the shared filing it was given (all
-    /// of them without one): filed for this plan alone.
+    /// How many of the aircraft it avoided were in none of the shared filings it was given
+    /// (all of them without one): filed for this plan alone.
     pub filed_alone: usize,
 }
 
@@ -260,38 +260,43 @@ impl<'a> Traffic<'a> {
     }
 
     /// The aircraft `own` must avoid, as the world holds them while it flies from
-    /// `departure_s` until `until_s`: those `shared` holds as they are now from there, the
-    /// others filed for this plan; with how many those are.
+    /// `departure_s` until `until_s`: those one of the `shared` filings holds as they are now
+    /// from there, the others filed for this plan; with how many those are.
     fn airborne(
         &self,
         own: &Own,
         (departure_s, until_s): (f64, f64),
-        shared: Option<&FiledFleet>,
+        shared: &[&FiledFleet],
     ) -> (Airborne, usize) {
-        let mut views = Vec::with_capacity(2);
+        let shared: Vec<&FiledFleet> = shared
+            .iter()
+            .copied()
+            .filter(|f| f.plane == self.plane && f.epoch == self.epoch)
+            .collect();
+        let mut avoided: Vec<Vec<bool>> =
+            shared.iter().map(|f| vec![false; f.tracks.len()]).collect();
         let mut alone: Vec<(&Track, Separation)> = Vec::new();
-        let shared = shared.filter(|f| f.plane == self.plane && f.epoch == self.epoch);
-        match shared {
-            Some(shared) => {
-                let mut avoided = vec![false; shared.tracks.len()];
-                for (track, _, other, _) in self.avoided(own) {
-                    match shared.place_of(other, track, self.clock_s) {
-                        Some(place) => avoided[place] = true,
-                        None => alone.push((track, other.separation)),
-                    }
-                }
-                views.push(View {
-                    filed: shared.filed.clone(),
-                    offset_s: self.clock_s,
-                    own: own.separation,
-                    avoided,
-                });
+        for (track, _, other, _) in self.avoided(own) {
+            let found = shared.iter().enumerate().find_map(|(k, filing)| {
+                filing
+                    .place_of(other, track, self.clock_s)
+                    .map(|place| (k, place))
+            });
+            match found {
+                Some((k, place)) => avoided[k][place] = true,
+                None => alone.push((track, other.separation)),
             }
-            None => alone.extend(
-                self.avoided(own)
-                    .map(|(track, _, other, _)| (track, other.separation)),
-            ),
         }
+        let mut views: Vec<View> = shared
+            .iter()
+            .zip(avoided)
+            .map(|(filing, avoided)| View {
+                filed: filing.filed.clone(),
+                offset_s: self.clock_s,
+                own: own.separation,
+                avoided,
+            })
+            .collect();
         let count = alone.len();
         if count > 0 {
             views.push(View {
@@ -386,8 +391,8 @@ impl<'a> Traffic<'a> {
 /// point of the request's frame, at a time on its clock: the start at 0, or a replan's pose
 /// at its time). With deconfliction: a departure inside the separation volume of an
 /// aircraft it must avoid (its priority and higher) is [`FleetError::Conflict`] naming them;
-/// else it plans around them, those `shared` holds as they fly now seen there, the others
-/// filed for this plan. When that fails but the plan without them succeeds, the route
+/// else it plans around them, those one of the `shared` filings holds as they fly now seen
+/// there, the others filed for this plan. When that fails but the plan without them succeeds, the route
 /// without them is the answer if it keeps separation from them all (the search keeps its
 /// safety margin and the tracks' tolerance on top of the separation), and otherwise they are what it cannot avoid:
 /// [`FleetError::Conflict`] listing them. An error never names another aircraft but in that
@@ -403,7 +408,7 @@ pub fn plan_among<T>(
     epoch: Option<OffsetDateTime>,
     request: &PlanRequest,
     departure: (Point, f64),
-    shared: Option<&FiledFleet>,
+    shared: &[&FiledFleet],
     job: impl Fn(&PlanRequest) -> Result<T, PlanError>,
     route_of: impl Fn(&T) -> &Route,
 ) -> Result<Among<T>, FleetError> {
@@ -489,7 +494,8 @@ const SAME_TRACK_S: f64 = 1e-6;
 
 impl FiledFleet {
     /// `others` filed as plans of `request`'s frame see them, on the clock whose t = 0 is
-    /// `epoch` (the request's departure when `None`, as [`plan_among`] takes it).
+    /// `epoch` (the request's departure when `None`, as [`plan_among`] takes it); those
+    /// `beside` (a filing for the same plane and clock) holds as they fly now are left to it.
     ///
     /// # Errors
     /// An origin or departure time that cannot be read.
@@ -497,17 +503,23 @@ impl FiledFleet {
         others: &[Aircraft],
         epoch: Option<OffsetDateTime>,
         request: &PlanRequest,
+        beside: Option<&FiledFleet>,
     ) -> Result<Self, PlanError> {
         let (epoch, _) = on_clock(epoch, request)?;
         let plane = Plane::of(request)?;
+        let beside = beside.filter(|b| b.plane == plane && b.epoch == epoch);
         let mut places = HashMap::with_capacity(others.len());
         let mut tracks = Vec::with_capacity(others.len());
         for other in others {
             let departs = clock_s(epoch, other.flight.request.departure()?);
-            if let Some(track) = plane.track(&other.flight, departs, 0.0)? {
-                places.insert(other.flight.uav_id.to_owned(), tracks.len());
-                tracks.push((track, other.separation));
+            let Some(track) = plane.track(&other.flight, departs, 0.0)? else {
+                continue;
+            };
+            if beside.is_some_and(|b| b.place_of(other, &track, 0.0).is_some()) {
+                continue;
             }
+            places.insert(other.flight.uav_id.to_owned(), tracks.len());
+            tracks.push((track, other.separation));
         }
         let refs: Vec<(&Track, Separation)> = tracks.iter().map(|(t, s)| (t, *s)).collect();
         let filed = Arc::new(filed(&refs, (f64::NEG_INFINITY, f64::INFINITY)));
@@ -796,25 +808,24 @@ mod tests {
         };
         let plan = crate::request::plan;
         let start = (west.start, 0.0);
-        let alone =
-            plan_among(&others, &own(false), None, &west, start, None, plan, route).unwrap();
+        let alone = plan_among(&others, &own(false), None, &west, start, &[], plan, route).unwrap();
         assert_eq!(alone.pairs.len(), 1);
         assert_eq!(alone.pairs[0].mine.uav_id, "east");
         assert_eq!(alone.pairs[0].theirs.uav_id, "west");
-        let round = plan_among(&others, &own(true), None, &west, start, None, plan, route).unwrap();
+        let round = plan_among(&others, &own(true), None, &west, start, &[], plan, route).unwrap();
         assert!(round.pairs.is_empty(), "{:?}", round.pairs);
         assert!(round.answer.metrics.length_m > alone.answer.metrics.length_m);
         assert_eq!(round.filed_alone, 1);
         // Filed for the airspace, it is seen there; filed with another route, it is filed
         // for the plan again: the same way round either way.
-        let shared = FiledFleet::new(&others, None, &west).unwrap();
+        let shared = FiledFleet::new(&others, None, &west, None).unwrap();
         let seen = plan_among(
             &others,
             &own(true),
             None,
             &west,
             start,
-            Some(&shared),
+            &[&shared],
             plan,
             route,
         );
@@ -836,6 +847,7 @@ mod tests {
             }],
             None,
             &west,
+            None,
         )
         .unwrap();
         let refiled = plan_among(
@@ -844,7 +856,7 @@ mod tests {
             None,
             &west,
             start,
-            Some(&stale),
+            &[&stale],
             plan,
             route,
         );
@@ -861,7 +873,7 @@ mod tests {
             None,
             &beside,
             (beside.start, 0.0),
-            None,
+            &[],
             plan,
             route,
         );
@@ -937,7 +949,7 @@ mod tests {
             None,
             &own_request,
             start,
-            None,
+            &[],
             plan,
             route,
         )
@@ -949,7 +961,7 @@ mod tests {
             None,
             &own_request,
             start,
-            None,
+            &[],
             plan,
             route,
         )
@@ -1145,11 +1157,15 @@ mod tests {
                     separation: Separation { distance_m, time_s },
                     deconflict: true,
                 };
-                let shared = FiledFleet::new(&filed, epoch, &mine).unwrap();
+                // Filed in two: the older aircraft, and those filed since beside them.
+                let older = &filed[..filed.len() / 2];
+                let base = FiledFleet::new(older, epoch, &mine, None).unwrap();
+                let recent = FiledFleet::new(&filed, epoch, &mine, Some(&base)).unwrap();
+                prop_assert_eq!(base.len() + recent.len(), filed.len());
                 let traffic = Traffic::new(&others, &own, epoch, &mine).unwrap();
                 let always = (f64::NEG_INFINITY, f64::INFINITY);
-                let (alone, all) = traffic.airborne(&own, always, None);
-                let (seen, unfiled) = traffic.airborne(&own, always, Some(&shared));
+                let (alone, all) = traffic.airborne(&own, always, &[]);
+                let (seen, unfiled) = traffic.airborne(&own, always, &[&base, &recent]);
                 let avoided = |i: usize| fleet[i].5 >= 0;
                 prop_assert_eq!(all, (0..fleet.len()).filter(|&i| avoided(i)).count());
                 let refiled = (0..fleet.len()).filter(|&i| avoided(i) && fleet[i].6 != 0);

@@ -25,8 +25,11 @@ const BISECTION_STEPS: usize = 8;
 /// Most space-time checks of the whole path tightening makes: a route among moving threats,
 /// zones or aircraft is kept as tight as it got by then. Measured on 20 routes of 340–430 km
 /// among 1000 aircraft (`scripts/fleet_scale.py`): 16 checks instead of 64 left them 0.04%
-/// longer (146 m each on average) and took a fifth off the request's p50, two fifths off p95.
-const MAX_MOVING_CHECKS: usize = 16;
+/// longer (146 m each on average) and took a fifth off the request's p50, two fifths off p95;
+/// on 80 such routes among them (with the aircraft filed once), 6 instead of 16 took the
+/// planning time's p50 from 23.5 to 19 ms and its p95 from 70–92 to 67 ms, and left them 55 m
+/// (0.016%) longer on average.
+const MAX_MOVING_CHECKS: usize = 6;
 
 /// Post-processing of one route: the world, the cost of exposure and the flyability limits.
 pub struct Smoother<'w> {

@@ -314,18 +314,26 @@ impl Snapshot {
         next
     }
 
-    /// A job filing this snapshot's aircraft for the plans of `request`'s frame among them
-    /// (see [`FiledFleet::new`]; `None` when a stored departure or origin cannot be read).
+    /// A job filing this snapshot's aircraft for the plans of `request`'s frame among them,
+    /// as `refiling` says (see [`FiledFleet::new`]; `None` when a stored departure or origin
+    /// cannot be read).
     pub fn filing(
         &self,
         request: &PlanRequest,
+        refiling: Refiling,
     ) -> impl FnOnce() -> Option<FiledFleet> + Send + 'static {
         let (others, epoch, request) = (
             Arc::clone(&self.others),
             epoch(&self.airspace),
             request.clone(),
         );
-        move || FiledFleet::new(&aircraft(&others), epoch, &request).ok()
+        move || {
+            let beside = match &refiling {
+                Refiling::Base => None,
+                Refiling::Beside(base) => Some(base.as_ref()),
+            };
+            FiledFleet::new(&aircraft(&others), epoch, &request, beside).ok()
+        }
     }
 
     /// The airspace after `uav_id`'s session is deleted.
@@ -477,7 +485,7 @@ pub fn plan_among<T>(
     snapshot: &Snapshot,
     pilot: &Pilot,
     request: &PlanRequest,
-    (departure, shared): ((Point, f64), Option<&FiledFleet>),
+    (departure, shared): ((Point, f64), &[Arc<FiledFleet>]),
     job: impl Fn(&PlanRequest) -> Result<T, PlanError>,
     route_of: impl Fn(&T) -> &Route,
 ) -> Result<Among<T>, ApiError> {
@@ -489,20 +497,20 @@ pub fn plan_among<T>(
         deconflict: pilot.deconflict,
     };
     let epoch = epoch(&snapshot.airspace);
+    let shared: Vec<&FiledFleet> = shared.iter().map(AsRef::as_ref).collect();
     Ok(fleet::plan_among(
-        &others, &own, epoch, request, departure, shared, job, route_of,
+        &others, &own, epoch, request, departure, &shared, job, route_of,
     )?)
 }
 
-/// Fewest aircraft a deconflicted plan files for itself before its airspace is filed anew
-/// for the plans after it: below it, filing them costs a plan less than a millisecond.
+/// Fewest aircraft a deconflicted plan files for itself before those are filed for the
+/// plans after it: below it, filing them costs a plan less than a millisecond.
 pub const REFILE_AT: usize = 16;
 
-/// A plan files its airspace anew when it filed for itself at least this share of the
-/// aircraft it read (one in this many): the shared filing had fallen that far behind.
-/// Measured among 1000 aircraft (`scripts/fleet_scale.py` under `perf`): at one in 8, the
-/// hundred or so a plan filed for itself took a tenth of its time.
-pub const REFILE_SHARE: usize = 32;
+/// The airspace's aircraft are filed anew all together once those filed beside its filing
+/// (and those its plans still file for themselves) are more than one in this many of it:
+/// filing a thousand takes 40–130 ms of a core, filing the few since takes a few.
+pub const REBASE_SHARE: usize = 8;
 
 /// Most airspaces whose aircraft are kept filed; past it the one used least recently is
 /// forgotten (each holds its aircraft's pieces: about 30 KB per aircraft of a 300 km route,
@@ -510,9 +518,11 @@ pub const REFILE_SHARE: usize = 32;
 pub const MAX_FILED_AIRSPACES: usize = 16;
 
 /// The airspaces' aircraft filed once for the deconflicted plans made among them (see
-/// [`FiledFleet`]): each plan sees those whose tracks are still the ones filed and files the
-/// others for itself; when those grow past [`REFILE_AT`] and one [`REFILE_SHARE`]th of what
-/// it read, the airspace is filed anew from that plan's snapshot off the request's path.
+/// [`FiledFleet`]), in two: most of them, filed all together now and then (`base`), and
+/// those filed beside them since (`recent`). Each plan sees those whose tracks are still the
+/// ones filed and files the others for itself; when those reach [`REFILE_AT`], the ones
+/// beside are filed anew from that plan's snapshot, off the request's path, or all of them
+/// when that would be more than one in [`REBASE_SHARE`] of the base.
 #[derive(Debug, Default)]
 pub struct Filings {
     airspaces: Mutex<HashMap<String, Filing>>,
@@ -520,10 +530,20 @@ pub struct Filings {
 
 #[derive(Debug, Default)]
 struct Filing {
-    fleet: Option<Arc<FiledFleet>>,
+    base: Option<Arc<FiledFleet>>,
+    recent: Option<Arc<FiledFleet>>,
     refiling: bool,
     /// When last used, by a count of uses of all filings.
     used: u64,
+}
+
+/// What a plan's airspace is filed anew as: all its aircraft, or those beside `base`.
+#[derive(Debug, Clone)]
+pub enum Refiling {
+    /// All of them.
+    Base,
+    /// Those that `base` does not hold as they fly now.
+    Beside(Arc<FiledFleet>),
 }
 
 impl Filings {
@@ -533,37 +553,62 @@ impl Filings {
             .unwrap_or_else(PoisonError::into_inner)
     }
 
-    /// The filing of `airspace`, if there is one.
+    /// The filings of `airspace`: its base, then those filed beside it.
     #[must_use]
-    pub fn get(&self, airspace: &str) -> Option<Arc<FiledFleet>> {
+    pub fn get(&self, airspace: &str) -> Vec<Arc<FiledFleet>> {
         let mut airspaces = self.airspaces();
         let next = airspaces.values().map(|f| f.used).max().unwrap_or(0) + 1;
-        let filing = airspaces.get_mut(airspace)?;
+        let Some(filing) = airspaces.get_mut(airspace) else {
+            return Vec::new();
+        };
         filing.used = next;
-        filing.fleet.clone()
+        filing.base.iter().chain(&filing.recent).cloned().collect()
     }
 
-    /// Whether a plan in `airspace` that read `read` aircraft and filed `alone` for itself
-    /// should file the airspace anew; if so it is marked as being filed, so that one plan at
-    /// a time does.
+    /// How `airspace` is to be filed anew after a plan there filed `alone` of its aircraft
+    /// for itself, if it is; it is then marked as being filed, so that one plan at a time
+    /// files it.
     #[must_use]
-    pub fn should_refile(&self, airspace: &str, read: usize, alone: usize) -> bool {
-        if alone < REFILE_AT || alone * REFILE_SHARE < read {
-            return false;
+    pub fn refiling(&self, airspace: &str, alone: usize) -> Option<Refiling> {
+        if alone < REFILE_AT {
+            return None;
         }
         let mut airspaces = self.airspaces();
         let filing = airspaces.entry(airspace.to_owned()).or_default();
-        !std::mem::replace(&mut filing.refiling, true)
+        if filing.refiling {
+            return None;
+        }
+        filing.refiling = true;
+        let beside = filing.recent.as_ref().map_or(0, |r| r.len()) + alone;
+        Some(match &filing.base {
+            Some(base) if beside * REBASE_SHARE <= base.len() => Refiling::Beside(base.clone()),
+            _ => Refiling::Base,
+        })
     }
 
-    /// Files `airspace` anew as `fleet` (none: the filing failed, and the next plan may try).
-    pub fn put(&self, airspace: &str, fleet: Option<FiledFleet>) {
+    /// Files `airspace` anew as `refiling` said, as `fleet` (none: the filing failed, and
+    /// the next plan may try). A base read by a plan that saw less than half of the base it
+    /// replaces (its reach held fewer aircraft) is not kept: the plans that read more would
+    /// file the rest for themselves.
+    pub fn put(&self, airspace: &str, refiling: &Refiling, fleet: Option<FiledFleet>) {
         let mut airspaces = self.airspaces();
         let next = airspaces.values().map(|f| f.used).max().unwrap_or(0) + 1;
         let filing = airspaces.entry(airspace.to_owned()).or_default();
         filing.refiling = false;
         if let Some(fleet) = fleet {
-            filing.fleet = Some(Arc::new(fleet));
+            match refiling {
+                Refiling::Base => {
+                    if filing
+                        .base
+                        .as_ref()
+                        .is_none_or(|b| 2 * fleet.len() >= b.len())
+                    {
+                        filing.base = Some(Arc::new(fleet));
+                        filing.recent = None;
+                    }
+                }
+                Refiling::Beside(_) => filing.recent = Some(Arc::new(fleet)),
+            }
             filing.used = next;
         }
         while airspaces.len() > MAX_FILED_AIRSPACES {

@@ -198,7 +198,7 @@ pub async fn plan_route(
         let (among, snapshot) = state
             .pool
             .run(move || {
-                let departure = ((job.start, 0.0), shared.as_deref());
+                let departure = ((job.start, 0.0), shared.as_slice());
                 let again = |r: &PlanRequest| reused.clone().map_or_else(|| plan(r), Ok);
                 let among = plan_among(&snapshot, &who, &job, departure, again, |p| &p.route);
                 (among, snapshot)
@@ -297,7 +297,7 @@ pub async fn replan_route(
         let (among, snapshot) = state
             .pool
             .run(move || {
-                let departure = ((report.position, from), shared.as_deref());
+                let departure = ((report.position, from), shared.as_slice());
                 let among = plan_among(
                     &snapshot,
                     &who,

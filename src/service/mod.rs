@@ -218,18 +218,18 @@ impl AppState {
         }
     }
 
-    /// The filing of `pilot`'s airspace a deconflicted plan sees its aircraft in.
-    fn filing(&self, pilot: &fleet::Pilot) -> Option<Arc<FiledFleet>> {
+    /// The filings of `pilot`'s airspace a deconflicted plan sees its aircraft in.
+    fn filing(&self, pilot: &fleet::Pilot) -> Vec<Arc<FiledFleet>> {
         if pilot.deconflict {
             self.filings.get(&pilot.airspace)
         } else {
-            None
+            Vec::new()
         }
     }
 
-    /// Files `snapshot`'s aircraft anew for `pilot`'s airspace, off the request's path on the
-    /// planning pool, when its plan for `request` had to file `alone` of them for itself
-    /// (see [`fleet::Filings::should_refile`]).
+    /// Files `snapshot`'s aircraft anew for `pilot`'s airspace, off the request's path, when
+    /// its plan for `request` had to file `alone` of them for itself (see
+    /// [`fleet::Filings::refiling`]).
     fn refile(
         &self,
         pilot: &fleet::Pilot,
@@ -237,21 +237,26 @@ impl AppState {
         request: &PlanRequest,
         alone: usize,
     ) {
-        let read = snapshot.others.len();
-        if !pilot.deconflict || !self.filings.should_refile(&pilot.airspace, read, alone) {
+        if !pilot.deconflict {
             return;
         }
-        let job = snapshot.filing(request);
-        let (pool, filings, name) = (
-            self.pool.clone(),
-            self.filings.clone(),
-            pilot.airspace.clone(),
-        );
-        tokio::spawn(async move {
-            let fleet = pool.run(job).await.ok().flatten();
+        let Some(refiling) = self.filings.refiling(&pilot.airspace, alone) else {
+            return;
+        };
+        let job = snapshot.filing(request, refiling.clone());
+        let (filings, name) = (self.filings.clone(), pilot.airspace.clone());
+        // On a thread of its own, not a planning worker: a plan waits for no filing (and at
+        // most one per airspace runs at a time).
+        tokio::task::spawn_blocking(move || {
+            let fleet = job();
             let outcome = if fleet.is_some() { "ok" } else { "error" };
-            metrics::counter!("airspace_filings_total", "outcome" => outcome).increment(1);
-            filings.put(&name, fleet);
+            let kind = match refiling {
+                fleet::Refiling::Base => "base",
+                fleet::Refiling::Beside(_) => "beside",
+            };
+            metrics::counter!("airspace_filings_total", "kind" => kind, "outcome" => outcome)
+                .increment(1);
+            filings.put(&name, &refiling, fleet);
         });
     }
 

@@ -414,6 +414,11 @@ impl Airborne {
             layer.for_each_near((*x, *x), (t, t), (band, 0.0), |i| {
                 let p = &layer.filed.pieces[i];
                 let k = layer.kept[p.aircraft];
+                // Not flown within the buffer of `t`: it is not there then (past its ends
+                // `at` would hold the aircraft at them).
+                if p.leg.tb < t - k.buffer_s || t + k.buffer_s < p.leg.ta {
+                    return true;
+                }
                 let (a, b) = (p.leg.at(t - k.buffer_s), p.leg.at(t + k.buffer_s));
                 let nearest = closest_on_segment(&a, &b, x);
                 let reach = p.reach_m + k.extra_m;
