@@ -808,28 +808,30 @@ mod tests {
         };
         let plan = crate::request::plan;
         let start = (west.start, 0.0);
-        let alone = plan_among(&others, &own(false), None, &west, start, &[], plan, route).unwrap();
+        let among = |deconflict, shared: &[&FiledFleet]| {
+            plan_among(
+                &others,
+                &own(deconflict),
+                None,
+                &west,
+                start,
+                shared,
+                plan,
+                route,
+            )
+        };
+        let alone = among(false, &[]).unwrap();
         assert_eq!(alone.pairs.len(), 1);
         assert_eq!(alone.pairs[0].mine.uav_id, "east");
         assert_eq!(alone.pairs[0].theirs.uav_id, "west");
-        let round = plan_among(&others, &own(true), None, &west, start, &[], plan, route).unwrap();
+        let round = among(true, &[]).unwrap();
         assert!(round.pairs.is_empty(), "{:?}", round.pairs);
         assert!(round.answer.metrics.length_m > alone.answer.metrics.length_m);
         assert_eq!(round.filed_alone, 1);
         // Filed for the airspace, it is seen there; filed with another route, it is filed
         // for the plan again: the same way round either way.
         let shared = FiledFleet::new(&others, None, &west, None).unwrap();
-        let seen = plan_among(
-            &others,
-            &own(true),
-            None,
-            &west,
-            start,
-            &[&shared],
-            plan,
-            route,
-        );
-        let seen = seen.unwrap();
+        let seen = among(true, &[&shared]).unwrap();
         assert_eq!(
             (seen.filed_alone, seen.answer.route),
             (0, round.answer.route.clone())
@@ -850,17 +852,7 @@ mod tests {
             None,
         )
         .unwrap();
-        let refiled = plan_among(
-            &others,
-            &own(true),
-            None,
-            &west,
-            start,
-            &[&stale],
-            plan,
-            route,
-        );
-        let refiled = refiled.unwrap();
+        let refiled = among(true, &[&stale]).unwrap();
         assert_eq!(
             (refiled.filed_alone, refiled.answer.route),
             (1, round.answer.route)
@@ -943,29 +935,21 @@ mod tests {
         };
         let start = (own_request.start, 0.0);
         let plan = crate::request::plan;
-        let told = plan_among(
-            &others,
-            &own(false),
-            None,
-            &own_request,
-            start,
-            &[],
-            plan,
-            route,
-        )
-        .unwrap();
+        let among = |deconflict| {
+            plan_among(
+                &others,
+                &own(deconflict),
+                None,
+                &own_request,
+                start,
+                &[],
+                plan,
+                route,
+            )
+        };
+        let told = among(false).unwrap();
         assert_eq!(told.pairs.len(), 1, "the route alone meets it");
-        let round = plan_among(
-            &others,
-            &own(true),
-            None,
-            &own_request,
-            start,
-            &[],
-            plan,
-            route,
-        )
-        .unwrap();
+        let round = among(true).unwrap();
         assert!(round.pairs.is_empty(), "{:?}", round.pairs);
     }
 
