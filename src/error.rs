@@ -309,8 +309,8 @@ impl PlanError {
         }
     }
 
-    /// The stable machine-readable code of this error (listed under "Errors" in the README;
-    /// the service maps each to an HTTP status).
+    /// The stable machine-readable code of this error (listed with the errors under "The
+    /// service" in the README; the service maps each to an HTTP status).
     #[must_use]
     pub fn code(&self) -> &'static str {
         match self {

@@ -1,6 +1,6 @@
 //! A hostile battery over the surfaces that carry time (moving and windowed threats, moving
 //! and windowed no-fly zones, a mission's unknown threats and zones, a replan's detections)
-//! and over every limit the README documents for one request (threats, vertices, ids,
+//! and over every limit `docs/service.md` documents for one request (threats, vertices, ids,
 //! separations, turn resolution, search budget, lattice, body). Each case changes one member
 //! of a paper scenario and must get the documented answer: the refusal code naming its field
 //! one past a bound, and no refusal of that field (nor any 5xx) at the bound.
@@ -357,7 +357,7 @@ struct Limit {
     field: Option<&'static str>,
 }
 
-/// Every limit the README documents for one request, at the limit and one past it.
+/// Every limit `docs/service.md` documents for one request, at the limit and one past it.
 fn documented_limits() -> Vec<Limit> {
     let changed = |pointer: &str, value: Value| {
         let mut body = scenario(1);
