@@ -859,8 +859,8 @@ async fn streams_are_capped_and_give_their_place_back() {
 async fn writers_of_disjoint_routes_in_one_airspace_never_refuse_each_other() {
     use std::sync::Arc;
     use uav_planner::service::AppState;
-    use uav_planner::service::embedded::EmbeddedStore;
-    use uav_planner::service::redis_store::RedisStore;
+    use uav_planner::service::sessions::embedded::EmbeddedStore;
+    use uav_planner::service::sessions::redis::RedisStore;
     use uav_planner::service::sessions::{MemoryStore, SessionStore};
     let idle = std::time::Duration::from_hours(1);
     let dir = std::env::temp_dir().join(format!("uav-planner-lanes-{}", std::process::id()));

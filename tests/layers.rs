@@ -1,7 +1,8 @@
-//! The crate's layers point one way. Every `crate::` path in `src/` is read from the source
-//! text: a module may use its own layer and those below (model < search < dynamic < request
-//! < export < service < the binary), and the planning core's modules import one another
-//! without cycles. Independent of the compiler's view, so it also guards `cfg`'d code.
+//! The crate's layers point one way. Every `crate::` and `super::` path in `src/`, grouped
+//! (`crate::{a, b::{c, d}}`) or not, is read from the source text: a module may use its own
+//! layer and those below (model < search < dynamic < request < export < service < the
+//! binary), and no modules import one another in a cycle. Independent of the compiler's
+//! view, so it also guards `cfg`'d code.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -47,29 +48,167 @@ fn module_of(src: &Path, file: &Path) -> String {
     parts.join("::")
 }
 
-/// The module paths a file names with `crate::` (or `uav_planner::` in the binary), comments
-/// left out, each cut to the longest prefix that is a module of the crate.
-fn imports(text: &str, modules: &BTreeSet<String>, root: &str) -> BTreeSet<String> {
-    let mut found = BTreeSet::new();
-    for line in text.lines() {
-        let code = line.split("//").next().unwrap_or("");
-        let mut rest = code;
-        while let Some(at) = rest.find(root) {
-            let tail = &rest[at + root.len()..];
-            let path: String = tail
-                .chars()
-                .take_while(|c| c.is_ascii_alphanumeric() || *c == '_' || *c == ':')
-                .collect();
-            let segments: Vec<&str> = path.split("::").filter(|s| !s.is_empty()).collect();
-            if let Some(module) = (1..=segments.len())
-                .rev()
-                .map(|n| segments[..n].join("::"))
-                .find(|m| modules.contains(m))
-            {
-                found.insert(module);
+/// `text` with comments, string and character literals blanked (their braces and paths
+/// are not code), lines kept.
+fn code_only(text: &str) -> String {
+    let chars: Vec<char> = text.chars().collect();
+    let mut out = String::with_capacity(text.len());
+    let mut i = 0;
+    while i < chars.len() {
+        let c = chars[i];
+        let next = chars.get(i + 1).copied();
+        if c == '/' && next == Some('/') {
+            while i < chars.len() && chars[i] != '\n' {
+                i += 1;
             }
-            rest = tail;
+        } else if c == '"' {
+            // A string (raw strings in this crate hold no quote before their end).
+            i += 1;
+            while i < chars.len() && chars[i] != '"' {
+                if chars[i] == '\\' {
+                    i += 1;
+                }
+                if chars.get(i) == Some(&'\n') {
+                    out.push('\n');
+                }
+                i += 1;
+            }
+            i += 1;
+            out.push_str("\"\"");
+        } else if c == '\'' && chars.get(i + 2) == Some(&'\'') {
+            i += 3;
+        } else if c == '\'' && next == Some('\\') {
+            i += 2;
+            while i < chars.len() && chars[i] != '\'' {
+                i += 1;
+            }
+            i += 1;
+        } else {
+            out.push(c);
+            i += 1;
         }
+    }
+    out
+}
+
+/// The paths a `use`-like tree names from `at` on (just past `crate::` or `super::`):
+/// `a::b::{c, d::{e, f as g}}` is `a::b::c`, `a::b::d::e`, `a::b::d::f`.
+fn tree_paths(code: &[char], at: usize) -> Vec<String> {
+    fn skip_space(code: &[char], at: &mut usize) {
+        while code.get(*at).is_some_and(|c| c.is_whitespace()) {
+            *at += 1;
+        }
+    }
+    fn tree(code: &[char], at: &mut usize, mut path: String, out: &mut Vec<String>) {
+        while let Some(&c) = code
+            .get(*at)
+            .filter(|c| c.is_ascii_alphanumeric() || **c == '_' || **c == ':')
+        {
+            path.push(c);
+            *at += 1;
+        }
+        if code.get(*at) != Some(&'{') {
+            out.push(path);
+            return;
+        }
+        *at += 1;
+        loop {
+            skip_space(code, at);
+            if code.get(*at).is_none_or(|c| *c == '}') {
+                *at += 1;
+                return;
+            }
+            tree(code, at, path.clone(), out);
+            // Past a renaming (`as name`) to the next item or the group's end.
+            while code.get(*at).is_some_and(|c| *c != ',' && *c != '}') {
+                *at += 1;
+            }
+            if code.get(*at) == Some(&',') {
+                *at += 1;
+            }
+        }
+    }
+    let mut out = Vec::new();
+    tree(code, &mut { at }, String::new(), &mut out);
+    out
+}
+
+/// Whether `code` holds `word` at `at`, not as the end of a longer name.
+fn word_at(code: &[char], at: usize, word: &str) -> bool {
+    let fresh = at == 0 || !(code[at - 1].is_ascii_alphanumeric() || code[at - 1] == '_');
+    fresh
+        && word
+            .chars()
+            .enumerate()
+            .all(|(k, w)| code.get(at + k) == Some(&w))
+}
+
+/// The module paths a file of `module` names, by `root` (`crate::`, or `uav_planner::` in
+/// the binary) and by `super::` (from the file's module, or from an inline module in it such
+/// as its tests), grouped or not, comments and literals left out, each cut to the longest
+/// prefix that is a module of the crate.
+fn imports(text: &str, module: &str, modules: &BTreeSet<String>, root: &str) -> BTreeSet<String> {
+    let code: Vec<char> = code_only(text).chars().collect();
+    let mut found = BTreeSet::new();
+    let mut keep = |path: &str| {
+        let segments: Vec<&str> = path.split("::").filter(|s| !s.is_empty()).collect();
+        if let Some(m) = (1..=segments.len())
+            .rev()
+            .map(|n| segments[..n].join("::"))
+            .find(|m| modules.contains(m))
+        {
+            found.insert(m);
+        }
+    };
+    // The brace depth each inline module (`mod tests {`) opened at: `super` there is one
+    // level nearer the file's module.
+    let (mut depth, mut inline): (usize, Vec<usize>) = (0, Vec::new());
+    let mut at = 0;
+    while at < code.len() {
+        if word_at(&code, at, "mod ") {
+            let mut end = at + 4;
+            while code
+                .get(end)
+                .is_some_and(|c| c.is_ascii_alphanumeric() || *c == '_')
+            {
+                end += 1;
+            }
+            while code.get(end).is_some_and(|c| c.is_whitespace()) {
+                end += 1;
+            }
+            if code.get(end) == Some(&'{') {
+                inline.push(depth + 1);
+            }
+        }
+        if word_at(&code, at, root) {
+            for path in tree_paths(&code, at + root.len()) {
+                keep(&path);
+            }
+        } else if word_at(&code, at, "super::") {
+            let mut ups: usize = 0;
+            while word_at(&code, at, "super::") {
+                at += "super::".len();
+                ups += 1;
+            }
+            let mut base: Vec<&str> = module.split("::").collect();
+            base.truncate(base.len().saturating_sub(ups.saturating_sub(inline.len())));
+            let prefix = base.join("::");
+            for path in tree_paths(&code, at) {
+                keep(&format!("{prefix}::{path}"));
+            }
+            continue;
+        }
+        match code[at] {
+            '{' => depth += 1,
+            '}' => {
+                if inline.last() == Some(&depth) {
+                    inline.pop();
+                }
+                depth = depth.saturating_sub(1);
+            }
+            _ => {}
+        }
+        at += 1;
     }
     found
 }
@@ -90,7 +229,7 @@ fn graph() -> BTreeMap<String, BTreeSet<String>> {
             } else {
                 "crate::"
             };
-            let mut used = imports(&text, &modules, root);
+            let mut used = imports(&text, &module, &modules, root);
             used.remove(&module);
             (module, used)
         })
@@ -115,7 +254,7 @@ fn every_import_points_down_or_sideways() {
 // Depth-first search with colours: a grey module met again closes a cycle.
 fn visit<'a>(
     m: &'a str,
-    core: &'a BTreeMap<String, BTreeSet<String>>,
+    modules: &'a BTreeMap<String, BTreeSet<String>>,
     grey: &mut Vec<&'a str>,
     done: &mut BTreeSet<&'a str>,
 ) -> Option<Vec<String>> {
@@ -128,8 +267,8 @@ fn visit<'a>(
         return Some(cycle);
     }
     grey.push(m);
-    for next in core.get(m).into_iter().flatten() {
-        if let Some(cycle) = visit(next, core, grey, done) {
+    for next in modules.get(m).into_iter().flatten() {
+        if let Some(cycle) = visit(next, modules, grey, done) {
             return Some(cycle);
         }
     }
@@ -139,14 +278,11 @@ fn visit<'a>(
 }
 
 #[test]
-fn the_core_modules_import_one_another_without_cycles() {
-    let core: BTreeMap<String, BTreeSet<String>> = graph()
-        .into_iter()
-        .filter(|(m, _)| layer(m).is_some_and(|l| l <= layer("request").unwrap()))
-        .collect();
+fn the_modules_import_one_another_without_cycles() {
+    let modules = graph();
     let (mut grey, mut done) = (Vec::new(), BTreeSet::new());
-    for m in core.keys() {
-        if let Some(cycle) = visit(m, &core, &mut grey, &mut done) {
+    for m in modules.keys() {
+        if let Some(cycle) = visit(m, &modules, &mut grey, &mut done) {
             panic!("import cycle: {}", cycle.join(" -> "));
         }
     }

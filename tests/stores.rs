@@ -10,8 +10,8 @@ use common::test_redis;
 use std::sync::Arc;
 use std::time::Duration;
 use uav_planner::service::airspace::Airspace;
-use uav_planner::service::embedded::EmbeddedStore;
-use uav_planner::service::redis_store::RedisStore;
+use uav_planner::service::sessions::embedded::EmbeddedStore;
+use uav_planner::service::sessions::redis::RedisStore;
 use uav_planner::service::sessions::{
     Commit, MemoryStore, SeparationMinima, Session, SessionStore, StoreError, now_ms,
 };

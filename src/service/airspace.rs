@@ -3,7 +3,6 @@
 //! plan made against an older airspace is refused rather than stored beside a conflict) and
 //! its recent events, which `GET /v1/airspaces/{name}/events` streams.
 
-use super::sessions::StoreError;
 use crate::request::fleet::Footprint;
 pub use crate::request::fleet::{Conflict, ConflictPair};
 use serde::{Deserialize, Serialize};
@@ -222,23 +221,6 @@ impl Airspace {
     /// The events after `id`, oldest first.
     pub fn events_after(&self, id: u64) -> impl Iterator<Item = &AirspaceEvent> {
         self.events.iter().filter(move |e| e.id > id)
-    }
-
-    /// Whether this airspace may be stored over one at version `stored`: it must be the one
-    /// right after it.
-    ///
-    /// # Errors
-    /// [`StoreError::AirspaceChanged`].
-    pub fn follows(&self, stored: u64) -> Result<(), StoreError> {
-        if stored + 1 == self.version {
-            Ok(())
-        } else {
-            Err(StoreError::AirspaceChanged {
-                name: self.name.clone(),
-                expected: self.version.saturating_sub(1),
-                current: stored,
-            })
-        }
     }
 
     /// The id of the latest event (0: none yet).

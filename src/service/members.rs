@@ -33,7 +33,7 @@ static SCHEMAS: LazyLock<Map<String, Value>> = LazyLock::new(|| {
 });
 
 /// Closes the schemas a request body reaches (`additionalProperties: false`), formats of
-/// their own ([`OPEN_FORMATS`]) excepted; a schema made of others (`allOf`, from flattened
+/// their own (`OPEN_FORMATS`) excepted; a schema made of others (`allOf`, from flattened
 /// members) first becomes one object holding all their members, since JSON Schema closes each
 /// part of an `allOf` on its own members and no body could then satisfy them all.
 pub fn close_request_bodies(doc: &mut Value) {

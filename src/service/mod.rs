@@ -6,13 +6,11 @@
 
 pub mod airspace;
 pub mod auth;
-pub mod embedded;
 pub mod error;
 pub mod fleet;
 pub mod handlers;
 pub mod maps;
 pub mod members;
-pub mod redis_store;
 pub mod server;
 pub mod sessions;
 pub mod streams;

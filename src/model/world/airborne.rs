@@ -5,7 +5,7 @@
 //! ([`closest_approach`]).
 
 use super::TimedLeg;
-use super::motion::{SpaceTimeIndex, Swept};
+use super::space_time::{SpaceTimeIndex, Swept};
 use crate::model::geometry::{Point, closest_on_segment};
 use nalgebra::Vector2;
 

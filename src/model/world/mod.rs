@@ -6,6 +6,7 @@ mod airborne;
 mod detection;
 mod index;
 mod motion;
+mod space_time;
 mod threat_times;
 
 use crate::error::PlanError;
@@ -20,12 +21,13 @@ pub use airborne::{
 pub use detection::{Detection, Sighting};
 use index::ThreatIndex;
 pub use motion::{
-    MAX_OBJECT_SPEED_MPS, MAX_WINDOW_S, MOVING_ARC_TOLERANCE_M, Meeting, Motion, MovingThreat,
-    TimedLeg, for_each_timed_chord, for_each_timed_piece,
+    MAX_OBJECT_SPEED_MPS, MAX_WINDOW_S, MOVING_ARC_TOLERANCE_M, Meeting, Motion, TimedLeg,
+    for_each_timed_chord, for_each_timed_piece,
 };
 use nalgebra::Vector2;
 use rustc_hash::FxHashMap;
 use serde::{Deserialize, Serialize};
+pub use threat_times::MovingThreat;
 
 /// The zones whose exposure circle grown by a reach may hold a point (see
 /// [`World::zone_reach`]).
@@ -371,7 +373,7 @@ pub struct World {
     pub traffic: std::sync::Arc<Airborne>,
     index: ThreatIndex,
     /// `moving_no_fly` by place and time; emptied whenever that changes.
-    zone_times: std::sync::OnceLock<motion::SpaceTimeIndex>,
+    zone_times: std::sync::OnceLock<space_time::SpaceTimeIndex>,
     /// `moving` by place and time, from about when it is first asked about.
     threat_times: std::sync::OnceLock<threat_times::ThreatTimes>,
 }

@@ -1,12 +1,31 @@
-//! The moving and windowed threats by place and time ([`ThreatTimes`]): each threat cut into
+//! The moving and windowed threats ([`MovingThreat`]) by place and time ([`ThreatTimes`]):
+//! each threat cut into
 //! slabs of time over a span, each slab filed by the box its circles sweep then,
 //! so that a leg meets only the threats near it while it is flown; a query reaching outside
 //! the slabs meets every threat. (Looked through one by one, 2000 threats that move for ever
 //! made one search expansion cost 15 ms.)
 
-use super::motion::{MovingThreat, SpaceTimeIndex, Swept};
+use super::space_time::{SpaceTimeIndex, Swept};
+use super::{Threat, Zone};
 use crate::model::geometry::Point;
 use nalgebra::Vector2;
+
+/// A threat that moves or has a window, with its circles (centred where it is at t = 0).
+#[derive(Debug, Clone, PartialEq)]
+pub struct MovingThreat {
+    /// The threat as given.
+    pub threat: Threat,
+    /// Its circles at t = 0.
+    pub zone: Zone,
+}
+
+impl MovingThreat {
+    /// Where its centre is at time `t`.
+    #[must_use]
+    pub fn center_at(&self, t: f64) -> Point {
+        self.threat.center_at(t)
+    }
+}
 
 /// Slabs of time a threat is cut into over the horizon: a slab's box holds the threat's
 /// drift over it, so fewer slabs make larger boxes (more threats offered to each query), more

@@ -2,8 +2,8 @@
 //! version checks (the session's and its airspaces') are atomic across replicas: of two
 //! racing writes one wins, the other gets a conflict. Idle expiry is Redis's own TTL.
 
-use super::airspace::Airspace;
-use super::sessions::{Commit, Session, SessionStore, SessionSummary, StoreError, now_ms};
+use super::{Commit, Session, SessionStore, SessionSummary, StoreError, now_ms};
+use crate::service::airspace::Airspace;
 use redis::{Client, Connection, Script};
 use std::sync::Mutex;
 use std::time::Duration;

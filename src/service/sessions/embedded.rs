@@ -3,10 +3,10 @@
 //! updates compare the session's and its airspaces' versions inside the write transaction, so
 //! no update is lost.
 
-use super::airspace::Airspace;
-use super::sessions::{
-    Commit, Session, SessionStore, SessionSummary, StoreError, check_session, now_ms,
+use super::{
+    Commit, Session, SessionStore, SessionSummary, StoreError, check_follows, check_session, now_ms,
 };
+use crate::service::airspace::Airspace;
 use redb::{Database, ReadableDatabase, ReadableTable, ReadableTableMetadata, TableDefinition};
 use std::ops::Bound;
 use std::path::Path;
@@ -81,7 +81,7 @@ impl EmbeddedStore {
                 }
                 None => 0,
             };
-            next.follows(current)?;
+            check_follows(next, current)?;
             let json = serde_json::to_string(next).map_err(unavailable)?;
             table
                 .insert(next.name.as_str(), json.as_str())
