@@ -5,11 +5,10 @@
 //! and nothing below uses it.
 
 pub mod airspace;
+pub mod api;
 pub mod auth;
 pub mod error;
 pub mod fleet;
-pub mod handlers;
-pub mod maps;
 pub mod members;
 pub mod server;
 pub mod sessions;
@@ -626,20 +625,20 @@ impl utoipa::Modify for BearerTokens {
 
 fn api_router() -> OpenApiRouter<AppState> {
     OpenApiRouter::with_openapi(ApiDoc::openapi())
-        .routes(routes!(handlers::plan_route))
-        .routes(routes!(handlers::replan_route))
-        .routes(routes!(handlers::simulate_mission))
-        .routes(routes!(handlers::list_sessions))
-        .routes(routes!(handlers::get_session, handlers::delete_session))
-        .routes(routes!(handlers::get_airspace))
-        .routes(routes!(handlers::airspace_events))
-        .routes(routes!(maps::session_geojson))
-        .routes(routes!(maps::session_plan_file))
-        .routes(routes!(maps::session_svg))
-        .routes(routes!(handlers::healthz))
-        .routes(routes!(handlers::readyz))
-        .routes(routes!(handlers::metrics_text))
-        .routes(routes!(handlers::openapi_json))
+        .routes(routes!(api::plan_route))
+        .routes(routes!(api::replan_route))
+        .routes(routes!(api::simulate_mission))
+        .routes(routes!(api::list_sessions))
+        .routes(routes!(api::get_session, api::delete_session))
+        .routes(routes!(api::get_airspace))
+        .routes(routes!(api::airspace_events))
+        .routes(routes!(api::maps::session_geojson))
+        .routes(routes!(api::maps::session_plan_file))
+        .routes(routes!(api::maps::session_svg))
+        .routes(routes!(api::healthz))
+        .routes(routes!(api::readyz))
+        .routes(routes!(api::metrics_text))
+        .routes(routes!(api::openapi_json))
 }
 
 /// The OpenAPI document of the service, as generated from the routes, with its request

@@ -6,10 +6,6 @@
     reason = "a handler's errors are its declared OpenAPI responses"
 )]
 
-use super::AppState;
-use super::auth::Caller;
-use super::error::{ApiError, Problem, SessionRejections, UavId};
-use super::sessions::{HistoryEntry, Session};
 use crate::dynamic::hybrid::Detour;
 use crate::dynamic::mission::{MissionEvent, MissionOutcome, MissionReport};
 use crate::error::PlanError;
@@ -19,6 +15,10 @@ use crate::model::frame::{GeoFrame, Positions};
 use crate::model::route::measure;
 use crate::request::mission::{Mission, simulate};
 use crate::search::problem::Algorithm;
+use crate::service::AppState;
+use crate::service::auth::Caller;
+use crate::service::error::{ApiError, Problem, SessionRejections, UavId};
+use crate::service::sessions::{HistoryEntry, Session};
 use axum::Extension;
 use axum::extract::{Query, State};
 use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
