@@ -17,8 +17,10 @@ use std::marker::PhantomData;
 use utoipa::{IntoResponses, ToSchema};
 
 /// The problem document sent with every error response (RFC 9457).
+// `Problem` in the OpenAPI document, as stations and their generated clients know it.
 #[derive(Debug, Clone, Serialize, ToSchema)]
-pub struct Problem {
+#[schema(as = Problem)]
+pub struct ProblemDocument {
     /// A URI naming the problem type: `urn:uav-planner:problem:{code}`.
     #[serde(rename = "type")]
     pub problem_type: String,
@@ -239,7 +241,7 @@ impl IntoResponse for ApiError {
         if self.status.is_server_error() {
             tracing::warn!(code = self.code, detail = %self.detail, "request failed");
         }
-        let problem = Problem {
+        let problem = ProblemDocument {
             problem_type: format!("urn:uav-planner:problem:{}", self.code),
             title: self.status.canonical_reason().unwrap_or("Error").to_owned(),
             status: self.status.as_u16(),
@@ -251,11 +253,11 @@ impl IntoResponse for ApiError {
             conflicts: None,
         };
         let problem = match self.blocker.map(|b| *b) {
-            Some(Blocker::Moving(b)) => Problem {
+            Some(Blocker::Moving(b)) => ProblemDocument {
                 blocked_by: Some(b),
                 ..problem
             },
-            Some(Blocker::Aircraft(c)) => Problem {
+            Some(Blocker::Aircraft(c)) => ProblemDocument {
                 conflicts: Some(c),
                 ..problem
             },
@@ -597,21 +599,21 @@ pub enum SessionRejections {
         description = "The aircraft id in the path is not valid percent-encoded UTF-8 (`invalid_path`)",
         content_type = "application/problem+json"
     )]
-    InvalidPath(Problem),
+    InvalidPath(ProblemDocument),
     /// A tokens file is configured and the request has no valid bearer token.
     #[response(
         status = 401,
         description = "A tokens file is configured and no valid token was sent (`unauthorized`)",
         content_type = "application/problem+json"
     )]
-    Unauthorized(Problem),
+    Unauthorized(ProblemDocument),
     /// No session for the aircraft, or one another token owns.
     #[response(
         status = 404,
         description = "No such session, or another token's (`session_not_found`)",
         content_type = "application/problem+json"
     )]
-    NotFound(Problem),
+    NotFound(ProblemDocument),
 }
 
 /// The rejections every JSON-body operation may answer with.
@@ -623,49 +625,49 @@ pub enum BodyRejections {
         description = "Malformed JSON (`malformed_json`) or a key given twice in one object (`duplicate_key`)",
         content_type = "application/problem+json"
     )]
-    Malformed(Problem),
+    Malformed(ProblemDocument),
     /// A tokens file is configured and the request has no valid bearer token.
     #[response(
         status = 401,
         description = "No valid bearer token (`unauthorized`), when a tokens file is configured",
         content_type = "application/problem+json"
     )]
-    Unauthorized(Problem),
+    Unauthorized(ProblemDocument),
     /// The body did not arrive in time.
     #[response(
         status = 408,
         description = "The body did not arrive within the body-read timeout (`request_timeout`)",
         content_type = "application/problem+json"
     )]
-    TimedOut(Problem),
+    TimedOut(ProblemDocument),
     /// The body is larger than the limit.
     #[response(
         status = 413,
         description = "Body too large (`payload_too_large`)",
         content_type = "application/problem+json"
     )]
-    TooLarge(Problem),
+    TooLarge(ProblemDocument),
     /// The body is not JSON.
     #[response(
         status = 415,
         description = "Not JSON (`unsupported_media_type`)",
         content_type = "application/problem+json"
     )]
-    NotJson(Problem),
+    NotJson(ProblemDocument),
     /// The body is JSON of the wrong shape, or its values are refused.
     #[response(
         status = 422,
         description = "Invalid input or no route (`invalid_input`, `unknown_field` (a member the schema does not name, at any depth, in `field`), `out_of_bounds`, `out_of_operating_area`, `start_in_zone`, `goal_in_zone`, `start_in_threat`, `goal_in_threat`, `no_route`, `search_budget_exceeded`, `local_minimum`, `goal_unreachable`, …)",
         content_type = "application/problem+json"
     )]
-    Invalid(Problem),
+    Invalid(ProblemDocument),
     /// Every planner is busy and the queue is full.
     #[response(
         status = 503,
         description = "Overloaded (`overloaded`); retry after the `Retry-After` seconds",
         content_type = "application/problem+json"
     )]
-    Overloaded(Problem),
+    Overloaded(ProblemDocument),
 }
 
 #[cfg(test)]

@@ -625,9 +625,9 @@ impl utoipa::Modify for BearerTokens {
 
 fn api_router() -> OpenApiRouter<AppState> {
     OpenApiRouter::with_openapi(ApiDoc::openapi())
-        .routes(routes!(api::plan_route))
-        .routes(routes!(api::replan_route))
-        .routes(routes!(api::simulate_mission))
+        .routes(routes!(api::post_plan))
+        .routes(routes!(api::post_replan))
+        .routes(routes!(api::post_simulate))
         .routes(routes!(api::list_sessions))
         .routes(routes!(api::get_session, api::delete_session))
         .routes(routes!(api::get_airspace))

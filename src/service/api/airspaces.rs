@@ -8,7 +8,9 @@
 use crate::service::AppState;
 use crate::service::airspace::{Airspace, AirspaceEvent};
 use crate::service::auth::Caller;
-use crate::service::error::{ApiError, Problem, SessionRejections, UavId, check_identifier};
+use crate::service::error::{
+    ApiError, ProblemDocument, SessionRejections, UavId, check_identifier,
+};
 use axum::Extension;
 use axum::Json;
 use axum::extract::State;
@@ -79,8 +81,8 @@ pub async fn get_airspace(
     ),
     responses(
         (status = 200, description = "An endless `text/event-stream` of `route`, `conflict` and `resync` events (data: the event as JSON)", body = String, content_type = "text/event-stream"),
-        (status = 400, description = "A `Last-Event-ID` that is not a decimal event id (`invalid_header`)", body = Problem, content_type = "application/problem+json"),
-        (status = 503, description = "As many streams are open as the service allows (`overloaded`); retry after the `Retry-After` seconds", body = Problem, content_type = "application/problem+json"),
+        (status = 400, description = "A `Last-Event-ID` that is not a decimal event id (`invalid_header`)", body = ProblemDocument, content_type = "application/problem+json"),
+        (status = 503, description = "As many streams are open as the service allows (`overloaded`); retry after the `Retry-After` seconds", body = ProblemDocument, content_type = "application/problem+json"),
         SessionRejections,
     ))]
 pub async fn airspace_events(

@@ -5,7 +5,7 @@
 )]
 
 use crate::service::AppState;
-use crate::service::error::{ApiError, Problem};
+use crate::service::error::{ApiError, ProblemDocument};
 use axum::Json;
 use axum::extract::State;
 use axum::response::IntoResponse;
@@ -30,7 +30,7 @@ pub async fn healthz() -> Json<Health> {
 #[utoipa::path(get, path = "/readyz", tag = "operations",
     responses(
         (status = 200, description = "Ready", body = Health),
-        (status = 503, description = "The store does not answer (`store_unavailable`)", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "The store does not answer (`store_unavailable`)", body = ProblemDocument, content_type = "application/problem+json"),
     ))]
 pub async fn readyz(State(state): State<AppState>) -> Result<Json<Health>, ApiError> {
     state.stored(|s| s.ping()).await?;
@@ -51,7 +51,7 @@ pub async fn openapi_json(
 #[utoipa::path(get, path = "/metrics", tag = "operations",
     responses(
         (status = 200, description = "Prometheus text exposition", body = String, content_type = "text/plain"),
-        (status = 401, description = "With `--protect-metrics`, no valid token was sent (`unauthorized`)", body = Problem, content_type = "application/problem+json"),
+        (status = 401, description = "With `--protect-metrics`, no valid token was sent (`unauthorized`)", body = ProblemDocument, content_type = "application/problem+json"),
     ))]
 pub async fn metrics_text(State(state): State<AppState>) -> impl IntoResponse {
     (

@@ -17,7 +17,7 @@ use crate::request::mission::{Mission, simulate};
 use crate::search::problem::Algorithm;
 use crate::service::AppState;
 use crate::service::auth::Caller;
-use crate::service::error::{ApiError, Problem, SessionRejections, UavId};
+use crate::service::error::{ApiError, ProblemDocument, SessionRejections, UavId};
 use crate::service::sessions::{HistoryEntry, Session};
 use axum::Extension;
 use axum::extract::{Query, State};
@@ -158,7 +158,7 @@ fn session_map(session: &Session) -> Result<(Mission, MissionReport, Option<GeoF
     responses(
         (status = 200, description = "A FeatureCollection: planning area, lethal and exposure circles, the current route, start, goal, detours with entry and exit points; each feature's `kind` property names it", body = serde_json::Value, content_type = "application/geo+json"),
         SessionRejections,
-        (status = 422, description = "The session's mission is in the local frame (`no_geographic_frame`)", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "The session's mission is in the local frame (`no_geographic_frame`)", body = ProblemDocument, content_type = "application/problem+json"),
     ))]
 pub async fn session_geojson(
     State(state): State<AppState>,
@@ -227,9 +227,9 @@ impl PlanFileOptions {
     params(("uav_id" = String, Path, description = "The aircraft"), PlanFileOptions),
     responses(
         (status = 200, description = "A QGroundControl plan: the planned home at the launch point, an optional takeoff, `MAV_CMD_NAV_WAYPOINT` items along the flown path at the altitude, an optional landing or return to launch, lethal circles as exclusion geofences and the bounds as the inclusion one", body = serde_json::Value, content_type = "application/json"),
-        (status = 400, description = "The query string is malformed (`invalid_query`)", body = Problem, content_type = "application/problem+json"),
+        (status = 400, description = "The query string is malformed (`invalid_query`)", body = ProblemDocument, content_type = "application/problem+json"),
         SessionRejections,
-        (status = 422, description = "The session's mission is in the local frame (`no_geographic_frame`), or an option is refused (`invalid_input` naming it: an altitude out of range, a takeoff on a route replanned in flight)", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "The session's mission is in the local frame (`no_geographic_frame`), or an option is refused (`invalid_input` naming it: an altitude out of range, a takeoff on a route replanned in flight)", body = ProblemDocument, content_type = "application/problem+json"),
     ))]
 pub async fn session_plan_file(
     State(state): State<AppState>,

@@ -13,7 +13,8 @@ use crate::service::AppState;
 use crate::service::airspace::{Airspace, Conflict};
 use crate::service::auth::Caller;
 use crate::service::error::{
-    ApiError, BodyOf, BodyRejections, Problem, check_identifier, split_member, split_members,
+    ApiError, BodyOf, BodyRejections, ProblemDocument, check_identifier, split_member,
+    split_members,
 };
 use crate::service::fleet::{
     FLEET_MEMBERS, FleetOptions, Pilot, Planned, Snapshot, attempts, plan_among, until_committed,
@@ -83,14 +84,14 @@ pub struct PlanResponse {
 }
 
 /// Plans a static route.
-#[utoipa::path(post, path = "/v1/plan", security((), ("bearer" = [])), tag = "planning",
+#[utoipa::path(post, path = "/v1/plan", operation_id = "plan_route", security((), ("bearer" = [])), tag = "planning",
     request_body = PlanBody,
     responses(
         (status = 200, description = "The route and its metrics", body = PlanResponse),
-        (status = 409, description = "With `deconflict`, no route keeps separation from aircraft it must avoid (`conflict`, listing them in `conflicts`); or the airspace kept changing while planning (`version_conflict`)", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "With `deconflict`, no route keeps separation from aircraft it must avoid (`conflict`, listing them in `conflicts`); or the airspace kept changing while planning (`version_conflict`)", body = ProblemDocument, content_type = "application/problem+json"),
         BodyRejections,
     ))]
-pub async fn plan_route(
+pub async fn post_plan(
     State(state): State<AppState>,
     Extension(caller): Extension<Caller>,
     BodyOf(body, _): BodyOf<PlanBody>,

@@ -13,7 +13,7 @@ use crate::request::replan::{PoseReport, ReplanAnswer, lateness_s, replan};
 use crate::service::AppState;
 use crate::service::airspace::Conflict;
 use crate::service::auth::Caller;
-use crate::service::error::{ApiError, ApiJson, BodyRejections, Problem, check_identifier};
+use crate::service::error::{ApiError, ApiJson, BodyRejections, ProblemDocument, check_identifier};
 use crate::service::fleet::{
     MAX_ALONE_ATTEMPTS, MAX_ATTEMPTS, Pilot, Planned, plan_among, until_committed,
 };
@@ -67,15 +67,15 @@ pub struct ReplanResponse {
 }
 
 /// Replans an aircraft's route around threats its radar just detected.
-#[utoipa::path(post, path = "/v1/replan", security((), ("bearer" = [])), tag = "planning",
+#[utoipa::path(post, path = "/v1/replan", operation_id = "replan_route", security((), ("bearer" = [])), tag = "planning",
     request_body = ReplanBody,
     responses(
         (status = 200, description = "The remaining route, with the detour when one was needed", body = ReplanResponse),
-        (status = 404, description = "No session for this aircraft (`session_not_found`)", body = Problem, content_type = "application/problem+json"),
-        (status = 409, description = "The route version is stale, or the airspace kept changing while replanning (`version_conflict`); with `deconflict`, no route keeps separation from aircraft it must avoid (`conflict`)", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "No session for this aircraft (`session_not_found`)", body = ProblemDocument, content_type = "application/problem+json"),
+        (status = 409, description = "The route version is stale, or the airspace kept changing while replanning (`version_conflict`); with `deconflict`, no route keeps separation from aircraft it must avoid (`conflict`)", body = ProblemDocument, content_type = "application/problem+json"),
         BodyRejections,
     ))]
-pub async fn replan_route(
+pub async fn post_replan(
     State(state): State<AppState>,
     Extension(caller): Extension<Caller>,
     ApiJson(body): ApiJson<ReplanBody>,

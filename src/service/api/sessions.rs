@@ -7,7 +7,7 @@
 
 use crate::service::AppState;
 use crate::service::auth::Caller;
-use crate::service::error::{ApiError, Problem, SessionRejections, UavId};
+use crate::service::error::{ApiError, ProblemDocument, SessionRejections, UavId};
 use crate::service::fleet::{MAX_ATTEMPTS, Pilot, until_committed};
 use crate::service::sessions::{Session, SessionSummary};
 use crate::service::tenancy::Tenancy;
@@ -38,8 +38,8 @@ pub struct ListQuery {
     params(ListQuery),
     responses(
         (status = 200, description = "A page of the live sessions the caller may see, in aircraft-id order; when more follow, a `Link: <…>; rel=\"next\"` header gives the next page", body = Vec<SessionSummary>),
-        (status = 400, description = "A malformed or out-of-range query (`invalid_query`)", body = Problem, content_type = "application/problem+json"),
-        (status = 401, description = "A tokens file is configured and no valid token was sent (`unauthorized`)", body = Problem, content_type = "application/problem+json"),
+        (status = 400, description = "A malformed or out-of-range query (`invalid_query`)", body = ProblemDocument, content_type = "application/problem+json"),
+        (status = 401, description = "A tokens file is configured and no valid token was sent (`unauthorized`)", body = ProblemDocument, content_type = "application/problem+json"),
     ))]
 pub async fn list_sessions(
     State(state): State<AppState>,

@@ -29,7 +29,7 @@ pub struct SimulateBody {
 }
 
 /// Simulates a whole mission: plan, fly, sense unknown threats, replan.
-#[utoipa::path(post, path = "/v1/simulate", security((), ("bearer" = [])), tag = "planning",
+#[utoipa::path(post, path = "/v1/simulate", operation_id = "simulate_mission", security((), ("bearer" = [])), tag = "planning",
     request_body = SimulateBody,
     responses(
         (status = 200, description = "What the mission did: the report (`application/json`, the default), its map as RFC 7946 GeoJSON (`Accept: application/geo+json`, geographic missions only) or the figure the CLI draws, with the pure APF for comparison (`Accept: image/svg+xml`)", content(
@@ -39,7 +39,7 @@ pub struct SimulateBody {
         )),
         BodyRejections,
     ))]
-pub async fn simulate_mission(
+pub async fn post_simulate(
     State(state): State<AppState>,
     headers: HeaderMap,
     BodyOf(body, _): BodyOf<SimulateBody>,
