@@ -271,7 +271,7 @@ impl<'a> Traffic<'a> {
         let shared: Vec<&FiledFleet> = shared
             .iter()
             .copied()
-            .filter(|f| f.plane == self.plane && f.epoch == self.epoch)
+            .filter(|f| f.fits(&self.plane, self.epoch))
             .collect();
         let mut avoided: Vec<Vec<bool>> =
             shared.iter().map(|f| vec![false; f.tracks.len()]).collect();
@@ -507,7 +507,7 @@ impl FiledFleet {
     ) -> Result<Self, PlanError> {
         let (epoch, _) = on_clock(epoch, request)?;
         let plane = Plane::of(request)?;
-        let beside = beside.filter(|b| b.plane == plane && b.epoch == epoch);
+        let beside = beside.filter(|b| b.fits(&plane, epoch));
         let mut places = HashMap::with_capacity(others.len());
         let mut tracks = Vec::with_capacity(others.len());
         for other in others {
@@ -542,6 +542,12 @@ impl FiledFleet {
     #[must_use]
     pub fn is_empty(&self) -> bool {
         self.tracks.is_empty()
+    }
+
+    /// Whether it was filed for plans on `plane` whose clock's t = 0 is `epoch`: only those
+    /// can see it.
+    fn fits(&self, plane: &Plane, epoch: Option<OffsetDateTime>) -> bool {
+        self.plane == *plane && self.epoch == epoch
     }
 
     /// Where `other` is filed, when it is with `track` (on a plan's clock whose t = 0 falls

@@ -537,6 +537,11 @@ struct Filing {
     used: u64,
 }
 
+/// The mark of a use of a filing now: later than every one before.
+fn next_use(airspaces: &HashMap<String, Filing>) -> u64 {
+    airspaces.values().map(|f| f.used).max().unwrap_or(0) + 1
+}
+
 /// What a plan's airspace is filed anew as: all its aircraft, or those beside `base`.
 #[derive(Debug, Clone)]
 pub enum Refiling {
@@ -557,7 +562,7 @@ impl Filings {
     #[must_use]
     pub fn get(&self, airspace: &str) -> Vec<Arc<FiledFleet>> {
         let mut airspaces = self.airspaces();
-        let next = airspaces.values().map(|f| f.used).max().unwrap_or(0) + 1;
+        let next = next_use(&airspaces);
         let Some(filing) = airspaces.get_mut(airspace) else {
             return Vec::new();
         };
@@ -592,7 +597,7 @@ impl Filings {
     /// file the rest for themselves.
     pub fn put(&self, airspace: &str, refiling: &Refiling, fleet: Option<FiledFleet>) {
         let mut airspaces = self.airspaces();
-        let next = airspaces.values().map(|f| f.used).max().unwrap_or(0) + 1;
+        let next = next_use(&airspaces);
         let filing = airspaces.entry(airspace.to_owned()).or_default();
         filing.refiling = false;
         if let Some(fleet) = fleet {

@@ -116,10 +116,6 @@ impl FiledPieces {
     pub fn ids(&self) -> &[String] {
         &self.ids
     }
-
-    fn index(&self) -> &SpaceTimeIndex {
-        &self.index
-    }
 }
 
 impl PartialEq for FiledPieces {
@@ -198,7 +194,7 @@ impl Layer {
         let widen = Vector2::repeat(keep + self.widen_m);
         let mut going = true;
         self.filed
-            .index()
+            .index
             .for_each_near(lo - widen, hi + widen, span, lead + self.widen_s, |i| {
                 if self.kept[self.filed.pieces[i].aircraft].avoided {
                     going = visit(i);
@@ -331,7 +327,7 @@ impl Airborne {
     /// About how long a stretch of path one query should cover, metres.
     pub(super) fn cell_m(&self) -> f64 {
         self.live()
-            .map(|l| l.filed.index().cell_m())
+            .map(|l| l.filed.index.cell_m())
             .fold(f64::INFINITY, f64::min)
     }
 
@@ -383,7 +379,7 @@ impl Airborne {
             // stretch meeting only the pieces near it then.
             layer
                 .shifted(leg)
-                .for_each_stretch(layer.filed.index().cell_m(), |stretch| {
+                .for_each_stretch(layer.filed.index.cell_m(), |stretch| {
                     layer.for_each_near(
                         (stretch.a.inf(&stretch.b), stretch.a.sup(&stretch.b)),
                         (stretch.ta, stretch.tb),
