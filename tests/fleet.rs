@@ -988,13 +988,13 @@ async fn base_filings(base: &str) -> f64 {
         .sum()
 }
 
-/// Deconflicted plans among an airspace's aircraft filed once (the service files them after
-/// a plan that had to file many for itself, and the next plans see them there, filing only
-/// those stored since, and files those beside them in turn): 18 aircraft flown east or west
-/// without deconfliction, then 20 deconflicted ones flying north or south across them, all
-/// of one priority and departing within seven minutes, each planned around every one before
-/// it; judged from outside, no deconflicted aircraft comes within the separation of any
-/// other, and every reported conflict is real and every real one reported.
+/// Deconflicted plans among an airspace's aircraft filed once (the service files them once 16
+/// routes were stored there since it last did, or after a plan that had to file as many for
+/// itself, and the plans see them there, filing only those stored since): 18 aircraft flown
+/// east or west without deconfliction, then 20 deconflicted ones flying north or south across
+/// them, all of one priority and departing within seven minutes, each planned around every
+/// one before it; judged from outside, no deconflicted aircraft comes within the separation
+/// of any other, and every reported conflict is real and every real one reported.
 #[tokio::test]
 async fn plans_among_an_airspace_filed_once_keep_their_separation() {
     let base = serve_memory(10_000, patient()).await;
@@ -1018,6 +1018,7 @@ async fn plans_among_an_airspace_filed_once_keep_their_separation() {
         body["departure_time"] = json!(departure_time(rng.pick(&[0, 60, 120, 240, 420])));
         body
     };
+    let before = base_filings(&base).await;
     for k in 0..18 {
         let id = format!("seeded-{k}");
         let body = flight(&mut rng, &id, 4000.0 + 2900.0 * f64::from(k), false, false);
@@ -1025,7 +1026,14 @@ async fn plans_among_an_airspace_filed_once_keep_their_separation() {
         assert_eq!(status, StatusCode::OK, "{id}: {answer}");
         ids.push(id);
     }
-    let before = base_filings(&base).await;
+    // The sixteenth route stored filed the airspace, before any deconflicted plan asked.
+    for _ in 0..200 {
+        if base_filings(&base).await > before {
+            break;
+        }
+        tokio::time::sleep(std::time::Duration::from_millis(50)).await;
+    }
+    assert!(base_filings(&base).await > before, "the airspace was filed");
     let mut deconflicted = Vec::new();
     for k in 0..20 {
         let id = format!("deconflicted-{k}");
@@ -1038,16 +1046,6 @@ async fn plans_among_an_airspace_filed_once_keep_their_separation() {
             }
             StatusCode::CONFLICT => {}
             _ => panic!("{id}: {status} {answer}"),
-        }
-        if k == 0 {
-            // The first plan filed all 18 for itself: the airspace is filed for the next.
-            for _ in 0..200 {
-                if base_filings(&base).await > before {
-                    break;
-                }
-                tokio::time::sleep(std::time::Duration::from_millis(50)).await;
-            }
-            assert!(base_filings(&base).await > before, "the airspace was filed");
         }
     }
     assert!(deconflicted.len() >= 15, "{} planned", deconflicted.len());

@@ -161,6 +161,13 @@ pub fn fillet_tangent(radius: f64, turn: f64) -> f64 {
     radius * (turn.abs() / 2.0).tan()
 }
 
+/// How much shorter than its two legs a corner turning by `turn` radians is flown on its
+/// fillet of `radius`: the arc replaces the two tangent lengths.
+#[must_use]
+pub fn fillet_shortening(radius: f64, turn: f64) -> f64 {
+    2.0 * fillet_tangent(radius, turn) - radius * turn.abs()
+}
+
 /// The parameter interval `[t0, t1] ⊆ [0, 1]` of segment `a`–`b` that lies inside the open
 /// disk of radius `r` around `c`, or `None` when the segment misses it.
 #[must_use]
@@ -287,6 +294,14 @@ mod tests {
         // Mirror symmetry.
         let right = turn_then_straight_length(&origin, 0.0, &Point::new(1.0, -5.0), 1.0);
         assert!((side - right).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_fillet_shortens_a_corner_by_its_two_tangents_less_its_arc() {
+        assert!(fillet_shortening(1000.0, 0.0).abs() < 1e-12);
+        let quarter = fillet_shortening(1.0, std::f64::consts::FRAC_PI_2);
+        assert!((quarter - (2.0 - std::f64::consts::FRAC_PI_2)).abs() < 1e-12);
+        assert!((fillet_shortening(1.0, -0.3) - fillet_shortening(1.0, 0.3)).abs() < 1e-15);
     }
 
     #[test]

@@ -5,8 +5,8 @@
 
 use crate::model::flyability::Departure;
 use crate::model::geometry::{
-    Point, direction, fillet_tangent, polyline_length, turn_onto, turn_then_straight_length, unit,
-    wrap_angle,
+    Point, direction, fillet_shortening, fillet_tangent, polyline_length, turn_onto,
+    turn_then_straight_length, unit, wrap_angle,
 };
 use crate::model::world::World;
 use crate::search::bounded::{Found, SearchFailure, SearchLimits, astar};
@@ -38,8 +38,18 @@ pub const LENGTH_INFLATION: f64 = 1.005;
 /// A fast route longer than the exact shortest by more than this fraction is searched again.
 pub const RETRY_ABOVE_EXACT: f64 = 0.001;
 
-/// Effort of the cost-aware search, in multiples of the candidates' expansions.
+/// Effort of the cost-aware search, in multiples of the candidates' expansions (and of the
+/// careful search where something moves, in multiples of the fast one's).
 const AWARE_EFFORT: usize = 4;
+
+/// Fewest expansions those searches are given: a short fast search says little of how far
+/// the next must wander.
+const MIN_AWARE_EXPANSIONS: usize = 4096;
+
+/// Heuristic inflation of the careful shortest-route search in a world where something moves
+/// or has a window (the cost-aware search's: measured among 1000 aircraft in
+/// docs/benchmarks.md).
+pub const TIMED_CAREFUL_INFLATION: f64 = EXPOSURE_INFLATION;
 
 /// Heuristic inflation of the cost-aware search. The heuristic measures distance only, so it
 /// cannot see the exposure a route must still pay; without inflation the search would expand
@@ -71,8 +81,8 @@ struct Node {
     /// Whether the flown path begins here (the start): a turn then starts here, from a
     /// lead-in corner ahead, instead of using the leg behind.
     path_begins: bool,
-    /// Length of the polyline from the start to here, metres: with the cruise speed, when
-    /// the aircraft is here.
+    /// Length of the flown path from the start to here, metres (each corner's fillet
+    /// taken off the polyline's): with the cruise speed, when the aircraft is here.
     flown: f64,
 }
 
@@ -300,8 +310,13 @@ impl Lattice<'_> {
             let mut from = p;
             let mut via = Vec::new();
             let mut cost = 0.0;
-            let mut flown = pose.flown;
             let turn = pose.angle.map_or(0.0, |a| angle - a);
+            // Flown on its fillet, the corner here is passed sooner than the polyline says:
+            // over a long route with many corners, seconds sooner where other aircraft pass.
+            let mut flown = pose.flown;
+            if !departure.path_begins {
+                flown -= fillet_shortening(self.min_turn_radius, turn);
+            }
             if let Some(corner) = departure.lead_in(&p, turn, self.min_turn_radius) {
                 let Some(lead) = self.leg_cost(&p, &corner, flown) else {
                     continue;
@@ -356,7 +371,8 @@ impl RouteSearch for ImprovedAstar {
 /// The cost-aware search's failure (exhausted or over budget).
 fn search_improved(world: &World, problem: &Problem) -> Result<(Vec<Point>, usize), SearchFailure> {
     let tangent = LazyHeuristic::new(world, problem);
-    if problem.exposure_weight <= 0.0 {
+    // Where no band exposes, a route's cost is its length whatever the weight.
+    if problem.exposure_weight <= 0.0 || !world.has_exposure() {
         return search_shortest(world, problem, &|| tangent.get(), true)
             .map(|shortest| (shortest.route, shortest.expanded));
     }
@@ -423,7 +439,9 @@ fn search_improved(world: &World, problem: &Problem) -> Result<(Vec<Point>, usiz
         left
     } else {
         SearchLimits {
-            max_expansions: left.max_expansions.min((AWARE_EFFORT * expanded).max(4096)),
+            max_expansions: left
+                .max_expansions
+                .min((AWARE_EFFORT * expanded).max(MIN_AWARE_EXPANSIONS)),
             ..left
         }
     };
@@ -557,13 +575,25 @@ fn search_shortest<'h>(
     if !careful || close_enough(polyline_length(&fast.route)) {
         return Ok(fast);
     }
-    let left = Problem {
-        limits: problem.limits.less(fast.expanded),
-        ..*problem
+    let left = problem.limits.less(fast.expanded);
+    // Where something moves, a near-exact search fans out over every dodge: a greedier one,
+    // given a few times the fast search's effort, takes back most of what that left.
+    let (inflation, limits) = if world.has_time() {
+        let effort = (AWARE_EFFORT * fast.expanded).max(MIN_AWARE_EXPANSIONS);
+        (
+            TIMED_CAREFUL_INFLATION,
+            SearchLimits {
+                max_expansions: left.max_expansions.min(effort),
+                ..left
+            },
+        )
+    } else {
+        (LENGTH_INFLATION, left)
     };
+    let left = Problem { limits, ..*problem };
     // The careful search only improves on a route already found: out of budget, keep that.
     Ok(
-        match search_and_smooth(world, &left, tangent(), LENGTH_INFLATION) {
+        match search_and_smooth(world, &left, tangent(), inflation) {
             Ok((careful, more)) if polyline_length(&careful) < polyline_length(&fast.route) => {
                 shortest(careful, fast.expanded + more)
             }

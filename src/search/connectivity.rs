@@ -8,12 +8,19 @@ use crate::model::world::World;
 /// Cells per side of the coarse grid, at most.
 const CELLS_PER_SIDE: usize = 128;
 
+/// Whether `goal` is reachable from `start` without crossing a lethal circle, as far as a
+/// glance tells: no circle stands, or none is on the straight line. `false` says nothing.
+#[must_use]
+pub fn surely_reaches(world: &World, start: &Point, goal: &Point) -> bool {
+    world.zones.is_empty() || world.segment_is_clear(start, goal, 0.0)
+}
+
 /// Whether `goal` may be reachable from `start` without crossing a lethal circle. `false` is
 /// certain: the cells a lethal-free path passes through are never fully covered, and
 /// consecutive ones touch, so an 8-connected fill over uncovered cells finds every such path.
 #[must_use]
 pub fn may_reach(world: &World, start: &Point, goal: &Point) -> bool {
-    if world.zones.is_empty() || world.segment_is_clear(start, goal, 0.0) {
+    if surely_reaches(world, start, goal) {
         return true;
     }
     let (width, height) = world.bounds.size();

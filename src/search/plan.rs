@@ -8,7 +8,7 @@ use crate::model::route::{Route, measure};
 use crate::model::world::World;
 use crate::search::astar::ImprovedAstar;
 use crate::search::bounded::{SearchFailure, SearchLimits};
-use crate::search::connectivity::may_reach;
+use crate::search::connectivity::{may_reach, surely_reaches};
 use crate::search::grid_astar::GridAstar;
 use crate::search::problem::{Algorithm, Plan, Problem, RouteSearch};
 use std::time::Instant;
@@ -118,9 +118,15 @@ fn search_within_budget(
     let run = |limits: SearchLimits| search.search(world, &Problem { limits, ..*problem });
     // Easy problems finish within a short first search; only a search that runs long pays
     // for the reachability check, which then refuses a walled-off goal before the budget burns.
-    let first = SearchLimits {
-        max_expansions: limits.max_expansions.min(QUICK_EXPANSIONS),
-        ..limits
+    // Where a glance says the goal is reachable, the check cannot refuse: one search has it
+    // all (among other aircraft, a first search cut short is most of the work thrown away).
+    let first = if surely_reaches(world, &problem.start, &problem.goal) {
+        limits
+    } else {
+        SearchLimits {
+            max_expansions: limits.max_expansions.min(QUICK_EXPANSIONS),
+            ..limits
+        }
     };
     let searched = match run(first) {
         Err(SearchFailure::OverBudget {

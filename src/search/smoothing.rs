@@ -154,9 +154,12 @@ impl Smoother<'_> {
         }
     }
 
-    /// Greedy line-of-sight shortcut: from each kept waypoint, jump to the farthest later one
-    /// in clear sight (also of what moves, as it is when the kept route gets there) whose
-    /// direct leg costs no more than the path it replaces. Returns the mask of kept waypoints.
+    /// Greedy line-of-sight shortcut: from each kept waypoint, jump to a far later one in
+    /// clear sight (also of what moves, as it is when the kept route gets there) whose direct
+    /// leg costs no more than the path it replaces: galloping out while the jumps stay so, then
+    /// bisecting back to the last that does (a check costs the leg's length, so stepping out
+    /// one waypoint at a time costs the square of a long straight path's). Returns the mask
+    /// of kept waypoints.
     #[must_use]
     pub fn shortcut_mask(&self, path: &[Point]) -> Vec<bool> {
         let n = path.len();
@@ -180,21 +183,36 @@ impl Smoother<'_> {
         let mut flown = 0.0;
         let mut i = 0;
         while i + 1 < n {
-            let mut j = i + 1;
-            while j + 1 < n
-                && self
-                    .world
+            let in_sight = |j: usize| {
+                self.world
                     .timed_leg_cost(
                         &path[i],
-                        &path[j + 1],
+                        &path[j],
                         self.start_time + flown / speed,
                         0.0,
                         self.exposure_weight,
                         self.time_slack,
                     )
-                    .is_some_and(|c| c <= along[j + 1] - along[i] + 1e-9)
-            {
-                j += 1;
+                    .is_some_and(|c| c <= along[j] - along[i] + 1e-9)
+            };
+            let (mut j, mut stride) = (i + 1, 1);
+            let mut beyond = n;
+            while j + 1 < n {
+                let next = (j + stride).min(n - 1);
+                if !in_sight(next) {
+                    beyond = next;
+                    break;
+                }
+                j = next;
+                stride *= 2;
+            }
+            while beyond - j > 1 && beyond < n {
+                let middle = j + (beyond - j) / 2;
+                if in_sight(middle) {
+                    j = middle;
+                } else {
+                    beyond = middle;
+                }
             }
             keep[j] = true;
             flown += (path[j] - path[i]).norm();
@@ -394,6 +412,58 @@ mod tests {
         World::new(bounds, paper_vehicle(), vec![threat]).unwrap()
     }
 
+    /// The smoother of a 2 km turn radius, free departure and no deadline in `world`.
+    fn smoother_of(world: &World) -> Smoother<'_> {
+        Smoother {
+            world,
+            exposure_weight: 0.0,
+            departure: Departure::free(),
+            min_turn_radius: 2000.0,
+            start_time: 0.0,
+            deadline: None,
+            time_slack: 0.0,
+            moving_checks: Cell::new(0),
+        }
+    }
+
+    #[test]
+    fn shortcuts_jump_as_far_as_stays_clear_of_the_threat() {
+        let world = world_with_one_threat();
+        // The wide box round the threat, a waypoint every 500 m.
+        let corners = [
+            Point::new(2000.0, 20_000.0),
+            Point::new(8000.0, 34_000.0),
+            Point::new(32_000.0, 34_000.0),
+            Point::new(38_000.0, 20_000.0),
+        ];
+        let mut path = vec![corners[0]];
+        for pair in corners.windows(2) {
+            #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+            let n = ((pair[1] - pair[0]).norm() / 500.0).ceil() as usize;
+            #[allow(clippy::cast_precision_loss)]
+            path.extend((1..=n).map(|k| pair[0] + (pair[1] - pair[0]) * (k as f64 / n as f64)));
+        }
+        let smoother = smoother_of(&world);
+        let keep = smoother.shortcut_mask(&path);
+        let (kept, _) = kept(&path, &keep);
+        let (center, lethal) = (world.zones[0].center, world.zones[0].lethal_radius);
+        for leg in kept.windows(2) {
+            let nearest = segment_point_distance(&leg[0], &leg[1], &center);
+            assert!(
+                nearest >= lethal,
+                "{leg:?} passes {nearest:.1} m from the centre"
+            );
+        }
+        assert_eq!((kept.first(), kept.last()), (path.first(), path.last()));
+        assert!(kept.len() <= 6, "{} of {} kept", kept.len(), path.len());
+        // A straight clear path keeps its two ends.
+        let straight: Vec<Point> = (0..80)
+            .map(|k| Point::new(1000.0 + 400.0 * f64::from(k), 2000.0))
+            .collect();
+        let keep = smoother.shortcut_mask(&straight);
+        assert_eq!(keep.iter().filter(|&&k| k).count(), 2);
+    }
+
     #[test]
     fn tightening_shortens_a_detour_and_keeps_it_clear_and_flyable() {
         let world = world_with_one_threat();
@@ -408,16 +478,7 @@ mod tests {
         .map(|&(x, y)| Point::new(x, y))
         .collect();
         assert!(check_flyable(&route, &Departure::free(), 2000.0).is_ok());
-        let smoother = Smoother {
-            world: &world,
-            exposure_weight: 0.0,
-            departure: Departure::free(),
-            min_turn_radius: 2000.0,
-            start_time: 0.0,
-            deadline: None,
-            time_slack: 0.0,
-            moving_checks: Cell::new(0),
-        };
+        let smoother = smoother_of(&world);
         let tight = smoother.tighten(route.clone());
         assert!(polyline_length(&tight) < polyline_length(&route) - 1000.0);
         // Past the request's deadline the route is handed back as it came: still flyable.

@@ -254,6 +254,26 @@ fn within(field: &str, value: Option<f64>, max: f64) -> Result<Option<f64>, ApiE
     }
 }
 
+/// Which aircraft of an airspace a [`Snapshot`] reads besides its record.
+#[derive(Debug, Clone)]
+pub enum Reading {
+    /// None.
+    Record,
+    /// The others whose footprints meet where and when a route planned for the request from
+    /// the time on its clock can be: the rest can neither be met by it nor change it.
+    Reach(Box<PlanRequest>, f64),
+    /// All of them, the pilot's own too (to file them all).
+    Everyone,
+}
+
+impl Reading {
+    /// Those a route planned for `request` from `t0_s` on its clock can meet.
+    #[must_use]
+    pub fn reach(request: &PlanRequest, t0_s: f64) -> Reading {
+        Reading::Reach(Box::new(request.clone()), t0_s)
+    }
+}
+
 /// An airspace as read for one plan: its record, read first, then the live sessions of its
 /// other aircraft (so that any later change to them bumps the version read).
 #[derive(Debug, Clone)]
@@ -533,6 +553,8 @@ struct Filing {
     base: Option<Arc<FiledFleet>>,
     recent: Option<Arc<FiledFleet>>,
     refiling: bool,
+    /// Routes stored in the airspace since it was last filed anew.
+    stored: usize,
     /// When last used, by a count of uses of all filings.
     used: u64,
 }
@@ -542,6 +564,22 @@ fn next_use(airspaces: &HashMap<String, Filing>) -> u64 {
     airspaces.values().map(|f| f.used).max().unwrap_or(0) + 1
 }
 
+/// Forgets the airspaces used least recently (those only written, never used, first) but
+/// `kept` and those being filed, down to [`MAX_FILED_AIRSPACES`].
+fn forget_least_used(airspaces: &mut HashMap<String, Filing>, kept: &str) {
+    while airspaces.len() > MAX_FILED_AIRSPACES {
+        let Some(oldest) = airspaces
+            .iter()
+            .filter(|(name, f)| !f.refiling && name.as_str() != kept)
+            .min_by_key(|(_, f)| f.used)
+            .map(|(name, _)| name.clone())
+        else {
+            break;
+        };
+        airspaces.remove(&oldest);
+    }
+}
+
 /// What a plan's airspace is filed anew as: all its aircraft, or those beside `base`.
 #[derive(Debug, Clone)]
 pub enum Refiling {
@@ -549,6 +587,23 @@ pub enum Refiling {
     Base,
     /// Those that `base` does not hold as they fly now.
     Beside(Arc<FiledFleet>),
+}
+
+impl Filing {
+    /// How this airspace is to be filed anew now that `beside` of its aircraft are not in
+    /// its base (or all, without one), unless it is being filed already; marked as being
+    /// filed.
+    fn refiling_with(&mut self, beside: usize) -> Option<Refiling> {
+        if self.refiling {
+            return None;
+        }
+        (self.refiling, self.stored) = (true, 0);
+        let beside = self.recent.as_ref().map_or(0, |r| r.len()) + beside;
+        Some(match &self.base {
+            Some(base) if beside * REBASE_SHARE <= base.len() => Refiling::Beside(base.clone()),
+            _ => Refiling::Base,
+        })
+    }
 }
 
 impl Filings {
@@ -578,17 +633,25 @@ impl Filings {
         if alone < REFILE_AT {
             return None;
         }
+        self.airspaces()
+            .entry(airspace.to_owned())
+            .or_default()
+            .refiling_with(alone)
+    }
+
+    /// Notes a route stored in `airspace`; once [`REFILE_AT`] were since it was last filed
+    /// anew, how it is to be filed now (all of it read for that), marked as being filed.
+    #[must_use]
+    pub fn stored(&self, airspace: &str) -> Option<Refiling> {
         let mut airspaces = self.airspaces();
-        let filing = airspaces.entry(airspace.to_owned()).or_default();
-        if filing.refiling {
+        airspaces.entry(airspace.to_owned()).or_default().stored += 1;
+        forget_least_used(&mut airspaces, airspace);
+        let filing = airspaces.get_mut(airspace)?;
+        if filing.stored < REFILE_AT {
             return None;
         }
-        filing.refiling = true;
-        let beside = filing.recent.as_ref().map_or(0, |r| r.len()) + alone;
-        Some(match &filing.base {
-            Some(base) if beside * REBASE_SHARE <= base.len() => Refiling::Beside(base.clone()),
-            _ => Refiling::Base,
-        })
+        let stored = filing.stored;
+        filing.refiling_with(stored)
     }
 
     /// Files `airspace` anew as `refiling` said, as `fleet` (none: the filing failed, and
@@ -616,17 +679,7 @@ impl Filings {
             }
             filing.used = next;
         }
-        while airspaces.len() > MAX_FILED_AIRSPACES {
-            let Some(oldest) = airspaces
-                .iter()
-                .filter(|(_, f)| !f.refiling)
-                .min_by_key(|(_, f)| f.used)
-                .map(|(name, _)| name.clone())
-            else {
-                break;
-            };
-            airspaces.remove(&oldest);
-        }
+        forget_least_used(&mut airspaces, airspace);
     }
 }
 
@@ -708,5 +761,58 @@ mod tests {
         );
         // A write that flies nowhere (a deletion) always holds.
         assert!(snapshot.rebased(unknown, "me", None, &[]).is_some());
+    }
+
+    /// An airspace filing of no aircraft, as the store's put takes one.
+    fn no_aircraft() -> FiledFleet {
+        let request: PlanRequest = serde_json::from_value(serde_json::json!({
+            "bounds": {"min": [0.0, 0.0], "max": [1000.0, 1000.0]},
+            "start": [100.0, 100.0], "goal": [900.0, 900.0],
+            "vehicle": {"speed_mps": 50.0, "min_turn_radius_m": 100.0, "max_turn_angle_deg": 30.0,
+                        "step_m": 100.0, "radar_range_m": 0.0},
+            "threats": [],
+        }))
+        .unwrap();
+        FiledFleet::new(&[], None, &request, None).unwrap()
+    }
+
+    #[test]
+    fn an_airspace_is_filed_anew_after_enough_routes_stored_or_filed_by_one_plan() {
+        let filings = Filings::default();
+        for _ in 1..REFILE_AT {
+            assert!(filings.stored("a").is_none());
+        }
+        let Some(refiling) = filings.stored("a") else {
+            panic!("the sixteenth route stored files the airspace");
+        };
+        assert!(matches!(refiling, Refiling::Base));
+        // One filing of an airspace at a time, whatever asks.
+        assert!(filings.refiling("a", 10 * REFILE_AT).is_none());
+        for _ in 0..2 * REFILE_AT {
+            assert!(filings.stored("a").is_none());
+        }
+        filings.put("a", &refiling, Some(no_aircraft()));
+        assert_eq!(filings.get("a").len(), 1);
+        // The routes stored while it was filed count from its start.
+        assert!(filings.stored("a").is_some());
+        filings.put("a", &Refiling::Base, None);
+        assert!(filings.refiling("a", REFILE_AT - 1).is_none());
+        assert!(filings.refiling("a", REFILE_AT).is_some());
+    }
+
+    #[test]
+    fn airspaces_only_written_are_forgotten_first_and_never_the_one_written() {
+        let filings = Filings::default();
+        for _ in 0..REFILE_AT {
+            let _ = filings.stored("used");
+        }
+        filings.put("used", &Refiling::Base, Some(no_aircraft()));
+        for k in 0..4 * MAX_FILED_AIRSPACES {
+            let name = format!("written-{k}");
+            assert!(filings.stored(&name).is_none());
+            let airspaces = filings.airspaces();
+            assert!(airspaces.len() <= MAX_FILED_AIRSPACES);
+            assert!(airspaces.contains_key(&name) && airspaces.contains_key("used"));
+        }
     }
 }

@@ -237,13 +237,40 @@ impl AppState {
         if !pilot.deconflict {
             return;
         }
-        let Some(refiling) = self.filings.refiling(&pilot.airspace, alone) else {
+        if let Some(refiling) = self.filings.refiling(&pilot.airspace, alone) {
+            self.file(snapshot, request, &pilot.airspace, refiling);
+        }
+    }
+
+    /// Files all of `pilot`'s airspace anew, off the request's path, when enough routes were
+    /// stored there since it last was (see [`fleet::Filings::stored`]): so the first
+    /// deconflicted plan after many writes finds them filed (`request`, just stored, gives
+    /// the plane and clock of the plans like it).
+    fn refile_after_store(&self, pilot: &fleet::Pilot, request: &PlanRequest) {
+        let Some(refiling) = self.filings.stored(&pilot.airspace) else {
             return;
         };
+        let (state, pilot, request) = (self.clone(), pilot.clone(), request.clone());
+        tokio::spawn(async move {
+            match state.snapshot(&pilot, fleet::Reading::Everyone).await {
+                Ok(snapshot) => state.file(&snapshot, &request, &pilot.airspace, refiling),
+                Err(_) => state.filings.put(&pilot.airspace, &refiling, None),
+            }
+        });
+    }
+
+    /// Files `snapshot`'s aircraft for plans like `request` as `refiling` says, for the
+    /// airspace `name`, on a thread of its own, not a planning worker: a plan waits for no
+    /// filing (and at most one per airspace runs at a time).
+    fn file(
+        &self,
+        snapshot: &fleet::Snapshot,
+        request: &PlanRequest,
+        name: &str,
+        refiling: fleet::Refiling,
+    ) {
         let job = snapshot.filing(request, refiling.clone());
-        let (filings, name) = (self.filings.clone(), pilot.airspace.clone());
-        // On a thread of its own, not a planning worker: a plan waits for no filing (and at
-        // most one per airspace runs at a time).
+        let (filings, name) = (self.filings.clone(), name.to_owned());
         tokio::task::spawn_blocking(move || {
             let fleet = job();
             let outcome = if fleet.is_some() { "ok" } else { "error" };
@@ -397,33 +424,32 @@ impl AppState {
         result
     }
 
-    /// The airspace `pilot` flies in and the live sessions of its other aircraft, read in
-    /// that order (see [`fleet::Snapshot`]); with `planning` (the request and the time on
-    /// its clock its route begins), only those whose footprints meet where and when that
-    /// route can be — the others can neither be met by it nor change it — and without, none.
+    /// The airspace `pilot` flies in and the live sessions of those of its aircraft that
+    /// `reading` names, read in that order (see [`fleet::Snapshot`]).
     async fn snapshot(
         &self,
         pilot: &fleet::Pilot,
-        planning: Option<(&PlanRequest, f64)>,
+        reading: fleet::Reading,
     ) -> Result<fleet::Snapshot, ApiError> {
-        let (pilot, planning) = (
-            pilot.clone(),
-            planning.map(|(request, t0)| (request.clone(), t0)),
-        );
+        let pilot = pilot.clone();
         self.stored(move |store| {
             let airspace = store.airspace(&pilot.airspace)?;
-            let reach = planning
-                .as_ref()
-                .map(|(request, t0)| fleet::Snapshot::reach(&airspace, &pilot, request, *t0));
+            let reach = match &reading {
+                fleet::Reading::Reach(request, t0) => {
+                    fleet::Snapshot::reach(&airspace, &pilot, request, *t0)
+                }
+                fleet::Reading::Record | fleet::Reading::Everyone => None,
+            };
             let mut others = Vec::new();
             let mut gone = Vec::new();
             for (id, member) in &airspace.aircraft {
-                let within = match (&reach, &member.footprint) {
-                    (None, _) => false,
-                    (Some(Some(reach)), Some(theirs)) => theirs.meets(reach),
-                    (Some(_), _) => true,
+                let within = match (&reading, &reach, &member.footprint) {
+                    (fleet::Reading::Record, ..) => false,
+                    (fleet::Reading::Reach(..), Some(reach), Some(theirs)) => theirs.meets(reach),
+                    (fleet::Reading::Everyone | fleet::Reading::Reach(..), ..) => true,
                 };
-                if *id == pilot.uav_id || !within {
+                let own = *id == pilot.uav_id && !matches!(reading, fleet::Reading::Everyone);
+                if own || !within {
                     continue;
                 }
                 match store.get(id)? {
@@ -454,8 +480,8 @@ impl AppState {
     ) -> Result<u64, StoreError> {
         let (id, route, length_m) = (pilot.uav_id.clone(), planned.0.clone(), planned.1.length_m);
         let history_len = self.config.history_len;
-        let (pilot, pairs, footprint) = (pilot.clone(), among.0.to_vec(), among.1);
-        let name = pilot.airspace.clone();
+        let written = request.clone();
+        let (writer, pairs, footprint) = (pilot.clone(), among.0.to_vec(), among.1);
         let (version, left) = self
             .store_call(move |store| {
                 let previous = store.get(&id)?;
@@ -483,16 +509,16 @@ impl AppState {
                     history,
                     updated_at_ms: now_ms(),
                     owner,
-                    airspace: pilot.airspace.clone(),
-                    priority: pilot.priority,
-                    separation: pilot.separation,
-                    deconflict: pilot.deconflict,
+                    airspace: writer.airspace.clone(),
+                    priority: writer.priority,
+                    separation: writer.separation,
+                    deconflict: writer.deconflict,
                     conflicts: Vec::new(),
                 };
                 let placed = (&pairs[..], footprint.as_ref());
                 snapshot.commit_rebasing(store, &id, placed, |snapshot| {
                     let mut airspaces = vec![snapshot.after_route(
-                        &pilot,
+                        &writer,
                         &request,
                         route_version,
                         (&pairs, footprint),
@@ -502,7 +528,7 @@ impl AppState {
                     // any more.
                     let mut left = None;
                     if let Some(old) = previous.as_ref().map(|p| &p.airspace)
-                        && *old != pilot.airspace
+                        && *old != writer.airspace
                     {
                         let old = store.airspace(old)?;
                         if old.aircraft.contains_key(&id) {
@@ -519,7 +545,7 @@ impl AppState {
                 })
             })
             .await?;
-        self.airspace_changed(&name);
+        self.route_stored(pilot, &written);
         if let Some(old) = &left {
             self.airspace_changed(old);
         }
@@ -538,12 +564,13 @@ impl AppState {
         snapshot: fleet::Snapshot,
         among: (&[airspace::ConflictPair], Option<Footprint>),
     ) -> Result<(), StoreError> {
-        let (pilot, pairs, footprint) = (pilot.clone(), among.0.to_vec(), among.1);
+        let written = session.request.clone();
+        let (writer, pairs, footprint) = (pilot.clone(), among.0.to_vec(), among.1);
         self.store_call(move |store| {
-            let key = pilot.uav_id.clone();
+            let key = writer.uav_id.clone();
             snapshot.commit_rebasing(store, &key, (&pairs, footprint.as_ref()), |snapshot| {
                 let airspace = snapshot.after_route(
-                    &pilot,
+                    &writer,
                     &session.request,
                     session.route_version,
                     (&pairs, footprint),
@@ -555,12 +582,21 @@ impl AppState {
                 })
             })
         })
-        .await
+        .await?;
+        self.route_stored(pilot, &written);
+        Ok(())
     }
 
     /// Wakes this replica's event streams of airspace `name`.
     fn airspace_changed(&self, name: &str) {
         self.streams.changed(name);
+    }
+
+    /// After `pilot`'s route for `request` is stored: its airspace's streams woken, and the
+    /// airspace filed anew when enough were stored since it last was.
+    fn route_stored(&self, pilot: &fleet::Pilot, request: &PlanRequest) {
+        self.airspace_changed(&pilot.airspace);
+        self.refile_after_store(pilot, request);
     }
 
     async fn note_sessions(&self) {

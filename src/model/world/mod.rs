@@ -307,6 +307,13 @@ impl World {
         })
     }
 
+    /// Whether a threat, staying or moving, has an exposure band round its lethal circle:
+    /// elsewhere a route's cost is its length.
+    #[must_use]
+    pub fn has_exposure(&self) -> bool {
+        self.all_threats().any(|t| t.r_max_m > t.r_min_m)
+    }
+
     /// The same world with every exposure circle made lethal, for routes that must stay out
     /// of the bands; `None` if that cannot be built.
     #[must_use]

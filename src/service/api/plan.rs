@@ -17,7 +17,8 @@ use crate::service::error::{
     split_members,
 };
 use crate::service::fleet::{
-    FLEET_MEMBERS, FleetOptions, Pilot, Planned, Snapshot, attempts, plan_among, until_committed,
+    FLEET_MEMBERS, FleetOptions, Pilot, Planned, Reading, Snapshot, attempts, plan_among,
+    until_committed,
 };
 use axum::Extension;
 use axum::Json;
@@ -120,7 +121,7 @@ pub async fn post_plan(
                 gone: Vec::new(),
             }
         } else {
-            state.snapshot(pilot, Some((request, 0.0))).await?
+            state.snapshot(pilot, Reading::reach(request, 0.0)).await?
         };
         let (job, who, reused) = (request.clone(), pilot.clone(), planned.reused(pilot));
         let shared = state.filing(pilot);

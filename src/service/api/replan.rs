@@ -15,7 +15,7 @@ use crate::service::airspace::Conflict;
 use crate::service::auth::Caller;
 use crate::service::error::{ApiError, ApiJson, BodyRejections, ProblemDocument, check_identifier};
 use crate::service::fleet::{
-    MAX_ALONE_ATTEMPTS, MAX_ATTEMPTS, Pilot, Planned, plan_among, until_committed,
+    MAX_ALONE_ATTEMPTS, MAX_ATTEMPTS, Pilot, Planned, Reading, plan_among, until_committed,
 };
 use crate::service::sessions::{HistoryEntry, Session, StoreError, now_ms};
 use axum::Extension;
@@ -102,7 +102,8 @@ pub async fn post_replan(
         state.admit(&mut request, &body.detected_threats)?;
         let pilot = Pilot::of(&session, body.deconflict);
         let from = pose.time_s.unwrap_or(0.0);
-        let snapshot = state.snapshot(&pilot, Some((&request, from))).await?;
+        let reading = Reading::reach(&request, from);
+        let snapshot = state.snapshot(&pilot, reading).await?;
         let route = session.route.waypoints.clone();
         let detected = body.detected_threats.clone();
         let report = *pose;
@@ -165,7 +166,6 @@ pub async fn post_replan(
                 (&among.pairs, among.footprint),
             )
             .await?;
-        state.airspace_changed(&pilot.airspace);
         Ok(Json(ReplanResponse {
             uav_id: body.uav_id.clone(),
             route_version: next.route_version,

@@ -8,7 +8,7 @@
 use crate::service::AppState;
 use crate::service::auth::Caller;
 use crate::service::error::{ApiError, ProblemDocument, SessionRejections, UavId};
-use crate::service::fleet::{MAX_ATTEMPTS, Pilot, until_committed};
+use crate::service::fleet::{MAX_ATTEMPTS, Pilot, Reading, until_committed};
 use crate::service::sessions::{Session, SessionSummary};
 use crate::service::tenancy::Tenancy;
 use axum::Extension;
@@ -138,7 +138,9 @@ pub async fn delete_session(
     until_committed(MAX_ATTEMPTS, || async move {
         let session = state.visible_session(caller.clone(), uav_id).await?;
         let key = session.uav_id.clone();
-        let snapshot = state.snapshot(&Pilot::of(&session, None), None).await?;
+        let snapshot = state
+            .snapshot(&Pilot::of(&session, None), Reading::Record)
+            .await?;
         let removed = state
             .store_call(move |store| {
                 snapshot.commit_rebasing(store, &key, (&[], None), |snapshot| {
