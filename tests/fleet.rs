@@ -974,20 +974,6 @@ async fn aircraft_that_name_no_airspace_and_do_not_deconflict_fly_alone() {
     assert_eq!(answer["conflicts"][0]["uav_id"], "alone-0", "{answer}");
 }
 
-/// How many times any airspace of this process was filed all together, by `/metrics`.
-async fn base_filings(base: &str) -> f64 {
-    let text = reqwest::get(format!("{base}/metrics"))
-        .await
-        .unwrap()
-        .text()
-        .await
-        .unwrap();
-    text.lines()
-        .filter(|l| l.starts_with("airspace_filings_total{") && l.contains("kind=\"base\""))
-        .filter_map(|l| l.rsplit(' ').next()?.parse::<f64>().ok())
-        .sum()
-}
-
 /// Deconflicted plans among an airspace's aircraft filed once (the service files them once 16
 /// routes were stored there since it last did, or after a plan that had to file as many for
 /// itself, and the plans see them there, filing only those stored since): 18 aircraft flown
@@ -1018,7 +1004,7 @@ async fn plans_among_an_airspace_filed_once_keep_their_separation() {
         body["departure_time"] = json!(departure_time(rng.pick(&[0, 60, 120, 240, 420])));
         body
     };
-    let before = base_filings(&base).await;
+    let before = common::base_filings(&base).await;
     for k in 0..18 {
         let id = format!("seeded-{k}");
         let body = flight(&mut rng, &id, 4000.0 + 2900.0 * f64::from(k), false, false);
@@ -1027,13 +1013,7 @@ async fn plans_among_an_airspace_filed_once_keep_their_separation() {
         ids.push(id);
     }
     // The sixteenth route stored filed the airspace, before any deconflicted plan asked.
-    for _ in 0..200 {
-        if base_filings(&base).await > before {
-            break;
-        }
-        tokio::time::sleep(std::time::Duration::from_millis(50)).await;
-    }
-    assert!(base_filings(&base).await > before, "the airspace was filed");
+    common::filed(&base, before + 1.0).await;
     let mut deconflicted = Vec::new();
     for k in 0..20 {
         let id = format!("deconflicted-{k}");

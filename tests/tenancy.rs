@@ -14,7 +14,7 @@ use reqwest::{Client, Method, StatusCode};
 use serde_json::{Value, json};
 use std::sync::Arc;
 use std::time::Duration;
-use traffic::aircraft;
+use traffic::{CHORD_SLACK_M, Flown, aircraft, least_between};
 use uav_planner::service::auth::Tokens;
 use uav_planner::service::sessions::MemoryStore;
 use uav_planner::service::{AppState, ServiceConfig};
@@ -66,6 +66,18 @@ async fn call(
 
 async fn plan(base: &str, token: &str, body: &Value) -> (StatusCode, Value) {
     call(base, Method::POST, "/v1/plan", token, Some(body)).await
+}
+
+/// `uav_id`'s session as `token` reads it.
+async fn session_of(base: &str, uav_id: &str, token: &str) -> (StatusCode, Value) {
+    call(
+        base,
+        Method::GET,
+        &format!("/v1/sessions/{uav_id}"),
+        token,
+        None,
+    )
+    .await
 }
 
 /// An aircraft flying east (or west) across the middle of the map, flagging conflicts.
@@ -213,14 +225,7 @@ async fn an_airspace_not_declared_shared_is_the_tokens_own() {
     assert_eq!(status, StatusCode::OK, "{answer}");
     assert!(answer.get("conflicts").is_none(), "{answer}");
     for id in ["a-default", "a-ops"] {
-        let (_, session) = call(
-            &base,
-            Method::GET,
-            &format!("/v1/sessions/{id}"),
-            ALPHA,
-            None,
-        )
-        .await;
+        let (_, session) = session_of(&base, id, ALPHA).await;
         assert!(session.get("conflicts").is_none(), "{session}");
         assert_eq!(session["route_version"], 1);
     }
@@ -334,4 +339,70 @@ async fn a_shared_airspace_shows_other_tenants_only_as_deconfliction_needs() {
         .map(|(_, _, d)| d["uav_id"].as_str().unwrap())
         .collect();
     assert_eq!(about, ["c1"], "{charlie_got:?}");
+}
+
+/// An airspace's aircraft filed once for the plans among them (after 16 routes stored there)
+/// are filed by the tenant's airspace: alpha flies the same 18 aircraft north across its own
+/// `ops` and across the shared `city`; bravo's deconflicted plan east across its own `ops`
+/// flies straight through where alpha's fly, and across `city` goes round them, keeping its
+/// separation from every one (judged from outside on the stored paths) and naming none.
+#[tokio::test]
+async fn airspaces_filed_for_many_plans_are_shared_only_where_the_airspace_is() {
+    let base = start().await;
+    let before = common::base_filings(&base).await;
+    for name in ["ops", "city"] {
+        for k in 0..18 {
+            let x = 8000.0 + 2500.0 * f64::from(k);
+            let id = format!("{name}-a{k}");
+            let mut body = aircraft(&id, name, [x, 5000.0], [x, 55000.0], 50.0);
+            body["deconflict"] = json!(false);
+            let (status, answer) = plan(&base, ALPHA, &body).await;
+            assert_eq!(status, StatusCode::OK, "{id}: {answer}");
+        }
+    }
+    common::filed(&base, before + 2.0).await;
+    let east = |name: &str| {
+        let mut body = aircraft("b1", name, [5000.0, 30000.0], [55000.0, 30000.0], 50.0);
+        body["deconflict"] = json!(true);
+        body
+    };
+    let (status, own) = plan(&base, BRAVO, &east("ops")).await;
+    assert_eq!(status, StatusCode::OK, "{own}");
+    assert!(own.get("conflicts").is_none(), "{own}");
+    let straight = own["metrics"]["length_m"].as_f64().unwrap();
+    assert!((straight - 50_000.0).abs() < 1.0, "{own}");
+    let (status, shared) = plan(&base, BRAVO, &east("city")).await;
+    assert_eq!(status, StatusCode::OK, "{shared}");
+    assert!(shared.get("conflicts").is_none(), "{shared}");
+    let length = shared["metrics"]["length_m"].as_f64().unwrap();
+    assert!(
+        length > straight + 1.0,
+        "goes round alpha's aircraft: {shared}"
+    );
+    let flown = |id: &str, session: &Value| Flown {
+        id: id.to_owned(),
+        path: session["route"]["path"].as_array().unwrap().clone(),
+        departs_s: 0.0,
+        separation_m: session["separation"]["separation_m"].as_f64().unwrap(),
+        separation_s: session["separation"]["separation_s"].as_f64().unwrap(),
+    };
+    let (_, session) = call(&base, Method::GET, "/v1/sessions/b1", BRAVO, None).await;
+    assert_eq!(session["airspace"], "city", "{session}");
+    let mine = flown("b1", &session);
+    for k in 0..18 {
+        let id = format!("city-a{k}");
+        let (status, session) = session_of(&base, &id, ALPHA).await;
+        assert_eq!(status, StatusCode::OK, "{session}");
+        assert!(session.get("conflicts").is_none(), "{session}");
+        let theirs = flown(&id, &session);
+        let (distance, buffer) = (
+            mine.separation_m.max(theirs.separation_m),
+            mine.separation_s.max(theirs.separation_s),
+        );
+        let (least, at) = least_between(&mine, &theirs, buffer, 0.2);
+        assert!(
+            least >= distance - CHORD_SLACK_M,
+            "b1 comes {least:.1} m from {id} at {at:.1} s (separation {distance} m)"
+        );
+    }
 }

@@ -338,3 +338,31 @@ impl EventStream {
 pub async fn read_events(response: reqwest::Response, count: usize) -> Vec<(String, u64, Value)> {
     EventStream::new(response).take(count).await
 }
+
+/// How many times any airspace of this process was filed all together, by `/metrics`.
+pub async fn base_filings(base: &str) -> f64 {
+    let text = reqwest::get(format!("{base}/metrics"))
+        .await
+        .unwrap()
+        .text()
+        .await
+        .unwrap();
+    text.lines()
+        .filter(|l| l.starts_with("airspace_filings_total{") && l.contains("kind=\"base\""))
+        .filter_map(|l| l.rsplit(' ').next()?.parse::<f64>().ok())
+        .sum()
+}
+
+/// Waits (up to 10 s) until airspaces were filed all together `count` times in all.
+pub async fn filed(base: &str, count: f64) {
+    for _ in 0..200 {
+        if base_filings(base).await >= count {
+            return;
+        }
+        tokio::time::sleep(std::time::Duration::from_millis(50)).await;
+    }
+    panic!(
+        "airspaces were filed {} times, not {count}",
+        base_filings(base).await
+    );
+}
