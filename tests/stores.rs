@@ -9,11 +9,12 @@ mod common;
 use common::test_redis;
 use std::sync::Arc;
 use std::time::Duration;
+use uav_planner::model::traffic::Separation;
 use uav_planner::service::airspace::Airspace;
 use uav_planner::service::sessions::embedded::EmbeddedStore;
 use uav_planner::service::sessions::redis::RedisStore;
 use uav_planner::service::sessions::{
-    Commit, MemoryStore, SeparationMinima, Session, SessionStore, StoreError, now_ms,
+    Commit, MemoryStore, Session, SessionStore, StoreError, now_ms,
 };
 use uav_planner::{PlanRequest, Route};
 
@@ -41,7 +42,7 @@ fn session(uav_id: &str, route_version: u64) -> Session {
         owner: None,
         airspace: "default".to_owned(),
         priority: 0,
-        separation: SeparationMinima::default(),
+        separation: Separation::default(),
         deconflict: false,
         conflicts: Vec::new(),
     }

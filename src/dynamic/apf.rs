@@ -14,9 +14,14 @@
 
 use crate::error::{ApfFailure, NoRouteReason, PlanError, Unsafe};
 use crate::model::flyability::Departure;
-use crate::model::geometry::{Point, direction, fillet_tangent, turn_onto, unit, wrap_angle};
+use crate::model::geometry::{
+    NO_TURN_RAD, Point, direction, fillet_tangent, turn_onto, unit, wrap_angle,
+};
+use crate::model::path::PathElement;
 use crate::model::route::{Route, measure};
-use crate::model::world::{Threat, Vehicle, World, Zone, ZoneReach, non_negative, positive};
+use crate::model::world::{
+    Checked, Clearance, Threat, Vehicle, World, Zone, ZoneReach, non_negative, positive,
+};
 use crate::search::bounded::SearchLimits;
 use crate::search::problem::{Algorithm, Plan, Problem};
 use nalgebra::Vector2;
@@ -36,6 +41,13 @@ const STALL_PROGRESS: f64 = 0.25;
 
 /// How often (in steps) a flight reads the clock.
 const CLOCK_EVERY: usize = 64;
+
+/// Nearest a repulsion measures a threat, as a fraction of its band: the paper's `1/ρ`
+/// stays finite on the band's inner edge.
+const NEAREST_IN_BAND: f64 = 1e-3;
+
+/// A force weaker than this has no direction: the flight keeps its heading.
+const NO_FORCE: f64 = 1e-12;
 
 /// The potential field's gains.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -164,7 +176,7 @@ impl<'w> Field<'w> {
         let rho_g = (goal_distance / scale).min(1.0);
         // The paper's push at distance `rho` inside a band `band` wide, away along `radial`.
         let mut repel = |radial: Vector2<f64>, rho: f64, band: f64| {
-            let rho_hat = (rho / band).max(1e-3);
+            let rho_hat = (rho / band).max(NEAREST_IN_BAND);
             let away_and_round = radial + Vector2::new(-radial.y, radial.x) * self.circulation;
             let push = self.params.k_rep * (1.0 / rho_hat - 1.0) / (rho_hat * rho_hat);
             if self.goal_relief {
@@ -263,7 +275,7 @@ pub enum FlightEnd {
 ///   last two orbits, and has *wandered* after twenty times the straight
 ///   distance plus that window.
 #[derive(Debug, Clone)]
-pub struct Flight {
+pub struct FieldFlight {
     /// Positions flown, the start first.
     pub trajectory: Vec<Point>,
     /// Distance flown to each trajectory point, metres.
@@ -292,14 +304,14 @@ pub struct Flight {
     speed_mps: f64,
 }
 
-impl Flight {
+impl FieldFlight {
     /// A flight of `vehicle` from `start` towards `goal` leaving as `departure` allows.
     #[must_use]
     pub fn new(start: Point, departure: Departure, vehicle: &Vehicle, goal: &Point) -> Self {
         let max_turn = vehicle.max_turn_per_step();
         let turn_radius = vehicle.step_turn_radius();
         let stall_window_m = STALL_WINDOW_ORBITS * TAU * turn_radius;
-        Flight {
+        FieldFlight {
             trajectory: vec![start],
             flown_m: vec![0.0],
             heading: departure.angle,
@@ -415,7 +427,7 @@ impl Flight {
         };
         let fits =
             self.path_begins || fillet_tangent(self.min_turn_radius, turn) <= (goal - here).norm();
-        (turn.abs() <= self.turn_limit + 1e-12 && fits).then_some(turn)
+        (turn.abs() <= self.turn_limit + NO_TURN_RAD && fits).then_some(turn)
     }
 
     /// Flies one step in `field`; `Some` when the flight ended.
@@ -447,7 +459,7 @@ impl Flight {
         });
         let desired = match self.heading {
             Some(h) if go_around => h,
-            _ if force.norm() > 1e-12 => force.y.atan2(force.x),
+            _ if force.norm() > NO_FORCE => force.y.atan2(force.x),
             heading => heading.unwrap_or_else(|| direction(&here, &goal)),
         };
         let turn = self.heading.map_or(0.0, |h| {
@@ -459,7 +471,18 @@ impl Flight {
             .lead_in(&here, turn, self.min_turn_radius)
             .unwrap_or(here);
         let next = lead + unit(heading) * self.step;
-        if !field.world.holds_leg(&here, &lead) || !field.world.holds_leg(&lead, &next) {
+        let held = |a: &Point, b: &Point| {
+            let leg = PathElement::Line { start: *a, end: *b };
+            let clearance = Clearance {
+                continuing: true,
+                ..Clearance::HELD
+            };
+            field
+                .world
+                .first_violation(Checked::Element(&leg), clearance)
+                .is_none()
+        };
+        if !held(&here, &lead) || !held(&lead, &next) {
             return Some(FlightEnd::Failed(ApfFailure::LeftBounds));
         }
         if !self.fly_to(field, turn, next) {
@@ -532,7 +555,7 @@ pub fn plan_field(
     began: Instant,
 ) -> Result<Plan, PlanError> {
     let field = Field::new(world, problem.goal, *params, false);
-    let mut flight = Flight::new(
+    let mut flight = FieldFlight::new(
         problem.start,
         problem.departure,
         &world.vehicle,

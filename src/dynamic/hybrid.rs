@@ -3,14 +3,18 @@
 //! threat with a goal-relieved potential field, splice that detour in, and fall back to the
 //! improved A* where the field fails or its detour cannot be flown.
 
-use crate::dynamic::apf::{ApfParams, Field, Flight, FlightEnd};
+use crate::dynamic::apf::{ApfParams, Field, FieldFlight, FlightEnd};
 use crate::error::{ApfFailure, NoRouteReason, PlanError};
 use crate::model::flyability::{Departure, arc_corners, with_lead_in};
 use crate::model::frame::Positions;
-use crate::model::geometry::{Point, direction, polyline_length, split_along, wrap_angle};
+use crate::model::geometry::{
+    COUNT_ROUNDING, Point, direction, polyline_length, split_along, wrap_angle,
+};
 use crate::model::path::{PathElement, corners, flown_path, rest_from};
 use crate::model::route::Route;
-use crate::model::world::{MAX_LATTICE_CELLS, Restriction, Sighting, Threat, Vehicle, World};
+use crate::model::world::{
+    Checked, Clearance, MAX_LATTICE_CELLS, Restriction, Sighting, Threat, Vehicle, Violation, World,
+};
 use crate::search::astar::{ImprovedAstar, turn_and_shoot};
 use crate::search::bounded::SearchLimits;
 use crate::search::plan::plan_route;
@@ -129,7 +133,7 @@ fn rejoin_distances(vehicle: &Vehicle) -> impl Iterator<Item = f64> + Clone {
     let reach = REJOIN_REACH_TURN_RADII * radius;
     // Less a rounding error, so that exactly twelve half radii make twelve tries.
     #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
-    let count = (reach / spacing - 1e-9).ceil() as usize;
+    let count = (reach / spacing - COUNT_ROUNDING).ceil() as usize;
     #[allow(clippy::cast_precision_loss)]
     (1..=count).map(move |k| k as f64 * spacing)
 }
@@ -201,11 +205,11 @@ pub fn replan_route(
             threat_id: threat_id.to_owned(),
         });
     }
-    if let Some(zone_id) = (world
-        .no_fly_zone_at(at)
-        .map(|i| world.no_fly[i].id.as_str()))
-    .or_else(|| world.moving_zone_at(at, now))
-    {
+    let zone = match world.first_violation(Checked::Point(at), Clearance::NO_FLY) {
+        Some(Violation::NoFly(k)) => Some(world.no_fly[k].id.as_str()),
+        _ => None,
+    };
+    if let Some(zone_id) = zone.or_else(|| world.moving_zone_at(at, now)) {
         return Err(PlanError::PoseInZone {
             zone_id: zone_id.to_owned(),
         });
@@ -571,7 +575,7 @@ fn field_detours(
     let fly = |circulation: f64| {
         let mut field = Field::new(world, *exit, settings.apf, true);
         field.circulation = circulation;
-        let mut flight = Flight::new(from, departure, &world.vehicle, exit)
+        let mut flight = FieldFlight::new(from, departure, &world.vehicle, exit)
             .within(&settings.limits)
             .leaving_at(pose.time_s);
         match flight.run(&field) {

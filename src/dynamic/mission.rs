@@ -2,14 +2,14 @@
 //! within `Ru + r_max_m`, replan with the hybrid, and report what was flown. With algorithm
 //! `apf` the pure potential field is flown instead, sensing the same way, for comparison.
 
-use crate::dynamic::apf::{ApfParams, Field, Flight, FlightEnd};
+use crate::dynamic::apf::{ApfParams, Field, FieldFlight, FlightEnd};
 use crate::dynamic::hybrid::{Detour, Pose, ReplanSettings, replan_route};
 use crate::error::{ApfFailure, PlanError};
 use crate::model::frame::Positions;
 use crate::model::geometry::Point;
 use crate::model::path::{PathElement, corners, flown_path};
 use crate::model::route::{Route, RouteMetrics, measure};
-use crate::model::world::{MOVING_ARC_TOLERANCE_M, Sighting, World};
+use crate::model::world::{Checked, Clearance, MOVING_ARC_TOLERANCE_M, Sighting, World};
 use crate::search::bounded::SearchLimits;
 use crate::search::plan::{plan_route, route_search};
 use crate::search::problem::{Algorithm, Problem};
@@ -246,9 +246,11 @@ pub fn fly(sortie: &Sortie, began: Instant) -> Result<MissionReport, PlanError> 
     // lethal circle or a no-fly zone, as they were when it passed, failed.
     let path = &flown_route.path;
     let entered = truth
-        .nearest_lethal(path)
-        .is_some_and(|(_, clearance)| clearance < -LETHAL_TOLERANCE_M)
-        || truth.no_fly_zone_crossed(path).is_some()
+        .first_violation(
+            Checked::Path(path, problem.start_time_s),
+            Clearance::ENTERED,
+        )
+        .is_some()
         || truth
             .moving_clearance(path, problem.start_time_s)
             .is_some_and(|clearance| clearance < -MOVING_TOLERANCE_M)
@@ -328,7 +330,7 @@ impl Flyer {
         apf: &ApfParams,
     ) -> (MissionOutcome, Vec<Point>) {
         let vehicle = &known.vehicle;
-        let mut flight = Flight::new(problem.start, problem.departure, vehicle, &problem.goal)
+        let mut flight = FieldFlight::new(problem.start, problem.departure, vehicle, &problem.goal)
             .within(&problem.limits)
             .leaving_at(problem.start_time_s);
         // The field's world: the known threats and those sensed so far.

@@ -2,7 +2,10 @@
 //! may leave its start ([`Departure`]), the lead-in corner of a turn that begins at the start,
 //! and the fillet check at every corner. Uses only geometry.
 
-use crate::model::geometry::{Point, direction, fillet_tangent, turn_between, turn_onto, unit};
+use crate::model::geometry::{
+    ANGLE_ROUNDING_RAD, NO_TURN_RAD, Point, direction, fillet_tangent, turn_between, turn_onto,
+    unit,
+};
 use std::f64::consts::{FRAC_PI_2, PI};
 
 /// How a route may leave its start.
@@ -59,10 +62,18 @@ impl Departure {
     pub fn lead_in(&self, from: &Point, turn: f64, min_turn_radius: f64) -> Option<Point> {
         let angle = self
             .angle
-            .filter(|_| self.path_begins && turn.abs() > 1e-12)?;
+            .filter(|_| self.path_begins && turn.abs() > NO_TURN_RAD)?;
         Some(from + unit(angle) * (fillet_tangent(min_turn_radius, turn)))
     }
 }
+
+/// How far from a reversal a first turn must be for a lead-in corner, radians: nearer, the
+/// corner would lie far ahead (the fillet's tangent grows without bound).
+const NEAR_REVERSAL_RAD: f64 = 1e-6;
+
+/// Slack on the room for two fillets on one leg, metres: a micrometre absorbs rounding on
+/// legs that exactly fit.
+const FIT_ROUNDING_M: f64 = 1e-6;
 
 /// `waypoints` made to leave their start along the departure's heading: when the first leg
 /// turns off it, a lead-in corner is inserted where the turn onto the second waypoint (with
@@ -77,7 +88,7 @@ pub fn with_lead_in(
     let mut out = waypoints.to_vec();
     if let (Some(angle), [start, next, ..]) = (departure.angle, waypoints)
         && let Some(turn) = turn_onto(start, angle, next, min_turn_radius)
-        && turn.abs() < PI - 1e-6
+        && turn.abs() < PI - NEAR_REVERSAL_RAD
         && let Some(corner) = departure.lead_in(start, turn, min_turn_radius)
     {
         out.insert(1, corner);
@@ -221,23 +232,22 @@ pub fn check_leg(
     for k in [leg, leg + 1] {
         let turn = turn_at(waypoints, departure.angle, k);
         if k == 0 && departure.angle.is_some() {
-            if departure.path_begins && turn > 1e-9 {
+            if departure.path_begins && turn > ANGLE_ROUNDING_RAD {
                 return Err(FlyabilityViolation::LeavesOffHeading { turn });
             }
-            if turn > departure.max_turn + 1e-9 {
+            if turn > departure.max_turn + ANGLE_ROUNDING_RAD {
                 return Err(FlyabilityViolation::StartTurnTooSharp {
                     turn,
                     limit: departure.max_turn,
                 });
             }
         }
-        if turn > std::f64::consts::PI - 1e-9 {
+        if turn > std::f64::consts::PI - ANGLE_ROUNDING_RAD {
             return Err(FlyabilityViolation::Reversal { waypoint: k });
         }
         needed += fillet_tangent(min_turn_radius, turn);
     }
-    // A micrometre of slack absorbs rounding on legs that exactly fit.
-    if needed > available + 1e-6 {
+    if needed > available + FIT_ROUNDING_M {
         return Err(FlyabilityViolation::FilletsDoNotFit {
             leg,
             needed_m: needed,

@@ -37,6 +37,12 @@ pub const BOX_EDGE_SPACING_M: f64 = 1500.0;
 /// polygon vertex limit); edges longer than 360 km get longer chords.
 const MAX_BOX_EDGE_PIECES: f64 = 240.0;
 
+/// Height above the ellipsoid at which the inverse projection has converged, metres.
+const HEIGHT_ROUNDING_M: f64 = 1e-6;
+
+/// How far north the meridian's direction is measured over, degrees (about 11 m).
+const NORTH_STEP_DEG: f64 = 1e-4;
+
 /// The tangent plane at an origin on WGS84.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GeoFrame {
@@ -137,7 +143,7 @@ impl GeoFrame {
                 Ellipsoid::WGS84,
             );
             at = (lon, lat);
-            if height.abs() < 1e-6 {
+            if height.abs() < HEIGHT_ROUNDING_M {
                 break;
             }
             up -= height;
@@ -149,7 +155,7 @@ impl GeoFrame {
     /// north (the meridian convergence).
     fn convergence_deg(&self, local: Point) -> f64 {
         let here = self.to_geographic(local);
-        let north = self.project(Point::new(here.x, (here.y + 1e-4).min(90.0)));
+        let north = self.project(Point::new(here.x, (here.y + NORTH_STEP_DEG).min(90.0)));
         let d = north - local;
         d.x.atan2(d.y).to_degrees()
     }

@@ -13,6 +13,23 @@ pub type Point = Point2<f64>;
 /// the squares and products of the checks stay finite far from overflow.
 pub const MAX_COORDINATE_M: f64 = 1e8;
 
+/// Rounding allowed when angles worked out along different ways are compared, radians: a
+/// hair below a full turn is none, a turn a hair over its limit is at it (a nanoradian moves
+/// a point a micrometre at a thousand kilometres).
+pub const ANGLE_ROUNDING_RAD: f64 = 1e-9;
+
+/// A turn this small is none, and a limit passed by no more is kept, radians: what rounding
+/// leaves of an angle taken straight from a heading.
+pub const NO_TURN_RAD: f64 = 1e-12;
+
+/// Rounding allowed when lengths or costs worked out along different ways are compared,
+/// metres.
+pub const LENGTH_ROUNDING_M: f64 = 1e-9;
+
+/// Rounding allowed when a ratio is rounded to a whole count (how many steps fit): one a
+/// hair off a whole number counts as it.
+pub const COUNT_ROUNDING: f64 = 1e-9;
+
 /// Whether `p` is finite and within [`MAX_COORDINATE_M`] of the origin on each axis.
 #[must_use]
 pub fn is_placed(p: &Point) -> bool {
@@ -219,7 +236,11 @@ fn turn_and_tangent(p: &Point, angle: f64, target: &Point, radius: f64) -> Optio
     let leave_at = dy.atan2(dx) - (radius / centre_distance).acos();
     let arc = (leave_at + std::f64::consts::FRAC_PI_2).rem_euclid(TAU);
     // Straight ahead rounds to just below a full turn.
-    let arc = if arc > TAU - 1e-9 { 0.0 } else { arc };
+    let arc = if arc > TAU - ANGLE_ROUNDING_RAD {
+        0.0
+    } else {
+        arc
+    };
     Some((arc, tangent, if lateral < 0.0 { -1.0 } else { 1.0 }))
 }
 

@@ -5,8 +5,8 @@
 
 use crate::model::flyability::{Departure, FlyabilityViolation, check_flyable};
 use crate::model::geometry::{
-    Point, direction, fillet_tangent, segment_circle_points, segment_point_distance,
-    segment_segment_distance, turn_between, unit, wrap_angle,
+    ANGLE_ROUNDING_RAD, Point, direction, fillet_tangent, segment_circle_points,
+    segment_point_distance, segment_segment_distance, turn_between, unit, wrap_angle,
 };
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
@@ -95,7 +95,11 @@ impl PathElement {
     pub fn sweep(&self) -> f64 {
         let turned = self.turned_to(direction(&self.center_or_start(), &self.end()));
         // An arc turns less than a full turn: a hair below one is rounding of none.
-        if turned > TAU - 1e-9 { 0.0 } else { turned }
+        if turned > TAU - ANGLE_ROUNDING_RAD {
+            0.0
+        } else {
+            turned
+        }
     }
 
     /// How far an arc turns from its start until it points, seen from its centre, in

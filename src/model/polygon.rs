@@ -20,6 +20,9 @@ const ON_BOUNDARY_M: f64 = 1e-6;
 /// Most cells on a side of a polygon's edge grid.
 const MAX_GRID_SIDE: usize = 64;
 
+/// How near [`Polygon::first_within`] finds where an element first comes near, metres.
+const FIRST_WITHIN_PRECISION_M: f64 = 1e-3;
+
 /// The side of the boundary an element is to keep to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Side {
@@ -483,7 +486,7 @@ impl Polygon {
             return None;
         }
         let (mut short, mut long) = (0.0, element.length());
-        while long - short > 1e-3 {
+        while long - short > FIRST_WITHIN_PRECISION_M {
             let middle = f64::midpoint(short, long);
             if self.comes_within(&element.split_at(middle).0, reach) {
                 long = middle;

@@ -4,9 +4,9 @@
 
 use crate::error::Unsafe;
 use crate::model::flyability::corner_turns;
-use crate::model::geometry::Point;
+use crate::model::geometry::{LENGTH_ROUNDING_M, Point};
 use crate::model::path::{PathElement, densified, flown_path, path_length};
-use crate::model::world::World;
+use crate::model::world::{Checked, Clearance, Violation, World};
 use serde::{Deserialize, Serialize, Serializer};
 
 /// A route from start to goal: the path the aircraft flies, and the corners of its lines.
@@ -104,9 +104,6 @@ const ELEMENTS_PER_CORNER: usize = 6;
 /// Distance within which a path's end counts as the goal, metres.
 const GOAL_TOLERANCE_M: f64 = 1e-3;
 
-/// Slack on the safety margin for rounding, metres.
-const CLEARANCE_TOLERANCE_M: f64 = 1e-6;
-
 impl Route {
     /// The safety gate every answered route passes: `waypoints` flown from their first point
     /// (along `start_angle` when given) at the world's minimum turn radius, every line and arc
@@ -142,27 +139,27 @@ impl Route {
         }
         let path = flown_path(&waypoints, start_angle, world.vehicle.min_turn_radius_m)
             .map_err(Unsafe::Unflyable)?;
-        if !world.holds_path(&path) {
-            return Err(Unsafe::LeavesBounds);
-        }
-        if let Some(k) = world.no_fly_zone_entered(&path) {
-            return Err(Unsafe::EntersZone {
-                zone_id: world.no_fly[k].id.clone(),
-            });
-        }
-        if let Some((i, clearance)) = world.nearest_lethal(&path)
-            && clearance < world.vehicle.safety_margin_m - CLEARANCE_TOLERANCE_M
+        if let Some(violation) = world.first_violation(Checked::Path(&path, t0_s), Clearance::FLOWN)
         {
-            return Err(Unsafe::EntersThreat {
-                threat_id: world.threats[i].id.clone(),
-                clearance_m: clearance,
-            });
-        }
-        if let Some(meeting) = world.path_meets_moving(&path, t0_s) {
-            return Err(Unsafe::MeetsInTime {
-                id: meeting.id,
-                time_s: meeting.time_s,
-                position: meeting.position,
+            return Err(match violation {
+                Violation::OutOfBounds | Violation::OutOfShape | Violation::OutOfOperatingArea => {
+                    Unsafe::LeavesBounds
+                }
+                Violation::NoFly(k) => Unsafe::EntersZone {
+                    zone_id: world.no_fly[k].id.clone(),
+                },
+                Violation::Lethal {
+                    threat,
+                    clearance_m,
+                } => Unsafe::EntersThreat {
+                    threat_id: world.threats[threat].id.clone(),
+                    clearance_m,
+                },
+                Violation::Meets(meeting) => Unsafe::MeetsInTime {
+                    id: meeting.id,
+                    time_s: meeting.time_s,
+                    position: meeting.position,
+                },
             });
         }
         Ok(Route {
@@ -230,7 +227,7 @@ impl Route {
                 {
                     let s = (starts[i] + e.closest_along(w)).max(along);
                     let d = (e.pose_at(s - starts[i]).0 - w).norm();
-                    if d < nearest - 1e-9 {
+                    if d < nearest - LENGTH_ROUNDING_M {
                         (nearest, element) = (d, i);
                         along = s;
                     }

@@ -5,8 +5,8 @@
 
 use crate::model::flyability::Departure;
 use crate::model::geometry::{
-    Point, direction, fillet_shortening, fillet_tangent, polyline_length, turn_onto,
-    turn_then_straight_length, unit, wrap_angle,
+    COUNT_ROUNDING, NO_TURN_RAD, Point, direction, fillet_shortening, fillet_tangent,
+    polyline_length, turn_onto, turn_then_straight_length, unit, wrap_angle,
 };
 use crate::model::world::World;
 use crate::search::bounded::{Found, SearchFailure, SearchLimits, astar};
@@ -151,7 +151,7 @@ pub fn turn_and_shoot(
             Some(a) if here.path_begins => turn_onto(&p, a, target, r_min),
             _ => Some(turn),
         };
-        if let Some(shot) = shot_turn.filter(|t| t.abs() <= here.max_turn + 1e-12) {
+        if let Some(shot) = shot_turn.filter(|t| t.abs() <= here.max_turn + NO_TURN_RAD) {
             if !here.path_begins && fillet_tangent(r_min, shot) > (target - p).norm() {
                 return None;
             }
@@ -287,7 +287,7 @@ impl Lattice<'_> {
         let (first, count) = match pose.angle {
             Some(a) => {
                 #[allow(clippy::cast_possible_truncation)]
-                let reach = ((pose.turn_limit / self.dpsi + 1e-9).floor() as i32)
+                let reach = ((pose.turn_limit / self.dpsi + COUNT_ROUNDING).floor() as i32)
                     .clamp(0, SECTOR_DIVISIONS);
                 #[allow(clippy::cast_sign_loss)]
                 let count = 2 * reach as usize + 1;

@@ -7,11 +7,12 @@
 
 use crate::model::flyability::{Departure, arc_corners, check_flyable};
 use crate::model::geometry::{
-    Point, direction, segment_point_distance, turn_between, turn_onto, unit, wrap_angle,
+    ANGLE_ROUNDING_RAD, LENGTH_ROUNDING_M, Point, direction, segment_point_distance, turn_between,
+    turn_onto, unit, wrap_angle,
 };
 use crate::model::path::PathElement;
 use crate::model::path::flown_path;
-use crate::model::world::World;
+use crate::model::world::{Checked, Clearance, World};
 use crate::search::tangent::{Circle, Graph, Keep, build_within};
 use rustc_hash::FxHashMap;
 use std::f64::consts::{FRAC_PI_2, PI, TAU};
@@ -39,6 +40,18 @@ const OFF_LINE_M: f64 = 1e-6;
 /// Growth of a keep-out circle beyond its radius, as a fraction of it: the guide's tangent
 /// legs then pass the circle instead of grazing it at rounding distance.
 const GROWTH: f64 = 1e-4;
+
+/// Growth of every circle on top, metres: a corner that keeps nothing (the bounds') grows
+/// too.
+const GROWTH_M: f64 = 1e-3;
+
+/// Points of a guide's polygon nearer than this are one, metres.
+const SAME_POINT_M: f64 = 1e-6;
+
+/// `radius` grown by [`GROWTH`] and [`GROWTH_M`].
+fn grown(radius: f64) -> f64 {
+    radius * (1.0 + GROWTH) + GROWTH_M
+}
 
 /// Each arc of a guide's route: its circle and its sweep, radians (+ anticlockwise).
 type ArcSweeps = Vec<(usize, f64)>;
@@ -78,7 +91,7 @@ pub fn guided_route(
     departure: &Departure,
 ) -> Option<Guided> {
     let r_min = world.vehicle.min_turn_radius_m;
-    let base = |i: usize| world.zones[i].keep_out_radius * (1.0 + GROWTH) + 1e-3;
+    let base = |i: usize| grown(world.zones[i].keep_out_radius);
     // The zones gone round, each with the radius its circle has grown to.
     let mut round: Vec<(usize, f64)> = Vec::new();
     let add = |round: &mut Vec<(usize, f64)>, i: usize| {
@@ -103,8 +116,11 @@ pub fn guided_route(
             }
             every_corner = true;
             for (corner, keep) in world.area_corners(None) {
-                if !corners.iter().any(|(c, _)| (*c - corner).norm() < 1e-9) {
-                    corners.push((corner, keep * (1.0 + GROWTH) + 1e-3));
+                if !corners
+                    .iter()
+                    .any(|(c, _)| (*c - corner).norm() < LENGTH_ROUNDING_M)
+                {
+                    corners.push((corner, grown(keep)));
                 }
             }
             continue;
@@ -130,7 +146,10 @@ pub fn guided_route(
             }
             continue;
         };
-        if !world.admits_path(&path) {
+        if world
+            .first_violation(Checked::Path(&path, 0.0), Clearance::ADMITTED)
+            .is_some()
+        {
             if !round_corners_in_the_way(world, &path, &mut corners, &sweeps, round.len()) {
                 return None;
             }
@@ -186,7 +205,11 @@ impl Guide {
             .chain(corners.iter().copied())
             .map(|(center, radius)| Circle { center, radius })
             .collect();
-        let inside = |element: &PathElement| world.admits_path(std::slice::from_ref(element));
+        let inside = |element: &PathElement| {
+            world
+                .first_violation(Checked::Element(element), Clearance::ADMITTED)
+                .is_none()
+        };
         let keep: Option<Keep> = (!corners.is_empty()).then_some(&inside);
         let graph = build_within(&circles, &[*goal, *start], keep);
         let (to_goal, next) = graph.shortest_tree(0);
@@ -270,7 +293,7 @@ impl Guide {
             out.extend(polygon(c, from_angle, sweep, r_min));
             sweeps.push((circle, sweep));
         }
-        out.dedup_by(|a, b| (*a - *b).norm() < 1e-6);
+        out.dedup_by(|a, b| (*a - *b).norm() < SAME_POINT_M);
         // A tangent point between a line and its arc's polygon is no corner of the path (on
         // a corner's tiny circle rounding leaves it off the line by more than an angle).
         let mut k = 1;
@@ -351,7 +374,7 @@ fn round_corners_in_the_way(
         .collect();
     let largest = largest_sweeps(sweeps);
     for (corner, keep) in world.area_corners(Some(path)) {
-        let radius = keep * (1.0 + GROWTH) + 1e-3;
+        let radius = grown(keep);
         if let Some(&c) = index.get(&key(&corner)) {
             let sweep = largest.get(&(first + c)).copied().unwrap_or(0.0);
             let pieces = (sweep / TIGHT_CORNER).ceil().max(1.0);
@@ -384,7 +407,7 @@ fn largest_sweeps(sweeps: &ArcSweeps) -> FxHashMap<usize, f64> {
 fn fitted_radius(keep: f64, theta: f64, radius: f64, r_min: f64) -> f64 {
     let half = (theta / 2.0).cos();
     let needed = keep * half + r_min * (1.0 - half);
-    (needed * (1.0 + GROWTH) + 1e-3).max(radius * (1.0 + GROWTH))
+    grown(needed).max(radius * (1.0 + GROWTH))
 }
 
 /// The corners of a circumscribed polygon that flies `sweep` radians round `c` from the point
@@ -394,7 +417,7 @@ fn fitted_radius(keep: f64, theta: f64, radius: f64, r_min: f64) -> f64 {
 /// whose fillet cuts inside by `(r_min − radius)(1/cos(θ/2) − 1)` until the circle grows
 /// enough.
 fn polygon(c: Circle, from_angle: f64, sweep: f64, r_min: f64) -> Vec<Point> {
-    if sweep.abs() < 1e-9 {
+    if sweep.abs() < ANGLE_ROUNDING_RAD {
         return Vec::new();
     }
     let most = if c.radius >= r_min {

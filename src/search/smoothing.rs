@@ -3,7 +3,9 @@
 //! while the route stays lethal-free and flyable and its cost (length plus exposure) falls.
 
 use crate::model::flyability::{Departure, FlyabilityViolation, check_flyable, check_leg};
-use crate::model::geometry::{Point, closest_on_segment, segment_point_distance};
+use crate::model::geometry::{
+    LENGTH_ROUNDING_M, Point, closest_on_segment, segment_point_distance,
+};
 use crate::model::path::corner_arc;
 use crate::model::world::World;
 use crate::search::problem::Problem;
@@ -193,7 +195,7 @@ impl Smoother<'_> {
                         self.exposure_weight,
                         self.time_slack,
                     )
-                    .is_some_and(|c| c <= along[j] - along[i] + 1e-9)
+                    .is_some_and(|c| c <= along[j] - along[i] + LENGTH_ROUNDING_M)
             };
             let (mut j, mut stride) = (i + 1, 1);
             let mut beyond = n;

@@ -5,7 +5,7 @@
 
 use crate::model::geometry::{Point, circle_box, direction, segment_point_distance, wrap_angle};
 use crate::model::path::{PathElement, TurnDirection};
-use crate::model::world::World;
+use crate::model::world::{Checked, Clearance, World};
 use ordered_float::OrderedFloat;
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
@@ -361,7 +361,11 @@ fn exact_obstacles(world: &World) -> Vec<Circle> {
 /// The tangent graph round [`exact_obstacles`] from `endpoints`, with only the edges that
 /// keep to the operating area and out of the no-fly zones.
 fn exact_graph(world: &World, circles: &[Circle], endpoints: &[Point]) -> Graph {
-    let keep = |element: &PathElement| world.keeps_to_polygons(element);
+    let keep = |element: &PathElement| {
+        world
+            .first_violation(Checked::Element(element), Clearance::EXACT_POLYGONS)
+            .is_none()
+    };
     let polygons = world.operating_area.is_some() || !world.no_fly.is_empty();
     build_within(circles, endpoints, polygons.then_some(&keep))
 }

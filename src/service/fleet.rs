@@ -6,7 +6,7 @@
 use super::airspace::{Airspace, ConflictPair};
 use super::auth::Caller;
 use super::error::{ApiError, check_identifier};
-use super::sessions::{DEFAULT_AIRSPACE, SeparationMinima, Session, SessionStore, StoreError};
+use super::sessions::{DEFAULT_AIRSPACE, Session, SessionStore, StoreError};
 use super::tenancy::Tenancy;
 use crate::error::PlanError;
 use crate::model::geometry::Point;
@@ -179,7 +179,7 @@ pub struct Pilot {
     /// Its priority.
     pub priority: i64,
     /// The separation it keeps.
-    pub separation: SeparationMinima,
+    pub separation: Separation,
     /// Whether it plans around the others.
     pub deconflict: bool,
 }
@@ -205,12 +205,12 @@ impl Pilot {
             (None, _) => DEFAULT_AIRSPACE.to_owned(),
         };
         let airspace = tenancy.airspace(caller, &name);
-        let defaults = SeparationMinima::default();
-        let separation = SeparationMinima {
-            separation_m: within("separation_m", options.separation_m, MAX_SEPARATION_M)?
-                .unwrap_or(defaults.separation_m),
-            separation_s: within("separation_s", options.separation_s, MAX_SEPARATION_S)?
-                .unwrap_or(defaults.separation_s),
+        let defaults = Separation::default();
+        let separation = Separation {
+            distance_m: within("separation_m", options.separation_m, MAX_SEPARATION_M)?
+                .unwrap_or(defaults.distance_m),
+            time_s: within("separation_s", options.separation_s, MAX_SEPARATION_S)?
+                .unwrap_or(defaults.time_s),
         };
         Ok(Pilot {
             uav_id: uav_id.map_or_else(String::new, |id| tenancy.aircraft(caller, id)),
@@ -304,11 +304,7 @@ impl Snapshot {
         t0_s: f64,
     ) -> Option<Footprint> {
         let (_, clock) = on_clock(epoch(airspace), request).ok()?;
-        Some(Footprint::reach(
-            request,
-            Separation::from(pilot.separation),
-            clock + t0_s,
-        ))
+        Some(Footprint::reach(request, pilot.separation, clock + t0_s))
     }
 
     /// The airspace after `pilot` stores `route_version` with `pairs` and `footprint`, its
@@ -489,7 +485,7 @@ fn aircraft(sessions: &[Session]) -> Vec<Aircraft<'_>> {
                 request: &s.request,
                 route: &s.route,
             },
-            separation: s.separation.into(),
+            separation: s.separation,
             priority: s.priority,
         })
         .collect()
@@ -513,7 +509,7 @@ pub fn plan_among<T>(
     let own = Own {
         id: pilot.uav_id.clone(),
         priority: pilot.priority,
-        separation: pilot.separation.into(),
+        separation: pilot.separation,
         deconflict: pilot.deconflict,
     };
     let epoch = epoch(&snapshot.airspace);

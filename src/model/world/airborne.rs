@@ -8,6 +8,7 @@ use super::TimedLeg;
 use super::space_time::{SpaceTimeIndex, Swept};
 use crate::model::geometry::{Point, closest_on_segment};
 use nalgebra::Vector2;
+use serde::{Deserialize, Serialize};
 
 /// Where two aircraft come closest: this one at `time_s`, at `position`, and the other at
 /// `other_time_s` (within the buffer), at `other_position`, `distance_m` apart.
@@ -25,14 +26,49 @@ pub struct Encounter {
     pub distance_m: f64,
 }
 
-/// Separation minima: two aircraft are in conflict when, at some time `t`, one is nearer than
-/// `distance_m` to where the other is at any time within `time_s` of `t`.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Separation minima, how far apart an aircraft keeps from the others of its airspace: two
+/// aircraft are in conflict when, at some time `t`, one is nearer than `distance_m` to where
+/// the other is at any time within `time_s` of `t` (the buffer: how unsure each aircraft's
+/// timing is). On the wire and in the store `separation_m` and `separation_s`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
+#[cfg_attr(
+    feature = "service",
+    schema(
+        as = SeparationMinima,
+        description = "How far apart an aircraft keeps from the others of its airspace."
+    )
+)]
 pub struct Separation {
     /// Horizontal distance, metres.
+    #[serde(rename = "separation_m", default = "default_distance_m")]
     pub distance_m: f64,
-    /// Time buffer either way, seconds: how unsure each aircraft's timing is.
+    /// Time buffer either way, seconds.
+    #[serde(rename = "separation_s", default = "default_time_s")]
     pub time_s: f64,
+}
+
+/// The separation distance an aircraft keeps unless told otherwise, metres.
+pub const DEFAULT_SEPARATION_M: f64 = 1000.0;
+
+/// The separation buffer an aircraft keeps unless told otherwise, seconds.
+pub const DEFAULT_SEPARATION_S: f64 = 30.0;
+
+fn default_distance_m() -> f64 {
+    DEFAULT_SEPARATION_M
+}
+
+fn default_time_s() -> f64 {
+    DEFAULT_SEPARATION_S
+}
+
+impl Default for Separation {
+    fn default() -> Self {
+        Separation {
+            distance_m: DEFAULT_SEPARATION_M,
+            time_s: DEFAULT_SEPARATION_S,
+        }
+    }
 }
 
 impl Separation {
@@ -432,6 +468,10 @@ impl Airborne {
 /// nanosecond keeps it a region, and moves no aircraft by more than a micrometre.
 const BAND_SLACK_S: f64 = 1e-9;
 
+/// Two relative motions whose directions' sine squared is below this are parallel: the
+/// closest approach is then looked for on the band's edges only.
+const PARALLEL_SINE_SQUARED: f64 = 1e-12;
+
 /// Whether the box of `mine` and that of where the other is within `buffer` of its times
 /// are more than `distance_m` apart on an axis: then no two of their points are nearer
 /// (the exact test is far dearer, and most pairs of an airspace's legs are that far apart).
@@ -503,7 +543,7 @@ pub fn closest_approach(mine: &TimedLeg, theirs: &TimedLeg, buffer: f64) -> Opti
     };
     let (vv, vw, ww) = (v.dot(&v), v.dot(&w), w.dot(&w));
     let det = vv * ww - vw * vw;
-    if det > 1e-12 * (vv * ww).max(f64::MIN_POSITIVE) {
+    if det > PARALLEL_SINE_SQUARED * (vv * ww).max(f64::MIN_POSITIVE) {
         let (bv, bw) = (-v.dot(&g0), w.dot(&g0));
         let dt = (bv * ww + vw * bw) / det;
         let du = (vw * bv + vv * bw) / det;

@@ -23,6 +23,9 @@ pub struct Bounds {
     pub max: Point,
 }
 
+/// How far past the bounds' edges a flown element may round, metres (a millimetre).
+const BOUNDS_SLACK_M: f64 = 1e-3;
+
 impl Bounds {
     /// Whether `p` lies inside the rectangle (edges included).
     #[must_use]
@@ -36,13 +39,14 @@ impl Bounds {
         (self.max.x - self.min.x, self.max.y - self.min.y)
     }
 
-    /// Whether every point of a flown path element lies inside (edges included, with 1 mm
-    /// slack).
+    /// Whether every point of a flown path element lies inside (edges included, with a
+    /// millimetre of slack for rounding).
     #[must_use]
     pub fn holds(&self, element: &PathElement) -> bool {
+        let slack = Vector2::repeat(BOUNDS_SLACK_M);
         let slack = Bounds {
-            min: self.min - Vector2::new(1e-3, 1e-3),
-            max: self.max + Vector2::new(1e-3, 1e-3),
+            min: self.min - slack,
+            max: self.max + slack,
         };
         let (min, max) = element.bounding_box();
         slack.contains(&min) && slack.contains(&max)

@@ -4,10 +4,12 @@
 //! queries go through.
 
 mod airborne;
+mod clearance;
 mod detection;
 mod index;
 mod input;
 mod motion;
+mod moving;
 mod space_time;
 mod threat_times;
 mod validation;
@@ -19,6 +21,7 @@ use crate::model::polygon::Polygon;
 pub use airborne::{
     Airborne, AircraftPiece, Encounter, FiledPieces, Separation, View, apart, closest_approach,
 };
+pub use clearance::{Checked, Clearance, Margin, Violation};
 pub use detection::{Detection, Sighting};
 use index::ThreatIndex;
 pub(crate) use input::optional_ring;
@@ -27,9 +30,10 @@ pub use input::{
 };
 use input::{SeenIds, check_threat};
 pub use motion::{
-    MAX_OBJECT_SPEED_MPS, MAX_WINDOW_S, MOVING_ARC_TOLERANCE_M, Meeting, Motion, TimedLeg,
+    MAX_OBJECT_SPEED_MPS, MAX_WINDOW_S, MOVING_ARC_TOLERANCE_M, Motion, TimedLeg,
     for_each_timed_chord, for_each_timed_piece,
 };
+pub use moving::Meeting;
 use nalgebra::Vector2;
 pub use threat_times::MovingThreat;
 use validation::finite_point;
@@ -328,25 +332,6 @@ impl World {
         self.rebuilt(self.vehicle, threats).ok()
     }
 
-    /// Whether the whole of a continuous flown path is in the bounds (their true shape
-    /// included) and in the operating area, the safety margin from its edges.
-    #[must_use]
-    pub fn holds_path(&self, path: &[PathElement]) -> bool {
-        path.iter().all(|e| self.bounds.holds(e))
-            && self.shape.as_ref().is_none_or(|s| s.holds_path(path, 0.0))
-            && self
-                .operating_area
-                .as_ref()
-                .is_none_or(|a| a.holds_path(path, self.vehicle.safety_margin_m))
-    }
-
-    /// Whether a continuous flown path is held (see [`World::holds_path`]) and clear of
-    /// every no-fly zone by the safety margin.
-    #[must_use]
-    pub fn admits_path(&self, path: &[PathElement]) -> bool {
-        self.holds_path(path) && self.no_fly_zone_entered(path).is_none()
-    }
-
     /// The polygon corners a guide goes round, each with the margin it keeps (0 from the
     /// bounds): with `path`, those a flown path must go round where it leaves the true shape
     /// of the bounds or the operating area (their reflex corners there) or enters a no-fly
@@ -389,91 +374,13 @@ impl World {
         corners
     }
 
-    /// Whether `element`, from a point in the operating area and out of the no-fly zones,
-    /// stays so, margins aside: the exact shortest path may run along their edges.
-    #[must_use]
-    pub fn keeps_to_polygons(&self, element: &PathElement) -> bool {
-        self.operating_area
-            .as_ref()
-            .is_none_or(|a| a.keeps_inside(element, 0.0))
-            && self
-                .no_fly
-                .iter()
-                .all(|z| z.polygon.stays_out_of_interior(element))
-    }
-
-    /// The first no-fly zone `p` is inside or within the safety margin of, by index.
-    #[must_use]
-    pub fn no_fly_zone_at(&self, p: &Point) -> Option<usize> {
-        let margin = self.vehicle.safety_margin_m;
-        self.no_fly
-            .iter()
-            .position(|z| !z.polygon.clear_of_point(p, margin))
-    }
-
-    /// The first no-fly zone whose interior a flown path enters, margin aside (running
-    /// along an edge is not entering), by index: the truth a simulation is judged by.
-    #[must_use]
-    pub fn no_fly_zone_crossed(&self, path: &[PathElement]) -> Option<usize> {
-        self.no_fly
-            .iter()
-            .position(|z| path.iter().any(|e| !z.polygon.stays_out_of_interior(e)))
-    }
-
-    /// The first no-fly zone a continuous flown path enters or comes nearer than the safety
-    /// margin, by index.
-    #[must_use]
-    pub fn no_fly_zone_entered(&self, path: &[PathElement]) -> Option<usize> {
-        let margin = self.vehicle.safety_margin_m;
-        self.no_fly
-            .iter()
-            .position(|z| !z.polygon.clear_of_path(path, margin))
-    }
-
-    /// Whether `element`, starting inside the true shape of the bounds and the operating
-    /// area, stays inside both: the planners' legs start where earlier ones ended.
-    fn areas_keep(&self, element: &PathElement) -> bool {
-        self.shape
-            .as_ref()
-            .is_none_or(|s| s.keeps_inside(element, 0.0))
-            && self
-                .operating_area
-                .as_ref()
-                .is_none_or(|a| a.keeps_inside(element, self.vehicle.safety_margin_m))
-    }
-
-    /// Whether the leg `a`–`b` from a point inside the bounds, their true shape and the
-    /// operating area ends in the bounds and stays inside their true shape and the area.
-    #[must_use]
-    pub fn holds_leg(&self, a: &Point, b: &Point) -> bool {
-        self.bounds.contains(b) && self.areas_keep_leg(a, b)
-    }
-
-    /// Whether the leg `a`–`b` from a point inside the areas stays inside them (see
-    /// [`World::holds_path`]).
-    fn areas_keep_leg(&self, a: &Point, b: &Point) -> bool {
-        (self.shape.is_none() && self.operating_area.is_none())
-            || self.areas_keep(&PathElement::Line { start: *a, end: *b })
-    }
-
-    /// Whether `element`, starting clear of the no-fly zones by the safety margin, stays so.
-    fn zones_keep(&self, element: &PathElement) -> bool {
-        let margin = self.vehicle.safety_margin_m;
-        self.no_fly
-            .iter()
-            .all(|z| z.polygon.keeps_outside(element, margin))
-    }
-
-    /// Whether `element`, starting where planned legs may be, stays inside the areas and
-    /// clear of the no-fly zones.
-    fn keeps_to_areas(&self, element: &PathElement) -> bool {
-        self.areas_keep(element) && self.zones_keep(element)
-    }
-
-    /// [`World::keeps_to_areas`] for the leg `a`–`b`, at no cost without areas or zones.
-    fn leg_keeps_to_areas(&self, a: &Point, b: &Point) -> bool {
-        (self.shape.is_none() && self.operating_area.is_none() && self.no_fly.is_empty())
-            || self.keeps_to_areas(&PathElement::Line { start: *a, end: *b })
+    /// Whether the planned leg `a`–`b`, from where the route already is, stays in the
+    /// bounds' shape and the operating area and out of the no-fly zones
+    /// ([`Clearance::PLANNED_LEG`]).
+    fn keeps_to_areas(&self, a: &Point, b: &Point) -> bool {
+        let leg = PathElement::Line { start: *a, end: *b };
+        self.first_violation(Checked::Element(&leg), Clearance::PLANNED_LEG)
+            .is_none()
     }
 
     /// Checks that `p` (the request's `field`, `start` or `goal`) is in bounds, in the
@@ -508,11 +415,11 @@ impl World {
         let moving_threat = (field == "start")
             .then(|| self.moving_threat_at(p, 0.0))
             .flatten();
-        if let Some(zone_id) = self
-            .no_fly_zone_at(p)
-            .map(|i| self.no_fly[i].id.as_str())
-            .or(moving_zone)
-        {
+        let zone = match self.first_violation(Checked::Point(p), Clearance::NO_FLY) {
+            Some(Violation::NoFly(k)) => Some(self.no_fly[k].id.as_str()),
+            _ => None,
+        };
+        if let Some(zone_id) = zone.or(moving_zone) {
             let zone_id = zone_id.to_owned();
             return Err(if field == "start" {
                 PlanError::StartInZone { zone_id }
@@ -576,7 +483,7 @@ impl World {
         self.index.for_each_near(a, b, |i| {
             let z = &self.zones[i];
             segment_point_distance(a, b, &z.center) >= z.keep_out_radius + extra
-        }) && self.leg_keeps_to_areas(a, b)
+        }) && self.keeps_to_areas(a, b)
     }
 
     /// Calls `visit` with each zone whose keep-out circle segment `a`–`b` enters (a zone
@@ -608,11 +515,12 @@ impl World {
     /// starting inside the true shape of the bounds and the operating area, stays inside them.
     #[must_use]
     pub fn element_is_clear(&self, element: &PathElement) -> bool {
-        let (min, max) = element.bounding_box();
-        self.index.for_each_in_box(&min, &max, |i| {
-            let z = &self.zones[i];
-            element.distance_to(&z.center) >= z.keep_out_radius
-        }) && self.keeps_to_areas(element)
+        let clearance = Clearance {
+            lethal: true,
+            ..Clearance::PLANNED_LEG
+        };
+        self.first_violation(Checked::Element(element), clearance)
+            .is_none()
     }
 
     /// The lethal circle nearest to a flown path, and the path's signed clearance from it in
@@ -678,7 +586,7 @@ impl World {
     /// or, from a point inside them, leaves the true shape of the bounds or the operating area.
     #[must_use]
     pub fn leg_cost(&self, a: &Point, b: &Point, extra: f64, exposure_weight: f64) -> Option<f64> {
-        if !self.leg_keeps_to_areas(a, b) {
+        if !self.keeps_to_areas(a, b) {
             return None;
         }
         self.lethal_free_exposure(a, b, extra)

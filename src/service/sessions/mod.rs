@@ -12,6 +12,7 @@ pub use memory::MemoryStore;
 use super::airspace::{Airspace, Conflict};
 use crate::dynamic::hybrid::Detour;
 use crate::model::route::Route;
+use crate::model::traffic::Separation;
 use crate::request::PlanRequest;
 use crate::request::replan::PoseReport;
 use serde::{Deserialize, Serialize};
@@ -83,7 +84,7 @@ pub struct Session {
     pub priority: i64,
     /// The separation it keeps from the other aircraft there.
     #[serde(default)]
-    pub separation: SeparationMinima,
+    pub separation: Separation,
     /// Whether its plans and replans avoid the other aircraft.
     #[serde(default)]
     pub deconflict: bool,
@@ -98,43 +99,6 @@ pub const DEFAULT_AIRSPACE: &str = "default";
 
 fn default_airspace() -> String {
     DEFAULT_AIRSPACE.to_owned()
-}
-
-fn default_separation_m() -> f64 {
-    1000.0
-}
-
-fn default_separation_s() -> f64 {
-    30.0
-}
-
-/// How far apart an aircraft keeps from the others of its airspace.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
-pub struct SeparationMinima {
-    /// Horizontal distance, metres.
-    #[serde(default = "default_separation_m")]
-    pub separation_m: f64,
-    /// Time buffer either way, seconds.
-    #[serde(default = "default_separation_s")]
-    pub separation_s: f64,
-}
-
-impl Default for SeparationMinima {
-    fn default() -> Self {
-        SeparationMinima {
-            separation_m: default_separation_m(),
-            separation_s: default_separation_s(),
-        }
-    }
-}
-
-impl From<SeparationMinima> for crate::model::traffic::Separation {
-    fn from(s: SeparationMinima) -> Self {
-        crate::model::traffic::Separation {
-            distance_m: s.separation_m,
-            time_s: s.separation_s,
-        }
-    }
 }
 
 /// A session write, checked and made atomically with its airspace's.

@@ -1,7 +1,13 @@
-//! Deconfliction among the other aircraft of an airspace, without the service: their stored
-//! routes placed on one request's plane and clock ([`Plane`], [`Flight`]), planning around
-//! them and finding the conflicts of what was planned ([`plan_among`]), and where and when
-//! each can be met ([`Footprint`]); the geometry is the core's [`crate::model::traffic`].
+//! Deconfliction among an airspace's other aircraft, without the service: their routes on
+//! one request's plane and clock ([`Plane`], [`Flight`]), planning around them and the
+//! conflicts of what was planned ([`plan_among`]), where and when each can be met
+//! ([`Footprint`]), the airspace filed once for many plans ([`FiledFleet`]).
+
+mod filed;
+mod footprint;
+
+pub use filed::FiledFleet;
+pub use footprint::Footprint;
 
 use super::PlanRequest;
 use crate::error::PlanError;
@@ -9,12 +15,9 @@ use crate::model::frame::GeoFrame;
 use crate::model::geometry::Point;
 use crate::model::path::PathElement;
 use crate::model::route::Route;
-use crate::model::traffic::{
-    Separation, TRACK_TOLERANCE_M, Track, filed, first_encounter, holds_departure,
-};
-use crate::model::world::{Airborne, FiledPieces, TimedLeg, View};
+use crate::model::traffic::{Separation, Track, filed, first_encounter, holds_departure};
+use crate::model::world::{Airborne, View};
 use serde::{Deserialize, Serialize};
-use std::collections::HashMap;
 use std::sync::Arc;
 use time::OffsetDateTime;
 use time::format_description::well_known::Rfc3339;
@@ -472,103 +475,6 @@ pub fn plan_among<T>(
     Ok(traffic.among(own, request, (answer, filed_alone), route_of)?)
 }
 
-/// The other aircraft of an airspace filed once for the plans made among them
-/// ([`plan_among`]), on one plane and the airspace's clock, each at its own separation: a
-/// plan finds each aircraft there whose track is still the one filed, and files only the
-/// others for itself. Built from a snapshot of the airspace, kept while it changes little.
-#[derive(Debug)]
-pub struct FiledFleet {
-    plane: Plane,
-    epoch: Option<OffsetDateTime>,
-    /// Each filed aircraft's place, by id.
-    places: HashMap<String, usize>,
-    /// Each filed aircraft's track on the airspace's clock and separation, by place.
-    tracks: Vec<(Track, Separation)>,
-    filed: Arc<FiledPieces>,
-}
-
-/// How far a track's times may be from those filed for it, seconds, for it to be the one
-/// filed: the same flight placed on two clocks differs by rounding only (a microsecond moves
-/// no aircraft by a millimetre, well inside the tracks' tolerance the search keeps).
-const SAME_TRACK_S: f64 = 1e-6;
-
-impl FiledFleet {
-    /// `others` filed as plans of `request`'s frame see them, on the clock whose t = 0 is
-    /// `epoch` (the request's departure when `None`, as [`plan_among`] takes it); those
-    /// `beside` (a filing for the same plane and clock) holds as they fly now are left to it.
-    ///
-    /// # Errors
-    /// An origin or departure time that cannot be read.
-    pub fn new(
-        others: &[Aircraft],
-        epoch: Option<OffsetDateTime>,
-        request: &PlanRequest,
-        beside: Option<&FiledFleet>,
-    ) -> Result<Self, PlanError> {
-        let (epoch, _) = on_clock(epoch, request)?;
-        let plane = Plane::of(request)?;
-        let beside = beside.filter(|b| b.fits(&plane, epoch));
-        let mut places = HashMap::with_capacity(others.len());
-        let mut tracks = Vec::with_capacity(others.len());
-        for other in others {
-            let departs = clock_s(epoch, other.flight.request.departure()?);
-            let Some(track) = plane.track(&other.flight, departs, 0.0)? else {
-                continue;
-            };
-            if beside.is_some_and(|b| b.place_of(other, &track, 0.0).is_some()) {
-                continue;
-            }
-            places.insert(other.flight.uav_id.to_owned(), tracks.len());
-            tracks.push((track, other.separation));
-        }
-        let refs: Vec<(&Track, Separation)> = tracks.iter().map(|(t, s)| (t, *s)).collect();
-        let filed = Arc::new(filed(&refs, (f64::NEG_INFINITY, f64::INFINITY)));
-        Ok(FiledFleet {
-            plane,
-            epoch,
-            places,
-            tracks,
-            filed,
-        })
-    }
-
-    /// How many aircraft it holds.
-    #[must_use]
-    pub fn len(&self) -> usize {
-        self.tracks.len()
-    }
-
-    /// Whether it holds none.
-    #[must_use]
-    pub fn is_empty(&self) -> bool {
-        self.tracks.is_empty()
-    }
-
-    /// Whether it was filed for plans on `plane` whose clock's t = 0 is `epoch`: only those
-    /// can see it.
-    fn fits(&self, plane: &Plane, epoch: Option<OffsetDateTime>) -> bool {
-        self.plane == *plane && self.epoch == epoch
-    }
-
-    /// Where `other` is filed, when it is with `track` (on a plan's clock whose t = 0 falls
-    /// at `clock_s`) and its separation.
-    fn place_of(&self, other: &Aircraft, track: &Track, clock_s: f64) -> Option<usize> {
-        let place = *self.places.get(other.flight.uav_id)?;
-        let (filed, separation) = &self.tracks[place];
-        let same = |mine: &TimedLeg, theirs: &TimedLeg| {
-            mine.a == theirs.a
-                && mine.b == theirs.b
-                && mine.slack.to_bits() == theirs.slack.to_bits()
-                && (mine.ta + clock_s - theirs.ta).abs() <= SAME_TRACK_S
-                && (mine.tb + clock_s - theirs.tb).abs() <= SAME_TRACK_S
-        };
-        (*separation == other.separation
-            && filed.legs.len() == track.legs.len()
-            && track.legs.iter().zip(&filed.legs).all(|(m, t)| same(m, t)))
-        .then_some(place)
-    }
-}
-
 /// How much longer than the straight line to the goal a route among other aircraft is first
 /// taken to fly at most: their pieces are taken until it arrives so.
 const HORIZON_STRETCH: f64 = 2.0;
@@ -581,140 +487,17 @@ fn arrival_s(route: &Route) -> Option<f64> {
     route.path_times.last().map(|t| t[1])
 }
 
-/// Where and when an aircraft can be met: a box holding its flown path widened by its
-/// separation distance (and the tracks' tolerance), in a frame all aircraft of an airspace
-/// share — degrees `[lon, lat]` for `wgs84` flights, metres for `local` ones — and the times
-/// on the airspace's clock it flies, widened by its buffer. Two aircraft whose footprints do
-/// not meet cannot conflict: a conflict needs one within the larger of their separations of
-/// the other, within the larger buffer, and each footprint holds its own.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
-pub struct Footprint {
-    /// Whether the box is in degrees (`wgs84` flights) rather than local metres.
-    pub geographic: bool,
-    /// The box's least corner.
-    #[cfg_attr(feature = "service", schema(value_type = Vec<f64>, min_items = 2, max_items = 2))]
-    pub min: Point,
-    /// The box's greatest corner.
-    #[cfg_attr(feature = "service", schema(value_type = Vec<f64>, min_items = 2, max_items = 2))]
-    pub max: Point,
-    /// From when, seconds on the airspace's clock.
-    pub from_s: f64,
-    /// Until when, seconds on the airspace's clock.
-    pub until_s: f64,
-}
-
-/// Longest piece of a track mapped to degrees as a straight line in a footprint, metres:
-/// a straight line on a tangent plane bends in latitude and longitude (238 m over 107 km at
-/// 47° N), so long chords are mapped at points this far apart.
-const FOOTPRINT_STEP_M: f64 = 2_000.0;
-
-/// Room a geographic footprint keeps beyond its points for the bend of a line between two of
-/// them and for the projection's rounding, metres.
-const FOOTPRINT_BEND_M: f64 = 50.0;
-
-/// Least metres a degree of latitude spans on WGS84 (at the equator).
-const METRES_PER_DEGREE_LAT: f64 = 110_574.0;
-
-/// Metres a degree of longitude spans on the equator.
-const METRES_PER_DEGREE_LON: f64 = 111_320.0;
-
-impl Footprint {
-    /// The footprint of `flight` (its t = 0 at `departs_s` on the airspace's clock) keeping
-    /// `separation`; `None` for a route with no path (at its goal: it flies nowhere).
-    ///
-    /// # Errors
-    /// An origin of the flight's that cannot be a tangent plane's.
-    pub fn of(
-        flight: &Flight,
-        departs_s: f64,
-        separation: Separation,
-    ) -> Result<Option<Footprint>, PlanError> {
-        let (own, track) = flight.own_track(departs_s, 0.0)?;
-        let (Some(first), Some(last)) = (track.legs.first(), track.legs.last()) else {
-            return Ok(None);
-        };
-        let slack = track.legs.iter().map(|l| l.slack).fold(0.0, f64::max);
-        let widen = separation.distance_m + slack + 2.0 * TRACK_TOLERANCE_M;
-        let mut points = Vec::new();
-        for leg in &track.legs {
-            let length = (leg.b - leg.a).norm();
-            #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
-            let pieces = (length / FOOTPRINT_STEP_M).ceil().max(1.0) as usize;
-            for k in 0..=pieces {
-                #[allow(clippy::cast_precision_loss)]
-                let u = k as f64 / pieces as f64;
-                let p = leg.a + (leg.b - leg.a) * u;
-                points.push(own.in_frame(p));
-            }
-        }
-        let (mut min, mut max) = (points[0], points[0]);
-        for p in &points {
-            min = Point::new(min.x.min(p.x), min.y.min(p.y));
-            max = Point::new(max.x.max(p.x), max.y.max(p.y));
-        }
-        let (dx, dy) = widening(own.geo.is_some(), widen, min, max);
-        Ok(Some(Footprint {
-            geographic: own.geo.is_some(),
-            min: Point::new(min.x - dx, min.y - dy),
-            max: Point::new(max.x + dx, max.y + dy),
-            from_s: first.ta - separation.time_s,
-            until_s: last.tb + separation.time_s,
-        }))
-    }
-
-    /// Where and when a route planned for `request` can be met at most: its bounds (which
-    /// every route keeps inside) widened by `separation`, from `from_s` on the airspace's
-    /// clock (less the buffer) on. An aircraft whose footprint this does not meet can neither
-    /// be met by the route nor change how it is planned.
-    #[must_use]
-    pub fn reach(request: &PlanRequest, separation: Separation, from_s: f64) -> Footprint {
-        let geographic = request.frame == crate::model::frame::Frame::Wgs84;
-        let (min, max) = (request.bounds.min, request.bounds.max);
-        let (dx, dy) = widening(geographic, separation.distance_m, min, max);
-        Footprint {
-            geographic,
-            min: Point::new(min.x - dx, min.y - dy),
-            max: Point::new(max.x + dx, max.y + dy),
-            from_s: from_s - separation.time_s,
-            until_s: f64::INFINITY,
-        }
-    }
-
-    /// Whether the two may hold a conflict: same kind of frame, boxes and times overlapping.
-    #[must_use]
-    pub fn meets(&self, other: &Footprint) -> bool {
-        self.geographic == other.geographic
-            && self.min.x <= other.max.x
-            && other.min.x <= self.max.x
-            && self.min.y <= other.max.y
-            && other.min.y <= self.max.y
-            && self.from_s <= other.until_s
-            && other.from_s <= self.until_s
-    }
-}
-
-/// How far a box from `min` to `max` is widened to hold everything within `metres` of it:
-/// in metres, or (`geographic`) in degrees, with room for the bend of lines between points
-/// (a degree of longitude is shortest at the box's highest latitude).
-fn widening(geographic: bool, metres: f64, min: Point, max: Point) -> (f64, f64) {
-    if geographic {
-        let metres = metres + FOOTPRINT_BEND_M;
-        let highest = min.y.abs().max(max.y.abs()).min(89.0).to_radians();
-        (
-            metres / (METRES_PER_DEGREE_LON * highest.cos()),
-            metres / METRES_PER_DEGREE_LAT,
-        )
-    } else {
-        (metres, metres)
-    }
-}
-
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::*;
+    use crate::model::world::TimedLeg;
 
-    fn request(frame: &str, start: [f64; 2], goal: [f64; 2], bounds: [[f64; 2]; 2]) -> PlanRequest {
+    pub(crate) fn request(
+        frame: &str,
+        start: [f64; 2],
+        goal: [f64; 2],
+        bounds: [[f64; 2]; 2],
+    ) -> PlanRequest {
         serde_json::from_value(serde_json::json!({
             "frame": frame,
             "bounds": {"min": bounds[0], "max": bounds[1]},
@@ -726,62 +509,10 @@ mod tests {
         .unwrap()
     }
 
-    const SEPARATION: Separation = Separation {
+    pub(crate) const SEPARATION: Separation = Separation {
         distance_m: 1000.0,
         time_s: 30.0,
     };
-
-    #[test]
-    fn a_footprint_holds_the_route_widened_by_its_separation_and_buffer() {
-        let r = request(
-            "local",
-            [0.0, 0.0],
-            [10_000.0, 0.0],
-            [[-5e4, -5e4], [5e4, 5e4]],
-        );
-        let route = crate::request::plan(&r).unwrap().route;
-        let flight = Flight {
-            uav_id: "a",
-            request: &r,
-            route: &route,
-        };
-        let f = Footprint::of(&flight, 100.0, SEPARATION)
-            .unwrap()
-            .expect("it flies");
-        assert!(
-            f.min.x <= -1000.0 && f.max.x >= 11_000.0 && f.min.y <= -1000.0,
-            "{f:?}"
-        );
-        assert!(f.max.y >= 1000.0 && f.max.y < 1100.0, "{f:?}");
-        assert!(
-            (f.from_s - 70.0).abs() < 1e-9 && (f.until_s - 330.0).abs() < 1e-6,
-            "{f:?}"
-        );
-        let apart = Footprint {
-            min: Point::new(0.0, 1100.0),
-            max: Point::new(1.0, 1200.0),
-            ..f
-        };
-        assert!(!f.meets(&apart) && !apart.meets(&f));
-        let later = Footprint {
-            from_s: 331.0,
-            until_s: 400.0,
-            ..f
-        };
-        assert!(!f.meets(&later));
-        assert!(f.meets(&Footprint {
-            from_s: 300.0,
-            ..later
-        }));
-        let geographic = Footprint {
-            geographic: true,
-            ..f
-        };
-        assert!(!f.meets(&geographic), "local and wgs84 aircraft never meet");
-        // The reach of a request holds its footprint.
-        let reach = Footprint::reach(&r, SEPARATION, 100.0);
-        assert!(reach.meets(&f) && reach.min.x <= f.min.x && reach.max.y >= f.max.y);
-    }
 
     fn route(p: &crate::search::problem::Plan) -> &Route {
         &p.route
@@ -1166,39 +897,5 @@ mod tests {
             })
             .unwrap();
         assert!(met.get() > 40, "the legs meet aircraft {} times", met.get());
-    }
-
-    #[test]
-    fn a_geographic_footprint_holds_every_point_within_the_separation_of_the_route() {
-        let r = request(
-            "wgs84",
-            [8.0, 47.0],
-            [9.4, 47.3],
-            [[7.5, 46.5], [10.0, 48.0]],
-        );
-        let route = crate::request::plan(&r).unwrap().route;
-        let flight = Flight {
-            uav_id: "a",
-            request: &r,
-            route: &route,
-        };
-        let f = Footprint::of(&flight, 0.0, SEPARATION)
-            .unwrap()
-            .expect("it flies");
-        let frame = r.geo_frame().unwrap().expect("wgs84");
-        for element in route.path.iter().map(|e| e.mapped(&|p| frame.project(p))) {
-            for k in 0..=20 {
-                let (at, _) = element.pose_at(element.length() * f64::from(k) / 20.0);
-                for angle in 0..8 {
-                    let a = f64::from(angle) * std::f64::consts::FRAC_PI_4;
-                    let near = at + nalgebra::Vector2::new(a.cos(), a.sin()) * 999.0;
-                    let p = frame.to_geographic(near);
-                    assert!(
-                        (f.min.x..=f.max.x).contains(&p.x) && (f.min.y..=f.max.y).contains(&p.y),
-                        "{p:?} outside {f:?}"
-                    );
-                }
-            }
-        }
     }
 }
