@@ -164,7 +164,7 @@ fn peer(world: &World, request: &PlanRequest) -> Option<u64> {
             world.bounds.min.x + i as f64 * step,
             world.bounds.min.y + j as f64 * step,
         );
-        world.lethal_zone_at(&p).is_none()
+        world.lethal_circle_at(&p).is_none()
     };
     #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
     let (straight, diagonal) = ((step * 1000.0) as u64, (step * 1414.2136) as u64);

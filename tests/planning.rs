@@ -314,7 +314,7 @@ proptest! {
             return Ok(());
         };
         // Keep the endpoints a step clear of every lethal circle.
-        let near = |p: &Point| world.zones.iter().any(|z| (p - z.center).norm() < z.lethal_radius + 1000.0);
+        let near = |p: &Point| world.circles.iter().any(|z| (p - z.center).norm() < z.lethal_radius + 1000.0);
         prop_assume!(!near(&request.start) && !near(&request.goal));
         prop_assume!((request.goal - request.start).norm() > 5000.0);
         let exact = shortest_lethal_free_length(&world, &request.start, &request.goal).unwrap();

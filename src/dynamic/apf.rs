@@ -18,9 +18,9 @@ use crate::model::geometry::{
     NO_TURN_RAD, Point, direction, fillet_tangent, turn_onto, unit, wrap_angle,
 };
 use crate::model::path::PathElement;
-use crate::model::route::{Route, measure};
+use crate::model::route::{Route, RouteMetrics, SearchStats, measure};
 use crate::model::world::{
-    Checked, Clearance, Threat, Vehicle, World, Zone, ZoneReach, non_negative, positive,
+    Checked, CircleReach, Clearance, Threat, ThreatCircles, Vehicle, World, non_negative, positive,
 };
 use crate::search::bounded::SearchLimits;
 use crate::search::problem::{Algorithm, Plan, Problem};
@@ -109,10 +109,10 @@ impl ApfParams {
     }
 }
 
-/// A potential field towards `goal` over a world's threat zones.
+/// A potential field towards `goal` over a world's threats.
 #[derive(Debug, Clone)]
 pub struct Field<'w> {
-    /// The world whose zones the field repels from (and whose index clears its steps).
+    /// The world whose threats the field repels from (and whose index clears its steps).
     world: &'w World,
     /// Where the field pulls.
     goal: Point,
@@ -122,8 +122,8 @@ pub struct Field<'w> {
     influence_margin_m: f64,
     /// Attraction normalisation length: the widest influence band.
     scale: f64,
-    /// The zones whose influence may reach a point, so that a force sums only those.
-    near: ZoneReach,
+    /// The threats whose influence may reach a point, so that a force sums only those.
+    near: CircleReach,
     /// Whether the repulsion fades near the goal (Ge & Cui).
     pub goal_relief: bool,
     /// Sense of the circulation added to the repulsion: `+1` turns its push 45°
@@ -134,14 +134,14 @@ pub struct Field<'w> {
 }
 
 impl<'w> Field<'w> {
-    /// The field of `params` towards `goal` over `world`'s zones, at its vehicle's scale.
+    /// The field of `params` towards `goal` over `world`'s threats, at its vehicle's scale.
     #[must_use]
     pub fn new(world: &'w World, goal: Point, params: ApfParams, goal_relief: bool) -> Self {
         let influence_margin_m = params.influence_margin(&world.vehicle);
         let scale = world
-            .zones
+            .circles
             .iter()
-            .chain(world.moving.iter().map(|m| &m.zone))
+            .chain(world.moving.iter().map(|m| &m.circles))
             .map(|z| z.exposure_radius - z.lethal_radius + influence_margin_m)
             .fold(influence_margin_m, f64::max);
         Field {
@@ -150,13 +150,13 @@ impl<'w> Field<'w> {
             params,
             influence_margin_m,
             scale,
-            near: world.zone_reach(influence_margin_m),
+            near: world.circle_reach(influence_margin_m),
             goal_relief,
             circulation: 0.0,
         }
     }
 
-    fn band(&self, z: &Zone) -> f64 {
+    fn band(&self, z: &ThreatCircles) -> f64 {
         z.exposure_radius - z.lethal_radius + self.influence_margin_m
     }
 
@@ -186,7 +186,7 @@ impl<'w> Field<'w> {
                 force += away_and_round * push;
             }
         };
-        let mut circle = |z: &Zone, center: Point| {
+        let mut circle = |z: &ThreatCircles, center: Point| {
             let band = self.band(z);
             let away = x - center;
             let rho = away.norm() - z.lethal_radius;
@@ -201,12 +201,12 @@ impl<'w> Field<'w> {
             repel(radial, rho, band);
         };
         self.near.for_each_at(x, |i| {
-            let z = &self.world.zones[i];
+            let z = &self.world.circles[i];
             circle(z, z.center);
         });
         for moving in &self.world.moving {
             if moving.threat.motion.active_at(t) {
-                circle(&moving.zone, moving.center_at(t));
+                circle(&moving.circles, moving.center_at(t));
             }
         }
         // A no-fly zone repels from its nearest boundary point, over the influence margin; a
@@ -591,8 +591,10 @@ pub fn plan_field(
                     },
                 },
             })?;
-            let planning_ms = began.elapsed().as_secs_f64() * 1000.0;
-            let metrics = measure(world, &route, problem.departure.angle, steps, planning_ms);
+            let metrics = RouteMetrics::new(
+                measure(world, &route, problem.departure.angle),
+                SearchStats::since(began, steps),
+            );
             Ok(Plan {
                 algorithm: Algorithm::Apf,
                 route,

@@ -13,7 +13,7 @@ use crate::model::geometry::{
 use crate::model::path::{PathElement, corners, flown_path, rest_from};
 use crate::model::route::Route;
 use crate::model::world::{
-    Checked, Clearance, MAX_LATTICE_CELLS, Restriction, Sighting, Threat, Vehicle, Violation, World,
+    Checked, Clearance, MAX_LATTICE_CELLS, Sighting, Threat, Vehicle, Violation, World, Zone,
 };
 use crate::search::astar::{ImprovedAstar, turn_and_shoot};
 use crate::search::bounded::SearchLimits;
@@ -197,7 +197,7 @@ pub fn replan_route(
     let (world, new) = merge_detections(known, detected)?;
     let (at, now) = (&pose.position, pose.time_s);
     if let Some(threat_id) = (world
-        .lethal_zone_at(at)
+        .lethal_circle_at(at)
         .map(|i| world.threats[i].id.as_str()))
     .or_else(|| world.moving_threat_at(at, now))
     {
@@ -512,7 +512,7 @@ fn rejoin_point(
     };
     // A zone's field reaches over the influence margin from its edges.
     let margin = apf.influence_margin(&world.vehicle);
-    let zone_reaches = |z: &Restriction, p: &Point, time: f64| {
+    let zone_reaches = |z: &Zone, p: &Point, time: f64| {
         let seen = p - z.motion.offset_at(time);
         z.motion.active_at(time)
             && (z.polygon.contains(&seen) || z.polygon.boundary_distance(&seen) < margin)
@@ -784,7 +784,7 @@ mod tests {
         let exit = Point::new(70_000.0, 50_000.0);
         let s = settings(ApfParams::default());
         let flights = field_detours(&w, &pose, &exit, &s).unwrap();
-        let lethal = &w.zones[0];
+        let lethal = &w.circles[0];
         for flown in &flights {
             assert_eq!(flown.last(), Some(&exit));
             let nearest = flown

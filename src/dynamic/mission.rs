@@ -8,7 +8,7 @@ use crate::error::{ApfFailure, PlanError};
 use crate::model::frame::Positions;
 use crate::model::geometry::Point;
 use crate::model::path::{PathElement, corners, flown_path};
-use crate::model::route::{Route, RouteMetrics, measure};
+use crate::model::route::{Route, RouteMetrics, SearchStats, measure};
 use crate::model::world::{Checked, Clearance, MOVING_ARC_TOLERANCE_M, Sighting, World};
 use crate::search::bounded::SearchLimits;
 use crate::search::plan::{plan_route, route_search};
@@ -262,13 +262,9 @@ pub fn fly(sortie: &Sortie, began: Instant) -> Result<MissionReport, PlanError> 
     } else {
         outcome
     };
-    let planning_ms = began.elapsed().as_secs_f64() * 1000.0;
-    let metrics = measure(
-        &truth,
-        &flown_route,
-        problem.departure.angle,
-        expanded,
-        planning_ms,
+    let metrics = RouteMetrics::new(
+        measure(&truth, &flown_route, problem.departure.angle),
+        SearchStats::since(began, expanded),
     );
     Ok(MissionReport {
         outcome,

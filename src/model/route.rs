@@ -239,7 +239,8 @@ impl Route {
     }
 }
 
-/// Quality and cost figures of a route.
+/// Quality and cost figures of a route: what its flown path measures ([`FlownMeasures`]) and
+/// what the search spent finding it ([`SearchStats`]), side by side on the wire.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct RouteMetrics {
@@ -260,19 +261,62 @@ pub struct RouteMetrics {
     pub planning_ms: f64,
 }
 
+impl RouteMetrics {
+    /// The metrics of a route whose flown path measures `flown`, found by `search`.
+    #[must_use]
+    pub fn new(flown: FlownMeasures, search: SearchStats) -> Self {
+        Self {
+            length_m: flown.length_m,
+            min_clearance_m: flown.min_clearance_m,
+            exposure_m: flown.exposure_m,
+            max_turn_deg: flown.max_turn_deg,
+            expanded_nodes: search.expanded_nodes,
+            planning_ms: search.planning_ms,
+        }
+    }
+}
+
+/// What a route's flown path measures in its world (the geometric half of [`RouteMetrics`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FlownMeasures {
+    /// As [`RouteMetrics::length_m`].
+    pub length_m: f64,
+    /// As [`RouteMetrics::min_clearance_m`].
+    pub min_clearance_m: Option<f64>,
+    /// As [`RouteMetrics::exposure_m`].
+    pub exposure_m: f64,
+    /// As [`RouteMetrics::max_turn_deg`].
+    pub max_turn_deg: f64,
+}
+
+/// What a search spent finding a route (the other half of [`RouteMetrics`]); a route that
+/// was not searched for (a session's map) spent nothing.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SearchStats {
+    /// Search nodes expanded (lattice nodes, field steps, summed over a mission's replans).
+    pub expanded_nodes: usize,
+    /// Wall time from the request's start, milliseconds.
+    pub planning_ms: f64,
+}
+
+impl SearchStats {
+    /// `expanded_nodes` expansions in the time since `began`.
+    #[must_use]
+    pub fn since(began: std::time::Instant, expanded_nodes: usize) -> Self {
+        Self {
+            expanded_nodes,
+            planning_ms: began.elapsed().as_secs_f64() * 1000.0,
+        }
+    }
+}
+
 /// Largest angle between points of a densified arc for exposure measures, radians (2°).
 const EXPOSURE_ARC_STEP: f64 = 0.035;
 
-/// Computes the metrics of `route` in `world`, on its flown path; the search figures are
-/// passed through.
+/// Measures `route` in `world` on its flown path; `start_angle` is the heading it starts
+/// on, when one is given.
 #[must_use]
-pub fn measure(
-    world: &World,
-    route: &Route,
-    start_angle: Option<f64>,
-    expanded_nodes: usize,
-    planning_ms: f64,
-) -> RouteMetrics {
+pub fn measure(world: &World, route: &Route, start_angle: Option<f64>) -> FlownMeasures {
     let samples = densified(&route.path, EXPOSURE_ARC_STEP);
     let exposure: f64 = samples
         .windows(2)
@@ -290,13 +334,11 @@ pub fn measure(
     .into_iter()
     .flatten()
     .reduce(f64::min);
-    RouteMetrics {
+    FlownMeasures {
         length_m: path_length(&route.path),
         min_clearance_m: clearance,
         exposure_m: exposure + world.path_moving_exposure(&route.path, t0),
         max_turn_deg: max_turn.to_degrees(),
-        expanded_nodes,
-        planning_ms,
     }
 }
 

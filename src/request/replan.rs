@@ -6,7 +6,7 @@ use crate::dynamic::hybrid::{self, Detour, Pose, ReplanSettings};
 use crate::error::PlanError;
 use crate::model::frame::Positions;
 use crate::model::geometry::{Point, heading_deg_to_angle};
-use crate::model::route::{Route, RouteMetrics, measure};
+use crate::model::route::{Route, RouteMetrics, SearchStats, measure};
 use crate::model::world::{Detection, NoFlyZone, Sighting, Threat};
 use crate::request::PlanRequest;
 use serde::{Deserialize, Serialize};
@@ -159,13 +159,9 @@ pub fn replan(
             Some(g) => g.error_in_frame(e),
             None => e,
         })?;
-    let planning_ms = began.elapsed().as_secs_f64() * 1000.0;
-    let metrics = measure(
-        &r.world,
-        &r.route,
-        local_pose.heading,
-        r.expanded_nodes,
-        planning_ms,
+    let metrics = RouteMetrics::new(
+        measure(&r.world, &r.route, local_pose.heading),
+        SearchStats::since(began, r.expanded_nodes),
     );
     // Threats are kept as the request gave them, so that a re-reported one compares equal.
     let mut threats: Vec<Threat> = request

@@ -388,8 +388,8 @@ fn search_improved(world: &World, problem: &Problem) -> Result<(Vec<Point>, usiz
     let mut first_failure = None;
     let mut guided = 0;
     let banded = world.with_exposure_as_lethal().filter(|banded| {
-        banded.lethal_zone_at(&problem.start).is_none()
-            && banded.lethal_zone_at(&problem.goal).is_none()
+        banded.lethal_circle_at(&problem.start).is_none()
+            && banded.lethal_circle_at(&problem.goal).is_none()
     });
     for candidate_world in std::iter::once(world).chain(banded.as_ref()) {
         let left = Problem {
@@ -534,7 +534,7 @@ fn search_shortest<'h>(
         let own_bound = || {
             shortest_round(
                 world,
-                guide.zones.iter().copied(),
+                guide.circles.iter().copied(),
                 &problem.start,
                 &problem.goal,
             )

@@ -12,7 +12,7 @@ const CELLS_PER_SIDE: usize = 128;
 /// glance tells: no circle stands, or none is on the straight line. `false` says nothing.
 #[must_use]
 pub fn surely_reaches(world: &World, start: &Point, goal: &Point) -> bool {
-    world.zones.is_empty() || world.segment_is_clear(start, goal, 0.0)
+    world.circles.is_empty() || world.segment_is_clear(start, goal, 0.0)
 }
 
 /// Whether `goal` may be reachable from `start` without crossing a lethal circle. `false` is
@@ -38,7 +38,7 @@ pub fn may_reach(world: &World, start: &Point, goal: &Point) -> bool {
         (i, j)
     };
     let mut covered = vec![false; nx * ny];
-    for z in &world.zones {
+    for z in &world.circles {
         // A cell is covered when its four corners are inside one circle (disks are convex).
         let lo = index(&Point::new(
             z.center.x - z.lethal_radius,

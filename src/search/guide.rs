@@ -70,8 +70,8 @@ struct Guide {
 pub struct Guided {
     /// The route's waypoints, from the start to the goal.
     pub waypoints: Vec<Point>,
-    /// Indices into the world's zones of the circles the guide went round.
-    pub zones: Vec<usize>,
+    /// Indices into the world's threat circles the guide went round.
+    pub circles: Vec<usize>,
     /// Whether it also bends round polygon corners (of the true shape of the bounds, the
     /// operating area or a no-fly zone): turns at R_min round them, whose length the
     /// turn-free exact length does not know.
@@ -91,15 +91,15 @@ pub fn guided_route(
     departure: &Departure,
 ) -> Option<Guided> {
     let r_min = world.vehicle.min_turn_radius_m;
-    let base = |i: usize| grown(world.zones[i].keep_out_radius);
-    // The zones gone round, each with the radius its circle has grown to.
+    let base = |i: usize| grown(world.circles[i].keep_out_radius);
+    // The threats gone round, each with the radius its circle has grown to.
     let mut round: Vec<(usize, f64)> = Vec::new();
     let add = |round: &mut Vec<(usize, f64)>, i: usize| {
         if !round.iter().any(|(j, _)| *j == i) {
             round.push((i, base(i)));
         }
     };
-    world.for_each_zone_entered(start, goal, |i| add(&mut round, i));
+    world.for_each_circle_entered(start, goal, |i| add(&mut round, i));
     // Corners of the areas and zones in the way, each with its circle's radius; with
     // any, the graph keeps only lines and arcs inside the areas and out of the zones.
     let mut corners: Vec<(Point, f64)> = Vec::new();
@@ -157,12 +157,12 @@ pub fn guided_route(
         }
         let mut entered = Vec::new();
         for element in &path {
-            world.for_each_zone_entered_by(element, |i| entered.push(i));
+            world.for_each_circle_entered_by(element, |i| entered.push(i));
         }
         if entered.is_empty() {
             return Some(Guided {
                 waypoints,
-                zones: round.iter().map(|(i, _)| *i).collect(),
+                circles: round.iter().map(|(i, _)| *i).collect(),
                 round_area_corners: !corners.is_empty(),
             });
         }
@@ -176,7 +176,7 @@ pub fn guided_route(
                 Some(k) => {
                     let theta = largest.get(&k).copied().unwrap_or(0.0);
                     let fitted =
-                        fitted_radius(world.zones[i].keep_out_radius, theta, round[k].1, r_min);
+                        fitted_radius(world.circles[i].keep_out_radius, theta, round[k].1, r_min);
                     round[k].1 = fitted.min(r_min.max(base(i)));
                 }
             }
@@ -189,19 +189,19 @@ pub fn guided_route(
 }
 
 impl Guide {
-    /// The guide round the zones `zones` of `world` (each with its circle's radius) and the
+    /// The guide round the threat circles `circles` of `world` (each with its circle's radius) and the
     /// area corners `corners` (with theirs) from `start` to `goal`, or `None` when those
     /// circles (and, with corners, the areas) separate the two.
     fn new(
         world: &World,
-        zones: &[(usize, f64)],
+        circles: &[(usize, f64)],
         corners: &[(Point, f64)],
         start: &Point,
         goal: &Point,
     ) -> Option<Self> {
-        let circles: Vec<Circle> = zones
+        let circles: Vec<Circle> = circles
             .iter()
-            .map(|&(i, radius)| (world.zones[i].center, radius))
+            .map(|&(i, radius)| (world.circles[i].center, radius))
             .chain(corners.iter().copied())
             .map(|(center, radius)| Circle { center, radius })
             .collect();
@@ -465,7 +465,7 @@ mod tests {
             let departure = Departure::at_start(Some(heading), phi);
             let guided =
                 guided_route(&world, &start, &goal, &departure).expect("a flyable, clear guide");
-            assert_eq!(guided.zones, [0]);
+            assert_eq!(guided.circles, [0]);
             let route = guided.waypoints;
             let flown = flown_path(&route, departure.angle, 2000.0).unwrap();
             let length = path_length(&flown);
@@ -495,7 +495,7 @@ mod tests {
         let departure = Departure::at_start(Some(0.0), world.vehicle.max_turn_per_step());
         let guided = guided_route(&world, &start, &goal, &departure).expect("a guide");
         assert_eq!(
-            guided.zones,
+            guided.circles,
             [0],
             "only the threat on the way is gone round"
         );

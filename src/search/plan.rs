@@ -4,7 +4,7 @@
 
 use crate::error::{Budget, NoRouteReason, PlanError, Unsafe};
 use crate::model::geometry::Point;
-use crate::model::route::{Route, measure};
+use crate::model::route::{Route, RouteMetrics, SearchStats, measure};
 use crate::model::world::World;
 use crate::search::astar::ImprovedAstar;
 use crate::search::bounded::{SearchFailure, SearchLimits};
@@ -85,13 +85,9 @@ pub fn plan_route(
                 });
             }
         };
-        let planning_ms = began.elapsed().as_secs_f64() * 1000.0;
-        let metrics = measure(
-            world,
-            &route,
-            problem.departure.angle,
-            expanded,
-            planning_ms,
+        let metrics = RouteMetrics::new(
+            measure(world, &route, problem.departure.angle),
+            SearchStats::since(began, expanded),
         );
         return Ok(Plan {
             algorithm: search.algorithm(),

@@ -448,7 +448,7 @@ mod tests {
         let smoother = smoother_of(&world);
         let keep = smoother.shortcut_mask(&path);
         let (kept, _) = kept(&path, &keep);
-        let (center, lethal) = (world.zones[0].center, world.zones[0].lethal_radius);
+        let (center, lethal) = (world.circles[0].center, world.circles[0].lethal_radius);
         for leg in kept.windows(2) {
             let nearest = segment_point_distance(&leg[0], &leg[1], &center);
             assert!(
@@ -490,8 +490,8 @@ mod tests {
         };
         assert_eq!(late.tighten(route.clone()), route);
         let gated = Route::gated(&world, tight.clone(), None, route.last().unwrap(), 0.0).unwrap();
-        let metrics = measure(&world, &gated, None, 0, 0.0);
-        assert!(metrics.min_clearance_m.unwrap() >= 0.0);
+        let measures = measure(&world, &gated, None);
+        assert!(measures.min_clearance_m.unwrap() >= 0.0);
         assert!(check_flyable(&tight, &Departure::free(), 2000.0).is_ok());
         assert_eq!(tight.first(), route.first());
         assert_eq!(tight.last(), route.last());

@@ -337,12 +337,12 @@ fn add_arcs(g: &mut Graph, circles: &[Circle], keep: Option<Keep>) {
     }
 }
 
-fn lethal_circles(world: &World, zones: impl IntoIterator<Item = usize>) -> Vec<Circle> {
-    zones
+fn lethal_circles(world: &World, threats: impl IntoIterator<Item = usize>) -> Vec<Circle> {
+    threats
         .into_iter()
         .map(|i| Circle {
-            center: world.zones[i].center,
-            radius: world.zones[i].lethal_radius,
+            center: world.circles[i].center,
+            radius: world.circles[i].lethal_radius,
         })
         .collect()
 }
@@ -350,7 +350,7 @@ fn lethal_circles(world: &World, zones: impl IntoIterator<Item = usize>) -> Vec<
 /// The exact shortest path's obstacles: the lethal circles, then the polygon corners it may
 /// bend round as circles of no radius.
 fn exact_obstacles(world: &World) -> Vec<Circle> {
-    let mut circles = lethal_circles(world, 0..world.zones.len());
+    let mut circles = lethal_circles(world, 0..world.circles.len());
     circles.extend(world.polygon_corners().into_iter().map(|center| Circle {
         center,
         radius: 0.0,
@@ -395,17 +395,17 @@ pub fn shortest_lethal_free_length(world: &World, a: &Point, b: &Point) -> Optio
     d.is_finite().then_some(d)
 }
 
-/// Length of the exact shortest path from `a` to `b` round the lethal circles of `zones`
+/// Length of the exact shortest path from `a` to `b` round the lethal circles of `threats`
 /// only. With fewer obstacles in the way it is never longer than round all of them: a lower
 /// bound on [`shortest_lethal_free_length`] that costs only as much as those few circles.
 #[must_use]
 pub fn shortest_round(
     world: &World,
-    zones: impl IntoIterator<Item = usize>,
+    threats: impl IntoIterator<Item = usize>,
     a: &Point,
     b: &Point,
 ) -> Option<f64> {
-    let g = build(&lethal_circles(world, zones), &[*a, *b]);
+    let g = build(&lethal_circles(world, threats), &[*a, *b]);
     let d = g.dijkstra(0)[1];
     d.is_finite().then_some(d)
 }
@@ -458,8 +458,8 @@ impl TangentHeuristic {
     #[must_use]
     pub fn applies(world: &World) -> bool {
         let polygons = world.operating_area.is_some() || !world.no_fly.is_empty();
-        world.zones.len() <= MAX_HEURISTIC_THREATS
-            && (!world.zones.is_empty() || polygons)
+        world.circles.len() <= MAX_HEURISTIC_THREATS
+            && (!world.circles.is_empty() || polygons)
             && (!polygons || world.polygon_corners().len() <= MAX_HEURISTIC_CORNERS)
     }
 
@@ -474,7 +474,7 @@ impl TangentHeuristic {
         let g = exact_graph(world, &circles, &[*goal, *start]);
         let dist = g.dijkstra(0);
         let shortest_from_start = Some(dist[1]).filter(|d| d.is_finite());
-        let threats = world.zones.len();
+        let threats = world.circles.len();
         let mut nodes = Vec::new();
         let mut corners = vec![(Point::origin(), f64::INFINITY); circles.len() - threats];
         for (n, d) in g.nodes.iter().zip(dist).filter(|(_, d)| d.is_finite()) {

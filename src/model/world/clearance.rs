@@ -240,7 +240,7 @@ impl World {
     fn lethal_violation(&self, checked: Checked, margin: f64, exact: bool) -> Option<Violation> {
         // The keep-out circle is the lethal one grown by the safety margin.
         let within = |i: usize, distance: f64| {
-            let z = &self.zones[i];
+            let z = &self.circles[i];
             let radius = if exact {
                 z.lethal_radius
             } else {
@@ -252,14 +252,14 @@ impl World {
         match checked {
             Checked::Point(p) => {
                 self.index.for_each_near(p, p, |i| {
-                    found = within(i, (p - self.zones[i].center).norm());
+                    found = within(i, (p - self.circles[i].center).norm());
                     found.is_none()
                 });
             }
             Checked::Element(e) => {
                 let (min, max) = e.bounding_box();
                 self.index.for_each_in_box(&min, &max, |i| {
-                    found = within(i, e.distance_to(&self.zones[i].center));
+                    found = within(i, e.distance_to(&self.circles[i].center));
                     found.is_none()
                 });
             }

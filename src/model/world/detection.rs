@@ -3,7 +3,7 @@
 //! into sightings that say when the aircraft senses them.
 
 use super::motion::{first_reached, route_reaches};
-use super::{Motion, NoFlyZone, Restriction, SeenIds, Threat, Vehicle, World, check_threat};
+use super::{Motion, NoFlyZone, SeenIds, Threat, Vehicle, World, Zone, check_threat};
 use crate::error::PlanError;
 use crate::model::geometry::{Point, segment_point_distance};
 use crate::model::path::PathElement;
@@ -90,7 +90,7 @@ pub enum Sighting {
     /// A threat, sensed within `Ru + r_max_m` of its centre.
     Threat(Threat),
     /// A no-fly zone, sensed within `Ru` of its polygon.
-    Zone(Restriction),
+    Zone(Zone),
 }
 
 impl Sighting {
@@ -185,7 +185,7 @@ impl World {
             .filter(|t| !told(&t.id))
             .cloned()
             .collect();
-        let mut zones: Vec<Restriction> = self
+        let mut zones: Vec<Zone> = self
             .all_no_fly()
             .filter(|z| !told(&z.id))
             .cloned()
@@ -224,8 +224,8 @@ impl World {
                     sightings.push(Sighting::Threat(t.clone()));
                 }
                 Detection::Zone(zone) => {
-                    let restriction = self.restriction(&format!("{list}[{i}]"), zone)?;
-                    sightings.extend(restriction.map(Sighting::Zone));
+                    let applied = self.applied_zone(&format!("{list}[{i}]"), zone)?;
+                    sightings.extend(applied.map(Sighting::Zone));
                 }
             }
         }

@@ -1,5 +1,5 @@
-//! Uniform-bucket spatial index over the boxes that hold the world's zones, so that a
-//! collision or cost query along a segment only looks at the zones whose box touches the
+//! Uniform-bucket spatial index over the boxes that hold the threats' circles, so that a
+//! collision or cost query along a segment only looks at the threats whose box touches the
 //! buckets the segment crosses: a world of 1000 threats costs about as much per query as one
 //! of 10. It knows boxes, not shapes: the world decides what each box must hold.
 
@@ -20,9 +20,9 @@ pub struct ThreatIndex {
 }
 
 impl ThreatIndex {
-    /// Buckets every box `(min, max)` (its index is its zone's id) into each cell it touches,
+    /// Buckets every box `(min, max)` (its index is its threat's) into each cell it touches,
     /// on a grid over the area from `area_min` to `area_max`; a box outside the area goes
-    /// into the edge cells nearest it, so that a box query finds every zone whose box it meets.
+    /// into the edge cells nearest it, so that a box query finds every threat whose box it meets.
     ///
     /// # Panics
     /// With 2³² boxes or more.
@@ -82,7 +82,7 @@ impl ThreatIndex {
         }
     }
 
-    /// Calls `visit` with the id of every zone that may touch segment `a`–`b` (a zone may be
+    /// Calls `visit` with the id of every threat that may touch segment `a`–`b` (a threat may be
     /// offered more than once); stops early and returns `false` as soon as `visit` does.
     pub fn for_each_near(
         &self,
@@ -141,8 +141,8 @@ impl ThreatIndex {
         }
     }
 
-    /// Calls `visit` with every zone bucketed in a cell that the box from `min` to `max`
-    /// overlaps (a zone may come more than once), until it returns false; returns whether it
+    /// Calls `visit` with every threat bucketed in a cell that the box from `min` to `max`
+    /// overlaps (a threat may come more than once), until it returns false; returns whether it
     /// never did.
     pub fn for_each_in_box(
         &self,

@@ -1,6 +1,6 @@
 //! The world a route is planned in, built from its input (`input`: bounds, threats, vehicle,
 //! no-fly zones) once validated: a [`World`] holds each threat's lethal and exposure radii with
-//! the radar range already added, the zones, and the indexes the planners' collision and cost
+//! the radar range already added (its circles), the zones, and the indexes the planners' collision and cost
 //! queries go through.
 
 mod airborne;
@@ -39,18 +39,18 @@ pub use threat_times::MovingThreat;
 use validation::finite_point;
 pub(crate) use validation::{finite, non_negative, positive};
 
-/// The zones whose exposure circle grown by a reach may hold a point (see
-/// [`World::zone_reach`]).
+/// The threats whose exposure circle grown by a reach may hold a point (see
+/// [`World::circle_reach`]).
 #[derive(Debug, Clone)]
-pub struct ZoneReach {
+pub struct CircleReach {
     index: ThreatIndex,
 }
 
-impl ZoneReach {
-    /// Calls `visit` once with the index of every zone whose grown circle's box holds `p`
+impl CircleReach {
+    /// Calls `visit` once with the index of every threat whose grown circle's box holds `p`
     /// (and perhaps a few more near it).
     pub fn for_each_at(&self, p: &Point, mut visit: impl FnMut(usize)) {
-        // One bucket holds each zone once.
+        // One bucket holds each threat once.
         self.index.for_each_in_box(p, p, |i| {
             visit(i);
             true
@@ -60,7 +60,7 @@ impl ZoneReach {
 
 /// A no-fly zone that applies at the cruise altitude.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Restriction {
+pub struct Zone {
     /// The zone's id.
     pub id: String,
     /// Its polygon (where it is at t = 0 when it moves).
@@ -69,9 +69,9 @@ pub struct Restriction {
     pub motion: Motion,
 }
 
-/// A threat's zones with the radar range added.
+/// A threat's circles with the radar range added.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Zone {
+pub struct ThreatCircles {
     /// Centre, metres.
     pub center: Point,
     /// `Ru + r_min_m`: never entered.
@@ -95,15 +95,15 @@ pub struct World {
     pub operating_area: Option<Polygon>,
     /// The no-fly zones that apply at the cruise altitude and stay as they are: paths stay
     /// out of them, the safety margin from their edges.
-    pub no_fly: Vec<Restriction>,
+    pub no_fly: Vec<Zone>,
     /// The applicable no-fly zones that move or exist only for a window.
-    pub moving_no_fly: Vec<Restriction>,
+    pub moving_no_fly: Vec<Zone>,
     /// Vehicle limits.
     pub vehicle: Vehicle,
     /// The threats that stay as they are, as given.
     pub threats: Vec<Threat>,
     /// Zones, same order as `threats`.
-    pub zones: Vec<Zone>,
+    pub circles: Vec<ThreatCircles>,
     /// The threats that move or exist only for a window: checked at the times they are met.
     pub moving: Vec<MovingThreat>,
     /// Other aircraft, kept from by their separation.
@@ -152,9 +152,9 @@ impl World {
             ));
         }
         check_threats("threats", &threats)?;
-        let zone = |t: &Threat| {
+        let circles_of = |t: &Threat| {
             let lethal_radius = t.lethal_radius(vehicle.radar_range_m);
-            Zone {
+            ThreatCircles {
                 center: t.center,
                 lethal_radius,
                 exposure_radius: t.exposure_radius(vehicle.radar_range_m),
@@ -163,18 +163,18 @@ impl World {
         };
         let (threats, moving): (Vec<Threat>, Vec<Threat>) =
             threats.into_iter().partition(|t| t.motion.is_static());
-        let zones: Vec<Zone> = threats.iter().map(zone).collect();
+        let circles: Vec<ThreatCircles> = threats.iter().map(circles_of).collect();
         let moving = moving
             .into_iter()
             .map(|threat| MovingThreat {
-                zone: zone(&threat),
+                circles: circles_of(&threat),
                 threat,
             })
             .collect();
-        // A zone's box holds its exposure circle and its keep-out circle grown by the most a
+        // A threat's box holds its exposure circle and its keep-out circle grown by the most a
         // clearance query adds to it (the lattice's arc allowance).
         let extra_reach = vehicle.step_arc_allowance();
-        let boxes: Vec<(Point, Point)> = zones
+        let boxes: Vec<(Point, Point)> = circles
             .iter()
             .map(|z| {
                 let r = z.exposure_radius.max(z.keep_out_radius + extra_reach);
@@ -190,7 +190,7 @@ impl World {
             moving_no_fly: Vec::new(),
             vehicle,
             threats,
-            zones,
+            circles,
             moving,
             traffic: std::sync::Arc::default(),
             index,
@@ -233,8 +233,8 @@ impl World {
         let mut ids = SeenIds::new("no_fly_zones");
         for (i, zone) in zones.iter().enumerate() {
             ids.note(&zone.id, i)?;
-            if let Some(restriction) = self.restriction(&format!("no_fly_zones[{i}]"), zone)? {
-                self.add_zone(restriction);
+            if let Some(applied) = self.applied_zone(&format!("no_fly_zones[{i}]"), zone)? {
+                self.add_zone(applied);
             }
         }
         Ok(self)
@@ -248,7 +248,7 @@ impl World {
     }
 
     /// Adds an applicable zone to those that stay or those that change with time.
-    fn add_zone(&mut self, zone: Restriction) {
+    fn add_zone(&mut self, zone: Zone) {
         if zone.motion.is_static() {
             self.no_fly.push(zone);
         } else {
@@ -264,9 +264,9 @@ impl World {
         self.zone_times = std::sync::OnceLock::new();
     }
 
-    /// Validates `zone` (errors naming `at.polygon`, `at.floor_m`, …) into the restriction
+    /// Validates `zone` (errors naming `at.polygon`, `at.floor_m`, …) into the zone
     /// it is, or `None` when it does not apply at the cruise altitude.
-    fn restriction(&self, at: &str, zone: &NoFlyZone) -> Result<Option<Restriction>, PlanError> {
+    fn applied_zone(&self, at: &str, zone: &NoFlyZone) -> Result<Option<Zone>, PlanError> {
         let field = |name: &str| format!("{at}.{name}");
         let polygon = Polygon::new(&field("polygon"), &zone.polygon)?;
         zone.motion.check(at)?;
@@ -289,7 +289,7 @@ impl World {
         let applies = self.vehicle.cruise_altitude_m.is_none_or(|altitude| {
             floor.is_none_or(|f| f <= altitude) && ceiling.is_none_or(|c| altitude <= c)
         });
-        Ok(applies.then(|| Restriction {
+        Ok(applies.then(|| Zone {
             id: zone.id.clone(),
             polygon,
             motion: zone.motion,
@@ -428,7 +428,7 @@ impl World {
             });
         }
         if let Some(threat_id) = self
-            .lethal_zone_at(p)
+            .lethal_circle_at(p)
             .map(|i| self.threats[i].id.as_str())
             .or(moving_threat)
         {
@@ -442,12 +442,12 @@ impl World {
         Ok(())
     }
 
-    /// Index of a zone whose lethal circle, grown by the safety margin, contains `p`.
+    /// Index of a threat whose lethal circle, grown by the safety margin, contains `p`.
     #[must_use]
-    pub fn lethal_zone_at(&self, p: &Point) -> Option<usize> {
+    pub fn lethal_circle_at(&self, p: &Point) -> Option<usize> {
         let mut hit = None;
         self.index.for_each_near(p, p, |i| {
-            let z = &self.zones[i];
+            let z = &self.circles[i];
             if (p - z.center).norm() < z.keep_out_radius {
                 hit = Some(i);
                 false
@@ -458,19 +458,19 @@ impl World {
         hit
     }
 
-    /// The zones bucketed by their exposure circles grown by `reach`, for point queries
+    /// The threats bucketed by their exposure circles grown by `reach`, for point queries
     /// (a potential field's influence).
     #[must_use]
-    pub fn zone_reach(&self, reach: f64) -> ZoneReach {
+    pub fn circle_reach(&self, reach: f64) -> CircleReach {
         let boxes: Vec<(Point, Point)> = self
-            .zones
+            .circles
             .iter()
             .map(|z| {
                 let r = z.exposure_radius + reach;
                 circle_box(&z.center, r)
             })
             .collect();
-        ZoneReach {
+        CircleReach {
             index: ThreatIndex::new(self.bounds.min, self.bounds.max, &boxes),
         }
     }
@@ -481,16 +481,16 @@ impl World {
     #[must_use]
     pub fn segment_is_clear(&self, a: &Point, b: &Point, extra: f64) -> bool {
         self.index.for_each_near(a, b, |i| {
-            let z = &self.zones[i];
+            let z = &self.circles[i];
             segment_point_distance(a, b, &z.center) >= z.keep_out_radius + extra
         }) && self.keeps_to_areas(a, b)
     }
 
-    /// Calls `visit` with each zone whose keep-out circle segment `a`–`b` enters (a zone
+    /// Calls `visit` with each threat whose keep-out circle segment `a`–`b` enters (a threat
     /// may come more than once).
-    pub fn for_each_zone_entered(&self, a: &Point, b: &Point, mut visit: impl FnMut(usize)) {
+    pub fn for_each_circle_entered(&self, a: &Point, b: &Point, mut visit: impl FnMut(usize)) {
         self.index.for_each_near(a, b, |i| {
-            let z = &self.zones[i];
+            let z = &self.circles[i];
             if segment_point_distance(a, b, &z.center) < z.keep_out_radius {
                 visit(i);
             }
@@ -498,12 +498,12 @@ impl World {
         });
     }
 
-    /// Calls `visit` with each zone whose keep-out circle a flown path element enters (a
-    /// zone may come more than once).
-    pub fn for_each_zone_entered_by(&self, element: &PathElement, mut visit: impl FnMut(usize)) {
+    /// Calls `visit` with each threat whose keep-out circle a flown path element enters (a
+    /// threat may come more than once).
+    pub fn for_each_circle_entered_by(&self, element: &PathElement, mut visit: impl FnMut(usize)) {
         let (min, max) = element.bounding_box();
         self.index.for_each_in_box(&min, &max, |i| {
-            let z = &self.zones[i];
+            let z = &self.circles[i];
             if element.distance_to(&z.center) < z.keep_out_radius {
                 visit(i);
             }
@@ -528,7 +528,7 @@ impl World {
     #[must_use]
     pub fn nearest_lethal(&self, path: &[PathElement]) -> Option<(usize, f64)> {
         let widest = self
-            .zones
+            .circles
             .iter()
             .map(|z| z.lethal_radius)
             .fold(0.0, f64::max);
@@ -541,7 +541,7 @@ impl World {
             // there are read, unless that box spans most of the map.
             let reach = nearest.map_or(f64::INFINITY, |(_, c)| (c + widest).max(0.0));
             let mut consider = |i: usize| {
-                let z = &self.zones[i];
+                let z = &self.circles[i];
                 // The distance to the element's box bounds the distance to the element from
                 // below: most circles are ruled out without the exact (arc) distance.
                 let outside = Vector2::new(
@@ -562,7 +562,7 @@ impl World {
                 self.index
                     .for_each_in_box(&(min - grow), &(max + grow), consider);
             } else {
-                (0..self.zones.len()).for_each(|i| {
+                (0..self.circles.len()).for_each(|i| {
                     consider(i);
                 });
             }
@@ -624,7 +624,8 @@ impl World {
         self.moving
             .iter()
             .find(|m| {
-                m.threat.motion.active_at(t) && (p - m.center_at(t)).norm() < m.zone.keep_out_radius
+                m.threat.motion.active_at(t)
+                    && (p - m.center_at(t)).norm() < m.circles.keep_out_radius
             })
             .map(|m| m.threat.id.as_str())
     }
@@ -653,7 +654,7 @@ impl World {
         let mut first: Option<(f64, f64)> = None;
         let mut more: Vec<(f64, f64)> = Vec::new();
         let clear = self.index.for_each_near(a, b, |i| {
-            let z = &self.zones[i];
+            let z = &self.circles[i];
             if segment_point_distance(a, b, &z.center) < z.keep_out_radius + extra {
                 return false;
             }
@@ -740,8 +741,8 @@ pub(crate) mod tests {
     #[test]
     fn radar_range_is_added_to_both_radii() {
         let w = World::new(bounds(), paper_vehicle(), vec![threat("a", 50e3, 50e3)]).unwrap();
-        assert!((w.zones[0].lethal_radius - 6000.0).abs() < 1e-9);
-        assert!((w.zones[0].exposure_radius - 9000.0).abs() < 1e-9);
+        assert!((w.circles[0].lethal_radius - 6000.0).abs() < 1e-9);
+        assert!((w.circles[0].exposure_radius - 9000.0).abs() < 1e-9);
     }
 
     #[test]
@@ -824,7 +825,7 @@ pub(crate) mod tests {
             };
             let exhaustive = path
                 .iter()
-                .flat_map(|e| w.zones.iter().map(move |z| e.distance_to(&z.center) - z.lethal_radius))
+                .flat_map(|e| w.circles.iter().map(move |z| e.distance_to(&z.center) - z.lethal_radius))
                 .fold(f64::INFINITY, f64::min);
             let (_, found) = w.nearest_lethal(&path).unwrap();
             proptest::prop_assert!((found - exhaustive).abs() < 1e-9, "{found} vs {exhaustive}");

@@ -5,7 +5,7 @@
 use super::motion::{MOVING_ARC_TOLERANCE_M, Motion, RelativeLeg, TimedLeg, for_each_timed_piece};
 use super::space_time::{SpaceTimeIndex, Swept};
 use super::threat_times::{MovingThreat, ThreatTimes};
-use super::{Encounter, Restriction, Threat, World};
+use super::{Encounter, Threat, World, Zone};
 use crate::error::PlanError;
 use crate::model::geometry::{Point, segment_disk_interval, segment_point_distance};
 use crate::model::path::{PathElement, flown_path};
@@ -18,7 +18,7 @@ const THREAT_HORIZON_CROSSINGS: f64 = 4.0;
 
 /// What `zone` sweeps: its polygon's box moved along its velocity over its window (its own
 /// box whatever the window when it stays).
-fn zone_swept(zone: &Restriction) -> Swept {
+fn zone_swept(zone: &Zone) -> Swept {
     let (from, until) = zone.motion.window();
     let (lo, hi) = zone.polygon.bounding_box();
     let (d1, d2) = if from.is_finite() && until.is_finite() {
@@ -52,7 +52,7 @@ pub struct Meeting {
 /// ([`Hit::meeting`]).
 enum Hit<'a> {
     Threat(&'a MovingThreat, RelativeLeg),
-    Zone(&'a Restriction, RelativeLeg, f64),
+    Zone(&'a Zone, RelativeLeg, f64),
     Aircraft(&'a str, Encounter),
 }
 
@@ -69,7 +69,7 @@ impl Hit<'_> {
             }
             Hit::Threat(moving, rel) => (
                 &moving.threat.id,
-                rel.time_at(rel.closest_fraction(&moving.zone.center)),
+                rel.time_at(rel.closest_fraction(&moving.circles.center)),
             ),
             Hit::Zone(zone, rel, margin) => {
                 let line = rel.line();
@@ -99,14 +99,14 @@ fn threat_hit<'a>(
 ) -> Option<Hit<'a>> {
     let motion = &moving.threat.motion;
     let rel = motion.relative(leg, lead)?;
-    let reach = moving.zone.lethal_radius + keep + motion.drift(lead);
-    (segment_point_distance(&rel.start, &rel.end, &moving.zone.center) < reach)
+    let reach = moving.circles.lethal_radius + keep + motion.drift(lead);
+    (segment_point_distance(&rel.start, &rel.end, &moving.circles.center) < reach)
         .then_some(Hit::Threat(moving, rel))
 }
 
 /// Whether `leg` comes within `keep` (and the zone's drift over `lead` seconds) of `zone` as
 /// it is then.
-fn zone_hit<'a>(zone: &'a Restriction, leg: &TimedLeg, keep: f64, lead: f64) -> Option<Hit<'a>> {
+fn zone_hit<'a>(zone: &'a Zone, leg: &TimedLeg, keep: f64, lead: f64) -> Option<Hit<'a>> {
     let rel = zone.motion.relative(leg, lead)?;
     let margin = keep + zone.motion.drift(lead);
     // Most zones are far from the leg: their bounding circle says so at once.
@@ -125,7 +125,7 @@ fn zone_hit<'a>(zone: &'a Restriction, leg: &TimedLeg, keep: f64, lead: f64) -> 
 /// moving zones and other aircraft's pieces (by their place in [`World::traffic`]).
 struct Near<'a> {
     threats: Vec<&'a MovingThreat>,
-    zones: Vec<&'a Restriction>,
+    zones: Vec<&'a Zone>,
     aircraft: Vec<usize>,
 }
 
@@ -149,7 +149,8 @@ impl World {
                 && m.active_from_s.is_none_or(|from| from <= earliest_s)
         };
         if let Some(m) = self.moving.iter().find(|m| {
-            for_good(&m.threat.motion) && (goal - m.zone.center).norm() < m.zone.keep_out_radius
+            for_good(&m.threat.motion)
+                && (goal - m.circles.center).norm() < m.circles.keep_out_radius
         }) {
             return Err(PlanError::GoalInThreat {
                 threat_id: m.threat.id.clone(),
@@ -194,7 +195,7 @@ impl World {
     }
 
     /// Every applicable no-fly zone, those that stay and those that move.
-    pub fn all_no_fly(&self) -> impl Iterator<Item = &Restriction> {
+    pub fn all_no_fly(&self) -> impl Iterator<Item = &Zone> {
         self.no_fly.iter().chain(&self.moving_no_fly)
     }
 
@@ -298,8 +299,8 @@ impl World {
                 0.0,
                 |i| {
                     let m = &self.moving[i];
-                    let distance = radius + reach + m.zone.lethal_radius;
-                    if swept_within(&m.threat.motion, m.zone.center, distance) {
+                    let distance = radius + reach + m.circles.lethal_radius;
+                    if swept_within(&m.threat.motion, m.circles.center, distance) {
                         threats.push(m);
                     }
                     true
@@ -355,8 +356,8 @@ impl World {
                     let (u0, u1) = segment_disk_interval(
                         &rel.start,
                         &rel.end,
-                        &moving.zone.center,
-                        moving.zone.exposure_radius,
+                        &moving.circles.center,
+                        moving.circles.exposure_radius,
                     )?;
                     Some(rel.time_at(u1) - rel.time_at(u0))
                 });
@@ -456,8 +457,8 @@ impl World {
         for_each_timed_piece(path, t0, self.vehicle.speed_mps, |piece| {
             for moving in &self.moving {
                 if let Some(rel) = moving.threat.motion.relative(piece, 0.0) {
-                    let d = segment_point_distance(&rel.start, &rel.end, &moving.zone.center);
-                    nearest = nearest.min(d - piece.slack - moving.zone.lethal_radius);
+                    let d = segment_point_distance(&rel.start, &rel.end, &moving.circles.center);
+                    nearest = nearest.min(d - piece.slack - moving.circles.lethal_radius);
                 }
             }
             true
@@ -528,7 +529,7 @@ mod tests {
                     prop::collection::vec(query, 20),
                 ),
                 |(zones, queries)| {
-                    let zones: Vec<Restriction> = zones
+                    let zones: Vec<Zone> = zones
                         .iter()
                         .map(|&((x, y, side), velocity, window)| {
                             let ring = [
@@ -537,7 +538,7 @@ mod tests {
                                 Point::new(x + side, y + side),
                                 Point::new(x, y + side),
                             ];
-                            Restriction {
+                            Zone {
                                 id: "z".into(),
                                 polygon: Polygon::new("z", &ring).unwrap(),
                                 motion: Motion {

@@ -6,7 +6,7 @@
 //! made one search expansion cost 15 ms.)
 
 use super::space_time::{SpaceTimeIndex, Swept};
-use super::{Threat, Zone};
+use super::{Threat, ThreatCircles};
 use crate::model::geometry::Point;
 use nalgebra::Vector2;
 
@@ -16,7 +16,7 @@ pub struct MovingThreat {
     /// The threat as given.
     pub threat: Threat,
     /// Its circles at t = 0.
-    pub zone: Zone,
+    pub circles: ThreatCircles,
 }
 
 impl MovingThreat {
@@ -148,7 +148,7 @@ fn slab_box(m: &MovingThreat, slabs: Slabs, k: usize) -> Option<Swept> {
         return None;
     }
     let (a, b) = (m.center_at(ta), m.center_at(tb));
-    let radius = Vector2::repeat(m.zone.exposure_radius.max(m.zone.lethal_radius));
+    let radius = Vector2::repeat(m.circles.exposure_radius.max(m.circles.lethal_radius));
     Some(Swept {
         lo: a.inf(&b) - radius,
         hi: a.sup(&b) + radius,
@@ -162,7 +162,7 @@ fn slab_box(m: &MovingThreat, slabs: Slabs, k: usize) -> Option<Swept> {
 mod tests {
     use super::*;
     use crate::model::world::tests::threat;
-    use crate::model::world::{Motion, Zone};
+    use crate::model::world::{Motion, ThreatCircles};
     use proptest::prelude::*;
 
     /// A moving threat of the paper's size (radar range 0) at `(x, y)` at t = 0.
@@ -174,7 +174,7 @@ mod tests {
             active_until_s: window.map(|(from, span)| from + span),
         };
         MovingThreat {
-            zone: Zone {
+            circles: ThreatCircles {
                 center: threat.center,
                 lethal_radius: threat.r_min_m,
                 exposure_radius: threat.r_max_m,
@@ -223,7 +223,7 @@ mod tests {
                     prop_assert!(offered[i] <= 1, "threat {} offered {} times", i, offered[i]);
                     let (from, until) = m.threat.motion.window();
                     let (t1, t2) = ((t - lead).max(from), (t + span + lead).min(until));
-                    let reach = m.zone.exposure_radius + keep;
+                    let reach = m.circles.exposure_radius + keep;
                     let near = t1 <= t2
                         && (0..=64).any(|k| {
                             let c = m.center_at(t1 + (t2 - t1) * f64::from(k) / 64.0);

@@ -12,7 +12,7 @@ use crate::error::PlanError;
 use crate::export::formats::{Finish, Firmware, PlanFile, feature_collection, qgc_plan};
 use crate::export::svg::render;
 use crate::model::frame::{GeoFrame, Positions};
-use crate::model::route::measure;
+use crate::model::route::{RouteMetrics, SearchStats, measure};
 use crate::request::mission::{Mission, simulate};
 use crate::search::problem::Algorithm;
 use crate::service::AppState;
@@ -130,7 +130,7 @@ fn session_map(session: &Session) -> Result<(Mission, MissionReport, Option<GeoF
         detours.map_positions(&project);
     }
     let world = local.world()?;
-    let metrics = measure(&world, &route, None, 0, 0.0);
+    let metrics = RouteMetrics::new(measure(&world, &route, None), SearchStats::default());
     let report = MissionReport {
         // A session is a route being flown, not a finished flight; the map's caption says
         // its version instead.
