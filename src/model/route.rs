@@ -239,8 +239,7 @@ impl Route {
     }
 }
 
-/// Quality and cost figures of a route: what its flown path measures ([`FlownMeasures`]) and
-/// what the search spent finding it ([`SearchStats`]), side by side on the wire.
+/// Quality and cost figures of a route.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
 pub struct RouteMetrics {
@@ -262,7 +261,8 @@ pub struct RouteMetrics {
 }
 
 impl RouteMetrics {
-    /// The metrics of a route whose flown path measures `flown`, found by `search`.
+    /// The metrics of a route whose flown path measures `flown`, found by `search`: the two
+    /// are kept apart in the code and side by side on the wire.
     #[must_use]
     pub fn new(flown: FlownMeasures, search: SearchStats) -> Self {
         Self {
