@@ -23,7 +23,7 @@ use uav_planner::model::path::PathElement;
 use uav_planner::model::traffic::{Separation, Track, airborne, first_encounter};
 use uav_planner::model::world::Sighting;
 use uav_planner::search::grid_astar::NEIGHBOURS;
-use uav_planner::{Algorithm, PlanRequest, Point, Threat, World, plan};
+use uav_planner::{Algorithm, PlanRequest, Point, Scenario, Threat, World, plan};
 
 /// The system allocator, counting the bytes live and their peak.
 struct Counting;
@@ -539,22 +539,25 @@ fn fleet(count: usize) -> Vec<Track> {
 }
 
 /// The corridor, planned among `tracks`.
-fn among(tracks: &[Track]) -> PlanRequest {
-    let mut request = traffic(0, true, 1000.0);
+fn among(tracks: &[Track]) -> Scenario {
+    let request = traffic(0, true, 1000.0);
     let avoided: Vec<(&Track, Separation)> = tracks.iter().map(|t| (t, SEPARATION)).collect();
-    request.traffic = std::sync::Arc::new(airborne(&avoided, (0.0, f64::INFINITY)));
-    request
+    let others = std::sync::Arc::new(airborne(&avoided, (0.0, f64::INFINITY)));
+    Scenario::new(&request)
+        .unwrap()
+        .with_traffic(&others)
+        .into_owned()
 }
 
 fn bench_fleet(c: &mut Criterion) {
     let mut group = c.benchmark_group("fleet");
     for count in FLEET {
         let tracks = fleet(count);
-        let request = among(&tracks);
-        group.bench_with_input(BenchmarkId::new("plan", count), &request, |b, r| {
-            b.iter(|| plan(black_box(r)));
+        let scenario = among(&tracks);
+        group.bench_with_input(BenchmarkId::new("plan", count), &scenario, |b, s| {
+            b.iter(|| black_box(s).plan());
         });
-        let Ok(planned) = plan(&request) else {
+        let Ok(planned) = scenario.plan() else {
             continue;
         };
         let mine = Track::flown("me", &planned.route.path, 0.0, 50.0);
@@ -584,20 +587,22 @@ fn fleet_report() {
     let direct = traffic(0, true, 1000.0);
     let straight = plan(&direct).map_or(f64::NAN, |p| p.metrics.length_m);
     for count in FLEET {
-        let request = among(&fleet(count));
+        let scenario = among(&fleet(count));
         let ms = |planner: &str| {
             mean_ns("fleet", planner, &count.to_string())
                 .map_or("-".to_owned(), |t| format!("{:.2}ms", t / 1e6))
         };
-        let (nodes, detour) = plan(&request).map_or(("failed".to_owned(), "-".to_owned()), |p| {
-            (
-                p.metrics.expanded_nodes.to_string(),
-                format!("{:.0}m", p.metrics.length_m - straight),
-            )
-        });
+        let (nodes, detour) = scenario
+            .plan()
+            .map_or(("failed".to_owned(), "-".to_owned()), |p| {
+                (
+                    p.metrics.expanded_nodes.to_string(),
+                    format!("{:.0}m", p.metrics.length_m - straight),
+                )
+            });
         println!(
             "{count:<10} {:>7} {:>11} {nodes:>8} {:>11} {detour:>10}",
-            request.traffic.len(),
+            scenario.world.traffic.len(),
             ms("plan"),
             ms("conflicts")
         );

@@ -111,7 +111,7 @@ pub use model::route::{Route, RouteMetrics};
 pub use model::world::{Bounds, Detection, Motion, NoFlyZone, Threat, Vehicle, World};
 pub use request::mission::{Mission, simulate};
 pub use request::replan::{PoseReport, replan};
-pub use request::{PlanRequest, plan};
+pub use request::{PlanRequest, Scenario, plan};
 pub use search::bounded::SearchLimits;
 pub use search::problem::{Algorithm, Plan, Problem};
 pub use search::tangent::shortest_lethal_free_length;

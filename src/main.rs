@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::Arc;
 use std::time::Duration;
-use uav_planner::service::api::maps::simulate_figure;
+use uav_planner::export::svg::simulated_figure;
 use uav_planner::service::auth::Tokens;
 use uav_planner::service::server::{self, ConnectionLimits};
 use uav_planner::service::sessions::embedded::EmbeddedStore;
@@ -427,7 +427,7 @@ fn main() -> ExitCode {
                 }
             };
             let simulated = match &svg {
-                Some(_) => simulate_figure(&mission).map(|(r, figure)| (r, Some(figure))),
+                Some(_) => simulated_figure(&mission).map(|(r, figure)| (r, Some(figure))),
                 None => simulate(&mission).map(|r| (r, None)),
             };
             let (report, figure) = match simulated {

@@ -6,7 +6,7 @@ use proptest::prelude::*;
 use uav_planner::Motion;
 use uav_planner::dynamic::mission::{MissionEvent, MissionOutcome, MissionReport};
 use uav_planner::{
-    Algorithm, Detection, Mission, Point, PoseReport, Threat, plan, replan, simulate,
+    Algorithm, Detection, Mission, Point, PoseReport, Scenario, Threat, plan, replan, simulate,
 };
 
 mod checker;
@@ -307,7 +307,7 @@ proptest! {
             turn_remaining_m: turn.map(|t| t * std::f64::consts::PI * v.min_turn_radius_m),
             time_s: None,
         };
-        let answer = replan(plan, &planned.route.waypoints, &pose, &[])
+        let answer = replan(&Scenario::new(plan).unwrap(), &planned.route.waypoints, &pose, &[])
             .unwrap_or_else(|e| panic!("replan from {position} heading {heading}: {e}"));
         let mut expect = truth(&mission);
         expect.lethal.truncate(plan.threats.len());
@@ -439,7 +439,7 @@ fn a_replan_goes_round_a_detected_zone_and_keeps_it() {
         ..pose
     };
     let answer = replan(
-        &mission.plan,
+        &Scenario::new(&mission.plan).unwrap(),
         &planned.route.waypoints,
         &pose,
         std::slice::from_ref(&zone),
@@ -453,7 +453,12 @@ fn a_replan_goes_round_a_detected_zone_and_keeps_it() {
         time_s: Some(-1.0),
         ..pose
     };
-    match replan(&mission.plan, &planned.route.waypoints, &late, &[]) {
+    match replan(
+        &Scenario::new(&mission.plan).unwrap(),
+        &planned.route.waypoints,
+        &late,
+        &[],
+    ) {
         Err(uav_planner::PlanError::InvalidInput { field, .. }) => assert_eq!(field, "pose.time_s"),
         other => panic!("{other:?}"),
     }
@@ -477,6 +482,12 @@ fn a_replan_goes_round_a_detected_zone_and_keeps_it() {
         .unwrap_or_else(|e| panic!("unsafe replan: {e}"));
     // Reported again, it is known: nothing new, the route kept.
     now.start = mission.plan.start;
-    let again = replan(&now, &answer.route.waypoints, &pose, &[zone]).unwrap();
+    let again = replan(
+        &Scenario::new(&now).unwrap(),
+        &answer.route.waypoints,
+        &pose,
+        &[zone],
+    )
+    .unwrap();
     assert!(again.new_threat_ids.is_empty() && !again.changed);
 }

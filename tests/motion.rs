@@ -6,7 +6,7 @@
 use proptest::prelude::*;
 use serde_json::{Value, json};
 use uav_planner::dynamic::mission::{MissionEvent, MissionOutcome};
-use uav_planner::{Detection, Mission, PlanRequest, PoseReport, plan, replan, simulate};
+use uav_planner::{Detection, Mission, PlanRequest, PoseReport, Scenario, plan, replan, simulate};
 
 mod checker;
 
@@ -295,7 +295,13 @@ fn replans_predict_moving_detections_and_keep_routes_they_never_meet() {
     let coming = crossing_threat("coming", Crossing::HeadOn, 912.0, 30.0, 1.0);
     let detected: Detection = serde_json::from_value(coming.clone()).unwrap();
     let pose = pose_at(35_000.0, 600.0);
-    let answer = replan(&mission, &planned.route.waypoints, &pose, &[detected]).unwrap();
+    let answer = replan(
+        &Scenario::new(&mission).unwrap(),
+        &planned.route.waypoints,
+        &pose,
+        &[detected],
+    )
+    .unwrap();
     assert!(answer.changed && answer.detour.is_some());
     let mut now = value.clone();
     now["start"] = json!([35_000.0, 30_000.0]);
@@ -315,14 +321,25 @@ fn replans_predict_moving_detections_and_keep_routes_they_never_meet() {
         "velocity_mps": [0.0, 30.0], "active_until_s": 400.0
     });
     let gone: Detection = serde_json::from_value(leaving).unwrap();
-    let kept = replan(&mission, &planned.route.waypoints, &pose, &[gone]).unwrap();
+    let kept = replan(
+        &Scenario::new(&mission).unwrap(),
+        &planned.route.waypoints,
+        &pose,
+        &[gone],
+    )
+    .unwrap();
     assert!(!kept.changed && kept.detour.is_none());
     // A moving detection needs the pose's time.
     let timeless: PoseReport =
         serde_json::from_value(json!({"position": [35_000.0, 30_000.0], "heading_deg": 90.0}))
             .unwrap();
     let coming: Detection = serde_json::from_value(coming).unwrap();
-    match replan(&mission, &planned.route.waypoints, &timeless, &[coming]) {
+    match replan(
+        &Scenario::new(&mission).unwrap(),
+        &planned.route.waypoints,
+        &timeless,
+        &[coming],
+    ) {
         Err(uav_planner::PlanError::InvalidInput { field, .. }) => assert_eq!(field, "pose.time_s"),
         other => panic!("{other:?}"),
     }
@@ -377,7 +394,13 @@ fn a_known_moving_threat_stays_known_through_a_replan_round_a_new_one() {
     let pose = pose_at(15_000.0, 200.0);
     let ahead = json!({"id": "ahead", "center": [30_000.0, 30_000.0], "r_min_m": 2000.0, "r_max_m": 3000.0});
     let detected: Detection = serde_json::from_value(ahead.clone()).unwrap();
-    let answer = replan(&mission, &planned.route.waypoints, &pose, &[detected]).unwrap();
+    let answer = replan(
+        &Scenario::new(&mission).unwrap(),
+        &planned.route.waypoints,
+        &pose,
+        &[detected],
+    )
+    .unwrap();
     assert!(answer.changed, "the new threat is gone round");
     let mut now = value.clone();
     now["start"] = json!([15_000.0, 30_000.0]);

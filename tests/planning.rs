@@ -6,8 +6,8 @@ use uav_planner::Motion;
 use uav_planner::dynamic::apf::ApfParams;
 use uav_planner::model::frame::Frame;
 use uav_planner::{
-    Algorithm, Bounds, Detection, Plan, PlanError, PlanRequest, Point, SearchLimits, Threat,
-    Vehicle, plan, shortest_lethal_free_length,
+    Algorithm, Bounds, Detection, Plan, PlanError, PlanRequest, Point, Scenario, SearchLimits,
+    Threat, Vehicle, plan, shortest_lethal_free_length,
 };
 
 mod checker;
@@ -236,7 +236,6 @@ proptest! {
         let request = PlanRequest {
             bounds: bounds(),
             operating_area: None,
-            bounds_shape: None,
             no_fly_zones: Vec::new(),
             geofence: None,
             start: Point::new(start.0, start.1),
@@ -251,7 +250,6 @@ proptest! {
             frame: Frame::Local,
             origin: None,
             departure_time: None,
-            traffic: std::sync::Arc::default(),
         };
         match plan(&request) {
             Ok(result) => assert_valid_route(&request, &result),
@@ -293,7 +291,6 @@ proptest! {
         let mut request = PlanRequest {
             bounds: bounds(),
             operating_area: None,
-            bounds_shape: None,
             no_fly_zones: Vec::new(),
             geofence: None,
             start: Point::new(start.0, start.1),
@@ -308,7 +305,6 @@ proptest! {
             frame: Frame::Local,
             origin: None,
             departure_time: None,
-            traffic: std::sync::Arc::default(),
         };
         let Ok((world, _)) = request.validate() else {
             return Ok(());
@@ -368,7 +364,6 @@ fn feasible_world(
             max: Point::new(goal_x + start_x, height),
         },
         operating_area: None,
-        bounds_shape: None,
         no_fly_zones: Vec::new(),
         geofence: None,
         start: Point::new(start_x, y),
@@ -391,7 +386,6 @@ fn feasible_world(
         frame: Frame::Local,
         origin: None,
         departure_time: None,
-        traffic: std::sync::Arc::default(),
     }
 }
 
@@ -1010,8 +1004,8 @@ fn a_qgroundcontrol_geofence_is_planned_around() {
             })
             .collect()
     };
-    let (localised, _) = request.localised().unwrap();
-    let mut on_plane = serde_json::to_value(localised.as_ref()).unwrap();
+    let localised = Scenario::new(&request).unwrap().local;
+    let mut on_plane = serde_json::to_value(&localised).unwrap();
     on_plane["operating_area"] = serde_json::json!(ring(0));
     on_plane["no_fly_zones"] = serde_json::json!([{"id": "p", "polygon": ring(1)}]);
     let mut expect = checker::expect_for(&on_plane);
@@ -1155,8 +1149,8 @@ fn several_inclusion_fences_make_their_union_the_operating_area() {
             );
         }
     }
-    let (localised, _) = request.localised().unwrap();
-    let mut on_plane = serde_json::to_value(localised.as_ref()).unwrap();
+    let localised = Scenario::new(&request).unwrap().local;
+    let mut on_plane = serde_json::to_value(&localised).unwrap();
     on_plane["operating_area"] = serde_json::Value::Null;
     on_plane["no_fly_zones"] = serde_json::json!([]);
     checker::check_route(

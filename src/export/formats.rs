@@ -11,8 +11,8 @@ use crate::model::path::densified;
 use crate::model::polygon::doubled_area;
 use crate::model::route::Route;
 use crate::model::world::{Detection, NoFlyZone, Threat};
-use crate::request::PlanRequest;
-use crate::request::mission::Mission;
+use crate::request::mission::MissionScenario;
+use crate::request::{PlanRequest, Scenario};
 use geojson::{Feature, FeatureCollection, Geometry, JsonObject};
 use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
@@ -85,8 +85,9 @@ fn plane_ring(geo: &GeoFrame, corners: &[Point]) -> Vec<[f64; 2]> {
 
 /// The planning area: the true shape of a geographic box when the request has one, else
 /// the rectangle `bounds`.
-fn area_ring(geo: &GeoFrame, plan: &PlanRequest) -> Vec<[f64; 2]> {
-    if let Some(shape) = &plan.bounds_shape {
+fn area_ring(geo: &GeoFrame, scenario: &Scenario) -> Vec<[f64; 2]> {
+    let plan = &scenario.local;
+    if let Some(shape) = &scenario.bounds_shape {
         return close(positions(geo, shape.vertices()));
     }
     let (min, max) = (plan.bounds.min, plan.bounds.max);
@@ -207,14 +208,14 @@ fn date_at(departure: Option<time::OffsetDateTime>, t: f64) -> Option<String> {
 #[must_use]
 pub fn feature_collection(
     geo: &GeoFrame,
-    mission: &Mission,
+    mission: &MissionScenario,
     report: &MissionReport,
     flown_name: &str,
 ) -> FeatureCollection {
-    let plan = &mission.plan;
+    let plan = &mission.scenario.local;
     let radar = plan.vehicle.radar_range_m;
     let mut features = vec![feature(
-        Geometry::new_polygon([area_ring(geo, plan)]),
+        Geometry::new_polygon([area_ring(geo, &mission.scenario)]),
         json!({"kind": "planning_area"}),
     )];
     if let Some(area) = &plan.operating_area {

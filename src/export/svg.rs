@@ -5,11 +5,13 @@
 //! was when sensed and at its closest approach.
 
 use crate::dynamic::mission::{MissionEvent, MissionOutcome, MissionReport};
+use crate::error::PlanError;
 use crate::export::formats::{ARC_STEP, timed_points};
 use crate::model::geometry::Point;
 use crate::model::path::densified;
 use crate::model::world::{Detection, NoFlyZone, Threat};
-use crate::request::mission::Mission;
+use crate::request::mission::{Mission, MissionScenario};
+use crate::search::problem::Algorithm;
 use std::fmt::Write;
 
 /// Drawing width of the map, pixels.
@@ -164,12 +166,12 @@ impl Canvas {
 impl Canvas {
     /// The mission's threats, known and unknown, moving ones with their tracks and where
     /// they were when sensed and at their closest approach to the flown path.
-    fn threats(&mut self, mission: &Mission, report: &MissionReport) {
-        let radar = mission.plan.vehicle.radar_range_m;
+    fn threats(&mut self, mission: &MissionScenario, report: &MissionReport) {
+        let radar = mission.scenario.local.vehicle.radar_range_m;
         let flown = timed_points(
             &densified(&report.flown_route.path, ARC_STEP),
             report.flown_route.eta_s.first().copied().unwrap_or(0.0),
-            mission.plan.vehicle.speed_mps,
+            mission.scenario.local.vehicle.speed_mps,
         );
         let sensed = |id: &str| {
             report.events.iter().find_map(|e| match e {
@@ -179,7 +181,7 @@ impl Canvas {
                 _ => None,
             })
         };
-        let known = mission.plan.threats.iter().map(|t| (t, true));
+        let known = mission.scenario.local.threats.iter().map(|t| (t, true));
         let unknown = mission.unknown_threats.iter().filter_map(|d| match d {
             Detection::Threat(t) => Some((t, false)),
             Detection::Zone(_) => None,
@@ -230,12 +232,12 @@ fn escape(text: &str) -> String {
 /// run `apf` for comparison and `caption` in the legend.
 #[must_use]
 pub fn render(
-    mission: &Mission,
+    mission: &MissionScenario,
     report: &MissionReport,
     apf: Option<&MissionReport>,
     caption: &str,
 ) -> String {
-    let bounds = mission.plan.bounds;
+    let bounds = mission.scenario.local.bounds;
     let (width, height) = bounds.size();
     let scale = MAP_PX / width.max(height);
     let mut c = Canvas {
@@ -255,13 +257,13 @@ pub fn render(
         c.out,
         r##"<rect x="{MARGIN_PX}" y="{MARGIN_PX}" width="{w_px:.1}" height="{h_px:.1}" fill="#fafafa" stroke="#333"/>"##
     );
-    if let Some(area) = &mission.plan.operating_area {
+    if let Some(area) = &mission.scenario.local.operating_area {
         c.polygon(
             area,
             r##"fill="none" stroke="#2e7d32" stroke-width="1.5" stroke-dasharray="10 4""##,
         );
     }
-    for zone in &mission.plan.no_fly_zones {
+    for zone in &mission.scenario.local.no_fly_zones {
         c.zone(zone, true);
     }
     c.threats(mission, report);
@@ -317,15 +319,35 @@ pub fn render(
             );
         }
     }
-    c.circle(&mission.plan.start, 6.0 / scale, r##"fill="#000""##);
-    c.label(&mission.plan.start, "start", r##"fill="#000""##);
     c.circle(
-        &mission.plan.goal,
+        &mission.scenario.local.start,
+        6.0 / scale,
+        r##"fill="#000""##,
+    );
+    c.label(&mission.scenario.local.start, "start", r##"fill="#000""##);
+    c.circle(
+        &mission.scenario.local.goal,
         6.0 / scale,
         r##"fill="#fdd835" stroke="#000""##,
     );
-    c.label(&mission.plan.goal, "goal", r##"fill="#000""##);
+    c.label(&mission.scenario.local.goal, "goal", r##"fill="#000""##);
     c.legend(h_px + 2.0 * MARGIN_PX + 16.0, caption);
     c.out.push_str("</svg>\n");
     c.out
+}
+
+/// Simulates `mission` (in any frame) with its algorithm and with the pure APF, and draws
+/// both: the CLI's and the service's figure. Returns the first's report, in the mission's
+/// frame, and the drawing.
+///
+/// # Errors
+/// As [`crate::request::mission::simulate`].
+pub fn simulated_figure(mission: &Mission) -> Result<(MissionReport, String), PlanError> {
+    let made = mission.scenario()?;
+    let report = made.simulate_local()?;
+    let mut pure = made.clone();
+    pure.scenario.local.algorithm = Algorithm::Apf;
+    let apf = pure.simulate_local().ok();
+    let figure = render(&made, &report, apf.as_ref(), report.outcome.code());
+    Ok((made.scenario.answer(Ok(report))?, figure))
 }

@@ -4,12 +4,9 @@
 
 use crate::dynamic::mission::{MissionReport, Sortie, fly};
 use crate::error::PlanError;
-use crate::model::frame::GeoFrame;
 use crate::model::world::{Detection, Sighting};
-use crate::request::PlanRequest;
+use crate::request::{PlanRequest, Scenario};
 use serde::{Deserialize, Serialize};
-use std::borrow::Cow;
-use std::time::Instant;
 
 /// A mission: a plan request plus the threats and zones the aircraft does not know about yet.
 /// Members it does not name (a scenario file's descriptive ones) are ignored when it is read.
@@ -25,32 +22,44 @@ pub struct Mission {
     pub unknown_threats: Vec<Detection>,
 }
 
-impl Mission {
-    /// The mission on the local plane, with the geographic frame it was given in (`None`
-    /// for `local`).
-    ///
-    /// # Errors
-    /// As [`PlanRequest::localised`], naming unknown threats' centres too.
-    pub fn localised(&self) -> Result<(Cow<'_, Mission>, Option<GeoFrame>), PlanError> {
-        let (plan, Some(geo)) = self.plan.localised()? else {
-            return Ok((Cow::Borrowed(self), None));
-        };
-        let local = Mission {
-            plan: plan.into_owned(),
-            unknown_threats: geo.local_detections("unknown_threats", &self.unknown_threats)?,
-        };
-        Ok((Cow::Owned(local), Some(geo)))
-    }
+/// A mission made, once, into its plan's [`Scenario`] and its unknown threats and zones on
+/// the same plane: what a simulation flies and its map draws.
+#[derive(Debug, Clone)]
+pub struct MissionScenario {
+    /// The plan's scenario.
+    pub scenario: Scenario,
+    /// The threats and zones the aircraft does not know about yet, on the local plane.
+    pub unknown_threats: Vec<Detection>,
+}
 
-    /// Validates a local mission into the core's sortie.
+impl Mission {
+    /// The mission's scenario.
     ///
     /// # Errors
-    /// As [`PlanRequest::validate`], and unknown threats' and zones' errors naming
+    /// As [`Scenario::new`], naming unknown threats' centres too.
+    pub fn scenario(&self) -> Result<MissionScenario, PlanError> {
+        let scenario = Scenario::new(&self.plan)?;
+        let unknown_threats = match &scenario.geo {
+            Some(geo) => geo.local_detections("unknown_threats", &self.unknown_threats)?,
+            None => self.unknown_threats.clone(),
+        };
+        Ok(MissionScenario {
+            scenario,
+            unknown_threats,
+        })
+    }
+}
+
+impl MissionScenario {
+    /// The core's sortie: the known world, the static problem and the unknown threats.
+    ///
+    /// # Errors
+    /// As [`Scenario::problem`], and unknown threats' and zones' errors naming
     /// `unknown_threats[i]` (an id may repeat a known one's only for that same threat or
     /// zone).
-    pub fn validate(&self) -> Result<Sortie, PlanError> {
-        let request = &self.plan;
-        let (known, problem) = request.validate()?;
+    pub fn sortie(&self) -> Result<Sortie, PlanError> {
+        let problem = self.scenario.problem()?;
+        let known = &self.scenario.world;
         let unknown = known.sightings("unknown_threats", &self.unknown_threats)?;
         let other_than_known = |s: &Sighting| match s {
             Sighting::Threat(t) => known.all_threats().any(|k| k.id == t.id && k != t),
@@ -71,8 +80,9 @@ impl Mission {
                 ),
             ));
         }
+        let request = &self.scenario.local;
         Ok(Sortie {
-            known,
+            known: known.clone(),
             problem,
             unknown,
             algorithm: request.algorithm,
@@ -87,8 +97,25 @@ impl Mission {
 /// Validation errors of the request or of the unknown threats, and a static route that cannot
 /// be planned. Failures in flight are reported in [`MissionReport::outcome`] instead.
 pub fn simulate(mission: &Mission) -> Result<MissionReport, PlanError> {
-    let began = Instant::now();
-    let (local, geo) = mission.localised()?;
-    let flown = local.validate().and_then(|sortie| fly(&sortie, began));
-    GeoFrame::answer(geo.as_ref(), flown)
+    mission.scenario()?.simulate()
+}
+
+impl MissionScenario {
+    /// Flies the mission (see [`simulate`]), answered in its frame.
+    ///
+    /// # Errors
+    /// As [`simulate`].
+    pub fn simulate(&self) -> Result<MissionReport, PlanError> {
+        let flown = self.simulate_local();
+        self.scenario.answer(flown)
+    }
+
+    /// Flies the mission on the local plane.
+    ///
+    /// # Errors
+    /// As [`simulate`].
+    pub fn simulate_local(&self) -> Result<MissionReport, PlanError> {
+        self.sortie()
+            .and_then(|sortie| fly(&sortie, self.scenario.made()))
+    }
 }

@@ -8,7 +8,7 @@ use crate::model::frame::Positions;
 use crate::model::geometry::{Point, heading_deg_to_angle};
 use crate::model::route::{Route, RouteMetrics, SearchStats, measure};
 use crate::model::world::{Detection, NoFlyZone, Sighting, Threat};
-use crate::request::PlanRequest;
+use crate::request::Scenario;
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
@@ -54,23 +54,16 @@ pub struct ReplanAnswer {
     pub metrics: RouteMetrics,
 }
 
-/// How late an aircraft at `pose` is against `route` (the route it was flying; both in
-/// `request`'s frame): the pose's `time_s` less the time the route planned for the point of
-/// its waypoints' polyline nearest the pose (read between the waypoints' `eta_s`); `None`
-/// when the pose has no time or the route no times.
-///
-/// # Errors
-/// Positions that cannot be placed in the frame.
-pub fn lateness_s(
-    request: &PlanRequest,
-    route: &Route,
-    pose: &PoseReport,
-) -> Result<Option<f64>, PlanError> {
+/// How late an aircraft at `pose` is against `route` (the route it was flying; both in the
+/// frame of `scenario`'s request): the pose's `time_s` less the time the route planned for the
+/// point of its waypoints' polyline nearest the pose (read between the waypoints' `eta_s`);
+/// `None` when the pose has no time or the route no times.
+#[must_use]
+pub fn lateness_s(scenario: &Scenario, route: &Route, pose: &PoseReport) -> Option<f64> {
     let (Some(now), true) = (pose.time_s, route.eta_s.len() == route.waypoints.len()) else {
-        return Ok(None);
+        return None;
     };
-    let (_, geo) = request.localised()?;
-    let local = |p: Point| geo.as_ref().map_or(p, |g| g.project(p));
+    let local = |p: Point| scenario.geo.as_ref().map_or(p, |g| g.project(p));
     let at = local(pose.position);
     let waypoints: Vec<Point> = route.waypoints.iter().map(|p| local(*p)).collect();
     let planned = waypoints
@@ -87,16 +80,16 @@ pub fn lateness_s(
         })
         .min_by(|a, b| a.0.total_cmp(&b.0))
         .map_or(route.eta_s.first().copied().unwrap_or(0.0), |(_, t)| t);
-    Ok(Some(now - planned))
+    Some(now - planned)
 }
 
-/// Replans `request`'s route `route` (both in the request's frame, local or `wgs84`) from
+/// Replans `scenario`'s route `route` (both in the request's frame, local or `wgs84`) from
 /// `pose` around `detected` threats and zones.
 ///
 /// # Errors
 /// Positions that cannot be placed in the frame, and [`hybrid::replan_route`]'s errors.
 pub fn replan(
-    request: &PlanRequest,
+    scenario: &Scenario,
     route: &[Point],
     pose: &PoseReport,
     detected: &[Detection],
@@ -110,8 +103,8 @@ pub fn replan(
             "must be a finite number of seconds, not negative",
         ));
     }
-    let (local, geo) = request.localised()?;
-    let known = local.world()?;
+    let (request, local, geo) = (&scenario.given, &scenario.local, &scenario.geo);
+    let known = &scenario.world;
     let (position, local_route, local_detected) = match &geo {
         Some(geo) => (
             geo.to_local("pose.position", pose.position)?,
@@ -154,11 +147,12 @@ pub fn replan(
         exposure_weight: local.exposure_weight,
         limits: local.limits,
     };
-    let r = hybrid::replan_route(&known, &local_route, &local_pose, &sightings, &settings)
-        .map_err(|e| match &geo {
+    let r = hybrid::replan_route(known, &local_route, &local_pose, &sightings, &settings).map_err(
+        |e| match &geo {
             Some(g) => g.error_in_frame(e),
             None => e,
-        })?;
+        },
+    )?;
     let metrics = RouteMetrics::new(
         measure(&r.world, &r.route, local_pose.heading),
         SearchStats::since(began, r.expanded_nodes),

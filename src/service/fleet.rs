@@ -12,10 +12,10 @@ use crate::error::PlanError;
 use crate::model::geometry::Point;
 use crate::model::route::Route;
 use crate::model::traffic::Separation;
-use crate::request::PlanRequest;
 use crate::request::fleet::{
     self, Aircraft, Among, FiledFleet, FleetError, Flight, Footprint, Own, on_clock,
 };
+use crate::request::{PlanRequest, Scenario};
 use serde::Deserialize;
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, PoisonError};
@@ -491,7 +491,7 @@ fn aircraft(sessions: &[Session]) -> Vec<Aircraft<'_>> {
         .collect()
 }
 
-/// Plans `request` with `job` among `snapshot`'s aircraft as `pilot`, who begins at
+/// Plans `scenario` with `job` among `snapshot`'s aircraft as `pilot`, who begins at
 /// `departure` (see [`fleet::plan_among`]): the other sessions as the core's aircraft, the
 /// airspace's epoch as its clock, those `shared` holds as they fly now seen there.
 ///
@@ -500,9 +500,9 @@ fn aircraft(sessions: &[Session]) -> Vec<Aircraft<'_>> {
 pub fn plan_among<T>(
     snapshot: &Snapshot,
     pilot: &Pilot,
-    request: &PlanRequest,
+    scenario: &Scenario,
     (departure, shared): ((Point, f64), &[Arc<FiledFleet>]),
-    job: impl Fn(&PlanRequest) -> Result<T, PlanError>,
+    job: impl Fn(&Scenario) -> Result<T, PlanError>,
     route_of: impl Fn(&T) -> &Route,
 ) -> Result<Among<T>, ApiError> {
     let others = aircraft(&snapshot.others);
@@ -515,7 +515,7 @@ pub fn plan_among<T>(
     let epoch = epoch(&snapshot.airspace);
     let shared: Vec<&FiledFleet> = shared.iter().map(AsRef::as_ref).collect();
     Ok(fleet::plan_among(
-        &others, &own, epoch, request, departure, &shared, job, route_of,
+        &others, &own, epoch, scenario, departure, &shared, job, route_of,
     )?)
 }
 

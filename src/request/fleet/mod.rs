@@ -9,7 +9,7 @@ mod footprint;
 pub use filed::FiledFleet;
 pub use footprint::Footprint;
 
-use super::PlanRequest;
+use super::{PlanRequest, Scenario};
 use crate::error::PlanError;
 use crate::model::frame::GeoFrame;
 use crate::model::geometry::Point;
@@ -409,15 +409,16 @@ pub fn plan_among<T>(
     others: &[Aircraft],
     own: &Own,
     epoch: Option<OffsetDateTime>,
-    request: &PlanRequest,
+    scenario: &Scenario,
     departure: (Point, f64),
     shared: &[&FiledFleet],
-    job: impl Fn(&PlanRequest) -> Result<T, PlanError>,
+    job: impl Fn(&Scenario) -> Result<T, PlanError>,
     route_of: impl Fn(&T) -> &Route,
 ) -> Result<Among<T>, FleetError> {
+    let request = &scenario.given;
     let traffic = Traffic::new(others, own, epoch, request)?;
     if !own.deconflict {
-        let answer = job(request)?;
+        let answer = job(scenario)?;
         return Ok(traffic.among(own, request, (answer, 0), route_of)?);
     }
     let departure = (traffic.plane.local(departure.0), departure.1);
@@ -431,16 +432,15 @@ pub fn plan_among<T>(
     let straight = (traffic.plane.local(request.goal) - departure.0).norm();
     let horizon =
         departure.1 + HORIZON_STRETCH * straight / request.vehicle.speed_mps + HORIZON_EXTRA_S;
-    let mut planning = request.clone();
     let mut until_s = horizon;
-    let mut filed_alone;
+    let (mut among, mut filed_alone);
     let planned = loop {
-        let (airborne, alone) = traffic.airborne(own, (departure.1, until_s), shared);
-        (planning.traffic, filed_alone) = (Arc::new(airborne), alone);
-        let outcome = job(&planning);
+        let (airborne, filed) = traffic.airborne(own, (departure.1, until_s), shared);
+        (among, filed_alone) = (Arc::new(airborne), filed);
+        let outcome = job(&scenario.with_traffic(&among));
         match &outcome {
             Ok(answer)
-                if alone > 0
+                if filed_alone > 0
                     && until_s.is_finite()
                     && arrival_s(route_of(answer)).is_some_and(|t| t > until_s) =>
             {
@@ -451,10 +451,10 @@ pub fn plan_among<T>(
     };
     let answer = match planned {
         Ok(answer) => answer,
-        Err(_) if !planning.traffic.is_empty() => {
+        Err(_) if !among.is_empty() => {
             // Refused among them: the plan without them says whether they are the reason
             // (and its error, if it has one, names none of them).
-            let free = job(request)?;
+            let free = job(scenario)?;
             let blocking: Vec<Conflict> = traffic
                 .conflicts(own, request, route_of(&free))?
                 .into_iter()
@@ -543,14 +543,14 @@ pub(super) mod tests {
             separation: SEPARATION,
             deconflict,
         };
-        let plan = crate::request::plan;
+        let plan = Scenario::plan;
         let start = (west.start, 0.0);
         let among = |deconflict, shared: &[&FiledFleet]| {
             plan_among(
                 &others,
                 &own(deconflict),
                 None,
-                &west,
+                &Scenario::new(&west).unwrap(),
                 start,
                 shared,
                 plan,
@@ -600,7 +600,7 @@ pub(super) mod tests {
             &others,
             &own(true),
             None,
-            &beside,
+            &Scenario::new(&beside).unwrap(),
             (beside.start, 0.0),
             &[],
             plan,
@@ -671,13 +671,13 @@ pub(super) mod tests {
             deconflict,
         };
         let start = (own_request.start, 0.0);
-        let plan = crate::request::plan;
+        let plan = Scenario::plan;
         let among = |deconflict| {
             plan_among(
                 &others,
                 &own(deconflict),
                 None,
-                &own_request,
+                &Scenario::new(&own_request).unwrap(),
                 start,
                 &[],
                 plan,

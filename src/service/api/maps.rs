@@ -8,13 +8,12 @@
 
 use crate::dynamic::hybrid::Detour;
 use crate::dynamic::mission::{MissionEvent, MissionOutcome, MissionReport};
-use crate::error::PlanError;
 use crate::export::formats::{Finish, Firmware, PlanFile, feature_collection, qgc_plan};
 use crate::export::svg::render;
 use crate::model::frame::{GeoFrame, Positions};
 use crate::model::route::{RouteMetrics, SearchStats, measure};
-use crate::request::mission::{Mission, simulate};
-use crate::search::problem::Algorithm;
+use crate::request::Scenario;
+use crate::request::mission::MissionScenario;
 use crate::service::AppState;
 use crate::service::auth::Caller;
 use crate::service::error::{ApiError, ProblemDocument, SessionRejections, UavId};
@@ -95,7 +94,7 @@ fn no_geographic_frame(what: &str) -> ApiError {
 /// GeoJSON of a mission and its report on the local plane of `geo`.
 pub fn geojson_answer(
     geo: Option<&GeoFrame>,
-    mission: &Mission,
+    mission: &MissionScenario,
     report: &MissionReport,
     flown_name: &str,
 ) -> Result<Response, ApiError> {
@@ -113,8 +112,8 @@ pub fn geojson_answer(
 
 /// A session drawn as a mission on the local plane: its current route as the flown one and
 /// its detours as events.
-fn session_map(session: &Session) -> Result<(Mission, MissionReport, Option<GeoFrame>), ApiError> {
-    let (local, geo) = session.request.localised()?;
+fn session_map(session: &Session) -> Result<(MissionScenario, MissionReport), ApiError> {
+    let scenario = Scenario::new(&session.request)?;
     let mut route = session.route.clone();
     let mut detours: Vec<Detour> = session
         .history
@@ -124,18 +123,20 @@ fn session_map(session: &Session) -> Result<(Mission, MissionReport, Option<GeoF
             _ => None,
         })
         .collect();
-    if let Some(geo) = &geo {
+    if let Some(geo) = &scenario.geo {
         let project = |p| geo.project(p);
         route.map_positions(&project);
         detours.map_positions(&project);
     }
-    let world = local.world()?;
-    let metrics = RouteMetrics::new(measure(&world, &route, None), SearchStats::default());
+    let metrics = RouteMetrics::new(
+        measure(&scenario.world, &route, None),
+        SearchStats::default(),
+    );
     let report = MissionReport {
         // A session is a route being flown, not a finished flight; the map's caption says
         // its version instead.
         outcome: MissionOutcome::ReachesGoal,
-        algorithm: local.algorithm,
+        algorithm: scenario.local.algorithm,
         static_route: None,
         flown_route: route,
         detours: detours.len(),
@@ -145,11 +146,11 @@ fn session_map(session: &Session) -> Result<(Mission, MissionReport, Option<GeoF
             .collect(),
         metrics,
     };
-    let mission = Mission {
-        plan: local.into_owned(),
+    let mission = MissionScenario {
+        scenario,
         unknown_threats: Vec::new(),
     };
-    Ok((mission, report, geo))
+    Ok((mission, report))
 }
 
 /// A session's mission as RFC 7946 GeoJSON.
@@ -166,8 +167,8 @@ pub async fn session_geojson(
     UavId(uav_id): UavId,
 ) -> Result<Response, ApiError> {
     let session = state.visible_session(caller, &uav_id).await?;
-    let (mission, report, geo) = session_map(&session)?;
-    geojson_answer(geo.as_ref(), &mission, &report, "route")
+    let (mission, report) = session_map(&session)?;
+    geojson_answer(mission.scenario.geo.as_ref(), &mission, &report, "route")
 }
 
 /// Options of the QGroundControl export.
@@ -243,7 +244,7 @@ pub async fn session_plan_file(
     if session.request.frame != crate::model::frame::Frame::Wgs84 {
         return Err(no_geographic_frame("a QGroundControl plan"));
     }
-    let (_, geo) = session.request.localised()?;
+    let geo = session.request.geo_frame()?;
     let geo = geo.ok_or_else(|| no_geographic_frame("a QGroundControl plan"))?;
     let mut route = session.route.clone();
     route.map_positions(&|p| geo.project(p));
@@ -271,25 +272,9 @@ pub async fn session_svg(
     UavId(uav_id): UavId,
 ) -> Result<Response, ApiError> {
     let session = state.visible_session(caller, &uav_id).await?;
-    let (mission, report, _) = session_map(&session)?;
+    let (mission, report) = session_map(&session)?;
     let caption = format!("route version {}", session.route_version);
     Ok(typed(SVG, render(&mission, &report, None, &caption)))
-}
-
-/// Simulates `mission` (in any frame) with the hybrid and with the pure APF, and draws both:
-/// the CLI's and the service's figure. Returns the hybrid's report, in the mission's frame,
-/// and the drawing.
-///
-/// # Errors
-/// As [`crate::request::mission::simulate`].
-pub fn simulate_figure(mission: &Mission) -> Result<(MissionReport, String), PlanError> {
-    let (local, geo) = mission.localised()?;
-    let report = simulate(&local)?;
-    let mut pure = local.clone().into_owned();
-    pure.plan.algorithm = Algorithm::Apf;
-    let apf = simulate(&pure).ok();
-    let figure = render(&local, &report, apf.as_ref(), report.outcome.code());
-    Ok((GeoFrame::answer(geo.as_ref(), Ok(report))?, figure))
 }
 
 #[cfg(test)]

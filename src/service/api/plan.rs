@@ -7,7 +7,7 @@
 
 use crate::model::route::{Route, RouteMetrics};
 use crate::model::world::Detection;
-use crate::request::{PlanRequest, plan};
+use crate::request::{PlanRequest, Scenario};
 use crate::search::problem::Algorithm;
 use crate::service::AppState;
 use crate::service::airspace::{Airspace, Conflict};
@@ -129,8 +129,12 @@ pub async fn post_plan(
             .pool
             .run(move || {
                 let departure = ((job.start, 0.0), shared.as_slice());
-                let again = |r: &PlanRequest| reused.clone().map_or_else(|| plan(r), Ok);
-                let among = plan_among(&snapshot, &who, &job, departure, again, |p| &p.route);
+                let again = |s: &Scenario| reused.clone().map_or_else(|| s.plan(), Ok);
+                let among = Scenario::new(&job)
+                    .map_err(ApiError::from)
+                    .and_then(|scenario| {
+                        plan_among(&snapshot, &who, &scenario, departure, again, |p| &p.route)
+                    });
                 (among, snapshot)
             })
             .await?;

@@ -8,8 +8,8 @@
 use crate::dynamic::hybrid::Detour;
 use crate::model::route::{Route, RouteMetrics};
 use crate::model::world::Detection;
-use crate::request::PlanRequest;
 use crate::request::replan::{PoseReport, ReplanAnswer, lateness_s, replan};
+use crate::request::{PlanRequest, Scenario};
 use crate::service::AppState;
 use crate::service::airspace::Conflict;
 use crate::service::auth::Caller;
@@ -17,7 +17,7 @@ use crate::service::error::{ApiError, ApiJson, BodyRejections, ProblemDocument, 
 use crate::service::fleet::{
     MAX_ALONE_ATTEMPTS, MAX_ATTEMPTS, Pilot, Planned, Reading, plan_among, until_committed,
 };
-use crate::service::sessions::{HistoryEntry, Session, StoreError, now_ms};
+use crate::service::sessions::{Session, StoreError};
 use axum::Extension;
 use axum::Json;
 use axum::extract::State;
@@ -119,20 +119,24 @@ pub async fn post_replan(
             .pool
             .run(move || {
                 let departure = ((report.position, from), shared.as_slice());
-                let among = plan_among(
-                    &snapshot,
-                    &who,
-                    &request,
-                    departure,
-                    |request| {
-                        if let Some(answer) = &reused {
-                            return Ok(answer.clone());
-                        }
-                        let late = lateness_s(request, &flying, &report)?;
-                        replan(request, &route, &report, &detected).map(|r| (r, late))
-                    },
-                    |(r, _)| &r.route,
-                );
+                let among = Scenario::new(&request)
+                    .map_err(ApiError::from)
+                    .and_then(|scenario| {
+                        let late = lateness_s(&scenario, &flying, &report);
+                        plan_among(
+                            &snapshot,
+                            &who,
+                            &scenario,
+                            departure,
+                            |among| match &reused {
+                                Some(answer) => Ok(answer.clone()),
+                                None => {
+                                    replan(among, &route, &report, &detected).map(|r| (r, late))
+                                }
+                            },
+                            |(r, _)| &r.route,
+                        )
+                    });
                 (among, snapshot)
             })
             .await?;
@@ -143,19 +147,7 @@ pub async fn post_replan(
         planned.keep(&(version, among.answer.clone()));
         let (r, lateness_s) = among.answer;
         state.check_route_length(r.route.waypoints.len())?;
-        let metrics = r.metrics;
-        let mut next = session.clone();
-        next.request.threats.clone_from(&r.threats);
-        next.request.no_fly_zones.clone_from(&r.no_fly_zones);
-        next.last_pose = Some(*pose);
-        next.lateness_s = lateness_s;
-        next.updated_at_ms = now_ms();
-        next.deconflict = pilot.deconflict;
-        if r.changed {
-            next.route_version += 1;
-        }
-        next.history.extend(replan_entry(&r, next.route_version));
-        next.route = r.route;
+        let mut next = session.replanned(&r, *pose, lateness_s, pilot.deconflict);
         state.trim_history(&mut next);
         state
             .store_replan(
@@ -171,7 +163,7 @@ pub async fn post_replan(
             route_version: next.route_version,
             detour: r.detour,
             route: next.route,
-            metrics,
+            metrics: r.metrics,
             lateness_s,
             conflicts: among
                 .pairs
@@ -191,28 +183,6 @@ fn is_current(seen: Option<u64>, session: &Session) -> Result<(), StoreError> {
             current: session.route_version,
         }),
         _ => Ok(()),
-    }
-}
-
-/// What a replan adds to its session's history: the detour, the way back onto the route,
-/// or the threats noted (nothing when it changed nothing and noted nothing new).
-fn replan_entry(
-    r: &crate::request::replan::ReplanAnswer,
-    route_version: u64,
-) -> Option<HistoryEntry> {
-    if let Some(d) = &r.detour {
-        Some(HistoryEntry::Detoured {
-            route_version,
-            detour: d.clone(),
-        })
-    } else if r.changed {
-        Some(HistoryEntry::Rejoined { route_version })
-    } else if !r.new_threat_ids.is_empty() {
-        Some(HistoryEntry::ThreatsNoted {
-            threat_ids: r.new_threat_ids.clone(),
-        })
-    } else {
-        None
     }
 }
 

@@ -4,9 +4,10 @@
     reason = "a handler's errors are its declared OpenAPI responses"
 )]
 
-use super::maps::{Answer, SVG, geojson_answer, simulate_figure, typed};
+use super::maps::{Answer, SVG, geojson_answer, typed};
 use super::plan::ScenarioNotes;
 use crate::dynamic::mission::MissionReport;
+use crate::export::svg::simulated_figure;
 use crate::request::mission::{Mission, simulate};
 use crate::service::AppState;
 use crate::service::error::{ApiError, BodyOf, BodyRejections, split_member};
@@ -57,7 +58,7 @@ pub async fn post_simulate(
             Ok(Json(report).into_response())
         }
         Answer::Svg => {
-            let (report, figure) = state.pool.run(move || simulate_figure(&mission)).await??;
+            let (report, figure) = state.pool.run(move || simulated_figure(&mission)).await??;
             state.check_route_length(report.flown_route.waypoints.len())?;
             Ok(typed(SVG, figure))
         }
@@ -65,11 +66,11 @@ pub async fn post_simulate(
             let (collection, waypoints) = state
                 .pool
                 .run(move || {
-                    let (local, geo) = mission.localised()?;
-                    let report = simulate(&local)?;
+                    let made = mission.scenario()?;
+                    let report = made.simulate_local()?;
                     let waypoints = report.flown_route.waypoints.len();
                     Ok::<_, ApiError>((
-                        geojson_answer(geo.as_ref(), &local, &report, "flown_route")?,
+                        geojson_answer(made.scenario.geo.as_ref(), &made, &report, "flown_route")?,
                         waypoints,
                     ))
                 })

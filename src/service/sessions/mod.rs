@@ -14,7 +14,7 @@ use crate::dynamic::hybrid::Detour;
 use crate::model::route::Route;
 use crate::model::traffic::Separation;
 use crate::request::PlanRequest;
-use crate::request::replan::PoseReport;
+use crate::request::replan::{PoseReport, ReplanAnswer};
 use serde::{Deserialize, Serialize};
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 use thiserror::Error;
@@ -114,6 +114,47 @@ pub struct Commit {
 }
 
 impl Session {
+    /// The session after replan `r` from `pose`: the detections merged into its request, the
+    /// new route (its version one more when the route changed) and its history entry.
+    #[must_use]
+    pub fn replanned(
+        &self,
+        r: &ReplanAnswer,
+        pose: PoseReport,
+        lateness_s: Option<f64>,
+        deconflict: bool,
+    ) -> Session {
+        let mut next = self.clone();
+        next.request.threats.clone_from(&r.threats);
+        next.request.no_fly_zones.clone_from(&r.no_fly_zones);
+        next.last_pose = Some(pose);
+        next.lateness_s = lateness_s;
+        next.updated_at_ms = now_ms();
+        next.deconflict = deconflict;
+        if r.changed {
+            next.route_version += 1;
+        }
+        let entry = if let Some(d) = &r.detour {
+            Some(HistoryEntry::Detoured {
+                route_version: next.route_version,
+                detour: d.clone(),
+            })
+        } else if r.changed {
+            Some(HistoryEntry::Rejoined {
+                route_version: next.route_version,
+            })
+        } else if !r.new_threat_ids.is_empty() {
+            Some(HistoryEntry::ThreatsNoted {
+                threat_ids: r.new_threat_ids.clone(),
+            })
+        } else {
+            None
+        };
+        next.history.extend(entry);
+        next.route = r.route.clone();
+        next
+    }
+
     /// The session's listing entry.
     #[must_use]
     pub fn summary(&self) -> SessionSummary {
