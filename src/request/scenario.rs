@@ -244,3 +244,36 @@ fn localise(
     };
     Ok((local, Some(geo), Some(shape)))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn geographic() -> PlanRequest {
+        let text = include_str!("../../examples/wgs84-mission.json");
+        serde_json::from_str(text).unwrap()
+    }
+
+    /// A `wgs84` request is on its tangent plane before anything reads it as metres: its
+    /// world spans kilometres (a box of a few tenths of a degree), not the degrees' numbers.
+    #[test]
+    fn a_geographic_request_is_validated_on_its_tangent_plane() {
+        let request = geographic();
+        let (world, problem) = request.validate().unwrap();
+        let (width, height) = world.bounds.size();
+        let (lon, lat) = (
+            request.bounds.max.x - request.bounds.min.x,
+            request.bounds.max.y - request.bounds.min.y,
+        );
+        let north = lat.to_radians() * 6_371_000.0;
+        assert!((height - north).abs() < 0.01 * north, "{height} m for {lat}°");
+        assert!(width > 1000.0 * lon, "{width} m for {lon}°");
+        let scenario = Scenario::new(&request).unwrap();
+        assert_eq!(scenario.given, request);
+        assert_eq!(scenario.local.frame, Frame::Local);
+        assert!(scenario.bounds_shape.is_some());
+        assert_eq!(problem.start, scenario.local.start);
+        let back = scenario.answer(Ok(scenario.local.start)).unwrap();
+        assert!((back - request.start).norm() < 1e-9, "{back:?}");
+    }
+}
