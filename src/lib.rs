@@ -17,8 +17,9 @@
 //!   ([`dynamic::hybrid::replan_route`]) and mission simulation ([`dynamic::mission::fly`]),
 //!   on the local plane.
 //! - [`request`]: the bodies a station sends ([`PlanRequest`], [`Mission`], [`PoseReport`]),
-//!   with frames, limits and the algorithm choice, converted once into the core's problem;
-//!   the entry points [`plan`], [`replan`] and [`simulate`] answer in the station's frame.
+//!   with frames, limits and the algorithm choice, made once into a [`Scenario`] (the
+//!   request on the local plane with its world); the entry points [`plan`], [`replan`] (of a
+//!   scenario) and [`simulate`] answer in the station's frame.
 //! - [`export`]: GeoJSON, QGroundControl plans and SVG figures.
 //!
 //! None of it knows about HTTP: the service (`service`, with its stores) is the default

@@ -453,15 +453,31 @@ fn a_replan_goes_round_a_detected_zone_and_keeps_it() {
         time_s: Some(-1.0),
         ..pose
     };
-    match replan(
-        &Scenario::new(&mission.plan).unwrap(),
-        &planned.route.waypoints,
-        &late,
-        &[],
-    ) {
-        Err(uav_planner::PlanError::InvalidInput { field, .. }) => assert_eq!(field, "pose.time_s"),
+    let scenario = Scenario::new(&mission.plan).unwrap();
+    // The library checks a pose as the service does, naming the member.
+    let refused = |pose: &PoseReport| match replan(&scenario, &planned.route.waypoints, pose, &[]) {
+        Err(uav_planner::PlanError::InvalidInput { field, .. }) => field,
         other => panic!("{other:?}"),
+    };
+    assert_eq!(refused(&late), "pose.time_s");
+    let spinning = PoseReport {
+        heading_deg: Some(f64::NAN),
+        ..pose
+    };
+    assert_eq!(refused(&spinning), "pose.heading_deg");
+    for turn in [f64::INFINITY, 2.0 * std::f64::consts::TAU * 2000.0] {
+        let turning = PoseReport {
+            turn_remaining_m: Some(turn),
+            ..pose
+        };
+        assert_eq!(refused(&turning), "pose.turn_remaining_m");
     }
+    let headless = PoseReport {
+        heading_deg: None,
+        turn_remaining_m: Some(100.0),
+        ..pose
+    };
+    assert_eq!(refused(&headless), "pose.turn_remaining_m");
     assert!(answer.changed);
     assert_eq!(answer.new_threat_ids, ["hangar"]);
     assert_eq!(answer.detour.as_ref().unwrap().threat_ids, ["hangar"]);

@@ -8,7 +8,7 @@ use crate::model::frame::Positions;
 use crate::model::geometry::{Point, heading_deg_to_angle};
 use crate::model::route::{Route, RouteMetrics, SearchStats, measure};
 use crate::model::world::{Detection, NoFlyZone, Sighting, Threat};
-use crate::request::Scenario;
+use crate::request::{PlanRequest, Scenario};
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
@@ -33,6 +33,63 @@ pub struct PoseReport {
     /// the path may begin a new turn at once.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub turn_remaining_m: Option<f64>,
+}
+
+impl PoseReport {
+    /// Checks the pose against the request whose route it flies (in its frame): a finite
+    /// position inside the bounds, a finite heading, a finite time not before departure, and
+    /// a turn still to fly of less than a full circle, only with a heading.
+    ///
+    /// # Errors
+    /// `invalid_input` naming the member (`pose.position[0]`, `pose.turn_remaining_m`, …);
+    /// `out_of_bounds` for a position outside the bounds.
+    pub fn check(&self, request: &PlanRequest) -> Result<(), PlanError> {
+        for (i, value) in [self.position.x, self.position.y].into_iter().enumerate() {
+            if !value.is_finite() {
+                return Err(PlanError::invalid(
+                    format!("pose.position[{i}]"),
+                    "must be a finite number",
+                ));
+            }
+        }
+        if !request.bounds.contains(&self.position) {
+            return Err(PlanError::OutOfBounds {
+                field: "pose.position",
+                x: self.position.x,
+                y: self.position.y,
+            });
+        }
+        if self.heading_deg.is_some_and(|h| !h.is_finite()) {
+            return Err(PlanError::invalid(
+                "pose.heading_deg",
+                "must be a finite number",
+            ));
+        }
+        if self.time_s.is_some_and(|t| !t.is_finite() || t < 0.0) {
+            return Err(PlanError::invalid(
+                "pose.time_s",
+                "must be a finite number of seconds, not negative",
+            ));
+        }
+        if let Some(turn) = self.turn_remaining_m {
+            let full_turn = std::f64::consts::TAU * request.vehicle.min_turn_radius_m;
+            if !turn.is_finite() || turn.abs() >= full_turn {
+                return Err(PlanError::invalid(
+                    "pose.turn_remaining_m",
+                    format!(
+                        "must be a finite number of metres, less than a full turn ({full_turn:.1} m)"
+                    ),
+                ));
+            }
+            if self.heading_deg.is_none() && turn != 0.0 {
+                return Err(PlanError::invalid(
+                    "pose.turn_remaining_m",
+                    "needs pose.heading_deg",
+                ));
+            }
+        }
+        Ok(())
+    }
 }
 
 /// A replan's answer, in the frame of the request it replans.
@@ -87,7 +144,8 @@ pub fn lateness_s(scenario: &Scenario, route: &Route, pose: &PoseReport) -> Opti
 /// `pose` around `detected` threats and zones.
 ///
 /// # Errors
-/// Positions that cannot be placed in the frame, and [`hybrid::replan_route`]'s errors.
+/// [`PoseReport::check`]'s, positions that cannot be placed in the frame, and
+/// [`hybrid::replan_route`]'s errors.
 pub fn replan(
     scenario: &Scenario,
     route: &[Point],
@@ -95,14 +153,7 @@ pub fn replan(
     detected: &[Detection],
 ) -> Result<ReplanAnswer, PlanError> {
     let began = Instant::now();
-    if let Some(t) = pose.time_s
-        && (!t.is_finite() || t < 0.0)
-    {
-        return Err(PlanError::invalid(
-            "pose.time_s",
-            "must be a finite number of seconds, not negative",
-        ));
-    }
+    pose.check(&scenario.given)?;
     let (request, local, geo) = (&scenario.given, &scenario.local, &scenario.geo);
     let known = &scenario.world;
     let (position, local_route, local_detected) = match &geo {

@@ -266,7 +266,10 @@ mod tests {
             request.bounds.max.y - request.bounds.min.y,
         );
         let north = lat.to_radians() * 6_371_000.0;
-        assert!((height - north).abs() < 0.01 * north, "{height} m for {lat}°");
+        assert!(
+            (height - north).abs() < 0.01 * north,
+            "{height} m for {lat}°"
+        );
         assert!(width > 1000.0 * lon, "{width} m for {lon}°");
         let scenario = Scenario::new(&request).unwrap();
         assert_eq!(scenario.given, request);

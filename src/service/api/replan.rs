@@ -8,8 +8,8 @@
 use crate::dynamic::hybrid::Detour;
 use crate::model::route::{Route, RouteMetrics};
 use crate::model::world::Detection;
+use crate::request::Scenario;
 use crate::request::replan::{PoseReport, ReplanAnswer, lateness_s, replan};
-use crate::request::{PlanRequest, Scenario};
 use crate::service::AppState;
 use crate::service::airspace::Conflict;
 use crate::service::auth::Caller;
@@ -21,7 +21,6 @@ use crate::service::sessions::{Session, StoreError};
 use axum::Extension;
 use axum::Json;
 use axum::extract::State;
-use axum::http::StatusCode;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
@@ -97,7 +96,7 @@ pub async fn post_replan(
         let session = state.visible_session(caller.clone(), &body.uav_id).await?;
         is_current(body.route_version, &session)?;
         let pose = &body.pose;
-        check_pose(pose, &session.request)?;
+        pose.check(&session.request).map_err(ApiError::from)?;
         let mut request = session.request.clone();
         state.admit(&mut request, &body.detected_threats)?;
         let pilot = Pilot::of(&session, body.deconflict);
@@ -184,46 +183,4 @@ fn is_current(seen: Option<u64>, session: &Session) -> Result<(), StoreError> {
         }),
         _ => Ok(()),
     }
-}
-
-fn check_pose(pose: &PoseReport, request: &PlanRequest) -> Result<(), ApiError> {
-    for (i, value) in [pose.position.x, pose.position.y].into_iter().enumerate() {
-        if !value.is_finite() {
-            return Err(ApiError::invalid(
-                format!("pose.position[{i}]"),
-                "must be a finite number",
-            ));
-        }
-    }
-    if !request.bounds.contains(&pose.position) {
-        return Err(ApiError::new(
-            StatusCode::UNPROCESSABLE_ENTITY,
-            "out_of_bounds",
-            "pose.position is outside the session's bounds",
-        ));
-    }
-    if pose.heading_deg.is_some_and(|h| !h.is_finite()) {
-        return Err(ApiError::invalid(
-            "pose.heading_deg",
-            "must be a finite number",
-        ));
-    }
-    if let Some(turn) = pose.turn_remaining_m {
-        let full_turn = std::f64::consts::TAU * request.vehicle.min_turn_radius_m;
-        if !turn.is_finite() || turn.abs() >= full_turn {
-            return Err(ApiError::invalid(
-                "pose.turn_remaining_m",
-                format!(
-                    "must be a finite number of metres, less than a full turn ({full_turn:.1} m)"
-                ),
-            ));
-        }
-        if pose.heading_deg.is_none() && turn != 0.0 {
-            return Err(ApiError::invalid(
-                "pose.turn_remaining_m",
-                "needs pose.heading_deg",
-            ));
-        }
-    }
-    Ok(())
 }
