@@ -774,6 +774,23 @@ async fn a_start_is_refused_only_inside_another_aircrafts_separation_volume() {
         0.1,
     );
     assert!(least >= 3000.0 - traffic::CHORD_SLACK_M, "{least}");
+    // Its certificate names the aircraft it kept from, as near as the samples found it (the
+    // certificate's chords and the filed track's tolerance err on the near side).
+    let near = answer["route"]["certificate"]["clearances"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["class"] == "aircraft")
+        .cloned()
+        .unwrap_or_else(|| panic!("{answer}"));
+    let certified = near["min_clearance_m"].as_f64().unwrap();
+    assert!(
+        certified <= least - 3000.0 + 0.5 && certified >= least - 3000.0 - traffic::CHORD_SLACK_M,
+        "certified {certified}, sampled {}",
+        least - 3000.0
+    );
+    assert!(near["object_id"].is_string(), "{near}");
+    assert_eq!(answer["route"]["certificate"]["safe"], true);
     let inside = separated(aircraft(
         "inside",
         "volume",

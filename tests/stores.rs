@@ -33,6 +33,7 @@ fn session(uav_id: &str, route_version: u64) -> Session {
             path: Vec::new(),
             eta_s: Vec::new(),
             path_times: Vec::new(),
+            certificate: None,
         },
         request,
         last_pose: None,

@@ -388,6 +388,23 @@ async fn airspaces_filed_for_many_plans_are_shared_only_where_the_airspace_is() 
     };
     let (_, session) = call(&base, Method::GET, "/v1/sessions/b1", BRAVO, None).await;
     assert_eq!(session["airspace"], "city", "{session}");
+    // The certificate names the nearest of alpha's aircraft only by an opaque id, in the
+    // answer and in the stored session alike.
+    for route in [&shared["route"], &session["route"]] {
+        let near = route["certificate"]["clearances"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|c| c["class"] == "aircraft")
+            .cloned()
+            .unwrap_or_else(|| panic!("{route}"));
+        let id = near["object_id"].as_str().unwrap();
+        assert!(!id.contains("city-a") && !id.contains("alpha"), "{near}");
+        assert!(
+            near["min_clearance_m"].as_f64().unwrap() >= -CHORD_SLACK_M,
+            "{near}"
+        );
+    }
     let mine = flown("b1", &session);
     for k in 0..18 {
         let id = format!("city-a{k}");

@@ -240,6 +240,7 @@ pub fn fly(sortie: &Sortie, began: Instant) -> Result<MissionReport, PlanError> 
         path: flown,
         eta_s: Vec::new(),
         path_times: Vec::new(),
+        certificate: None,
     }
     .timed(known.vehicle.speed_mps, problem.start_time_s);
     // The outcome is the truth's: whatever the planner believed, a flight that entered a
@@ -269,8 +270,8 @@ pub fn fly(sortie: &Sortie, began: Instant) -> Result<MissionReport, PlanError> 
     Ok(MissionReport {
         outcome,
         algorithm: *algorithm,
-        static_route,
-        flown_route,
+        static_route: static_route.map(|r| r.certified(&truth)),
+        flown_route: flown_route.certified(&truth),
         events: flyer.events,
         detours,
         metrics,

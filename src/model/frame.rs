@@ -4,6 +4,7 @@
 //! longitude and latitude through [`Positions`].
 
 use crate::error::{NoRouteReason, PlanError, Unsafe};
+use crate::model::certificate::Certificate;
 use crate::model::geometry::Point;
 use crate::model::path::PathElement;
 use crate::model::polygon::Polygon;
@@ -363,6 +364,15 @@ impl Positions for Route {
     fn map_positions(&mut self, f: &impl Fn(Point) -> Point) {
         self.waypoints.map_positions(f);
         self.path.map_positions(f);
+        self.certificate.map_positions(f);
+    }
+}
+
+impl Positions for Certificate {
+    fn map_positions(&mut self, f: &impl Fn(Point) -> Point) {
+        for clearance in &mut self.clearances {
+            clearance.position.map_positions(f);
+        }
     }
 }
 

@@ -3,6 +3,7 @@
 //! arcs), the safety gate and metrics, and the WGS84 tangent plane. The bottom layer: it uses
 //! only the crate's error type.
 
+pub mod certificate;
 pub mod flyability;
 pub mod frame;
 pub mod geometry;

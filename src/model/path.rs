@@ -213,40 +213,50 @@ impl PathElement {
     pub fn distance_to_segment(&self, a: &Point, b: &Point) -> f64 {
         match *self {
             PathElement::Line { start, end } => segment_segment_distance(&start, &end, a, b),
-            PathElement::Arc {
-                start,
-                end,
-                center,
-                radius_m,
-                ..
-            } => {
-                let mut meetings = Vec::new();
-                self.meetings_with_segment(a, b, &mut meetings);
-                if !meetings.is_empty() {
-                    return 0.0;
-                }
-                // Apart, the closest pair has an end of one of them, or the arc's point
-                // nearest the segment's line (where its normal is the line's) over the segment.
-                let mut best = segment_point_distance(a, b, &start)
-                    .min(segment_point_distance(a, b, &end))
-                    .min(self.distance_to(a))
-                    .min(self.distance_to(b));
-                let ab = b - a;
-                let length = ab.norm();
-                if length > 0.0 {
-                    let along = ab / length;
-                    let normal = Vector2::new(-along.y, along.x);
-                    for n in [normal, -normal] {
-                        let q = center + n * radius_m;
-                        let t = (q - a).dot(&along);
-                        if (0.0..=length).contains(&t) && self.covers_angle(n.y.atan2(n.x)) {
-                            best = best.min(along.perp(&(q - a)).abs());
-                        }
+            PathElement::Arc { .. } => self.closest_to_segment(a, b).0,
+        }
+    }
+
+    /// The distance from the element to segment `a`–`b` (0 when they meet) and how far along
+    /// the element its point nearest the segment is.
+    #[must_use]
+    pub fn closest_to_segment(&self, a: &Point, b: &Point) -> (f64, f64) {
+        let mut meetings = Vec::new();
+        self.meetings_with_segment(a, b, &mut meetings);
+        if let Some(&along) = meetings.first() {
+            return (0.0, along);
+        }
+        // Apart, the closest pair has an end of one of them or, on an arc, the point nearest
+        // the segment's line (where its normal is the line's) over the segment.
+        let (start, end, length) = (self.start(), self.end(), self.length());
+        let mut best = (segment_point_distance(a, b, &start), 0.0);
+        let mut offer = |candidate: (f64, f64)| {
+            if candidate.0 < best.0 {
+                best = candidate;
+            }
+        };
+        offer((segment_point_distance(a, b, &end), length));
+        offer((self.distance_to(a), self.closest_along(a)));
+        offer((self.distance_to(b), self.closest_along(b)));
+        if let PathElement::Arc {
+            center, radius_m, ..
+        } = *self
+        {
+            let ab = b - a;
+            let span = ab.norm();
+            if span > 0.0 {
+                let along = ab / span;
+                let normal = Vector2::new(-along.y, along.x);
+                for n in [normal, -normal] {
+                    let q = center + n * radius_m;
+                    let t = (q - a).dot(&along);
+                    if (0.0..=span).contains(&t) && self.covers_angle(n.y.atan2(n.x)) {
+                        offer((along.perp(&(q - a)).abs(), self.closest_along(&q)));
                     }
                 }
-                best
             }
         }
+        best
     }
 
     /// Pushes onto `out` the distances along the element of the points where it meets

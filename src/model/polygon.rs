@@ -573,6 +573,123 @@ impl Polygon {
     }
 }
 
+/// Which side of a polygon's boundary a path is to keep to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum KeptTo {
+    /// Out of it (a no-fly zone).
+    Outside,
+    /// In it (an area, the bounds).
+    Inside,
+}
+
+/// Longest step between the points a path is sampled at to find how deep it goes across a
+/// boundary, metres: the depth is then exact to half of it.
+const DEPTH_STEP_M: f64 = 0.5;
+
+/// Most points one element is sampled at for a depth (a 400 km leg at 0.5 m would be 800 000).
+const MAX_DEPTH_SAMPLES: f64 = 20_000.0;
+
+/// The gap between two boxes (0 when they overlap).
+fn box_gap(alo: Point, ahi: Point, blo: Point, bhi: Point) -> f64 {
+    nalgebra::Vector2::new(
+        (blo.x - ahi.x).max(alo.x - bhi.x).max(0.0),
+        (blo.y - ahi.y).max(alo.y - bhi.y).max(0.0),
+    )
+    .norm()
+}
+
+impl Polygon {
+    /// The signed clearance of `path` from the boundary on side `kept` (negative: the depth on
+    /// the wrong side, sampled every half metre), with the element and the distance along it
+    /// where it is least; `None` for an empty path. The elements need not join (a moving
+    /// zone's relative legs).
+    #[must_use]
+    pub fn nearest_on_path(&self, path: &[PathElement], kept: KeptTo) -> Option<(f64, usize, f64)> {
+        let (lo, hi) = self.bounding_box();
+        let mut best: Option<(f64, usize, f64)> = None;
+        for (k, element) in path.iter().enumerate() {
+            let (elo, ehi) = element.bounding_box();
+            // The boxes' gap bounds the distance from below; inside an area the nearest edge
+            // may be across the box, so only a zone kept out of is ruled out by it.
+            if kept == KeptTo::Outside
+                && best.is_some_and(|(d, _, _)| box_gap(elo, ehi, lo, hi) >= d)
+            {
+                continue;
+            }
+            for (a, b) in self.edges() {
+                if best.is_some_and(|(d, _, _)| box_gap(elo, ehi, a.inf(&b), a.sup(&b)) >= d) {
+                    continue;
+                }
+                let (d, along) = element.closest_to_segment(&a, &b);
+                if best.is_none_or(|(kept, _, _)| d < kept) {
+                    best = Some((d, k, along));
+                }
+            }
+        }
+        let (distance, element, along) = best?;
+        let wrong_side = |p: &Point| match kept {
+            KeptTo::Outside => self.contains(p) && self.boundary_distance(p) > 0.0,
+            KeptTo::Inside => !self.contains(p),
+        };
+        let crossed = path.iter().any(|e| {
+            wrong_side(&e.start())
+                || match kept {
+                    KeptTo::Outside => !self.stays_out_of_interior(e),
+                    KeptTo::Inside => !self.keeps_inside(e, 0.0),
+                }
+        });
+        if !crossed {
+            return Some((distance, element, along));
+        }
+        self.deepest(path, &wrong_side)
+            .or(Some((0.0, element, along)))
+    }
+
+    /// The deepest point of `path` on the wrong side of the boundary, sampled, as a negative
+    /// clearance with its element and distance along it.
+    fn deepest(
+        &self,
+        path: &[PathElement],
+        wrong_side: &impl Fn(&Point) -> bool,
+    ) -> Option<(f64, usize, f64)> {
+        let mut deepest: Option<(f64, usize, f64)> = None;
+        let sample = |deepest: &mut Option<(f64, usize, f64)>, k: usize, along: f64| {
+            let p = path[k].pose_at(along).0;
+            if wrong_side(&p) {
+                let depth = self.boundary_distance(&p);
+                if deepest.is_none_or(|(c, _, _)| -depth < c) {
+                    *deepest = Some((-depth, k, along));
+                }
+            }
+        };
+        for (k, element) in path.iter().enumerate() {
+            let length = element.length();
+            let steps = (length / DEPTH_STEP_M).ceil().clamp(1.0, MAX_DEPTH_SAMPLES);
+            #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+            for j in 0..=steps as usize {
+                #[allow(clippy::cast_precision_loss)]
+                sample(&mut deepest, k, length * j as f64 / steps);
+            }
+        }
+        // A long element's samples are further apart than the step: the deepest is looked
+        // for again at the step around the deepest sample.
+        if let Some((_, k, along)) = deepest {
+            let length = path[k].length();
+            let coarse = length / (length / DEPTH_STEP_M).ceil().clamp(1.0, MAX_DEPTH_SAMPLES);
+            if coarse > DEPTH_STEP_M {
+                let (from, to) = ((along - coarse).max(0.0), (along + coarse).min(length));
+                let steps = ((to - from) / DEPTH_STEP_M).ceil().max(1.0);
+                #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+                for j in 0..=steps as usize {
+                    #[allow(clippy::cast_precision_loss)]
+                    sample(&mut deepest, k, from + (to - from) * j as f64 / steps);
+                }
+            }
+        }
+        deepest
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

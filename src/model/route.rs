@@ -3,6 +3,7 @@
 //! the metrics measured on the flown path.
 
 use crate::error::Unsafe;
+use crate::model::certificate::{Certificate, certify};
 use crate::model::flyability::corner_turns;
 use crate::model::geometry::{LENGTH_ROUNDING_M, Point};
 use crate::model::path::{PathElement, densified, flown_path, path_length};
@@ -35,6 +36,10 @@ pub struct Route {
     /// timed on the plane, so they hold in every frame the route is written in).
     #[serde(skip)]
     pub path_times: Vec<[f64; 2]>,
+    /// What the flown path keeps from everything in its world, measured as flown (on every
+    /// answered route; absent on routes the service did not measure).
+    #[serde(default)]
+    pub certificate: Option<Certificate>,
 }
 
 /// A flown path element with the times it is flown, as routes are written (the OpenAPI
@@ -61,11 +66,14 @@ impl Serialize for Route {
             path: Vec<TimedPathElement>,
             #[serde(skip_serializing_if = "<[f64]>::is_empty")]
             eta_s: &'r [f64],
+            #[serde(skip_serializing_if = "Option::is_none")]
+            certificate: &'r Option<Certificate>,
         }
         Written {
             waypoints: &self.waypoints,
             path: self.timed_path(),
             eta_s: &self.eta_s,
+            certificate: &self.certificate,
         }
         .serialize(serializer)
     }
@@ -79,6 +87,8 @@ struct WrittenRoute {
     path: Vec<TimedPathElement>,
     #[serde(default)]
     eta_s: Vec<f64>,
+    #[serde(default)]
+    certificate: Option<Certificate>,
 }
 
 impl From<WrittenRoute> for Route {
@@ -93,6 +103,7 @@ impl From<WrittenRoute> for Route {
             path: written.path.iter().map(|e| e.element).collect(),
             eta_s: written.eta_s,
             path_times: times.unwrap_or_default(),
+            certificate: written.certificate,
         }
     }
 }
@@ -134,6 +145,7 @@ impl Route {
                 path: Vec::new(),
                 eta_s: Vec::new(),
                 path_times: Vec::new(),
+                certificate: None,
             }
             .timed(speed, t0_s));
         }
@@ -167,8 +179,17 @@ impl Route {
             path,
             eta_s: Vec::new(),
             path_times: Vec::new(),
+            certificate: None,
         }
         .timed(speed, t0_s))
+    }
+
+    /// This route with its certificate in `world` ([`certify`]): what every answer carries.
+    #[must_use]
+    pub fn certified(mut self, world: &World) -> Route {
+        let t0 = self.eta_s.first().copied().unwrap_or(0.0);
+        self.certificate = Some(certify(world, &self.path, &self.path_times, t0));
+        self
     }
 
     /// The path with the times each element is flown (none for a route not timed).
@@ -364,6 +385,7 @@ mod tests {
             path,
             eta_s: Vec::new(),
             path_times: Vec::new(),
+            certificate: None,
         }
         .timed(10.0, 100.0);
         let arc = PI * 500.0 / 2.0;

@@ -230,7 +230,7 @@ pub fn replan(
             Detection::Zone(z) => no_fly_zones.push(z.clone()),
         }
     }
-    let (mut route, mut detour) = (r.route, r.detour);
+    let (mut route, mut detour) = (r.route.certified(&r.world), r.detour);
     if let Some(geo) = &geo {
         let to_geographic = |p| geo.to_geographic(p);
         route.map_positions(&to_geographic);

@@ -154,7 +154,10 @@ impl Scenario {
                 Some(search) => plan_route(&self.world, &problem, search, self.made),
                 None => plan_field(&self.world, &problem, &self.local.apf, self.made),
             });
-        self.answer(planned)
+        self.answer(planned.map(|plan| Plan {
+            route: plan.route.certified(&self.world),
+            ..plan
+        }))
     }
 
     /// A position given in the request's frame, on the local plane; `field` names it in

@@ -5,6 +5,8 @@
 
 use super::airspace::{Airspace, AirspaceEvent, Change, Conflict, Member};
 use super::auth::Caller;
+use crate::model::certificate::ClearanceClass;
+use crate::model::route::Route;
 use sha2::{Digest, Sha256};
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -64,6 +66,22 @@ impl Tenancy {
             Some(id) => id.to_owned(),
             None => self.opaque(key),
         }
+    }
+
+    /// `route` as `caller` sees it: the other aircraft its certificate names, by the ids the
+    /// caller knows them by.
+    #[must_use]
+    pub fn route_seen(&self, caller: &Caller, mut route: Route) -> Route {
+        if let Some(certificate) = &mut route.certificate {
+            for c in &mut certificate.clearances {
+                if c.class == ClearanceClass::Aircraft
+                    && let Some(id) = &mut c.object_id
+                {
+                    *id = self.aircraft_seen(caller, id);
+                }
+            }
+        }
+        route
     }
 
     /// Whether the aircraft stored as `key` is `caller`'s.

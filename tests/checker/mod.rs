@@ -450,3 +450,63 @@ pub fn expect_for_mission(mission: &Value) -> Expect {
         .extend(zones(unknown, vehicle["cruise_altitude_m"].as_f64()));
     expect
 }
+
+/// The least signed clearances of a route's flown path, sampled about every metre at its
+/// times: from the lethal circles (negative inside), the no-fly zones (negative inside), the
+/// operating area's edge and the bounds' edges (negative outside); `None` for a class the
+/// world does not have.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Least {
+    pub lethal: Option<f64>,
+    pub no_fly: Option<f64>,
+    pub area: Option<f64>,
+    pub bounds: Option<f64>,
+}
+
+/// [`Least`] of `route` (as JSON) in the world of `expect`.
+///
+/// # Panics
+/// On a path that is not lines and arcs.
+#[must_use]
+pub fn least_clearances(route: &Value, expect: &Expect) -> Least {
+    let path = route["path"].as_array().expect("a route has a path");
+    let mut least = Least::default();
+    let lower = |kept: &mut Option<f64>, value: f64| {
+        *kept = Some(kept.map_or(value, |k| k.min(value)));
+    };
+    let ((x0, y0), (x1, y1)) = expect.bounds;
+    let mut flown = 0.0;
+    let mut previous: Option<(f64, f64)> = None;
+    for e in path {
+        let sampled = sample(e, expect.min_turn_radius).expect("lines and arcs");
+        for &p in &sampled.points {
+            flown += previous.map_or(0.0, |q| dist(q, p));
+            previous = Some(p);
+            let t = expect.t0 + flown / expect.speed;
+            lower(
+                &mut least.bounds,
+                (p.0 - x0).min(x1 - p.0).min(p.1 - y0).min(y1 - p.1),
+            );
+            for zone in &expect.zones {
+                if let Some(q) = zone.motion.seen(p, t) {
+                    let edge = edge_distance(&zone.ring, q);
+                    let inside = inside_polygon(&zone.ring, q);
+                    lower(&mut least.no_fly, if inside { -edge } else { edge });
+                }
+            }
+            if let Some(ring) = &expect.area {
+                let edge = edge_distance(ring, p);
+                lower(
+                    &mut least.area,
+                    if inside_polygon(ring, p) { edge } else { -edge },
+                );
+            }
+            for c in &expect.lethal {
+                if let Some(q) = c.motion.seen(p, t) {
+                    lower(&mut least.lethal, dist(q, (c.x, c.y)) - c.r);
+                }
+            }
+        }
+    }
+    least
+}

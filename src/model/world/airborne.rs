@@ -405,6 +405,25 @@ impl Airborne {
             .map(|e| layer.back(e))
     }
 
+    /// The avoided aircraft piece `leg` comes nearest, of those within `keep` beyond their
+    /// reach: the piece, the encounter, and the clearance (the distance less the reach and
+    /// the leg's slack; negative inside the separation).
+    #[must_use]
+    pub fn nearest(&self, leg: &TimedLeg, keep: f64) -> Option<(usize, Encounter, f64)> {
+        let (lo, hi) = (leg.a.inf(&leg.b), leg.a.sup(&leg.b));
+        self.near(lo, hi, (leg.ta, leg.tb), keep + leg.slack)
+            .into_iter()
+            .filter_map(|piece| {
+                let (layer, i) = self.layer_of(piece);
+                let p = &layer.filed.pieces[i];
+                let reach = p.reach_m + layer.kept[p.aircraft].extra_m;
+                layer
+                    .piece_hit(i, &layer.shifted(leg), keep + leg.slack, 0.0)
+                    .map(|e| (piece, layer.back(e), e.distance_m - reach - leg.slack))
+            })
+            .min_by(|a, b| a.2.total_cmp(&b.2))
+    }
+
     /// The first piece (by layer, then index order) `leg` comes within reach of (see
     /// [`Airborne::piece_hit`]), with where.
     #[must_use]

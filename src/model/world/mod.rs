@@ -33,7 +33,7 @@ pub use motion::{
     MAX_OBJECT_SPEED_MPS, MAX_WINDOW_S, MOVING_ARC_TOLERANCE_M, Motion, TimedLeg,
     for_each_timed_chord, for_each_timed_piece,
 };
-pub use moving::Meeting;
+pub use moving::{Meeting, NearestMoving};
 use nalgebra::Vector2;
 pub use threat_times::MovingThreat;
 use validation::finite_point;
@@ -80,6 +80,19 @@ pub struct ThreatCircles {
     pub exposure_radius: f64,
     /// The lethal radius plus the vehicle's safety margin: what planned paths stay out of.
     pub keep_out_radius: f64,
+}
+
+/// Where a flown path comes nearest a threat's circle ([`World::nearest_circle`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NearestCircle {
+    /// The threat, by its place in [`World::circles`] (and `threats`).
+    pub threat: usize,
+    /// The path's signed clearance from the circle, metres (negative inside).
+    pub clearance: f64,
+    /// The path element where it is nearest, by its place in the path.
+    pub element: usize,
+    /// How far along that element, metres.
+    pub along: f64,
 }
 
 /// A validated world: bounds, vehicle, indexed threat zones, and the polygons the flown path
@@ -527,33 +540,53 @@ impl World {
     /// metres (negative inside); `None` without threats or path.
     #[must_use]
     pub fn nearest_lethal(&self, path: &[PathElement]) -> Option<(usize, f64)> {
-        let widest = self
-            .circles
-            .iter()
-            .map(|z| z.lethal_radius)
-            .fold(0.0, f64::max);
+        self.nearest_circle(path, |c| c.lethal_radius)
+            .map(|n| (n.threat, n.clearance))
+    }
+
+    /// Where a flown path comes nearest the threat circle of the radius `radius` picks (the
+    /// lethal or the exposure circle), with its signed clearance in metres (negative inside);
+    /// `None` without threats or path.
+    #[must_use]
+    pub fn nearest_circle(
+        &self,
+        path: &[PathElement],
+        radius: impl Fn(&ThreatCircles) -> f64,
+    ) -> Option<NearestCircle> {
+        let widest = self.circles.iter().map(&radius).fold(0.0, f64::max);
         let span = (self.bounds.max - self.bounds.min).norm();
-        let mut nearest: Option<(usize, f64)> = None;
-        for element in path {
+        let mut nearest: Option<NearestCircle> = None;
+        for (k, element) in path.iter().enumerate() {
             let (min, max) = element.bounding_box();
             // A circle nearer than the nearest so far has its centre within that clearance
-            // plus the widest lethal radius of the element's box: only the index's buckets
-            // there are read, unless that box spans most of the map.
-            let reach = nearest.map_or(f64::INFINITY, |(_, c)| (c + widest).max(0.0));
+            // plus the widest radius of the element's box: only the index's buckets there are
+            // read, unless that box spans most of the map.
+            let reach = nearest
+                .as_ref()
+                .map_or(f64::INFINITY, |n| (n.clearance + widest).max(0.0));
             let mut consider = |i: usize| {
                 let z = &self.circles[i];
+                let r = radius(z);
                 // The distance to the element's box bounds the distance to the element from
                 // below: most circles are ruled out without the exact (arc) distance.
                 let outside = Vector2::new(
                     (min.x - z.center.x).max(z.center.x - max.x).max(0.0),
                     (min.y - z.center.y).max(z.center.y - max.y).max(0.0),
                 );
-                if nearest.is_some_and(|(_, c)| outside.norm() - z.lethal_radius >= c) {
+                if nearest
+                    .as_ref()
+                    .is_some_and(|n| outside.norm() - r >= n.clearance)
+                {
                     return true;
                 }
-                let clearance = element.distance_to(&z.center) - z.lethal_radius;
-                if nearest.is_none_or(|(_, c)| clearance < c) {
-                    nearest = Some((i, clearance));
+                let clearance = element.distance_to(&z.center) - r;
+                if nearest.as_ref().is_none_or(|n| clearance < n.clearance) {
+                    nearest = Some(NearestCircle {
+                        threat: i,
+                        clearance,
+                        element: k,
+                        along: element.closest_along(&z.center),
+                    });
                 }
                 true
             };

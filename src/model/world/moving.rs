@@ -5,10 +5,11 @@
 use super::motion::{MOVING_ARC_TOLERANCE_M, Motion, RelativeLeg, TimedLeg, for_each_timed_piece};
 use super::space_time::{SpaceTimeIndex, Swept};
 use super::threat_times::{MovingThreat, ThreatTimes};
-use super::{Encounter, Threat, World, Zone};
+use super::{Encounter, Threat, ThreatCircles, World, Zone};
 use crate::error::PlanError;
 use crate::model::geometry::{Point, segment_disk_interval, segment_point_distance};
 use crate::model::path::{PathElement, flown_path};
+use crate::model::polygon::KeptTo;
 use nalgebra::Vector2;
 
 /// How long the moving threats' index covers, in crossings of the bounds' diagonal at the
@@ -34,6 +35,19 @@ fn zone_swept(zone: &Zone) -> Swept {
         until,
         speed_mps: zone.motion.velocity().norm(),
     }
+}
+
+/// Where and when a flown path comes nearest a moving threat ([`World::nearest_moving`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NearestMoving<'w> {
+    /// The threat's id.
+    pub id: &'w str,
+    /// The path's signed clearance from its circle then, metres (negative inside).
+    pub clearance: f64,
+    /// Where the aircraft is then.
+    pub position: Point,
+    /// When, seconds.
+    pub time_s: f64,
 }
 
 /// Where and when a flown path meets a moving threat or zone.
@@ -450,20 +464,69 @@ impl World {
     /// circles as they are when it passes, metres (negative inside); `None` without any.
     #[must_use]
     pub fn moving_clearance(&self, path: &[PathElement], t0: f64) -> Option<f64> {
+        self.nearest_moving(path, t0, |c| c.lethal_radius)
+            .map(|n| n.clearance)
+    }
+
+    /// Where and when a flown path from `t0` comes nearest a moving threat's circle of the
+    /// radius `radius` picks, as the threat is then (arcs as chords, their bulge taken off
+    /// the clearance); `None` without moving threats or path.
+    #[must_use]
+    pub fn nearest_moving(
+        &self,
+        path: &[PathElement],
+        t0: f64,
+        radius: impl Fn(&ThreatCircles) -> f64,
+    ) -> Option<NearestMoving<'_>> {
         if self.moving.is_empty() || path.is_empty() {
             return None;
         }
-        let mut nearest = f64::INFINITY;
+        let mut nearest: Option<NearestMoving<'_>> = None;
         for_each_timed_piece(path, t0, self.vehicle.speed_mps, |piece| {
             for moving in &self.moving {
                 if let Some(rel) = moving.threat.motion.relative(piece, 0.0) {
-                    let d = segment_point_distance(&rel.start, &rel.end, &moving.circles.center);
-                    nearest = nearest.min(d - piece.slack - moving.circles.lethal_radius);
+                    let u = rel.closest_fraction(&moving.circles.center);
+                    let d = (rel.start + (rel.end - rel.start) * u - moving.circles.center).norm();
+                    let clearance = d - piece.slack - radius(&moving.circles);
+                    if nearest.as_ref().is_none_or(|n| clearance < n.clearance) {
+                        let time_s = rel.time_at(u);
+                        nearest = Some(NearestMoving {
+                            id: &moving.threat.id,
+                            clearance,
+                            position: piece.at(time_s),
+                            time_s,
+                        });
+                    }
                 }
             }
             true
         });
-        nearest.is_finite().then_some(nearest)
+        nearest
+    }
+
+    /// Where and when a flown path from `t0` comes nearest moving `zone`'s boundary as the
+    /// zone is then: its signed clearance (negative: the depth inside), the position and the
+    /// time; `None` when the zone is never there while the path is flown.
+    #[must_use]
+    pub fn nearest_moving_zone(
+        &self,
+        zone: &Zone,
+        path: &[PathElement],
+        t0: f64,
+    ) -> Option<(f64, Point, f64)> {
+        let (mut pieces, mut lines) = (Vec::new(), Vec::new());
+        for_each_timed_piece(path, t0, self.vehicle.speed_mps, |piece| {
+            if let Some(rel) = zone.motion.relative(piece, 0.0) {
+                lines.push(rel.line());
+                pieces.push((*piece, rel));
+            }
+            true
+        });
+        let (clearance, k, along) = zone.polygon.nearest_on_path(&lines, KeptTo::Outside)?;
+        let (piece, rel) = &pieces[k];
+        let length = lines[k].length();
+        let time_s = rel.time_at(if length > 0.0 { along / length } else { 0.0 });
+        Some((clearance - piece.slack, piece.at(time_s), time_s))
     }
 
     /// The first moving zone whose interior a flown path from `t0` enters, margin aside, as

@@ -168,7 +168,7 @@ pub async fn post_plan(
             uav_id: uav_id.clone(),
             route_version,
             algorithm: planned.algorithm,
-            route: planned.route,
+            route: state.tenancy.route_seen(caller, planned.route),
             metrics: planned.metrics,
             conflicts: among
                 .pairs

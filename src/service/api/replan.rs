@@ -161,7 +161,7 @@ pub async fn post_replan(
             uav_id: body.uav_id.clone(),
             route_version: next.route_version,
             detour: r.detour,
-            route: next.route,
+            route: state.tenancy.route_seen(caller, next.route),
             metrics: r.metrics,
             lateness_s,
             conflicts: among

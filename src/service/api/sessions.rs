@@ -119,6 +119,7 @@ pub async fn get_session(
     session.conflicts = state.tenancy.conflicts_seen(&caller, conflicts);
     session.airspace = state.tenancy.airspace_seen(&caller, &session.airspace);
     session.uav_id = uav_id;
+    session.route = state.tenancy.route_seen(&caller, session.route);
     Ok(Json(session))
 }
 

@@ -1,0 +1,337 @@
+//! The safety certificate of a route as flown: for each class of object in its world — lethal
+//! circles, exposure bands, no-fly zones, the operating area, the bounds — the least
+//! clearance of the flown lines and arcs, where and when it occurs and against which object,
+//! and the tightest turn flown. Measured on the path itself, not on how it was planned.
+
+use crate::model::geometry::{LENGTH_ROUNDING_M, Point};
+use crate::model::path::PathElement;
+use crate::model::polygon::{KeptTo, Polygon};
+use crate::model::world::{Encounter, ThreatCircles, World, for_each_timed_piece};
+use serde::{Deserialize, Serialize};
+
+/// What a route's flown path keeps from everything in its world.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
+pub struct Certificate {
+    /// Whether the path, as flown, enters no lethal circle and no no-fly zone, stays inside
+    /// the operating area and the bounds (a clearance of at least −1 mm counts as touching)
+    /// and turns no tighter than the vehicle's minimum turn radius. The safety margin is
+    /// not part of it: the clearances show how much of it is kept.
+    pub safe: bool,
+    /// One entry per class present in the world (`lethal` and `exposure` with threats,
+    /// `no_fly_zone` with zones at the cruise altitude, `operating_area` with one, `bounds`
+    /// always, `aircraft` with other aircraft a deconflicted plan kept from within 10 km of
+    /// their separation), moving objects counted as they are when the path passes.
+    pub clearances: Vec<ClassClearance>,
+    /// Smallest radius of the path's arcs, metres; `null` when it flies no arc.
+    pub min_turn_radius_m: Option<f64>,
+}
+
+/// A class of object a path keeps clear of (or inside of).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
+#[serde(rename_all = "snake_case")]
+pub enum ClearanceClass {
+    /// Threats' lethal circles (`Ru + r_min_m`): the distance outside the circle.
+    Lethal,
+    /// Threats' exposure circles (`Ru + r_max_m`): the distance outside the circle.
+    Exposure,
+    /// No-fly zones: the distance outside the polygon.
+    NoFlyZone,
+    /// The operating area (or a geofence's inclusion): the distance inside its edge.
+    OperatingArea,
+    /// The bounds (a `wgs84` box's true shape): the distance inside their edge.
+    Bounds,
+    /// Other aircraft a deconflicted plan keeps from: the least distance less the
+    /// separation, both where they are then (within their time buffer).
+    Aircraft,
+}
+
+/// How far beyond their separation other aircraft are looked for, metres: one farther off
+/// leaves the `aircraft` class out (measuring every aircraft of a large airspace against
+/// every leg would cost more than the plan).
+pub const AIRCRAFT_REACH_M: f64 = 10_000.0;
+
+/// The least clearance of a path from one class of object.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
+pub struct ClassClearance {
+    /// The class.
+    pub class: ClearanceClass,
+    /// The least clearance as flown, metres; negative is the depth inside what is to be kept
+    /// out of (or outside what is to be kept in).
+    pub min_clearance_m: f64,
+    /// Where on the path it occurs: `[x, y]` metres, or `[lon, lat]` with `wgs84`.
+    #[cfg_attr(feature = "service", schema(value_type = Vec<f64>, min_items = 2, max_items = 2))]
+    pub position: Point,
+    /// When the aircraft is there, seconds (as the route's `eta_s`).
+    pub time_s: f64,
+    /// The threat's or zone's id; `null` for the operating area and the bounds.
+    pub object_id: Option<String>,
+}
+
+/// The certificate of `path`, flown from `t0_s` at the world's speed (`times` gives each
+/// element's start and end, when known), in `world`.
+#[must_use]
+pub fn certify(world: &World, path: &[PathElement], times: &[[f64; 2]], t0_s: f64) -> Certificate {
+    let mut ledger = Ledger::default();
+    if !path.is_empty() {
+        let flown = Flown::new(world, path, times, t0_s);
+        flown.circles(&mut ledger);
+        flown.zones(&mut ledger);
+        flown.areas(&mut ledger);
+        flown.aircraft(&mut ledger);
+    }
+    let min_turn_radius_m = path
+        .iter()
+        .filter_map(|e| match e {
+            PathElement::Arc { radius_m, .. } => Some(*radius_m),
+            PathElement::Line { .. } => None,
+        })
+        .reduce(f64::min);
+    let kept = |c: &ClassClearance| {
+        c.class == ClearanceClass::Exposure || c.min_clearance_m >= -LENGTH_ROUNDING_M
+    };
+    let turns =
+        min_turn_radius_m.is_none_or(|r| r >= world.vehicle.min_turn_radius_m - LENGTH_ROUNDING_M);
+    Certificate {
+        safe: turns && ledger.0.iter().all(kept),
+        clearances: ledger.0,
+        min_turn_radius_m,
+    }
+}
+
+/// The least clearance found so far of each class.
+#[derive(Default)]
+struct Ledger(Vec<ClassClearance>);
+
+impl Ledger {
+    /// Keeps `found` when it is the first or the least of its class.
+    fn offer(&mut self, found: Option<ClassClearance>) {
+        let Some(found) = found else {
+            return;
+        };
+        match self.0.iter_mut().find(|c| c.class == found.class) {
+            Some(kept) if kept.min_clearance_m <= found.min_clearance_m => {}
+            Some(kept) => *kept = found,
+            None => self.0.push(found),
+        }
+    }
+}
+
+/// Which of a threat's circles a clearance is measured from.
+type Radius = fn(&ThreatCircles) -> f64;
+
+/// A path as flown in a world: where and when each point of it is.
+struct Flown<'a> {
+    world: &'a World,
+    path: &'a [PathElement],
+    /// When each element is begun, seconds.
+    starts: Vec<f64>,
+    t0_s: f64,
+}
+
+impl<'a> Flown<'a> {
+    fn new(world: &'a World, path: &'a [PathElement], times: &[[f64; 2]], t0_s: f64) -> Self {
+        let speed = world.vehicle.speed_mps;
+        let starts = if times.len() == path.len() {
+            times.iter().map(|t| t[0]).collect()
+        } else {
+            path.iter()
+                .scan(t0_s, |t, e| {
+                    let start = *t;
+                    *t += e.length() / speed;
+                    Some(start)
+                })
+                .collect()
+        };
+        Self {
+            world,
+            path,
+            starts,
+            t0_s,
+        }
+    }
+
+    /// The entry of `class` for clearance `min_clearance_m` at `along` metres into element
+    /// `element`, against `object_id`.
+    fn entry(
+        &self,
+        class: ClearanceClass,
+        min_clearance_m: f64,
+        (element, along): (usize, f64),
+        object_id: Option<String>,
+    ) -> ClassClearance {
+        ClassClearance {
+            class,
+            min_clearance_m,
+            position: self.path[element].pose_at(along).0,
+            time_s: self.starts[element] + along / self.world.vehicle.speed_mps,
+            object_id,
+        }
+    }
+
+    /// Lethal and exposure circles, those that move as they are when passed.
+    fn circles(&self, ledger: &mut Ledger) {
+        let world = self.world;
+        let radii: [(ClearanceClass, Radius); 2] = [
+            (ClearanceClass::Lethal, |c| c.lethal_radius),
+            (ClearanceClass::Exposure, |c| c.exposure_radius),
+        ];
+        for (class, radius) in radii {
+            ledger.offer(world.nearest_circle(self.path, radius).map(|n| {
+                let id = world.threats[n.threat].id.clone();
+                self.entry(class, n.clearance, (n.element, n.along), Some(id))
+            }));
+            ledger.offer(world.nearest_moving(self.path, self.t0_s, radius).map(|n| {
+                ClassClearance {
+                    class,
+                    min_clearance_m: n.clearance,
+                    position: n.position,
+                    time_s: n.time_s,
+                    object_id: Some(n.id.to_owned()),
+                }
+            }));
+        }
+    }
+
+    /// The no-fly zones that apply at the cruise altitude, those that move or have windows
+    /// as they are when passed.
+    fn zones(&self, ledger: &mut Ledger) {
+        let class = ClearanceClass::NoFlyZone;
+        for zone in &self.world.no_fly {
+            let nearest = zone.polygon.nearest_on_path(self.path, KeptTo::Outside);
+            ledger.offer(nearest.map(|(c, element, along)| {
+                self.entry(class, c, (element, along), Some(zone.id.clone()))
+            }));
+        }
+        for zone in &self.world.moving_no_fly {
+            let nearest = self.world.nearest_moving_zone(zone, self.path, self.t0_s);
+            ledger.offer(nearest.map(|(c, position, time_s)| ClassClearance {
+                class,
+                min_clearance_m: c,
+                position,
+                time_s,
+                object_id: Some(zone.id.clone()),
+            }));
+        }
+    }
+
+    /// The other aircraft the route was planned to keep from (a deconflicted plan's), within
+    /// [`AIRCRAFT_REACH_M`] of their separation, as they are when passed.
+    fn aircraft(&self, ledger: &mut Ledger) {
+        let traffic = &self.world.traffic;
+        if traffic.is_empty() {
+            return;
+        }
+        let mut nearest: Option<(usize, Encounter, f64)> = None;
+        for_each_timed_piece(self.path, self.t0_s, self.world.vehicle.speed_mps, |leg| {
+            if let Some(found) = traffic.nearest(leg, AIRCRAFT_REACH_M)
+                && nearest.as_ref().is_none_or(|n| found.2 < n.2)
+            {
+                nearest = Some(found);
+            }
+            true
+        });
+        ledger.offer(nearest.map(|(piece, e, clearance)| ClassClearance {
+            class: ClearanceClass::Aircraft,
+            min_clearance_m: clearance,
+            position: e.position,
+            time_s: e.time_s,
+            object_id: Some(traffic.id_of(piece).to_owned()),
+        }));
+    }
+
+    /// The operating area and the bounds (a `wgs84` box's true shape, else its rectangle).
+    fn areas(&self, ledger: &mut Ledger) {
+        let world = self.world;
+        let (min, max) = (world.bounds.min, world.bounds.max);
+        let rectangle;
+        let bounds = if let Some(shape) = &world.shape {
+            shape
+        } else {
+            rectangle = Polygon::known_simple(
+                vec![min, Point::new(max.x, min.y), max, Point::new(min.x, max.y)],
+                Some((min, max)),
+            );
+            &rectangle
+        };
+        let areas = [
+            (ClearanceClass::OperatingArea, world.operating_area.as_ref()),
+            (ClearanceClass::Bounds, Some(bounds)),
+        ];
+        for (class, area) in areas {
+            let nearest = area.and_then(|a| a.nearest_on_path(self.path, KeptTo::Inside));
+            ledger.offer(
+                nearest.map(|(c, element, along)| self.entry(class, c, (element, along), None)),
+            );
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::path::TurnDirection;
+    use crate::model::world::NoFlyZone;
+    use crate::model::world::tests::{bounds, paper_vehicle, threat};
+
+    fn class(certificate: &Certificate, class: ClearanceClass) -> &ClassClearance {
+        certificate
+            .clearances
+            .iter()
+            .find(|c| c.class == class)
+            .unwrap()
+    }
+
+    /// A line through a square zone and a threat's lethal circle, then out of the bounds, and
+    /// an arc tighter than the vehicle turns: unsafe, each depth where it is deepest.
+    #[test]
+    fn what_a_path_enters_is_certified_with_its_depth() {
+        let zone: NoFlyZone = serde_json::from_value(serde_json::json!({
+            "id": "square",
+            "polygon": [[20_000.0, 19_000.0], [22_000.0, 19_000.0], [22_000.0, 21_000.0], [20_000.0, 21_000.0]],
+        }))
+        .unwrap();
+        // The paper's threat (lethal radius 6 km with the radar range) 5 km off the line.
+        let world = World::new(
+            bounds(),
+            paper_vehicle(),
+            vec![threat("sam", 60_000.0, 25_000.0)],
+        )
+        .unwrap()
+        .with_no_fly_zones(&[zone])
+        .unwrap();
+        let (max_x, _) = (world.bounds.max.x, world.bounds.max.y);
+        let line = PathElement::Line {
+            start: Point::new(10_000.0, 20_000.0),
+            end: Point::new(max_x + 300.0, 20_000.0),
+        };
+        let certificate = certify(&world, &[line], &[], 100.0);
+        assert!(!certificate.safe);
+        let square = class(&certificate, ClearanceClass::NoFlyZone);
+        assert!((square.min_clearance_m + 1000.0).abs() <= 0.5, "{square:?}");
+        assert_eq!(square.object_id.as_deref(), Some("square"));
+        assert!((square.position.y - 20_000.0).abs() < 1e-9);
+        let lethal = class(&certificate, ClearanceClass::Lethal);
+        assert!((lethal.min_clearance_m + 1000.0).abs() < 1e-6, "{lethal:?}");
+        assert!((lethal.position - Point::new(60_000.0, 20_000.0)).norm() < 1e-6);
+        assert!((lethal.time_s - (100.0 + 50_000.0 / 50.0)).abs() < 1e-6);
+        let out = class(&certificate, ClearanceClass::Bounds);
+        assert!((out.min_clearance_m + 300.0).abs() <= 0.5, "{out:?}");
+        assert_eq!(certificate.min_turn_radius_m, None);
+        let tight = PathElement::Arc {
+            start: Point::new(10_000.0, 10_000.0),
+            end: Point::new(11_000.0, 11_000.0),
+            center: Point::new(10_000.0, 11_000.0),
+            radius_m: 1000.0,
+            direction: TurnDirection::Left,
+        };
+        let turned = certify(&world, &[tight], &[], 0.0);
+        assert_eq!(turned.min_turn_radius_m, Some(1000.0));
+        assert!(
+            !turned.safe,
+            "the paper's aircraft turns at 2 km at the least"
+        );
+    }
+}
