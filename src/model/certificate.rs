@@ -8,6 +8,7 @@ use crate::model::path::PathElement;
 use crate::model::polygon::{KeptTo, Polygon};
 use crate::model::world::{Encounter, ThreatCircles, World, for_each_timed_piece};
 use serde::{Deserialize, Serialize};
+use std::time::Instant;
 
 /// What a route's flown path keeps from everything in its world.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -52,6 +53,9 @@ pub enum ClearanceClass {
 /// every leg would cost more than the plan).
 pub const AIRCRAFT_REACH_M: f64 = 10_000.0;
 
+/// How far beyond their separation other aircraft are looked for first, metres.
+const AIRCRAFT_NEAR_M: f64 = 500.0;
+
 /// The least clearance of a path from one class of object.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "service", derive(utoipa::ToSchema))]
@@ -71,14 +75,21 @@ pub struct ClassClearance {
 }
 
 /// The certificate of `path`, flown from `t0_s` at the world's speed (`times` gives each
-/// element's start and end, when known), in `world`.
+/// element's start and end, when known), in `world`; `None` when `deadline` passed first (a
+/// long path through many large zones is sampled for its depths in each).
 #[must_use]
-pub fn certify(world: &World, path: &[PathElement], times: &[[f64; 2]], t0_s: f64) -> Certificate {
+pub fn certify(
+    world: &World,
+    path: &[PathElement],
+    times: &[[f64; 2]],
+    t0_s: f64,
+    deadline: Option<Instant>,
+) -> Option<Certificate> {
     let mut ledger = Ledger::default();
     if !path.is_empty() {
         let flown = Flown::new(world, path, times, t0_s);
         flown.circles(&mut ledger);
-        flown.zones(&mut ledger);
+        flown.zones(&mut ledger, deadline)?;
         flown.areas(&mut ledger);
         flown.aircraft(&mut ledger);
     }
@@ -94,11 +105,11 @@ pub fn certify(world: &World, path: &[PathElement], times: &[[f64; 2]], t0_s: f6
     };
     let turns =
         min_turn_radius_m.is_none_or(|r| r >= world.vehicle.min_turn_radius_m - LENGTH_ROUNDING_M);
-    Certificate {
+    Some(Certificate {
         safe: turns && ledger.0.iter().all(kept),
         clearances: ledger.0,
         min_turn_radius_m,
-    }
+    })
 }
 
 /// The least clearance found so far of each class.
@@ -171,6 +182,84 @@ impl<'a> Flown<'a> {
         }
     }
 
+    /// What element `k` alone enters (or leaves) that it must not.
+    fn element_breaches(&self, k: usize) -> Vec<Breach> {
+        let (world, element) = (self.world, &self.path[k]);
+        let one = std::slice::from_ref(element);
+        let t = self.starts[k];
+        let mut found = Vec::new();
+        let mut breach =
+            |class, clearance: f64, at: Result<f64, (Point, f64)>, id: Option<String>| {
+                if clearance < -LENGTH_ROUNDING_M {
+                    let (position, time_s) = match at {
+                        Ok(along) => (
+                            element.pose_at(along).0,
+                            t + along / world.vehicle.speed_mps,
+                        ),
+                        Err(place) => place,
+                    };
+                    found.push(Breach {
+                        element: k,
+                        class,
+                        object_id: id,
+                        depth_m: -clearance,
+                        position,
+                        time_s,
+                    });
+                }
+            };
+        world.for_each_circle_entered_by(element, |i| {
+            let circles = &world.circles[i];
+            let clearance = element.distance_to(&circles.center) - circles.lethal_radius;
+            let along = element.closest_along(&circles.center);
+            breach(
+                ClearanceClass::Lethal,
+                clearance,
+                Ok(along),
+                Some(world.threats[i].id.clone()),
+            );
+        });
+        if let Some(n) = world.nearest_moving(one, t, |c| c.lethal_radius) {
+            breach(
+                ClearanceClass::Lethal,
+                n.clearance,
+                Err((n.position, n.time_s)),
+                Some(n.id.to_owned()),
+            );
+        }
+        let (lo, hi) = element.bounding_box();
+        for zone in &world.no_fly {
+            let (zlo, zhi) = zone.polygon.bounding_box();
+            if lo.x > zhi.x || zlo.x > hi.x || lo.y > zhi.y || zlo.y > hi.y {
+                continue;
+            }
+            if let Some((c, _, along)) = zone.polygon.nearest_on_path(one, KeptTo::Outside) {
+                breach(
+                    ClearanceClass::NoFlyZone,
+                    c,
+                    Ok(along),
+                    Some(zone.id.clone()),
+                );
+            }
+        }
+        for zone in &world.moving_no_fly {
+            if let Some((c, position, time_s)) = world.nearest_moving_zone(zone, one, t) {
+                breach(
+                    ClearanceClass::NoFlyZone,
+                    c,
+                    Err((position, time_s)),
+                    Some(zone.id.clone()),
+                );
+            }
+        }
+        self.with_areas(|class, area| {
+            if let Some((c, _, along)) = area.nearest_on_path(one, KeptTo::Inside) {
+                breach(class, c, Ok(along), None);
+            }
+        });
+        found
+    }
+
     /// Lethal and exposure circles, those that move as they are when passed.
     fn circles(&self, ledger: &mut Ledger) {
         let world = self.world;
@@ -197,9 +286,12 @@ impl<'a> Flown<'a> {
 
     /// The no-fly zones that apply at the cruise altitude, those that move or have windows
     /// as they are when passed.
-    fn zones(&self, ledger: &mut Ledger) {
+    fn zones(&self, ledger: &mut Ledger, deadline: Option<Instant>) -> Option<()> {
         let class = ClearanceClass::NoFlyZone;
         for zone in &self.world.no_fly {
+            if past(deadline) {
+                return None;
+            }
             let nearest = zone.polygon.nearest_on_path(self.path, KeptTo::Outside);
             ledger.offer(nearest.map(|(c, element, along)| {
                 self.entry(class, c, (element, along), Some(zone.id.clone()))
@@ -215,6 +307,7 @@ impl<'a> Flown<'a> {
                 object_id: Some(zone.id.clone()),
             }));
         }
+        Some(())
     }
 
     /// The other aircraft the route was planned to keep from (a deconflicted plan's), within
@@ -224,15 +317,24 @@ impl<'a> Flown<'a> {
         if traffic.is_empty() {
             return;
         }
+        // Deconflicted routes pass most aircraft near their separation: a narrow look finds
+        // the nearest at a fraction of the wide one's cost, which is left for a route that
+        // passes none that near. Once one is found, only nearer ones are looked for.
         let mut nearest: Option<(usize, Encounter, f64)> = None;
-        for_each_timed_piece(self.path, self.t0_s, self.world.vehicle.speed_mps, |leg| {
-            if let Some(found) = traffic.nearest(leg, AIRCRAFT_REACH_M)
-                && nearest.as_ref().is_none_or(|n| found.2 < n.2)
-            {
-                nearest = Some(found);
+        for reach in [AIRCRAFT_NEAR_M, AIRCRAFT_REACH_M] {
+            for_each_timed_piece(self.path, self.t0_s, self.world.vehicle.speed_mps, |leg| {
+                let keep = nearest.as_ref().map_or(reach, |n| n.2.clamp(0.0, reach));
+                if let Some(found) = traffic.nearest(leg, keep)
+                    && nearest.as_ref().is_none_or(|n| found.2 < n.2)
+                {
+                    nearest = Some(found);
+                }
+                true
+            });
+            if nearest.is_some() {
+                break;
             }
-            true
-        });
+        }
         ledger.offer(nearest.map(|(piece, e, clearance)| ClassClearance {
             class: ClearanceClass::Aircraft,
             min_clearance_m: clearance,
@@ -242,31 +344,101 @@ impl<'a> Flown<'a> {
         }));
     }
 
-    /// The operating area and the bounds (a `wgs84` box's true shape, else its rectangle).
-    fn areas(&self, ledger: &mut Ledger) {
+    /// Calls `visit` with the operating area, when there is one, and the bounds (a `wgs84`
+    /// box's true shape, else its rectangle), each with its class.
+    fn with_areas(&self, mut visit: impl FnMut(ClearanceClass, &Polygon)) {
         let world = self.world;
-        let (min, max) = (world.bounds.min, world.bounds.max);
-        let rectangle;
-        let bounds = if let Some(shape) = &world.shape {
-            shape
+        if let Some(area) = &world.operating_area {
+            visit(ClearanceClass::OperatingArea, area);
+        }
+        if let Some(shape) = &world.shape {
+            visit(ClearanceClass::Bounds, shape);
         } else {
-            rectangle = Polygon::known_simple(
+            let (min, max) = (world.bounds.min, world.bounds.max);
+            let rectangle = Polygon::known_simple(
                 vec![min, Point::new(max.x, min.y), max, Point::new(min.x, max.y)],
                 Some((min, max)),
             );
-            &rectangle
-        };
-        let areas = [
-            (ClearanceClass::OperatingArea, world.operating_area.as_ref()),
-            (ClearanceClass::Bounds, Some(bounds)),
-        ];
-        for (class, area) in areas {
-            let nearest = area.and_then(|a| a.nearest_on_path(self.path, KeptTo::Inside));
+            visit(ClearanceClass::Bounds, &rectangle);
+        }
+    }
+
+    /// The operating area and the bounds.
+    fn areas(&self, ledger: &mut Ledger) {
+        self.with_areas(|class, area| {
+            let nearest = area.nearest_on_path(self.path, KeptTo::Inside);
             ledger.offer(
                 nearest.map(|(c, element, along)| self.entry(class, c, (element, along), None)),
             );
+        });
+    }
+}
+
+/// Something a flown path enters (or leaves) that it must not, on one stretch of it: the
+/// deepest point of that stretch.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Breach {
+    /// The first path element of the stretch.
+    pub element: usize,
+    /// What was entered: `lethal`, `no_fly_zone`, or left: `operating_area`, `bounds`.
+    pub class: ClearanceClass,
+    /// The threat's or zone's id.
+    pub object_id: Option<String>,
+    /// How deep, metres (positive).
+    pub depth_m: f64,
+    /// Where it is deepest.
+    pub position: Point,
+    /// When, seconds.
+    pub time_s: f64,
+}
+
+/// Every breach of `path` (flown from `t0_s`, `times` as in [`certify`]) in `world`, in order
+/// along the path: a lethal circle or no-fly zone entered (those that move as they are
+/// then), the operating area or the bounds left. A stretch of elements in one object is one
+/// breach, at its deepest. `None` when `deadline` passed first.
+#[must_use]
+pub fn breaches(
+    world: &World,
+    path: &[PathElement],
+    times: &[[f64; 2]],
+    t0_s: f64,
+    deadline: Option<Instant>,
+) -> Option<Vec<Breach>> {
+    let flown = Flown::new(world, path, times, t0_s);
+    // Each breach with the last element it was seen on.
+    let mut found: Vec<(Breach, usize)> = Vec::new();
+    for k in 0..path.len() {
+        if past(deadline) {
+            return None;
+        }
+        let mut here = flown.element_breaches(k);
+        here.sort_by(|a, b| a.time_s.total_cmp(&b.time_s));
+        for breach in here {
+            // The same object entered on this element or the one before: the same stretch
+            // (the index may offer a circle more than once).
+            let open = found.iter_mut().rev().find(|(b, last)| {
+                *last + 1 >= k && b.class == breach.class && b.object_id == breach.object_id
+            });
+            match open {
+                Some((kept, last)) => {
+                    *last = k;
+                    if breach.depth_m > kept.depth_m {
+                        *kept = Breach {
+                            element: kept.element,
+                            ..breach
+                        };
+                    }
+                }
+                None => found.push((breach, k)),
+            }
         }
     }
+    Some(found.into_iter().map(|(b, _)| b).collect())
+}
+
+/// Whether `deadline` has passed.
+fn past(deadline: Option<Instant>) -> bool {
+    deadline.is_some_and(|d| Instant::now() >= d)
 }
 
 #[cfg(test)]
@@ -307,7 +479,7 @@ mod tests {
             start: Point::new(10_000.0, 20_000.0),
             end: Point::new(max_x + 300.0, 20_000.0),
         };
-        let certificate = certify(&world, &[line], &[], 100.0);
+        let certificate = certify(&world, &[line], &[], 100.0, None).unwrap();
         assert!(!certificate.safe);
         let square = class(&certificate, ClearanceClass::NoFlyZone);
         assert!((square.min_clearance_m + 1000.0).abs() <= 0.5, "{square:?}");
@@ -320,6 +492,23 @@ mod tests {
         let out = class(&certificate, ClearanceClass::Bounds);
         assert!((out.min_clearance_m + 300.0).abs() <= 0.5, "{out:?}");
         assert_eq!(certificate.min_turn_radius_m, None);
+        // The breaches in order along the line, each at its deepest.
+        let found = breaches(&world, &[line], &[], 100.0, None).unwrap();
+        let classes: Vec<ClearanceClass> = found.iter().map(|b| b.class).collect();
+        assert_eq!(
+            classes,
+            [
+                ClearanceClass::NoFlyZone,
+                ClearanceClass::Lethal,
+                ClearanceClass::Bounds
+            ]
+        );
+        assert!((found[1].depth_m - 1000.0).abs() < 1e-6, "{found:?}");
+        assert!(found.windows(2).all(|w| w[0].time_s <= w[1].time_s));
+        // Past its deadline, neither is answered.
+        let gone = Some(std::time::Instant::now());
+        assert!(certify(&world, &[line], &[], 100.0, gone).is_none());
+        assert!(breaches(&world, &[line], &[], 100.0, gone).is_none());
         let tight = PathElement::Arc {
             start: Point::new(10_000.0, 10_000.0),
             end: Point::new(11_000.0, 11_000.0),
@@ -327,7 +516,7 @@ mod tests {
             radius_m: 1000.0,
             direction: TurnDirection::Left,
         };
-        let turned = certify(&world, &[tight], &[], 0.0);
+        let turned = certify(&world, &[tight], &[], 0.0, None).unwrap();
         assert_eq!(turned.min_turn_radius_m, Some(1000.0));
         assert!(
             !turned.safe,

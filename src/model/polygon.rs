@@ -586,8 +586,9 @@ pub enum KeptTo {
 /// boundary, metres: the depth is then exact to half of it.
 const DEPTH_STEP_M: f64 = 0.5;
 
-/// Most points one element is sampled at for a depth (a 400 km leg at 0.5 m would be 800 000).
-const MAX_DEPTH_SAMPLES: f64 = 20_000.0;
+/// Most points one element is sampled at for a depth before the deepest is looked for again
+/// at the step around the deepest (a 400 km leg at 0.5 m would be 800 000).
+const MAX_DEPTH_SAMPLES: f64 = 2_000.0;
 
 /// The gap between two boxes (0 when they overlap).
 fn box_gap(alo: Point, ahi: Point, blo: Point, bhi: Point) -> f64 {
@@ -631,25 +632,30 @@ impl Polygon {
             KeptTo::Outside => self.contains(p) && self.boundary_distance(p) > 0.0,
             KeptTo::Inside => !self.contains(p),
         };
-        let crossed = path.iter().any(|e| {
-            wrong_side(&e.start())
-                || match kept {
-                    KeptTo::Outside => !self.stays_out_of_interior(e),
-                    KeptTo::Inside => !self.keeps_inside(e, 0.0),
-                }
-        });
-        if !crossed {
+        // Only an element that starts on the wrong side or crosses over is sampled for depth.
+        let crossing: Vec<usize> = (0..path.len())
+            .filter(|&k| {
+                let e = &path[k];
+                wrong_side(&e.start())
+                    || match kept {
+                        KeptTo::Outside => !self.stays_out_of_interior(e),
+                        KeptTo::Inside => !self.keeps_inside(e, 0.0),
+                    }
+            })
+            .collect();
+        if crossing.is_empty() {
             return Some((distance, element, along));
         }
-        self.deepest(path, &wrong_side)
+        self.deepest(path, &crossing, &wrong_side)
             .or(Some((0.0, element, along)))
     }
 
-    /// The deepest point of `path` on the wrong side of the boundary, sampled, as a negative
-    /// clearance with its element and distance along it.
+    /// The deepest point of elements `crossing` of `path` on the wrong side of the boundary,
+    /// sampled, as a negative clearance with its element and distance along it.
     fn deepest(
         &self,
         path: &[PathElement],
+        crossing: &[usize],
         wrong_side: &impl Fn(&Point) -> bool,
     ) -> Option<(f64, usize, f64)> {
         let mut deepest: Option<(f64, usize, f64)> = None;
@@ -662,8 +668,8 @@ impl Polygon {
                 }
             }
         };
-        for (k, element) in path.iter().enumerate() {
-            let length = element.length();
+        for &k in crossing {
+            let length = path[k].length();
             let steps = (length / DEPTH_STEP_M).ceil().clamp(1.0, MAX_DEPTH_SAMPLES);
             #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
             for j in 0..=steps as usize {

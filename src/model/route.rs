@@ -188,7 +188,9 @@ impl Route {
     #[must_use]
     pub fn certified(mut self, world: &World) -> Route {
         let t0 = self.eta_s.first().copied().unwrap_or(0.0);
-        self.certificate = Some(certify(world, &self.path, &self.path_times, t0));
+        // The route passed the gate: it enters no zone, so nothing is sampled for a depth
+        // and no deadline is needed.
+        self.certificate = certify(world, &self.path, &self.path_times, t0, None);
         self
     }
 

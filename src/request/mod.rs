@@ -9,6 +9,7 @@ pub mod geofence;
 pub mod mission;
 pub mod replan;
 pub mod scenario;
+pub mod validate;
 
 use crate::dynamic::apf::ApfParams;
 use crate::error::PlanError;

@@ -334,6 +334,23 @@ impl AppState {
                 Detection::Zone(zone) => vertices += zone.polygon.len(),
             }
         }
+        self.admit_sizes(threats, vertices)?;
+        // A `wgs84` request is judged on the plane it will be planned on.
+        // Values out of their domain are refused, naming the field, by validation.
+        let bounds = request.planning_bounds()?;
+        let v = &request.vehicle;
+        let judged = [v.step_m, v.min_turn_radius_m, v.max_turn_angle_deg]
+            .iter()
+            .all(|x| x.is_finite() && *x > 0.0);
+        if judged {
+            v.check_work(&bounds, self.config.max_search_cells)?;
+        }
+        Ok(())
+    }
+
+    /// Refuses a request larger than the service takes: 422 `too_many_vertices` or
+    /// `too_many_threats`, naming the limit.
+    fn admit_sizes(&self, threats: usize, vertices: usize) -> Result<(), ApiError> {
         if vertices > self.config.max_polygon_vertices {
             return Err(ApiError::new(
                 StatusCode::UNPROCESSABLE_ENTITY,
@@ -353,16 +370,6 @@ impl AppState {
                     self.config.max_threats
                 ),
             ));
-        }
-        // A `wgs84` request is judged on the plane it will be planned on.
-        // Values out of their domain are refused, naming the field, by validation.
-        let bounds = request.planning_bounds()?;
-        let v = &request.vehicle;
-        let judged = [v.step_m, v.min_turn_radius_m, v.max_turn_angle_deg]
-            .iter()
-            .all(|x| x.is_finite() && *x > 0.0);
-        if judged {
-            v.check_work(&bounds, self.config.max_search_cells)?;
         }
         Ok(())
     }
@@ -664,6 +671,7 @@ fn api_router() -> OpenApiRouter<AppState> {
         .routes(routes!(api::post_plan))
         .routes(routes!(api::post_replan))
         .routes(routes!(api::post_simulate))
+        .routes(routes!(api::post_validate))
         .routes(routes!(api::list_sessions))
         .routes(routes!(api::get_session, api::delete_session))
         .routes(routes!(api::get_airspace))

@@ -9,6 +9,7 @@ mod plan;
 mod replan;
 mod sessions;
 mod simulate;
+mod validate;
 
 pub use airspaces::*;
 pub use health::*;
@@ -16,3 +17,4 @@ pub use plan::*;
 pub use replan::*;
 pub use sessions::*;
 pub use simulate::*;
+pub use validate::*;
