@@ -22,6 +22,7 @@ use uav_planner::model::geometry::{direction, split_along};
 use uav_planner::model::path::PathElement;
 use uav_planner::model::traffic::{Separation, Track, airborne, first_encounter};
 use uav_planner::model::world::Sighting;
+use uav_planner::request::validate::{ValidateRequest, validate};
 use uav_planner::search::grid_astar::NEIGHBOURS;
 use uav_planner::{Algorithm, PlanRequest, Point, Scenario, Threat, World, plan};
 
@@ -609,6 +610,76 @@ fn fleet_report() {
     }
 }
 
+/// What the certificate costs: each paper scenario's route certified (against planning it),
+/// and a 500-item mission among 50 zones validated.
+fn bench_certificate(c: &mut Criterion) {
+    let mut group = c.benchmark_group("certificate");
+    for n in 1..=4 {
+        let request = scenario(n);
+        let Ok(planned) = plan(&request) else {
+            continue;
+        };
+        let (world, _) = request.validate().unwrap();
+        let route = planned.route;
+        group.bench_with_input(
+            BenchmarkId::new("certify", format!("paper-{n}")),
+            &route,
+            |b, r| {
+                b.iter(|| black_box(r.clone()).certified(&world));
+            },
+        );
+        group.bench_with_input(
+            BenchmarkId::new("plan", format!("paper-{n}")),
+            &request,
+            |b, r| {
+                b.iter(|| plan(black_box(r)));
+            },
+        );
+    }
+    let mission = validation_mission();
+    group.bench_with_input(
+        BenchmarkId::new("validate", "500-items-50-zones"),
+        &mission,
+        |b, m| {
+            b.iter(|| validate(black_box(m)));
+        },
+    );
+    group.finish();
+}
+
+/// A 500-item fixed-wing mission zig-zagging across a 100 km square among 50 square zones
+/// (a few of which it crosses).
+fn validation_mission() -> ValidateRequest {
+    let mut next = uniform(30);
+    let zones: Vec<serde_json::Value> = (0..50)
+        .map(|k| {
+            let (x, y) = (5_000.0 + 90_000.0 * next(), 5_000.0 + 90_000.0 * next());
+            let half = 300.0 + 1500.0 * next();
+            serde_json::json!({"id": format!("z{k}"), "polygon": [[x - half, y - half], [x + half, y - half], [x + half, y + half], [x - half, y + half]]})
+        })
+        .collect();
+    let line: Vec<[f64; 2]> = (0..500)
+        .map(|k| {
+            let row = f64::from(k / 10);
+            let across = f64::from(k % 10) * 9_000.0 + 5_000.0;
+            let x = if (k / 10) % 2 == 0 {
+                across
+            } else {
+                100_000.0 - across
+            };
+            [x, 2_000.0 + row * 1_900.0]
+        })
+        .collect();
+    serde_json::from_value(serde_json::json!({
+        "bounds": {"min": [0.0, 0.0], "max": [100_000.0, 100_000.0]},
+        "vehicle": {"speed_mps": 25.0, "min_turn_radius_m": 300.0, "max_turn_angle_deg": 30.0,
+                    "step_m": 100.0, "radar_range_m": 0.0},
+        "no_fly_zones": zones,
+        "geojson": {"type": "LineString", "coordinates": line},
+    }))
+    .unwrap()
+}
+
 fn main() {
     let mut criterion = Criterion::default()
         .sample_size(10)
@@ -620,6 +691,7 @@ fn main() {
     bench_replan(&mut criterion);
     bench_traffic(&mut criterion);
     bench_fleet(&mut criterion);
+    bench_certificate(&mut criterion);
     criterion.final_summary();
     report();
     traffic_report();

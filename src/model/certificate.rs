@@ -7,6 +7,7 @@ use crate::model::geometry::{LENGTH_ROUNDING_M, Point};
 use crate::model::path::PathElement;
 use crate::model::polygon::{KeptTo, Polygon};
 use crate::model::world::{Encounter, ThreatCircles, World, for_each_timed_piece};
+use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
@@ -253,7 +254,7 @@ impl<'a> Flown<'a> {
             }
         }
         self.with_areas(|class, area| {
-            if let Some((c, _, along)) = area.nearest_on_path(one, KeptTo::Inside) {
+            if let Some((c, _, along)) = area.nearest_inside(one) {
                 breach(class, c, Ok(along), None);
             }
         });
@@ -346,33 +347,73 @@ impl<'a> Flown<'a> {
 
     /// Calls `visit` with the operating area, when there is one, and the bounds (a `wgs84`
     /// box's true shape, else its rectangle), each with its class.
-    fn with_areas(&self, mut visit: impl FnMut(ClearanceClass, &Polygon)) {
+    fn with_areas(&self, mut visit: impl FnMut(ClearanceClass, Area<'_>)) {
         let world = self.world;
         if let Some(area) = &world.operating_area {
-            visit(ClearanceClass::OperatingArea, area);
+            visit(ClearanceClass::OperatingArea, Area::Polygon(area));
         }
-        if let Some(shape) = &world.shape {
-            visit(ClearanceClass::Bounds, shape);
-        } else {
-            let (min, max) = (world.bounds.min, world.bounds.max);
-            let rectangle = Polygon::known_simple(
-                vec![min, Point::new(max.x, min.y), max, Point::new(min.x, max.y)],
-                Some((min, max)),
-            );
-            visit(ClearanceClass::Bounds, &rectangle);
+        match &world.shape {
+            Some(shape) => visit(ClearanceClass::Bounds, Area::Polygon(shape)),
+            None => visit(
+                ClearanceClass::Bounds,
+                Area::Rectangle(world.bounds.min, world.bounds.max),
+            ),
         }
     }
 
     /// The operating area and the bounds.
     fn areas(&self, ledger: &mut Ledger) {
         self.with_areas(|class, area| {
-            let nearest = area.nearest_on_path(self.path, KeptTo::Inside);
+            let nearest = area.nearest_inside(self.path);
             ledger.offer(
                 nearest.map(|(c, element, along)| self.entry(class, c, (element, along), None)),
             );
         });
     }
 }
+
+/// Something a path is kept inside of.
+#[derive(Clone, Copy)]
+enum Area<'a> {
+    /// A polygon (an operating area, a `wgs84` box's true shape).
+    Polygon(&'a Polygon),
+    /// A rectangle from its south-west to its north-east corner (local bounds).
+    Rectangle(Point, Point),
+}
+
+impl Area<'_> {
+    /// The signed clearance of `path` inside the area (negative outside), with the element
+    /// and the distance along it where it is least.
+    fn nearest_inside(self, path: &[PathElement]) -> Option<(f64, usize, f64)> {
+        match self {
+            Area::Polygon(polygon) => polygon.nearest_on_path(path, KeptTo::Inside),
+            // An element's box is exact at its extremes: the least of their distances from
+            // the sides is the clearance, at the element's point furthest that way.
+            Area::Rectangle(min, max) => path
+                .iter()
+                .enumerate()
+                .flat_map(|(k, e)| {
+                    let (lo, hi) = e.bounding_box();
+                    [
+                        (lo.x - min.x, Vector2::new(-1.0, 0.0)),
+                        (max.x - hi.x, Vector2::new(1.0, 0.0)),
+                        (lo.y - min.y, Vector2::new(0.0, -1.0)),
+                        (max.y - hi.y, Vector2::new(0.0, 1.0)),
+                    ]
+                    .map(|(c, way)| (c, k, way))
+                })
+                .min_by(|a, b| a.0.total_cmp(&b.0))
+                .map(|(c, k, way)| {
+                    let e = &path[k];
+                    let far = e.start() + way * FAR_M;
+                    (c, k, e.closest_along(&far))
+                }),
+        }
+    }
+}
+
+/// How far off a point is put to find an element's point furthest in its direction, metres.
+const FAR_M: f64 = 1e9;
 
 /// Something a flown path enters (or leaves) that it must not, on one stretch of it: the
 /// deepest point of that stretch.

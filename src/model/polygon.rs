@@ -607,16 +607,30 @@ impl Polygon {
     #[must_use]
     pub fn nearest_on_path(&self, path: &[PathElement], kept: KeptTo) -> Option<(f64, usize, f64)> {
         let (lo, hi) = self.bounding_box();
+        // The boxes' gap bounds the distance from below: elements are looked at nearest box
+        // first, and once the nearest found is nearer than the next box, the rest are too far.
+        // Inside an area the nearest edge may be across the box, so only a zone kept out of
+        // is ordered and cut off so.
+        let mut order: Vec<(f64, usize)> = path
+            .iter()
+            .enumerate()
+            .map(|(k, e)| {
+                let (elo, ehi) = e.bounding_box();
+                let gap = match kept {
+                    KeptTo::Outside => box_gap(elo, ehi, lo, hi),
+                    KeptTo::Inside => 0.0,
+                };
+                (gap, k)
+            })
+            .collect();
+        order.sort_by(|a, b| a.0.total_cmp(&b.0));
         let mut best: Option<(f64, usize, f64)> = None;
-        for (k, element) in path.iter().enumerate() {
-            let (elo, ehi) = element.bounding_box();
-            // The boxes' gap bounds the distance from below; inside an area the nearest edge
-            // may be across the box, so only a zone kept out of is ruled out by it.
-            if kept == KeptTo::Outside
-                && best.is_some_and(|(d, _, _)| box_gap(elo, ehi, lo, hi) >= d)
-            {
-                continue;
+        for (gap, k) in order {
+            if best.is_some_and(|(d, _, _)| gap >= d) {
+                break;
             }
+            let element = &path[k];
+            let (elo, ehi) = element.bounding_box();
             for (a, b) in self.edges() {
                 if best.is_some_and(|(d, _, _)| box_gap(elo, ehi, a.inf(&b), a.sup(&b)) >= d) {
                     continue;
@@ -632,15 +646,23 @@ impl Polygon {
             KeptTo::Outside => self.contains(p) && self.boundary_distance(p) > 0.0,
             KeptTo::Inside => !self.contains(p),
         };
-        // Only an element that starts on the wrong side or crosses over is sampled for depth.
+        // Only an element that starts on the wrong side or crosses over is sampled for depth;
+        // one whose box is apart from the polygon's does neither, nor is one inside the
+        // polygon's known inner box outside it.
         let crossing: Vec<usize> = (0..path.len())
             .filter(|&k| {
                 let e = &path[k];
-                wrong_side(&e.start())
-                    || match kept {
-                        KeptTo::Outside => !self.stays_out_of_interior(e),
-                        KeptTo::Inside => !self.keeps_inside(e, 0.0),
-                    }
+                let (elo, ehi) = e.bounding_box();
+                let settled = match kept {
+                    KeptTo::Outside => box_gap(elo, ehi, lo, hi) > 0.0,
+                    KeptTo::Inside => self.inside_inner(&elo, &ehi),
+                };
+                !settled
+                    && (wrong_side(&e.start())
+                        || match kept {
+                            KeptTo::Outside => !self.stays_out_of_interior(e),
+                            KeptTo::Inside => !self.keeps_inside(e, 0.0),
+                        })
             })
             .collect();
         if crossing.is_empty() {
