@@ -249,6 +249,10 @@ function draw() {
     for (const p of drawing) marker(p, 3, { fill: "#b71c1c", "data-kind": "drawn-vertex" }, map);
   }
   drawFleet(map);
+  for (const v of view.violations || []) {
+    const label = `${v.item ?? ""} ${v.class} ${v.depth_m.toFixed(1)} m`;
+    marker(v.position, 7, { fill: "none", stroke: "#d50000", "stroke-width": 2.5, "stroke-dasharray": "2 2", "data-kind": "violation", "data-class": v.class }, map, label.trim());
+  }
   const aircraft = aircraftAt(view.flownRoute || view.staticRoute, clock);
   if (aircraft) marker(aircraft, 5, { fill: "#0d47a1", stroke: "#fff", "data-kind": "aircraft" }, map);
   marker(view.mission.start, 6, { fill: "#000", "data-kind": "start" }, map, "start");
@@ -456,6 +460,54 @@ async function toggleZone() {
   await replanWith({ id: `drawn-${clicks}`, polygon });
 }
 
+/** The world of `mission` as `POST /v1/validate` takes it (a plan request's world fields). */
+function worldOf(mission) {
+  const world = {};
+  for (const k of ["frame", "origin", "bounds", "threats", "no_fly_zones", "operating_area", "geofence", "vehicle", "departure_time"]) {
+    if (mission[k] !== undefined) world[k] = mission[k];
+  }
+  return world;
+}
+
+/** Validates a dropped or chosen file (a QGroundControl plan, or a GeoJSON line, feature or
+ * collection holding one) in the world shown, and draws what the autopilot flies. */
+async function validateFile(file) {
+  let content;
+  try {
+    content = JSON.parse(await file.text());
+  } catch (e) {
+    throw new Error(`${file.name} is not JSON: ${e.message}`);
+  }
+  const mission = view ? view.mission : readMission();
+  const body = worldOf(mission);
+  if (content.fileType === "Plan") {
+    body.qgc_plan = content;
+  } else if (content.type === "FeatureCollection") {
+    body.geojson = (content.features || []).find((f) => f.geometry && f.geometry.type === "LineString");
+    if (!body.geojson) throw new Error(`${file.name} holds no LineString`);
+  } else if (content.type === "LineString" || content.type === "Feature") {
+    body.geojson = content;
+  } else {
+    throw new Error(`${file.name} is neither a QGroundControl plan nor a GeoJSON line`);
+  }
+  setStatus(`validating ${file.name}…`);
+  const answer = await call("POST", "/v1/validate", body);
+  view = { mission, unknown: [], staticRoute: null, flownRoute: flownPoints({ path: answer.path, waypoints: [] }, mission), detours: [], violations: answer.violations };
+  setClock(span()[0]);
+  const certificate = answer.certificate;
+  const clearances = Object.fromEntries(certificate.clearances.map((c) => [`${c.class} clearance (m)`, c.min_clearance_m]));
+  showMetrics({ safe: certificate.safe ? "yes" : "no", violations: answer.violations.length, ...clearances, "tightest turn (m)": certificate.min_turn_radius_m });
+  const list = $("violations");
+  list.replaceChildren();
+  for (const v of answer.violations) {
+    const li = document.createElement("li");
+    li.textContent = `${v.item === undefined ? "" : `item ${v.item}: `}${v.class}${v.object_id ? ` ${v.object_id}` : ""}, ${v.depth_m.toFixed(1)} m deep at ${v.time_s.toFixed(0)} s`;
+    li.dataset.class = v.class;
+    list.appendChild(li);
+  }
+  setStatus(`${file.name}: ${certificate.safe ? "safe as flown" : `unsafe, ${answer.violations.length} violation(s)`}`);
+}
+
 function guarded(action) {
   return (...args) => action(...args).catch((e) => setStatus(e.message, true));
 }
@@ -471,6 +523,13 @@ $("plan").addEventListener("click", guarded(plan));
 $("refresh").addEventListener("click", guarded(listSessions));
 $("map").addEventListener("click", guarded(clickMap));
 $("zone").addEventListener("click", guarded(toggleZone));
+$("validate-file").addEventListener("change", guarded(async (e) => { if (e.target.files[0]) await validateFile(e.target.files[0]); }));
+$("map-panel").addEventListener("dragover", (e) => e.preventDefault());
+$("map-panel").addEventListener("drop", (e) => {
+  e.preventDefault();
+  const file = e.dataTransfer && e.dataTransfer.files[0];
+  if (file) guarded(validateFile)(file);
+});
 $("token").value = localStorage.getItem("uav-planner-token") || "";
 $("token").addEventListener("change", () => localStorage.setItem("uav-planner-token", $("token").value));
 guarded(listSessions)();

@@ -143,8 +143,17 @@ try {
   await page.locator("#clock").fill("300");
   assert.equal(await page.locator('[data-kind="fleet-aircraft"][data-uav="e2e-other"]').count(), 1, "the other aircraft is drawn at the clock");
 
+  // A GeoJSON line straight through the mission's first threat, chosen as a file: validated
+  // in the world shown, its violation drawn and listed at the leg that enters it.
+  const world = JSON.parse(await page.inputValue("#mission"));
+  const line = { type: "LineString", coordinates: [world.start, world.threats[0].center, world.goal] };
+  await page.setInputFiles("#validate-file", { name: "through.geojson", mimeType: "application/geo+json", buffer: Buffer.from(JSON.stringify(line)) });
+  await page.waitForSelector('[data-kind="violation"][data-class="lethal"]');
+  assert.match(await page.textContent("#violations"), /item \d+: lethal/);
+  assert.match(await page.textContent("#status"), /unsafe/);
+
   assert.deepEqual(problems, []);
-  console.log("viewer e2e: paper mission 1 drawn with 2 detours; a clicked threat and a drawn zone replanned; another aircraft of the airspace drawn from its event stream");
+  console.log("viewer e2e: paper mission 1 drawn with 2 detours; a clicked threat and a drawn zone replanned; another aircraft of the airspace drawn from its event stream; a GeoJSON line validated with its violation drawn");
 } finally {
   await browser.close();
 }
