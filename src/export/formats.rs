@@ -12,6 +12,9 @@ use crate::model::polygon::doubled_area;
 use crate::model::route::Route;
 use crate::model::world::{Detection, NoFlyZone, Threat};
 use crate::request::mission::MissionScenario;
+use crate::request::validate::{
+    MAV_CMD_NAV_LAND, MAV_CMD_NAV_RETURN_TO_LAUNCH, MAV_CMD_NAV_TAKEOFF, MAV_CMD_NAV_WAYPOINT,
+};
 use crate::request::{PlanRequest, Scenario};
 use geojson::{Feature, FeatureCollection, Geometry, JsonObject};
 use serde::{Deserialize, Serialize};
@@ -307,14 +310,6 @@ pub fn feature_collection(
     FeatureCollection::new(features)
 }
 
-/// MAVLink `MAV_CMD_NAV_WAYPOINT`.
-const MAV_CMD_NAV_WAYPOINT: u16 = 16;
-/// MAVLink `MAV_CMD_NAV_RETURN_TO_LAUNCH`.
-const MAV_CMD_NAV_RETURN_TO_LAUNCH: u16 = 20;
-/// MAVLink `MAV_CMD_NAV_LAND`.
-const MAV_CMD_NAV_LAND: u16 = 21;
-/// MAVLink `MAV_CMD_NAV_TAKEOFF`.
-const MAV_CMD_NAV_TAKEOFF: u16 = 22;
 /// MAVLink `MAV_FRAME_MISSION`: a command without a position.
 const MAV_FRAME_MISSION: u8 = 2;
 /// MAVLink `MAV_FRAME_GLOBAL_RELATIVE_ALT`: altitudes above home.

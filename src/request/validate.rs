@@ -122,20 +122,30 @@ pub const MAX_MISSION_ITEMS: usize = 2_000;
 /// shorter than this between two fillets are left out.
 const FIT_ROUNDING_M: f64 = 0.05;
 
-/// MAVLink navigation commands a mission is rebuilt from.
-const NAV_WAYPOINT: u64 = 16;
-const NAV_LOITER_UNLIM: u64 = 17;
-const NAV_LOITER_TURNS: u64 = 18;
-const NAV_LOITER_TIME: u64 = 19;
-const NAV_RETURN_TO_LAUNCH: u64 = 20;
-const NAV_LAND: u64 = 21;
-const NAV_TAKEOFF: u64 = 22;
-const NAV_LOITER_TO_ALT: u64 = 31;
+/// MAVLink `MAV_CMD_NAV_WAYPOINT`.
+pub(crate) const MAV_CMD_NAV_WAYPOINT: u16 = 16;
+/// MAVLink `MAV_CMD_NAV_LOITER_UNLIM`: circle for ever (radius: parameter 3).
+const MAV_CMD_NAV_LOITER_UNLIM: u16 = 17;
+/// MAVLink `MAV_CMD_NAV_LOITER_TURNS`: circle some turns (radius: parameter 3).
+const MAV_CMD_NAV_LOITER_TURNS: u16 = 18;
+/// MAVLink `MAV_CMD_NAV_LOITER_TIME`: circle some time (radius: parameter 3).
+const MAV_CMD_NAV_LOITER_TIME: u16 = 19;
+/// MAVLink `MAV_CMD_NAV_RETURN_TO_LAUNCH`.
+pub(crate) const MAV_CMD_NAV_RETURN_TO_LAUNCH: u16 = 20;
+/// MAVLink `MAV_CMD_NAV_LAND`.
+pub(crate) const MAV_CMD_NAV_LAND: u16 = 21;
+/// MAVLink `MAV_CMD_NAV_TAKEOFF`.
+pub(crate) const MAV_CMD_NAV_TAKEOFF: u16 = 22;
+/// MAVLink `MAV_CMD_NAV_LOITER_TO_ALT`: circle to an altitude (radius: parameter 2).
+const MAV_CMD_NAV_LOITER_TO_ALT: u16 = 31;
 
-/// A mission as points the autopilot flies to, each with the item it comes from and, for a
-/// loiter, its circle's signed radius (positive clockwise, as MAVLink's).
+/// A point the autopilot flies to, the item it comes from and, for a loiter, its circle's
+/// signed radius (positive clockwise, as MAVLink's).
+type Stop = (Point, Option<usize>, Option<f64>);
+
+/// A mission as the points the autopilot flies to.
 struct Points {
-    points: Vec<(Point, Option<usize>, Option<f64>)>,
+    points: Vec<Stop>,
 }
 
 /// Validates a mission in its world.
@@ -367,68 +377,7 @@ fn qgc_points(plan: &Value) -> Result<Points, PlanError> {
     }
     let mut points = vec![(home, None, None)];
     for (i, item) in items.iter().enumerate() {
-        let field = |name: &str| format!("qgc_plan.mission.items[{i}].{name}");
-        if item["type"] != "SimpleItem" {
-            return Err(PlanError::invalid(
-                field("type"),
-                format!(
-                    "{} items are not judged: convert them to waypoints in QGroundControl first",
-                    item["complexItemType"].as_str().unwrap_or("complex")
-                ),
-            ));
-        }
-        let command = item["command"].as_u64().ok_or_else(|| {
-            PlanError::invalid(field("command"), "must be a MAVLink command number")
-        })?;
-        if !matches!(
-            command,
-            NAV_WAYPOINT
-                | NAV_LOITER_UNLIM
-                | NAV_LOITER_TURNS
-                | NAV_LOITER_TIME
-                | NAV_RETURN_TO_LAUNCH
-                | NAV_LAND
-                | NAV_TAKEOFF
-                | NAV_LOITER_TO_ALT
-        ) {
-            // Commands that go nowhere (speed, camera, jumps' targets) leave the path as it is.
-            continue;
-        }
-        if command == NAV_RETURN_TO_LAUNCH {
-            points.push((home, Some(i), None));
-            continue;
-        }
-        let params = item["params"]
-            .as_array()
-            .filter(|p| p.len() == 7)
-            .ok_or_else(|| {
-                PlanError::invalid(field("params"), "must be the item's 7 parameters")
-            })?;
-        let param = |k: usize| params[k].as_f64();
-        let (Some(lat), Some(lon)) = (param(4), param(5)) else {
-            return Err(PlanError::invalid(
-                field("params"),
-                "must give the latitude and longitude as parameters 5 and 6",
-            ));
-        };
-        // A takeoff at 0, 0 is at home (PX4 writes a fixed wing's that way).
-        let at = if command == NAV_TAKEOFF && lat == 0.0 && lon == 0.0 {
-            home
-        } else {
-            Point::new(lon, lat)
-        };
-        let loiter = match command {
-            NAV_LOITER_UNLIM | NAV_LOITER_TURNS | NAV_LOITER_TIME => Some(param(2).unwrap_or(0.0)),
-            NAV_LOITER_TO_ALT => Some(param(1).unwrap_or(0.0)),
-            _ => None,
-        };
-        if loiter.is_some_and(|r| !r.is_finite()) {
-            return Err(PlanError::invalid(
-                field("params"),
-                "a loiter radius must be a number",
-            ));
-        }
-        points.push((at, Some(i), loiter));
+        points.extend(qgc_item(i, item, home)?);
     }
     if points.len() < 2 {
         return Err(PlanError::invalid(
@@ -437,6 +386,73 @@ fn qgc_points(plan: &Value) -> Result<Points, PlanError> {
         ));
     }
     Ok(Points { points })
+}
+
+/// The point mission item `i` flies to (with its loiter radius), `None` for one that goes
+/// nowhere; `home` is where a return to launch goes.
+fn qgc_item(i: usize, item: &Value, home: Point) -> Result<Option<Stop>, PlanError> {
+    let field = |name: &str| format!("qgc_plan.mission.items[{i}].{name}");
+    if item["type"] != "SimpleItem" {
+        return Err(PlanError::invalid(
+            field("type"),
+            format!(
+                "{} items are not judged: convert them to waypoints in QGroundControl first",
+                item["complexItemType"].as_str().unwrap_or("complex")
+            ),
+        ));
+    }
+    let command = item["command"]
+        .as_u64()
+        .and_then(|c| u16::try_from(c).ok())
+        .ok_or_else(|| PlanError::invalid(field("command"), "must be a MAVLink command number"))?;
+    if !matches!(
+        command,
+        MAV_CMD_NAV_WAYPOINT
+            | MAV_CMD_NAV_LOITER_UNLIM
+            | MAV_CMD_NAV_LOITER_TURNS
+            | MAV_CMD_NAV_LOITER_TIME
+            | MAV_CMD_NAV_RETURN_TO_LAUNCH
+            | MAV_CMD_NAV_LAND
+            | MAV_CMD_NAV_TAKEOFF
+            | MAV_CMD_NAV_LOITER_TO_ALT
+    ) {
+        // Commands that go nowhere (speed, camera, jumps' targets) leave the path as it is.
+        return Ok(None);
+    }
+    if command == MAV_CMD_NAV_RETURN_TO_LAUNCH {
+        return Ok(Some((home, Some(i), None)));
+    }
+    let params = item["params"]
+        .as_array()
+        .filter(|p| p.len() == 7)
+        .ok_or_else(|| PlanError::invalid(field("params"), "must be the item's 7 parameters"))?;
+    let param = |k: usize| params[k].as_f64();
+    let (Some(lat), Some(lon)) = (param(4), param(5)) else {
+        return Err(PlanError::invalid(
+            field("params"),
+            "must give the latitude and longitude as parameters 5 and 6",
+        ));
+    };
+    // A takeoff at 0, 0 is at home (PX4 writes a fixed wing's that way).
+    let at = if command == MAV_CMD_NAV_TAKEOFF && lat == 0.0 && lon == 0.0 {
+        home
+    } else {
+        Point::new(lon, lat)
+    };
+    let loiter = match command {
+        MAV_CMD_NAV_LOITER_UNLIM | MAV_CMD_NAV_LOITER_TURNS | MAV_CMD_NAV_LOITER_TIME => {
+            Some(param(2).unwrap_or(0.0))
+        }
+        MAV_CMD_NAV_LOITER_TO_ALT => Some(param(1).unwrap_or(0.0)),
+        _ => None,
+    };
+    if loiter.is_some_and(|r| !r.is_finite()) {
+        return Err(PlanError::invalid(
+            field("params"),
+            "a loiter radius must be a number",
+        ));
+    }
+    Ok(Some((at, Some(i), loiter)))
 }
 
 /// `[lat, lon, …]` read as a position.
@@ -503,12 +519,12 @@ fn geojson_points(geojson: &Value) -> Result<Points, PlanError> {
 /// The path the autopilot flies through `points` (local), each element with the item it
 /// flies to, and whether a fixed wing's corner could not be rounded on its legs.
 fn rebuilt(
-    points: &[(Point, Option<usize>, Option<f64>)],
+    points: &[Stop],
     vehicle: VehicleType,
     radius: f64,
 ) -> (Vec<PathElement>, Vec<Option<usize>>, bool) {
     // Repeated points (a takeoff at home, a loiter at the waypoint before) add no leg.
-    let mut kept: Vec<(Point, Option<usize>, Option<f64>)> = Vec::new();
+    let mut kept: Vec<Stop> = Vec::new();
     for &(p, item, loiter) in points {
         match kept.last_mut() {
             Some(last) if (last.0 - p).norm() < 1e-6 => {
