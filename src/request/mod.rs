@@ -115,13 +115,11 @@ impl PlanRequest {
     /// How many polygon vertices it gives: its operating area, zones and geofence.
     #[must_use]
     pub fn polygon_vertices(&self) -> usize {
-        self.operating_area.as_ref().map_or(0, Vec::len)
-            + self
-                .no_fly_zones
-                .iter()
-                .map(|z| z.polygon.len())
-                .sum::<usize>()
-            + self.geofence.as_ref().map_or(0, GeoFence::vertices)
+        polygon_vertices(
+            self.operating_area.as_deref(),
+            &self.no_fly_zones,
+            self.geofence.as_ref(),
+        )
     }
 
     /// The bounds the planners work in: as given in the `local` frame, the east-north
@@ -159,6 +157,19 @@ impl PlanRequest {
         let problem = scenario.problem()?;
         Ok((scenario.world, problem))
     }
+}
+
+/// How many polygon vertices a world gives: its operating area, zones and geofence (what the
+/// service's vertex limit counts).
+#[must_use]
+pub fn polygon_vertices(
+    operating_area: Option<&[Point]>,
+    no_fly_zones: &[NoFlyZone],
+    geofence: Option<&GeoFence>,
+) -> usize {
+    operating_area.map_or(0, <[Point]>::len)
+        + no_fly_zones.iter().map(|z| z.polygon.len()).sum::<usize>()
+        + geofence.map_or(0, GeoFence::vertices)
 }
 
 /// Plans a static route, answered in the request's frame.

@@ -8,10 +8,10 @@ use crate::model::certificate::{Certificate, ClearanceClass, breaches, certify};
 use crate::model::frame::{Frame, Positions};
 use crate::model::geometry::Point;
 use crate::model::path::{PathElement, TurnDirection, corner_arc};
-use crate::model::route::TimedPathElement;
+use crate::model::route::{Route, TimedPathElement};
 use crate::model::world::{Bounds, NoFlyZone, Threat, Vehicle};
 use crate::request::geofence::GeoFence;
-use crate::request::{PlanRequest, Scenario};
+use crate::request::{PlanRequest, Scenario, polygon_vertices};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
@@ -76,6 +76,18 @@ pub enum VehicleType {
     FixedWing,
     /// Straight legs through the points; loiters hover at their point.
     Multirotor,
+}
+
+impl ValidateRequest {
+    /// How many polygon vertices its world gives (see [`polygon_vertices`]).
+    #[must_use]
+    pub fn polygon_vertices(&self) -> usize {
+        polygon_vertices(
+            self.operating_area.as_deref(),
+            &self.no_fly_zones,
+            self.geofence.as_ref(),
+        )
+    }
 }
 
 /// A validation's answer.
@@ -194,30 +206,30 @@ pub fn validate(request: &ValidateRequest) -> Result<Validation, PlanError> {
             (local, vec![None; n], false)
         }
     };
-    let speed = scenario.world.vehicle.speed_mps;
-    let times: Vec<[f64; 2]> = path
-        .iter()
-        .scan(0.0, |t, e| {
-            let start = *t;
-            *t += e.length() / speed;
-            Some([start, *t])
-        })
-        .collect();
     let world = &scenario.world;
+    let mut route = Route {
+        waypoints: Vec::new(),
+        path,
+        eta_s: Vec::new(),
+        path_times: Vec::new(),
+        certificate: None,
+    }
+    .timed(world.vehicle.speed_mps, 0.0);
+    let (path, times) = (&route.path, &route.path_times);
     let deadline = scenario.local.limits.deadline;
     let late = || PlanError::SearchBudgetExceeded {
         limit: Budget::Time,
         expanded_nodes: 0,
         elapsed_ms: scenario.made().elapsed().as_secs_f64() * 1000.0,
     };
-    let mut certificate = certify(world, &path, &times, 0.0, deadline).ok_or_else(late)?;
+    let mut certificate = certify(world, path, times, 0.0, deadline).ok_or_else(late)?;
     if kinked {
         // A corner the minimum turn radius cannot round on its legs: flown as a point turn
         // it is no fixed wing's.
         certificate.min_turn_radius_m = Some(0.0);
         certificate.safe = false;
     }
-    let mut violations: Vec<MissionViolation> = breaches(world, &path, &times, 0.0, deadline)
+    let mut violations: Vec<MissionViolation> = breaches(world, path, times, 0.0, deadline)
         .ok_or_else(late)?
         .into_iter()
         .map(|b| MissionViolation {
@@ -229,29 +241,18 @@ pub fn validate(request: &ValidateRequest) -> Result<Validation, PlanError> {
             object_id: b.object_id,
         })
         .collect();
-    let mut flown: Vec<TimedPathElement> = path
-        .iter()
-        .zip(&times)
-        .map(|(&element, t)| TimedPathElement {
-            element,
-            t_start_s: Some(t[0]),
-            t_end_s: Some(t[1]),
-        })
-        .collect();
     if let Some(geo) = &scenario.geo {
         let back = |p| geo.to_geographic(p);
         certificate.map_positions(&back);
         for v in &mut violations {
             v.position = back(v.position);
         }
-        for e in &mut flown {
-            e.element = e.element.mapped(&back);
-        }
+        route.map_positions(&back);
     }
     Ok(Validation {
         certificate,
         violations,
-        path: flown,
+        path: route.timed_path(),
     })
 }
 

@@ -22,17 +22,7 @@ pub async fn post_validate(
     State(state): State<AppState>,
     ApiJson(request): ApiJson<ValidateRequest>,
 ) -> Result<Json<Validation>, ApiError> {
-    let vertices = request.operating_area.as_ref().map_or(0, Vec::len)
-        + request
-            .no_fly_zones
-            .iter()
-            .map(|z| z.polygon.len())
-            .sum::<usize>()
-        + request
-            .geofence
-            .as_ref()
-            .map_or(0, crate::request::geofence::GeoFence::vertices);
-    state.admit_sizes(request.threats.len(), vertices)?;
+    state.admit_sizes(request.threats.len(), request.polygon_vertices())?;
     let validation = state.pool.run(move || validate(&request)).await??;
     Ok(Json(validation))
 }
